@@ -1,0 +1,80 @@
+cmake_minimum_required(VERSION 3.18)
+project(headingd VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+include(GNUInstallDirs)
+
+option(HEADINGD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(HEADINGD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+
+# Warnings apply to project code only (generated LCM bindings get their own, milder set).
+set(HEADINGD_WARNINGS
+  -Wall -Wextra -Werror -Wshadow -Wpointer-arith -Wcast-align -Wwrite-strings
+  -Wformat=2 -Wundef -Wvla -Wnull-dereference -Wdouble-promotion)
+set(HEADINGD_C_WARNINGS -Wstrict-prototypes -Wmissing-prototypes -Wold-style-definition)
+
+if(HEADINGD_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
+pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod)
+pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
+pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+pkg_check_modules(LAPACKE REQUIRED IMPORTED_TARGET lapacke)
+pkg_check_modules(GEOGRAPHICLIB REQUIRED IMPORTED_TARGET geographiclib)
+find_program(LCM_GEN lcm-gen REQUIRED)
+
+# Where the installed daemon looks for its magnetic model (GeographicLib's own layout:
+# <dir>/magnetic/wmm2025.wmm). GEOGRAPHICLIB_MAGNETIC_PATH / GEOGRAPHICLIB_DATA still win at run time.
+set(HEADINGD_DATADIR "${CMAKE_INSTALL_FULL_DATADIR}/headingd")
+
+# One library holds every module; the CLI, tests, fuzzers and benchmarks link it.
+# New modules are picked up by the glob: one concept per file, named for it.
+file(GLOB HEADINGD_C_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.c)
+file(GLOB HEADINGD_CXX_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
+list(REMOVE_ITEM HEADINGD_C_SOURCES ${CMAKE_SOURCE_DIR}/src/main.c)
+
+add_subdirectory(lcm)
+
+add_library(headingd_core STATIC ${HEADINGD_C_SOURCES} ${HEADINGD_CXX_SOURCES})
+target_include_directories(headingd_core PUBLIC ${CMAKE_SOURCE_DIR}/include)
+target_compile_options(headingd_core PRIVATE ${HEADINGD_WARNINGS}
+  $<$<COMPILE_LANGUAGE:C>:${HEADINGD_C_WARNINGS}>)
+target_compile_definitions(headingd_core PRIVATE
+  _GNU_SOURCE
+  HEADINGD_VERSION="${PROJECT_VERSION}"
+  HEADINGD_DATADIR="${HEADINGD_DATADIR}"
+  HEADINGD_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  HEADINGD_BUILD_DATADIR="${CMAKE_BINARY_DIR}/data")
+target_link_libraries(headingd_core PUBLIC
+  headingd_lcmtypes
+  PkgConfig::LCM PkgConfig::GPIOD PkgConfig::INIH PkgConfig::JANSSON
+  PkgConfig::SYSTEMD PkgConfig::LAPACKE PkgConfig::GEOGRAPHICLIB m)
+
+add_executable(headingd src/main.c)
+target_compile_options(headingd PRIVATE ${HEADINGD_WARNINGS} ${HEADINGD_C_WARNINGS})
+target_compile_definitions(headingd PRIVATE _GNU_SOURCE HEADINGD_VERSION="${PROJECT_VERSION}")
+target_link_libraries(headingd PRIVATE headingd_core)
+# The core has a C++ part (GeographicLib wrapper): link with the C++ driver.
+set_target_properties(headingd PROPERTIES LINKER_LANGUAGE CXX)
+
+add_subdirectory(tools)
+
+enable_testing()
+add_subdirectory(tests)
+
+install(TARGETS headingd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,12 @@
+/* cmd_record: placeholder until the command is built (see the open issues). */
+#include <stdio.h>
+
+#include "headingd/commands.h"
+
+int cmd_record_main(int argc, char **argv)
+{
+	(void)argc;
+	(void)argv;
+	fprintf(stderr, "headingd record: not built yet\n");
+	return 1;
+}
