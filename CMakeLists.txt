@@ -47,6 +47,13 @@ set(HEADINGD_DATADIR "${CMAKE_INSTALL_FULL_DATADIR}/headingd")
 file(GLOB HEADINGD_C_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.c)
 file(GLOB HEADINGD_CXX_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
 list(REMOVE_ITEM HEADINGD_C_SOURCES ${CMAKE_SOURCE_DIR}/src/main.c)
+# For a private build while a neighbour's module is half-written:
+# -DHEADINGD_EXCLUDE_REGEX="sim_lsm303|test_sim" drops matching sources and tests.
+set(HEADINGD_EXCLUDE_REGEX "" CACHE STRING "regex of src/ and tests/ files to leave out (development only)")
+if(HEADINGD_EXCLUDE_REGEX)
+  list(FILTER HEADINGD_C_SOURCES EXCLUDE REGEX "${HEADINGD_EXCLUDE_REGEX}")
+  list(FILTER HEADINGD_CXX_SOURCES EXCLUDE REGEX "${HEADINGD_EXCLUDE_REGEX}")
+endif()
 
 add_subdirectory(lcm)
 

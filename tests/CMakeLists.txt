@@ -2,6 +2,9 @@
 # Test data: ../shared/data (real recordings, WMM) is passed in by path.
 get_filename_component(HEADINGD_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared ABSOLUTE)
 file(GLOB HEADINGD_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
+if(HEADINGD_EXCLUDE_REGEX)
+  list(FILTER HEADINGD_TEST_SOURCES EXCLUDE REGEX "${HEADINGD_EXCLUDE_REGEX}")
+endif()
 foreach(test_source ${HEADINGD_TEST_SOURCES})
   get_filename_component(test_name ${test_source} NAME_WE)
   add_executable(${test_name} ${test_source})
