@@ -20,6 +20,8 @@ struct calibration {
 	struct calib_model mag;
 	double mag_alignment[3][3];   /* A: rotation mag frame -> accel frame (identity if unknown) */
 	double field_reference_ut;    /* |m| after correction (WMM total field or fitted radius) */
+	bool has_dip_reference;
+	double dip_reference_deg;     /* mean dip of the calibrated field seen during the fit */
 	bool has_accel;
 	struct calib_model accel;
 };
