@@ -17,6 +17,10 @@ enum sim_motion {
 enum sim_part {
 	SIM_PART_LSM303DLHC,
 	SIM_PART_LSM303AGR,
+	/* Not an LSM303: a foreign device at 0x19 whose WHO_AM_I_A (0x0F) reads 0x44
+	 * (an LIS2DW12-like accelerometer) and nothing at 0x1E (-ENXIO). For the driver's
+	 * "unknown device refused" test. */
+	SIM_PART_FOREIGN,
 };
 
 enum sim_fault {
