@@ -3,8 +3,13 @@
  * `#` lines are comments; the first other line is a header naming columns. Known columns:
  * t (s), ax, ay, az (m/s^2, specific force), mx, my, mz (uT); optional ground truth from the
  * simulator: true_heading_mag, true_pitch, true_roll (deg). Unknown columns are ignored.
- * A bad line is an error naming its line number. Pure parsing over a string is available
- * for fuzzing; the file reader is a thin shell over it. */
+ * Any of the column groups may be absent (mag-only files have just mx,my,mz), but a group is
+ * all three columns or none, and a file needs accel or mag. Blank lines are skipped, CRLF line
+ * ends are accepted, fields may be padded with spaces. Ground-truth fields may be empty or
+ * "nan" (unknown); every other known field must be a finite number. A bad line is an error
+ * "FILE:LINE: what is wrong" (e.g. "run.csv:7: column mx: 'abc' is not a number").
+ * Pure parsing over a string is available for fuzzing; the file reader is a thin shell over it.
+ * Memory grows geometrically and is bounded by the limits below. */
 #ifndef HEADINGD_RAW_CSV_H
 #define HEADINGD_RAW_CSV_H
 
@@ -14,6 +19,10 @@
 
 #include "headingd/error_info.h"
 #include "headingd/sample.h"
+
+/* Bounds: at 100 Hz, 10 million rows are ~28 hours of recording (~1 GB of samples). */
+#define RAW_CSV_MAX_ROWS 10000000
+#define RAW_CSV_MAX_FILE_BYTES (1024ul * 1024ul * 1024ul)
 
 struct raw_truth {
 	double heading_mag_deg, pitch_deg, roll_deg;
@@ -35,7 +44,9 @@ int raw_csv_parse(const char *text, size_t len, const char *name, struct raw_rec
 int raw_csv_read_file(const char *path, struct raw_recording *out, struct error_info *err);
 void raw_recording_free(struct raw_recording *rec);
 
-/* Writer: header line (with truth columns when with_truth), then one row per sample. */
+/* Writer: header line (t,ax,ay,az,mx,my,mz plus the truth columns when with_truth), then one
+ * row per sample (all seven values; pass truth non-NULL exactly when the header had truth).
+ * Return 0 or -EIO. */
 int raw_csv_write_header(FILE *out, bool with_truth);
 int raw_csv_write_row(FILE *out, const struct sample *s, const struct raw_truth *truth);
 
