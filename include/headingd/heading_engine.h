@@ -14,6 +14,9 @@
 #include <stdbool.h>
 
 #include "headingd/calib_model.h"
+#include "headingd/gates.h"
+#include "headingd/heading_filter.h"
+#include "headingd/mount.h"
 #include "headingd/sample.h"
 
 /* Reject bits: identical to headingd.heading_t's REJECT_* constants (lcm/heading_t.lcm). */
@@ -34,29 +37,9 @@ enum heading_reject {
  * "uncalibrated": the names replay and the socket use. bit_index 0..HEADING_REJECT_COUNT-1. */
 const char *heading_reject_name(unsigned bit_index);
 
-/* Mounting: body = boresight * remap(sensor). axis_source[i] is the sensor axis (0..2) that
- * becomes body axis i, axis_sign[i] is +1 or -1 (config "axis_remap = -y, x, z"). */
-struct mount_config {
-	int axis_source[3];
-	int axis_sign[3];
-	double boresight[3][3];   /* rotation; identity when none configured */
-};
-
-struct gate_config {
-	bool field_enabled;
-	double field_tolerance_pct;       /* |m| vs expected total field, +- percent */
-	bool dip_enabled;
-	double dip_tolerance_deg;         /* dip vs expected inclination, +- degrees */
-	bool gravity_enabled;
-	double gravity_tolerance_mps2;    /* | |a| - 9.80665 | limit */
-	bool rate_enabled;
-	double max_turn_rate_dps;         /* faster heading change than this is not the robot */
-	double holdoff_s;                 /* clean time needed after a gate before trusting again */
-};
-
 struct heading_engine_config {
-	struct mount_config mount;
-	struct gate_config gates;
+	struct mount_config mount;        /* mount.h */
+	struct gate_config gates;         /* gates.h */
 	double accel_lowpass_hz;          /* first-order low-pass corner on accel; 0 = off */
 	double heading_smoothing_s;       /* output smoother time constant; 0 = off */
 	bool require_calibration;         /* flag headings invalid (UNCALIBRATED) without one */
@@ -89,38 +72,45 @@ struct heading_output {
 	bool declination_flagged;
 };
 
-/* Gate counters for status reporting. */
+/* Gate counters for status reporting: samples seen (step + step_missing), samples output
+ * valid, and per reject bit the samples on which that bit was set. */
 struct heading_engine_counters {
 	unsigned long samples, valid;
 	unsigned long rejected[HEADING_REJECT_COUNT];
 };
 
+/* Engine state: owned by the caller, only touched by the functions below. */
 struct heading_engine {
 	struct heading_engine_config config;
 	struct calibration calibration;
 	struct heading_reference reference;
 	struct heading_engine_counters counters;
-	/* state */
-	bool have_accel_filtered;
-	double accel_filtered_mps2[3];
-	double last_t_s;
-	bool have_last_raw_heading;
-	double last_raw_heading_deg;
-	double last_raw_t_s;
+
+	struct heading_filter_lowpass accel_lowpass;
+	struct heading_filter_smoother smoother;
+	struct gate_holdoff holdoff;
 	bool have_good;
-	double good_heading_deg;
+	double good_raw_heading_deg;   /* last trusted tilt heading (the rate gate's reference) */
+	double good_heading_deg;       /* last trusted output (smoothed) heading */
 	double good_t_s;
-	double clean_since_s;      /* start of the current run of ungated samples */
-	bool in_holdoff;
-	bool have_smoothed;
-	double smoothed_sin, smoothed_cos;
 };
 
-/* Sensible defaults: identity mount, all gates on (field 15 %, dip 5 deg, gravity 0.6 m/s^2,
- * rate 180 deg/s, hold-off 0.5 s), accel low-pass 5 Hz, smoothing off. */
-void heading_engine_config_defaults(struct heading_engine_config *cfg);
-int mount_config_parse_remap(const char *text, struct mount_config *mount);
+/* How a sample is treated (heading_engine.c):
+ * - reject bits FIELD..SATURATED are gates: the output holds the last good heading
+ *   (NaN before the first), valid = false, and a hold-off of holdoff_s clean samples
+ *   (HOLDOFF) follows before the magnetometer is trusted again.
+ * - SENSOR: no accel or mag in the sample, or no heading exists (zero vector, field along
+ *   gravity, x axis vertical): held like a gate, but no hold-off of its own.
+ * - UNCALIBRATED (require_calibration and no magnetometer calibration) is a flag, not a
+ *   gate: the computed heading is reported, but valid stays false.
+ * pitch, roll, field and dip always describe the current sample (NaN when missing). */
 
+/* Sensible defaults: identity mount, all gates on (field 15 %, dip 5 deg, gravity 0.6 m/s^2,
+ * rate 180 deg/s + 5 deg, hold-off 0.5 s), accel low-pass 5 Hz, smoothing off, calibration
+ * not required. (mount_config_parse_remap is in mount.h.) */
+void heading_engine_config_defaults(struct heading_engine_config *cfg);
+
+/* cal NULL = uncalibrated (calibration_identity); ref NULL = no location. */
 void heading_engine_init(struct heading_engine *engine, const struct heading_engine_config *cfg,
 			 const struct calibration *cal, const struct heading_reference *ref);
 /* Live changes without losing the last good heading. */
