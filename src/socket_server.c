@@ -1,0 +1,753 @@
+/* socket_server: non-blocking Unix-socket server for an epoll loop (see
+ * include/headingd/socket_server.h). */
+#include "headingd/socket_server.h"
+
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/epoll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "headingd/peer_auth.h"
+#include "headingd/socket_listen.h"
+
+/* Work done per dispatch is bounded so that one busy client cannot starve the loop: epoll is
+ * level-triggered, so whatever is left is picked up on the next call. */
+#define SERVER_EVENTS_PER_DISPATCH 32
+#define SERVER_READ_CHUNK 4096
+#define SERVER_READS_PER_EVENT 4
+#define SERVER_ACCEPTS_PER_EVENT 16
+#define SERVER_LISTEN_BACKLOG 16
+#define SERVER_LISTEN_TAG 0
+
+struct client {
+	int fd;                 /* -1: free slot */
+	uint32_t generation;    /* bumped on every close so stale epoll events are ignored */
+	struct socket_peer peer;
+	bool read_closed;       /* peer shut down its writing side */
+	bool out_armed;         /* EPOLLOUT registered */
+	bool discarding;        /* skipping the rest of an over-long line */
+	char *in;               /* max_line_bytes */
+	size_t in_len;
+	char *out;              /* pending output [out_start, out_len) */
+	size_t out_start, out_len, out_cap;
+};
+
+struct socket_server {
+	struct socket_server_config cfg;
+	char *path;
+	char *group;
+	char *admin_group;
+	struct socket_server_callbacks cb;
+	struct peer_auth_policy policy;
+	int epoll_fd;
+	int listen_fd;
+	bool listen_paused;     /* out of file descriptors: accept again after a close */
+	struct socket_listen_file file;
+	struct client *clients; /* max_clients slots */
+	uint64_t next_client_id;
+	char *version_line;
+	size_t version_len;
+	char *latest_heading;   /* serialised, for poll */
+	size_t latest_heading_len;
+	struct socket_server_stats stats;
+};
+
+void socket_server_config_defaults(struct socket_server_config *cfg)
+{
+	memset(cfg, 0, sizeof(*cfg));
+	cfg->path = SOCKET_SERVER_DEFAULT_PATH;
+	cfg->mode = 0660;
+	cfg->max_clients = 16;
+	cfg->max_line_bytes = 4096;
+	cfg->max_output_bytes = 65536;
+}
+
+static uint64_t event_tag(const struct socket_server *srv, const struct client *c)
+{
+	return ((uint64_t)c->generation << 32) | (uint64_t)(c - srv->clients + 1);
+}
+
+static int client_update_events(struct socket_server *srv, struct client *c)
+{
+	struct epoll_event ev = { 0 };
+
+	ev.events = (c->read_closed ? 0u : (uint32_t)EPOLLIN) | (c->out_armed ? (uint32_t)EPOLLOUT : 0u);
+	ev.data.u64 = event_tag(srv, c);
+	return epoll_ctl(srv->epoll_fd, EPOLL_CTL_MOD, c->fd, &ev);
+}
+
+static void listen_resume(struct socket_server *srv)
+{
+	struct epoll_event ev = { 0 };
+
+	if (!srv->listen_paused)
+		return;
+	ev.events = EPOLLIN;
+	ev.data.u64 = SERVER_LISTEN_TAG;
+	if (epoll_ctl(srv->epoll_fd, EPOLL_CTL_MOD, srv->listen_fd, &ev) == 0)
+		srv->listen_paused = false;
+}
+
+static void client_close(struct socket_server *srv, struct client *c, bool notify)
+{
+	uint64_t id = c->peer.client_id;
+
+	if (c->fd < 0)
+		return;
+	epoll_ctl(srv->epoll_fd, EPOLL_CTL_DEL, c->fd, NULL);
+	close(c->fd);
+	c->fd = -1;
+	c->generation++;
+	free(c->in);
+	free(c->out);
+	c->in = c->out = NULL;
+	c->in_len = c->out_start = c->out_len = c->out_cap = 0;
+	if (c->peer.watching)
+		srv->stats.watchers--;
+	if (c->peer.watching && c->peer.raw)
+		srv->stats.raw_watchers--;
+	memset(&c->peer, 0, sizeof(c->peer));
+	srv->stats.clients--;
+	srv->stats.closed++;
+	listen_resume(srv);
+	if (notify && srv->cb.disconnected)
+		srv->cb.disconnected(srv->cb.user, id);
+}
+
+static bool client_alive(const struct client *c, uint32_t generation)
+{
+	return c->fd >= 0 && c->generation == generation;
+}
+
+/* Queue (or write straight away when nothing is pending, which keeps latency at one
+ * syscall). Returns false when the client was dropped. */
+static bool client_send(struct socket_server *srv, struct client *c, const char *data, size_t len)
+{
+	size_t pending;
+
+	if (c->out_len == c->out_start) {
+		ssize_t n = send(c->fd, data, len, MSG_NOSIGNAL | MSG_DONTWAIT);
+
+		if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
+			client_close(srv, c, true);
+			return false;
+		}
+		if (n > 0) {
+			data += n;
+			len -= (size_t)n;
+		}
+		if (len == 0)
+			return true;
+	}
+	pending = c->out_len - c->out_start;
+	if (pending + len > srv->cfg.max_output_bytes) {
+		/* A reader this far behind is stuck or too slow: dropping it is the only way to
+		 * keep its backlog from costing memory and time to everyone else. */
+		srv->stats.dropped_slow++;
+		client_close(srv, c, true);
+		return false;
+	}
+	if (c->out_start > 0 && c->out_len + len > c->out_cap) {
+		memmove(c->out, c->out + c->out_start, pending);
+		c->out_len = pending;
+		c->out_start = 0;
+	}
+	if (c->out_len + len > c->out_cap) {
+		size_t cap = c->out_cap ? c->out_cap : 4096;
+		char *grown;
+
+		while (cap < c->out_len + len)
+			cap *= 2;
+		if (cap > srv->cfg.max_output_bytes)
+			cap = srv->cfg.max_output_bytes;
+		grown = realloc(c->out, cap);
+		if (!grown) {
+			client_close(srv, c, true);
+			return false;
+		}
+		c->out = grown;
+		c->out_cap = cap;
+	}
+	memcpy(c->out + c->out_len, data, len);
+	c->out_len += len;
+	if (!c->out_armed) {
+		c->out_armed = true;
+		if (client_update_events(srv, c) < 0) {
+			client_close(srv, c, true);
+			return false;
+		}
+	}
+	return true;
+}
+
+static bool client_send_json(struct socket_server *srv, struct client *c, json_t *obj)
+{
+	size_t len;
+	char *line = obj ? socket_protocol_serialize(obj, &len) : NULL;
+	bool ok;
+
+	json_decref(obj);
+	if (!line) {
+		static const char oom[] = "{\"class\":\"ERROR\",\"message\":\"out of memory in the daemon\"}\n";
+
+		return client_send(srv, c, oom, sizeof(oom) - 1);
+	}
+	ok = client_send(srv, c, line, len);
+	free(line);
+	return ok;
+}
+
+static bool client_send_error(struct socket_server *srv, struct client *c, const char *cmd, const char *message)
+{
+	return client_send_json(srv, c, socket_protocol_build_error(cmd, message));
+}
+
+static void client_flush(struct socket_server *srv, struct client *c)
+{
+	while (c->out_start < c->out_len) {
+		ssize_t n = send(c->fd, c->out + c->out_start, c->out_len - c->out_start, MSG_NOSIGNAL | MSG_DONTWAIT);
+
+		if (n < 0) {
+			if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)
+				return;
+			client_close(srv, c, true);
+			return;
+		}
+		c->out_start += (size_t)n;
+	}
+	c->out_start = c->out_len = 0;
+	c->out_armed = false;
+	if (c->read_closed && !c->peer.watching) {
+		/* Said everything it asked for and hung up its side: done. */
+		client_close(srv, c, true);
+		return;
+	}
+	if (client_update_events(srv, c) < 0)
+		client_close(srv, c, true);
+}
+
+static void set_watch(struct socket_server *srv, struct client *c, bool enable, bool raw)
+{
+	bool was_raw = c->peer.watching && c->peer.raw;
+
+	if (enable != c->peer.watching) {
+		if (enable)
+			srv->stats.watchers++;
+		else
+			srv->stats.watchers--;
+	}
+	c->peer.watching = enable;
+	c->peer.raw = enable && raw;
+	if (was_raw != c->peer.raw) {
+		if (c->peer.raw)
+			srv->stats.raw_watchers++;
+		else
+			srv->stats.raw_watchers--;
+	}
+}
+
+static bool authorise(struct socket_server *srv, const struct client *c, char *message, size_t size)
+{
+	struct peer_identity id;
+
+	memset(&id, 0, sizeof(id));
+	id.pid = c->peer.pid;
+	id.uid = c->peer.uid;
+	id.gid = c->peer.gid;
+	/* Only needed (and only looked up) when the quick checks do not decide. */
+	if (id.uid != 0 && id.uid != srv->policy.daemon_uid && srv->policy.has_admin_group)
+		peer_auth_lookup_groups(&id, NULL);
+	return peer_auth_decide(&srv->policy, &id, message, size);
+}
+
+static void handle_control(struct socket_server *srv, struct client *c, const struct socket_command *cmd)
+{
+	uint32_t generation = c->generation;
+	struct socket_peer peer = c->peer;
+	json_t *reply;
+
+	if (cmd->requires_auth) {
+		char message[ERROR_INFO_TEXT_MAX];
+
+		if (!authorise(srv, c, message, sizeof(message))) {
+			srv->stats.denied++;
+			client_send_error(srv, c, cmd->name, message);
+			return;
+		}
+	}
+	if (!srv->cb.control) {
+		client_send_error(srv, c, cmd->name, "this server does not take control commands");
+		return;
+	}
+	reply = srv->cb.control(srv->cb.user, cmd, &peer);
+	if (!client_alive(c, generation)) {
+		json_decref(reply);
+		return;
+	}
+	if (!reply) {
+		client_send_error(srv, c, cmd->name, "the daemon failed to handle the command; see its log");
+		return;
+	}
+	client_send_json(srv, c, reply);
+}
+
+static void handle_line(struct socket_server *srv, struct client *c, const char *line, size_t len)
+{
+	struct socket_command cmd;
+	struct error_info err;
+	struct socket_status st;
+
+	if (socket_protocol_parse_command(line, len, &cmd, &err) < 0) {
+		srv->stats.malformed++;
+		client_send_error(srv, c, cmd.name, err.text);
+		return;
+	}
+	switch (cmd.kind) {
+	case SOCKET_CMD_NONE:
+		break;
+	case SOCKET_CMD_WATCH:
+		set_watch(srv, c, cmd.watch_enable, cmd.watch_raw);
+		client_send_json(srv, c, socket_protocol_build_watch(c->peer.watching, c->peer.raw));
+		break;
+	case SOCKET_CMD_POLL:
+		if (srv->latest_heading)
+			client_send(srv, c, srv->latest_heading, srv->latest_heading_len);
+		else
+			client_send_error(srv, c, "poll", "no heading yet: the sensor has not delivered a sample; "
+					  "see {\"cmd\":\"status\"} for why");
+		break;
+	case SOCKET_CMD_STATUS:
+		socket_status_init(&st);
+		if (srv->cb.status)
+			srv->cb.status(srv->cb.user, &st);
+		st.clients = srv->stats.clients;
+		st.watchers = srv->stats.watchers;
+		st.clients_dropped = srv->stats.dropped_slow;
+		st.clients_refused = srv->stats.refused_full;
+		client_send_json(srv, c, socket_protocol_build_status(&st));
+		break;
+	case SOCKET_CMD_VERSION:
+		client_send(srv, c, srv->version_line, srv->version_len);
+		break;
+	case SOCKET_CMD_RELOAD:
+	case SOCKET_CMD_CALIBRATE:
+		handle_control(srv, c, &cmd);
+		break;
+	}
+	socket_command_release(&cmd);
+}
+
+/* Split what arrived into lines; an over-long line gets one ERROR and is skipped up to its
+ * newline (the connection stays usable). Returns false when the client was dropped. */
+static bool client_consume(struct socket_server *srv, struct client *c, const char *data, size_t len)
+{
+	uint32_t generation = c->generation;
+
+	while (len > 0) {
+		const char *nl = memchr(data, '\n', len);
+		size_t chunk = nl ? (size_t)(nl - data) : len;
+
+		if (!c->discarding) {
+			if (c->in_len + chunk > srv->cfg.max_line_bytes) {
+				char message[160];
+
+				c->discarding = true;
+				c->in_len = 0;
+				srv->stats.malformed++;
+				snprintf(message, sizeof(message),
+					 "line longer than %zu bytes: ignored; send one short JSON object per line",
+					 srv->cfg.max_line_bytes);
+				if (!client_send_error(srv, c, NULL, message))
+					return false;
+			} else {
+				memcpy(c->in + c->in_len, data, chunk);
+				c->in_len += chunk;
+			}
+		}
+		if (!nl)
+			break;
+		if (!c->discarding)
+			handle_line(srv, c, c->in, c->in_len);
+		if (!client_alive(c, generation))
+			return false;
+		c->discarding = false;
+		c->in_len = 0;
+		data = nl + 1;
+		len -= chunk + 1;
+	}
+	return true;
+}
+
+static void client_read(struct socket_server *srv, struct client *c)
+{
+	uint32_t generation = c->generation;
+	char buf[SERVER_READ_CHUNK];
+	int round;
+
+	for (round = 0; round < SERVER_READS_PER_EVENT; round++) {
+		ssize_t n = recv(c->fd, buf, sizeof(buf), MSG_DONTWAIT);
+
+		if (n < 0) {
+			if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)
+				return;
+			client_close(srv, c, true);
+			return;
+		}
+		if (n == 0) {
+			/* Half-close: a last line without newline still counts, replies still go out;
+			 * watchers keep streaming until their socket fails. */
+			if (c->in_len > 0 && !c->discarding)
+				handle_line(srv, c, c->in, c->in_len);
+			if (!client_alive(c, generation))
+				return;
+			c->in_len = 0;
+			c->read_closed = true;
+			if (c->out_len == c->out_start && !c->peer.watching)
+				client_close(srv, c, true);
+			else if (client_update_events(srv, c) < 0)
+				client_close(srv, c, true);
+			return;
+		}
+		if (!client_consume(srv, c, buf, (size_t)n))
+			return;
+	}
+}
+
+static void refuse_full(struct socket_server *srv, int fd)
+{
+	char line[200];
+	int len = snprintf(line, sizeof(line),
+			   "{\"class\":\"ERROR\",\"message\":\"too many clients (max %u): try again later or "
+			   "raise max_clients in the daemon's config\"}\n", srv->cfg.max_clients);
+
+	/* Best effort: a fresh socket buffer always has room for one short line. */
+	if (send(fd, line, (size_t)len, MSG_NOSIGNAL | MSG_DONTWAIT) < 0) {
+		/* nothing more to do for a client we are turning away */
+	}
+	close(fd);
+	srv->stats.refused_full++;
+}
+
+static void accept_clients(struct socket_server *srv)
+{
+	int round;
+
+	for (round = 0; round < SERVER_ACCEPTS_PER_EVENT; round++) {
+		struct epoll_event ev = { 0 };
+		struct ucred cred;
+		socklen_t cred_len = sizeof(cred);
+		struct client *c = NULL;
+		unsigned i;
+		int fd = accept4(srv->listen_fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
+
+		if (fd < 0) {
+			if (errno == EMFILE || errno == ENFILE || errno == ENOBUFS || errno == ENOMEM) {
+				/* Level-triggered: stop listening until a client goes, or we would spin. */
+				ev.events = 0;
+				ev.data.u64 = SERVER_LISTEN_TAG;
+				if (epoll_ctl(srv->epoll_fd, EPOLL_CTL_MOD, srv->listen_fd, &ev) == 0)
+					srv->listen_paused = srv->stats.clients > 0;
+			}
+			return;
+		}
+		for (i = 0; i < srv->cfg.max_clients && !c; i++)
+			if (srv->clients[i].fd < 0)
+				c = &srv->clients[i];
+		if (!c) {
+			refuse_full(srv, fd);
+			continue;
+		}
+		if (getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &cred_len) < 0) {
+			/* Unknown peer: never authorised, so record "nobody". */
+			cred.pid = 0;
+			cred.uid = (uid_t)-1;
+			cred.gid = (gid_t)-1;
+		}
+		c->in = malloc(srv->cfg.max_line_bytes);
+		if (!c->in) {
+			close(fd);
+			return;
+		}
+		c->fd = fd;
+		c->read_closed = c->out_armed = c->discarding = false;
+		c->peer.client_id = srv->next_client_id++;
+		c->peer.pid = cred.pid;
+		c->peer.uid = cred.uid;
+		c->peer.gid = cred.gid;
+		ev.events = EPOLLIN;
+		ev.data.u64 = event_tag(srv, c);
+		if (epoll_ctl(srv->epoll_fd, EPOLL_CTL_ADD, fd, &ev) < 0) {
+			close(fd);
+			c->fd = -1;
+			free(c->in);
+			c->in = NULL;
+			return;
+		}
+		srv->stats.clients++;
+		srv->stats.accepted++;
+		client_send(srv, c, srv->version_line, srv->version_len);
+	}
+}
+
+int socket_server_dispatch(struct socket_server *srv)
+{
+	struct epoll_event events[SERVER_EVENTS_PER_DISPATCH];
+	int n, i;
+
+	n = epoll_wait(srv->epoll_fd, events, SERVER_EVENTS_PER_DISPATCH, 0);
+	if (n < 0)
+		return errno == EINTR ? 0 : -errno;
+	for (i = 0; i < n; i++) {
+		uint64_t tag = events[i].data.u64;
+		uint32_t slot = (uint32_t)(tag & 0xffffffffu);
+		uint32_t generation = (uint32_t)(tag >> 32);
+		struct client *c;
+
+		if (tag == SERVER_LISTEN_TAG) {
+			accept_clients(srv);
+			continue;
+		}
+		if (slot == 0 || slot > srv->cfg.max_clients)
+			continue;
+		c = &srv->clients[slot - 1];
+		/* Closed earlier in this batch (maybe reused): the event belongs to the old one. */
+		if (!client_alive(c, generation))
+			continue;
+		if (events[i].events & (EPOLLERR | EPOLLHUP)) {
+			client_close(srv, c, true);
+			continue;
+		}
+		if (events[i].events & EPOLLIN)
+			client_read(srv, c);
+		if (client_alive(c, generation) && (events[i].events & EPOLLOUT))
+			client_flush(srv, c);
+	}
+	return n;
+}
+
+static void broadcast(struct socket_server *srv, const char *line, size_t len, bool raw_only)
+{
+	unsigned i;
+
+	for (i = 0; i < srv->cfg.max_clients; i++) {
+		struct client *c = &srv->clients[i];
+
+		if (c->fd >= 0 && c->peer.watching && (!raw_only || c->peer.raw))
+			client_send(srv, c, line, len);
+	}
+}
+
+void socket_server_broadcast_heading(struct socket_server *srv, const struct heading_output *h, int64_t utime_us)
+{
+	json_t *obj = socket_protocol_build_heading(h, utime_us);
+	size_t len;
+	char *line = obj ? socket_protocol_serialize(obj, &len) : NULL;
+
+	json_decref(obj);
+	if (!line)
+		return;
+	free(srv->latest_heading);
+	srv->latest_heading = line;
+	srv->latest_heading_len = len;
+	if (srv->stats.watchers > 0)
+		broadcast(srv, line, len, false);
+}
+
+void socket_server_broadcast_raw(struct socket_server *srv, const struct sample *s, const struct raw_truth *truth)
+{
+	json_t *obj;
+	size_t len;
+	char *line;
+
+	if (srv->stats.raw_watchers == 0)
+		return;
+	obj = socket_protocol_build_raw(s, truth);
+	line = obj ? socket_protocol_serialize(obj, &len) : NULL;
+	json_decref(obj);
+	if (!line)
+		return;
+	broadcast(srv, line, len, true);
+	free(line);
+}
+
+bool socket_server_wants_raw(const struct socket_server *srv)
+{
+	return srv->stats.raw_watchers > 0;
+}
+
+int socket_server_send(struct socket_server *srv, uint64_t client_id, const json_t *obj)
+{
+	unsigned i;
+
+	for (i = 0; i < srv->cfg.max_clients; i++) {
+		struct client *c = &srv->clients[i];
+
+		if (c->fd >= 0 && c->peer.client_id == client_id) {
+			size_t len;
+			char *line = socket_protocol_serialize(obj, &len);
+			bool ok;
+
+			if (!line)
+				return -ENOMEM;
+			ok = client_send(srv, c, line, len);
+			free(line);
+			return ok ? 0 : -ENOENT;
+		}
+	}
+	return -ENOENT;
+}
+
+int socket_server_fd(const struct socket_server *srv)
+{
+	return srv->epoll_fd;
+}
+
+void socket_server_get_stats(const struct socket_server *srv, struct socket_server_stats *stats)
+{
+	*stats = srv->stats;
+}
+
+size_t socket_server_list_clients(const struct socket_server *srv, struct socket_peer *out, size_t max)
+{
+	size_t count = 0;
+	unsigned i;
+
+	for (i = 0; i < srv->cfg.max_clients; i++) {
+		if (srv->clients[i].fd < 0)
+			continue;
+		if (count < max)
+			out[count] = srv->clients[i].peer;
+		count++;
+	}
+	return count;
+}
+
+static char *dup_or_null(const char *text)
+{
+	return text && text[0] ? strdup(text) : NULL;
+}
+
+static int resolve_admin(const char *admin_group, struct peer_auth_policy *policy, struct error_info *err)
+{
+	gid_t gid;
+	int rc;
+
+	policy->has_admin_group = false;
+	if (!admin_group || !admin_group[0])
+		return 0;
+	rc = peer_auth_resolve_group(admin_group, &gid, err);
+	if (rc < 0)
+		return error_info_prefix(err, "admin_group");
+	policy->has_admin_group = true;
+	policy->admin_gid = gid;
+	return 0;
+}
+
+int socket_server_set_admin_group(struct socket_server *srv, const char *admin_group, struct error_info *err)
+{
+	struct peer_auth_policy policy = srv->policy;
+	char *copy = dup_or_null(admin_group);
+	int rc;
+
+	if (admin_group && admin_group[0] && !copy)
+		return error_info_set(err, -ENOMEM, "out of memory");
+	rc = resolve_admin(admin_group, &policy, err);
+	if (rc < 0) {
+		free(copy);
+		return rc;
+	}
+	free(srv->admin_group);
+	srv->admin_group = copy;
+	policy.admin_group_name = copy;
+	srv->policy = policy;
+	return 0;
+}
+
+struct socket_server *socket_server_open(const struct socket_server_config *cfg,
+					 const struct socket_server_callbacks *cb, struct error_info *err)
+{
+	struct socket_server *srv;
+	struct epoll_event ev = { 0 };
+	json_t *version;
+	unsigned i;
+	int rc;
+
+	if (cfg->max_clients == 0 || cfg->max_clients > 4096 || cfg->max_line_bytes < 64 ||
+	    cfg->max_output_bytes < cfg->max_line_bytes) {
+		error_info_set(err, -EINVAL, "socket limits out of range: max_clients 1..4096, max_line_bytes >= 64, "
+			       "max_output_bytes >= max_line_bytes");
+		return NULL;
+	}
+	srv = calloc(1, sizeof(*srv));
+	if (!srv) {
+		error_info_set(err, -ENOMEM, "out of memory");
+		return NULL;
+	}
+	srv->cfg = *cfg;
+	srv->epoll_fd = srv->listen_fd = -1;
+	srv->next_client_id = 1;
+	srv->path = strdup(cfg->path ? cfg->path : SOCKET_SERVER_DEFAULT_PATH);
+	srv->group = dup_or_null(cfg->group);
+	srv->clients = calloc(cfg->max_clients, sizeof(*srv->clients));
+	version = socket_protocol_build_version();
+	srv->version_line = version ? socket_protocol_serialize(version, &srv->version_len) : NULL;
+	json_decref(version);
+	if (!srv->path || (cfg->group && cfg->group[0] && !srv->group) || !srv->clients || !srv->version_line) {
+		error_info_set(err, -ENOMEM, "out of memory");
+		goto fail;
+	}
+	srv->cfg.path = srv->path;
+	srv->cfg.group = srv->group;
+	srv->cfg.admin_group = NULL;
+	for (i = 0; i < cfg->max_clients; i++)
+		srv->clients[i].fd = -1;
+	if (cb)
+		srv->cb = *cb;
+	srv->policy.daemon_uid = geteuid();
+	if (socket_server_set_admin_group(srv, cfg->admin_group, err) < 0)
+		goto fail;
+	srv->epoll_fd = epoll_create1(EPOLL_CLOEXEC);
+	if (srv->epoll_fd < 0) {
+		error_info_set(err, -errno, "epoll_create1: %s", strerror(errno));
+		goto fail;
+	}
+	rc = socket_listen_open(srv->path, cfg->mode, srv->group, SERVER_LISTEN_BACKLOG, &srv->file, err);
+	if (rc < 0)
+		goto fail;
+	srv->listen_fd = rc;
+	ev.events = EPOLLIN;
+	ev.data.u64 = SERVER_LISTEN_TAG;
+	if (epoll_ctl(srv->epoll_fd, EPOLL_CTL_ADD, srv->listen_fd, &ev) < 0) {
+		error_info_set(err, -errno, "epoll_ctl: %s", strerror(errno));
+		goto fail;
+	}
+	return srv;
+fail:
+	socket_server_close(srv);
+	return NULL;
+}
+
+void socket_server_close(struct socket_server *srv)
+{
+	unsigned i;
+
+	if (!srv)
+		return;
+	for (i = 0; srv->clients && i < srv->cfg.max_clients; i++)
+		client_close(srv, &srv->clients[i], false);
+	if (srv->listen_fd >= 0) {
+		close(srv->listen_fd);
+		socket_listen_remove(srv->path, &srv->file);
+	}
+	if (srv->epoll_fd >= 0)
+		close(srv->epoll_fd);
+	free(srv->clients);
+	free(srv->path);
+	free(srv->group);
+	free(srv->admin_group);
+	free(srv->version_line);
+	free(srv->latest_heading);
+	free(srv);
+}
