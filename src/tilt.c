@@ -29,7 +29,7 @@ double tilt_pitch_deg(const double accel_mps2[3])
 double tilt_roll_deg(const double accel_mps2[3])
 {
 	if (accel_mps2[1] == 0.0 && accel_mps2[2] == 0.0)
-		return accel_mps2[0] == 0.0 ? NAN : 0.0;
+		return accel_mps2[0] == 0.0 ? (double)NAN : 0.0;
 	return atan2(accel_mps2[1], accel_mps2[2]) * DEG_PER_RAD;
 }
 

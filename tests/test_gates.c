@@ -1,0 +1,312 @@
+/* test_gates: each gate on its own, the hold-off timing, and each gate inside the engine on
+ * its injected disturbance (field +30 %, dip +10 deg, accel 1.5 g, a 90 deg jump in 0.01 s,
+ * disruptor, saturation) while staying quiet on clean noisy data. Ground truth per frames.h. */
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "check.h"
+#include "headingd/gates.h"
+#include "headingd/heading_engine.h"
+#include "headingd/vec3.h"
+
+#define RATE_HZ 100.0
+#define DT_S (1.0 / RATE_HZ)
+
+static const double field_ned_ut[3] = {20.0, 0.0, 45.0};
+static const double gravity_ned_mps2[3] = {0.0, 0.0, -STANDARD_GRAVITY_MPS2};
+
+/* deterministic Gaussian noise: xorshift64* + Box-Muller */
+static uint64_t rng_state = 0x9E3779B97F4A7C15ull;
+
+static double rng_uniform(void)
+{
+	rng_state ^= rng_state >> 12;
+	rng_state ^= rng_state << 25;
+	rng_state ^= rng_state >> 27;
+	return ((double)((rng_state * 0x2545F4914F6CDD1Dull) >> 11) + 0.5) / 9007199254740992.0;
+}
+
+static double rng_gauss(void)
+{
+	return sqrt(-2.0 * log(rng_uniform())) * cos(2.0 * M_PI * rng_uniform());
+}
+
+static void ned_to_body_flu(const double ned[3], double h_deg, double p_deg, double r_deg, double flu[3])
+{
+	double r[3][3];
+
+	mat3_from_euler_zyx(r_deg * RAD_PER_DEG, p_deg * RAD_PER_DEG, h_deg * RAD_PER_DEG, r);
+	mat3_mul_vec_transposed(r, ned, flu);
+	flu[1] = -flu[1];
+	flu[2] = -flu[2];
+}
+
+/* A sample at pose (h, p, r) seeing field_ned and specific force accel_ned, with white noise. */
+static void make_sample(struct sample *s, double t, double h, double p, double r, const double field_ned[3],
+			const double accel_ned[3], double mag_noise_ut, double accel_noise_mps2)
+{
+	memset(s, 0, sizeof(*s));
+	s->t_s = t;
+	s->has_accel = s->has_mag = true;
+	ned_to_body_flu(field_ned, h, p, r, s->mag_ut);
+	ned_to_body_flu(accel_ned, h, p, r, s->accel_mps2);
+	for (int i = 0; i < 3; i++) {
+		s->mag_ut[i] += mag_noise_ut * rng_gauss();
+		s->accel_mps2[i] += accel_noise_mps2 * rng_gauss();
+	}
+}
+
+static void site_reference(struct heading_reference *ref)
+{
+	memset(ref, 0, sizeof(*ref));
+	ref->has_location = true;
+	ref->total_field_ut = vec3_norm(field_ned_ut);
+	ref->inclination_deg = atan2(field_ned_ut[2], field_ned_ut[0]) * DEG_PER_RAD;
+}
+
+static void test_gate_functions(void)
+{
+	struct gate_config g;
+
+	gate_config_defaults(&g);
+	CHECK(!gate_field_fires(&g, 57.4, 50.0));
+	CHECK(gate_field_fires(&g, 57.6, 50.0));
+	CHECK(gate_field_fires(&g, 42.4, 50.0));
+	CHECK(!gate_field_fires(&g, 80.0, 0.0));    /* nothing to compare with */
+	CHECK(gate_field_fires(&g, NAN, 50.0));
+	g.field_enabled = false;
+	CHECK(!gate_field_fires(&g, 80.0, 50.0));
+
+	CHECK(!gate_dip_fires(&g, 70.9, true, 66.0));
+	CHECK(gate_dip_fires(&g, 71.1, true, 66.0));
+	CHECK(gate_dip_fires(&g, -66.0, true, 66.0));
+	CHECK(!gate_dip_fires(&g, 0.0, false, 66.0));
+
+	CHECK(!gate_gravity_fires(&g, STANDARD_GRAVITY_MPS2 + 0.59));
+	CHECK(gate_gravity_fires(&g, STANDARD_GRAVITY_MPS2 + 0.61));
+	CHECK(gate_gravity_fires(&g, STANDARD_GRAVITY_MPS2 - 0.61));
+	CHECK(gate_gravity_fires(&g, NAN));
+
+	/* 180 deg/s + 5 deg allowance, against the last trusted heading, across 0/360 */
+	CHECK(gate_rate_fires(&g, 3.0, true, 350.0, 0.01));     /* 13 deg > 6.8 */
+	CHECK(!gate_rate_fires(&g, 3.0, true, 350.0, 0.05));    /* 13 deg <= 14 */
+	CHECK(!gate_rate_fires(&g, 1.0, true, 359.0, 0.01));    /* 2 deg, not 358 */
+	CHECK(!gate_rate_fires(&g, 90.0, false, 0.0, 0.0));     /* no reference yet */
+	CHECK(gate_rate_fires(&g, 90.0, true, 0.0, 0.01));
+
+	CHECK(gate_disruptor_fires(true));
+	CHECK(!gate_disruptor_fires(false));
+	CHECK(gate_saturation_fires(SAMPLE_SAT_MAG_Z));
+	CHECK(gate_saturation_fires(SAMPLE_SAT_ACCEL_X));
+	CHECK(!gate_saturation_fires(0));
+
+	{
+		struct gate_inputs in = {
+			.field_ut = 49.0, .expected_field_ut = 49.2, .dip_deg = 66.0, .has_expected_dip = true,
+			.expected_dip_deg = 66.0, .gravity_mps2 = 9.8, .heading_deg = 10.0,
+			.has_previous_heading = true, .previous_heading_deg = 11.0, .elapsed_s = 0.01,
+		};
+
+		gate_config_defaults(&g);
+		CHECK_INT_EQ(gate_evaluate_all(&g, &in), 0);
+		in.disruptor_active = true;
+		in.field_ut = 70.0;
+		CHECK_INT_EQ(gate_evaluate_all(&g, &in), HEADING_REJECT_FIELD | HEADING_REJECT_DISRUPTOR);
+	}
+}
+
+static void test_holdoff_timing(void)
+{
+	struct gate_holdoff h;
+	int first_trusted = -1;
+
+	gate_holdoff_reset(&h);
+	CHECK(gate_holdoff_update(&h, 0.5, 0.99, 0));            /* nothing fired yet: trusted */
+	CHECK(!gate_holdoff_update(&h, 0.5, 1.00, HEADING_REJECT_FIELD));
+	for (int i = 1; i <= 80; i++) {
+		if (gate_holdoff_update(&h, 0.5, 1.00 + i * 0.01, 0)) {
+			first_trusted = i;
+			break;
+		}
+	}
+	/* first clean sample at 1.01, 0.5 s of clean samples later: 1.51 */
+	CHECK_INT_EQ(first_trusted, 51);
+
+	/* a gate inside the hold-off starts it again */
+	gate_holdoff_reset(&h);
+	CHECK(!gate_holdoff_update(&h, 0.5, 0.0, HEADING_REJECT_DIP));
+	CHECK(!gate_holdoff_update(&h, 0.5, 0.3, 0));
+	CHECK(!gate_holdoff_update(&h, 0.5, 0.4, HEADING_REJECT_DIP));
+	CHECK(!gate_holdoff_update(&h, 0.5, 0.5, 0));
+	CHECK(!gate_holdoff_update(&h, 0.5, 0.9, 0));
+	CHECK(gate_holdoff_update(&h, 0.5, 1.0, 0));
+	CHECK(gate_holdoff_update(&h, 0.5, 1.01, 0));
+
+	/* zero hold-off: trusted on the first clean sample */
+	gate_holdoff_reset(&h);
+	CHECK(!gate_holdoff_update(&h, 0.0, 0.0, HEADING_REJECT_RATE));
+	CHECK(gate_holdoff_update(&h, 0.0, 0.01, 0));
+}
+
+enum disturbance { D_FIELD, D_DIP, D_GRAVITY, D_DISRUPTOR, D_SAT_MAG, D_SAT_ACCEL };
+
+static const char *const disturbance_names[] = {"field+30%", "dip+10", "accel 1.5g", "disruptor",
+						  "saturated mag", "saturated accel"};
+
+/* 3 s at 100 Hz at a fixed pose with noise; disturbance on samples [100, 150). */
+static void test_injected(enum disturbance d, unsigned expect_bit)
+{
+	struct heading_engine_config cfg;
+	struct heading_reference ref;
+	struct heading_engine e;
+	struct heading_output o;
+	double held = NAN, incl = atan2(field_ned_ut[2], field_ned_ut[0]) + 10.0 * RAD_PER_DEG;
+	double dipped_ned[3] = {vec3_norm(field_ned_ut) * cos(incl), 0.0, vec3_norm(field_ned_ut) * sin(incl)};
+	int valid_before = 0, fired_all = 1, only_expected = 1, held_ok = 1, last_fired = -1;
+	int first_valid_after = -1, holdoff_only = 1;
+	const char *name = disturbance_names[d];
+
+	heading_engine_config_defaults(&cfg);
+	site_reference(&ref);
+	heading_engine_init(&e, &cfg, NULL, &ref);
+	for (int i = 0; i < 300; i++) {
+		double t = i * DT_S, fned[3], aned[3];
+		bool on = i >= 100 && i < 150, disruptor = false;
+		struct sample s;
+
+		memcpy(fned, field_ned_ut, sizeof(fned));
+		memcpy(aned, gravity_ned_mps2, sizeof(aned));
+		if (on && d == D_FIELD)
+			vec3_scale(field_ned_ut, 1.3, fned);
+		if (on && d == D_DIP)
+			memcpy(fned, dipped_ned, sizeof(fned));
+		if (on && d == D_GRAVITY)
+			vec3_scale(gravity_ned_mps2, 1.5, aned);
+		disruptor = on && d == D_DISRUPTOR;
+		make_sample(&s, t, 37.0, 5.0, -3.0, fned, aned, 0.3, 0.02);
+		if (on && d == D_SAT_MAG)
+			s.saturated = SAMPLE_SAT_MAG_Y;
+		if (on && d == D_SAT_ACCEL)
+			s.saturated = SAMPLE_SAT_ACCEL_Z;
+		heading_engine_step(&e, &s, disruptor, &o);
+
+		if (i < 100) {
+			valid_before += o.valid;
+			held = o.heading_mag_deg;
+		} else if (on) {
+			fired_all &= (o.reject & expect_bit) != 0 && !o.valid;
+			only_expected &= (o.reject & ~expect_bit) == 0;
+			held_ok &= o.heading_mag_deg == held && fabs(o.age_s - (t - 0.99)) < 1e-9;
+		}
+		if (o.reject & ~(unsigned)HEADING_REJECT_HOLDOFF)
+			last_fired = i;
+		else if (i >= 150 && first_valid_after < 0) {
+			if (o.valid)
+				first_valid_after = i;
+			else
+				holdoff_only &= o.reject == HEADING_REJECT_HOLDOFF;
+		}
+	}
+	CHECK_MSG(valid_before == 100, "%s: %d of 100 clean samples valid before", name, valid_before);
+	CHECK_MSG(fired_all, "%s: gate did not fire on every disturbed sample", name);
+	CHECK_MSG(only_expected, "%s: other gates fired too", name);
+	CHECK_MSG(held_ok, "%s: heading not held (or age wrong) while gated", name);
+	CHECK_MSG(holdoff_only, "%s: after the disturbance only HOLDOFF should be set", name);
+	/* first clean sample is last_fired + 1; 0.5 s (50 samples) of clean samples later */
+	CHECK_MSG(first_valid_after == last_fired + 51, "%s: first valid %d, last fired %d", name,
+		  first_valid_after, last_fired);
+	/* the accel low-pass lets the gravity gate ring on for a few samples, the others stop at once */
+	CHECK_MSG(last_fired >= 149 && last_fired <= (d == D_GRAVITY ? 160 : 149), "%s: last fired %d", name,
+		  last_fired);
+	CHECK_NEAR(angle_diff_deg(o.heading_mag_deg, 37.0), 0.0, 3.0);
+	CHECK(o.valid);
+}
+
+/* The robot's heading jumps 90 deg between two samples 0.01 s apart. */
+static void test_rate_jump(void)
+{
+	struct heading_engine_config cfg;
+	struct heading_reference ref;
+	struct heading_engine e;
+	struct heading_output o;
+	int rate_first = -1, rate_last = -1, first_valid = -1, only_rate = 1;
+
+	heading_engine_config_defaults(&cfg);
+	site_reference(&ref);
+	heading_engine_init(&e, &cfg, NULL, &ref);
+	for (int i = 0; i < 300; i++) {
+		struct sample s;
+
+		make_sample(&s, i * DT_S, i < 100 ? 0.0 : 90.0, 0.0, 0.0, field_ned_ut, gravity_ned_mps2, 0.3, 0.02);
+		heading_engine_step(&e, &s, false, &o);
+		if (o.reject & HEADING_REJECT_RATE) {
+			if (rate_first < 0)
+				rate_first = i;
+			rate_last = i;
+		}
+		if (i >= 100)
+			only_rate &= (o.reject & ~(unsigned)(HEADING_REJECT_RATE | HEADING_REJECT_HOLDOFF)) == 0;
+		if (i > 100 && o.valid && first_valid < 0)
+			first_valid = i;
+	}
+	CHECK_INT_EQ(rate_first, 100);
+	CHECK(only_rate);
+	/* released once 180 deg/s * elapsed + 5 deg covers 90 deg: elapsed ~0.47 s (+- noise) */
+	CHECK_MSG(rate_last >= 99 + 44 && rate_last <= 99 + 50, "rate last fired at %d", rate_last);
+	CHECK_INT_EQ(first_valid, rate_last + 51);
+	CHECK_NEAR(angle_diff_deg(o.heading_mag_deg, 90.0), 0.0, 3.0);
+}
+
+/* Clean data, moving (yaw 150 deg/s then wandering tilts), noise 0.3 uT / 0.02 m/s^2:
+ * the gates must stay quiet (<= 1 % false rejections). */
+static void test_clean_false_rejects(void)
+{
+	struct heading_engine_config cfg;
+	struct heading_reference ref;
+	struct heading_engine e;
+	struct heading_output o;
+	const int n = 5000;
+	int invalid = 0;
+	double worst = 0.0;
+
+	heading_engine_config_defaults(&cfg);
+	site_reference(&ref);
+	heading_engine_init(&e, &cfg, NULL, &ref);
+	for (int i = 0; i < n; i++) {
+		double t = i * DT_S;
+		double h = i < 1000 ? 150.0 * t : 150.0 * 10.0 + 20.0 * (t - 10.0);
+		double p = 15.0 * sin(0.3 * t), r = 10.0 * sin(0.47 * t + 1.0);
+		struct sample s;
+
+		make_sample(&s, t, h, p, r, field_ned_ut, gravity_ned_mps2, 0.3, 0.02);
+		heading_engine_step(&e, &s, false, &o);
+		if (!o.valid)
+			invalid++;
+		else
+			worst = fmax(worst, fabs(angle_diff_deg(o.heading_mag_deg, h)));
+	}
+	for (unsigned b = 0; b < HEADING_REJECT_COUNT; b++) if (e.counters.rejected[b]) printf("  %s: %lu\n", heading_reject_name(b), e.counters.rejected[b]);
+	printf("clean data: %d of %d samples rejected (%.2f %%), worst valid error %.2f deg\n", invalid, n,
+	       100.0 * invalid / n, worst);
+	CHECK_MSG(invalid <= n / 100, "%d false rejections of %d", invalid, n);
+	CHECK_INT_EQ(e.counters.samples, n);
+	CHECK_INT_EQ(e.counters.valid, n - invalid);
+	/* noise 0.3 uT on a 20 uT horizontal field: ~0.9 deg 1-sigma, 5 sigma bound */
+	CHECK(worst < 5.0);
+}
+
+int main(void)
+{
+	test_gate_functions();
+	test_holdoff_timing();
+	test_injected(D_FIELD, HEADING_REJECT_FIELD);
+	test_injected(D_DIP, HEADING_REJECT_DIP);
+	test_injected(D_GRAVITY, HEADING_REJECT_GRAVITY);
+	test_injected(D_DISRUPTOR, HEADING_REJECT_DISRUPTOR);
+	test_injected(D_SAT_MAG, HEADING_REJECT_SATURATED);
+	test_injected(D_SAT_ACCEL, HEADING_REJECT_SATURATED);
+	test_rate_jump();
+	test_clean_false_rejects();
+	return check_exit();
+}
