@@ -408,6 +408,65 @@ static void test_cli(void)
 	CHECK_MSG(strstr(err, "validity window") != NULL, "stderr: %s", err);
 }
 
+/* The converter refuses damaged input instead of writing a wrong model, and converts
+ * the shared copy of NOAA's file into exactly the bytes the build produced. */
+static int run_converter(const char *input, const char *outdir)
+{
+	char cmd[1024];
+
+	snprintf(cmd, sizeof(cmd), "'%s/tools/wmm_convert_tool' --input '%s' --output-dir '%s' "
+		 ">/dev/null 2>&1", HEADINGD_BINARY_DIR, input, outdir);
+	return system(cmd);
+}
+
+static void test_converter(void)
+{
+	char tmp[] = "/tmp/test_geomag_conv.XXXXXX", in[512], out_cof[512], out_wmm[512];
+	size_t cof_size = 0, lines = 0, size = 0, built_size = 0, mine_size = 0;
+	char *cof = read_file(HEADINGD_SOURCE_DIR "/tools/wmm/WMM2025.COF", &cof_size);
+
+	CHECK(cof != NULL && mkdtemp(tmp) != NULL);
+	if (!cof)
+		return;
+	snprintf(in, sizeof(in), "%s/in.COF", tmp);
+	snprintf(out_cof, sizeof(out_cof), "%s/wmm2025.wmm.cof", tmp);
+	snprintf(out_wmm, sizeof(out_wmm), "%s/wmm2025.wmm", tmp);
+
+	/* Round trip of the committed file: identical to the build's output */
+	CHECK_INT_EQ(run_converter(HEADINGD_SOURCE_DIR "/tools/wmm/WMM2025.COF", tmp), 0);
+	char *built = read_file(MODEL_DIR "/wmm2025.wmm.cof", &built_size);
+	char *mine = read_file(out_cof, &mine_size);
+	CHECK(built && mine && built_size == mine_size && built_size == 2728 &&
+	      memcmp(built, mine, built_size) == 0);
+	free(built);
+	free(mine);
+	unlink(out_cof);
+	unlink(out_wmm);
+
+	/* Truncated after 40 lines: no end marker */
+	for (size = 0; size < cof_size && lines < 40; size++)
+		if (cof[size] == '\n')
+			lines++;
+	write_file(in, cof, size);
+	CHECK(run_converter(in, tmp) != 0);
+	CHECK(access(out_wmm, F_OK) != 0);
+	/* A row out of order: swap the first two coefficient lines' (n, m) */
+	char *row2 = strstr(cof, "\n  1  1");
+	CHECK(row2 != NULL);
+	if (row2) {
+		memcpy(row2 + 1, "  2  1", 6);
+		write_file(in, cof, cof_size);
+		CHECK(run_converter(in, tmp) != 0);
+		CHECK(access(out_wmm, F_OK) != 0);
+	}
+	/* Not a COF file at all */
+	write_file(in, "hello\n", 6);
+	CHECK(run_converter(in, tmp) != 0);
+	unlink(in);
+	rmdir(tmp);
+	free(cof);
+}
+
 int main(void)
 {
 	struct error_info err;
@@ -426,5 +485,6 @@ int main(void)
 	test_open_errors_and_search();
 	test_decimal_years();
 	test_cli();
+	test_converter();
 	return check_exit();
 }
