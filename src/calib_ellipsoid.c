@@ -1,0 +1,738 @@
+/* calib_ellipsoid: the least-squares fits with an offset and a symmetric W (ellipsoid,
+ * diagonal, sphere), and the geometric Levenberg-Marquardt refinement they share with the
+ * planar fit (see include/headingd/calib_fit.h).
+ *
+ * Why two stages: the algebraic quadric fit is linear (one dgels call) and needs no start,
+ * but it minimises an algebraic distance that weights samples by where they sit on the
+ * ellipsoid and has no notion of outliers. The geometric residual |W (m - b)| - R is what
+ * the heading pipeline actually feels, so LM refines on it, started from the algebraic
+ * answer, with IRLS robust weights (Huber to converge, then Tukey so spikes drop out).
+ *
+ * All work happens in normalised units (samples centred on their mean and divided by their
+ * RMS distance from it, R = 1) so the normal matrix is well scaled for any input unit. */
+#include "headingd/calib_fit.h"
+
+#include <errno.h>
+#include <lapacke.h>
+#include <math.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "headingd/vec3.h"
+
+#define LM_MAX_PARAMS 9
+#define HUBER_K 1.345
+#define TUKEY_C 4.685
+#define MAD_TO_SIGMA 1.4826
+/* Residuals below this (normalised units, ~1e-6 of the radius) are noise-free data:
+ * keep the robust scale from collapsing to zero. */
+#define SIGMA_FLOOR 1e-6
+
+void calib_fit_options_defaults(struct calib_fit_options *opt)
+{
+	memset(opt, 0, sizeof(*opt));
+	opt->expected_field = 0.0;
+	opt->robust = CALIB_ROBUST_TUKEY;
+	opt->max_iterations = 30;
+	opt->max_samples = 0;
+}
+
+static const char *const method_names[] = {
+	[CALIB_METHOD_AUTO] = "auto",         [CALIB_METHOD_ELLIPSOID] = "ellipsoid",
+	[CALIB_METHOD_DIAGONAL] = "diagonal", [CALIB_METHOD_SPHERE] = "sphere",
+	[CALIB_METHOD_PLANAR] = "planar",     [CALIB_METHOD_MINMAX] = "minmax",
+};
+
+const char *calib_method_name(enum calib_method method)
+{
+	if ((unsigned)method < sizeof(method_names) / sizeof(method_names[0]))
+		return method_names[method];
+	return "unknown";
+}
+
+int calib_method_parse(const char *name, enum calib_method *out)
+{
+	for (unsigned i = 0; i < sizeof(method_names) / sizeof(method_names[0]); i++) {
+		if (name && strcmp(name, method_names[i]) == 0) {
+			*out = (enum calib_method)i;
+			return 0;
+		}
+	}
+	return -EINVAL;
+}
+
+/* ---- parameter vectors: q (free) <-> b, W ---- */
+
+static int param_count(enum calib_method model)
+{
+	switch (model) {
+	case CALIB_METHOD_ELLIPSOID: return 9;
+	case CALIB_METHOD_DIAGONAL: return 6;
+	case CALIB_METHOD_SPHERE: return 4;
+	case CALIB_METHOD_PLANAR: return 5;
+	default: return 0;
+	}
+}
+
+static void params_pack(enum calib_method model, const double b[3], const double w[3][3], double *q)
+{
+	switch (model) {
+	case CALIB_METHOD_ELLIPSOID:
+		q[0] = b[0], q[1] = b[1], q[2] = b[2];
+		q[3] = w[0][0], q[4] = w[1][1], q[5] = w[2][2];
+		q[6] = w[0][1], q[7] = w[0][2], q[8] = w[1][2];
+		break;
+	case CALIB_METHOD_DIAGONAL:
+		q[0] = b[0], q[1] = b[1], q[2] = b[2];
+		q[3] = w[0][0], q[4] = w[1][1], q[5] = w[2][2];
+		break;
+	case CALIB_METHOD_SPHERE:
+		q[0] = b[0], q[1] = b[1], q[2] = b[2];
+		q[3] = (w[0][0] + w[1][1] + w[2][2]) / 3.0;
+		break;
+	case CALIB_METHOD_PLANAR:
+		q[0] = b[0], q[1] = b[1];
+		q[2] = w[0][0], q[3] = w[1][1], q[4] = w[0][1];
+		break;
+	default:
+		break;
+	}
+}
+
+static void params_unpack(enum calib_method model, const double *q, double b[3], double w[3][3])
+{
+	memset(w, 0, 9 * sizeof(double));
+	switch (model) {
+	case CALIB_METHOD_ELLIPSOID:
+		b[0] = q[0], b[1] = q[1], b[2] = q[2];
+		w[0][0] = q[3], w[1][1] = q[4], w[2][2] = q[5];
+		w[0][1] = w[1][0] = q[6];
+		w[0][2] = w[2][0] = q[7];
+		w[1][2] = w[2][1] = q[8];
+		break;
+	case CALIB_METHOD_DIAGONAL:
+		b[0] = q[0], b[1] = q[1], b[2] = q[2];
+		w[0][0] = q[3], w[1][1] = q[4], w[2][2] = q[5];
+		break;
+	case CALIB_METHOD_SPHERE:
+		b[0] = q[0], b[1] = q[1], b[2] = q[2];
+		w[0][0] = w[1][1] = w[2][2] = q[3];
+		break;
+	case CALIB_METHOD_PLANAR:
+		b[0] = q[0], b[1] = q[1], b[2] = 0.0;
+		w[0][0] = q[2], w[1][1] = q[3], w[2][2] = 1.0;
+		w[0][1] = w[1][0] = q[4];
+		break;
+	default:
+		break;
+	}
+}
+
+/* Residual |W (x - b)| - 1 and, when jac is non-NULL, its gradient in the model's q. */
+static double residual_jacobian(enum calib_method model, const double b[3], const double w[3][3],
+				const double x[3], double *jac)
+{
+	double d[3], u[3], wu[3], norm, full[9];
+
+	vec3_sub(x, b, d);
+	if (model == CALIB_METHOD_PLANAR)
+		d[2] = 0.0;
+	mat3_mul_vec(w, d, u);
+	if (model == CALIB_METHOD_PLANAR)
+		u[2] = 0.0;
+	norm = vec3_norm(u);
+	if (!jac)
+		return norm - 1.0;
+	if (norm <= 0.0)
+		norm = 1e-300;
+	mat3_mul_vec(w, u, wu);
+	for (int i = 0; i < 3; i++)
+		full[i] = -wu[i] / norm;          /* d r / d b */
+	full[3] = u[0] * d[0] / norm;             /* d r / d W00, W11, W22 */
+	full[4] = u[1] * d[1] / norm;
+	full[5] = u[2] * d[2] / norm;
+	full[6] = (u[0] * d[1] + u[1] * d[0]) / norm; /* W01, W02, W12 (each appears twice) */
+	full[7] = (u[0] * d[2] + u[2] * d[0]) / norm;
+	full[8] = (u[1] * d[2] + u[2] * d[1]) / norm;
+	switch (model) {
+	case CALIB_METHOD_ELLIPSOID:
+		memcpy(jac, full, sizeof(full));
+		break;
+	case CALIB_METHOD_DIAGONAL:
+		memcpy(jac, full, 6 * sizeof(double));
+		break;
+	case CALIB_METHOD_SPHERE:
+		memcpy(jac, full, 3 * sizeof(double));
+		jac[3] = full[3] + full[4] + full[5];
+		break;
+	case CALIB_METHOD_PLANAR:
+		jac[0] = full[0], jac[1] = full[1];
+		jac[2] = full[3], jac[3] = full[4], jac[4] = full[6];
+		break;
+	default:
+		break;
+	}
+	return norm - 1.0;
+}
+
+/* k-th smallest of v[0..n-1] (reorders v): Hoare selection, expected O(n). */
+static double select_kth(double *v, size_t n, size_t k)
+{
+	ptrdiff_t lo = 0, hi = (ptrdiff_t)n - 1, kk = (ptrdiff_t)k;
+
+	while (lo < hi) {
+		double pivot = v[lo + (hi - lo) / 2];
+		ptrdiff_t i = lo, j = hi;
+
+		while (i <= j) {
+			while (v[i] < pivot)
+				i++;
+			while (v[j] > pivot)
+				j--;
+			if (i <= j) {
+				double t = v[i];
+
+				v[i++] = v[j];
+				v[j--] = t;
+			}
+		}
+		if (kk <= j)
+			hi = j;
+		else if (kk >= i)
+			lo = i;
+		else
+			break;
+	}
+	return v[kk];
+}
+
+enum weight_kind { WEIGHT_NONE, WEIGHT_HUBER, WEIGHT_TUKEY };
+
+static double robust_weight(enum weight_kind kind, double r, double sigma)
+{
+	double a = fabs(r), t;
+
+	switch (kind) {
+	case WEIGHT_HUBER:
+		return a <= HUBER_K * sigma ? 1.0 : HUBER_K * sigma / a;
+	case WEIGHT_TUKEY:
+		if (a >= TUKEY_C * sigma)
+			return 0.0;
+		t = a / (TUKEY_C * sigma);
+		return (1.0 - t * t) * (1.0 - t * t);
+	default:
+		return 1.0;
+	}
+}
+
+struct lm_work {
+	const double (*x)[3];
+	size_t n, stride, used;
+	enum calib_method model;
+	int k;
+	double *resid;    /* used entries */
+	double *weight;   /* used entries */
+	double *scratch;  /* used entries */
+};
+
+static double robust_sigma(struct lm_work *lw)
+{
+	for (size_t i = 0; i < lw->used; i++)
+		lw->scratch[i] = fabs(lw->resid[i]);
+	return fmax(SIGMA_FLOOR, MAD_TO_SIGMA * select_kth(lw->scratch, lw->used, lw->used / 2));
+}
+
+static double weighted_cost(const struct lm_work *lw, const double *q)
+{
+	double b[3], w[3][3], cost = 0.0;
+
+	params_unpack(lw->model, q, b, w);
+	for (size_t i = 0, row = 0; i < lw->used; i++, row += lw->stride) {
+		double r = residual_jacobian(lw->model, b, w, lw->x[row], NULL);
+
+		cost += lw->weight[i] * r * r;
+	}
+	return cost;
+}
+
+/* Normal equations H = sum w J J^T, g = sum w J r at q (weights already set). */
+static double build_normal(const struct lm_work *lw, const double *q, double *h, double *g)
+{
+	double b[3], w[3][3], cost = 0.0;
+	int k = lw->k;
+
+	params_unpack(lw->model, q, b, w);
+	memset(h, 0, (size_t)(k * k) * sizeof(double));
+	memset(g, 0, (size_t)k * sizeof(double));
+	for (size_t i = 0, row = 0; i < lw->used; i++, row += lw->stride) {
+		double jac[LM_MAX_PARAMS], wt = lw->weight[i], r;
+
+		if (wt <= 0.0)
+			continue;
+		r = residual_jacobian(lw->model, b, w, lw->x[row], jac);
+		cost += wt * r * r;
+		for (int a = 0; a < k; a++) {
+			double wj = wt * jac[a];
+
+			g[a] += wj * r;
+			for (int c = a; c < k; c++)
+				h[a * k + c] += wj * jac[c];
+		}
+	}
+	for (int a = 0; a < k; a++)
+		for (int c = 0; c < a; c++)
+			h[a * k + c] = h[c * k + a];
+	return cost;
+}
+
+static void update_residuals(struct lm_work *lw, const double *q)
+{
+	double b[3], w[3][3];
+
+	params_unpack(lw->model, q, b, w);
+	for (size_t i = 0, row = 0; i < lw->used; i++, row += lw->stride)
+		lw->resid[i] = residual_jacobian(lw->model, b, w, lw->x[row], NULL);
+}
+
+static double condition_of(const double *h, int k)
+{
+	double copy[LM_MAX_PARAMS * LM_MAX_PARAMS], eig[LM_MAX_PARAMS];
+
+	memcpy(copy, h, (size_t)(k * k) * sizeof(double));
+	if (LAPACKE_dsyev(LAPACK_ROW_MAJOR, 'N', 'U', k, copy, k, eig) != 0)
+		return INFINITY;
+	if (eig[0] <= 0.0)
+		return INFINITY;
+	return eig[k - 1] / eig[0];
+}
+
+/* One robust phase of IRLS-LM. Returns iterations used, or -EDOM. */
+static int lm_phase(struct lm_work *lw, enum weight_kind kind, int max_iter, double *q, bool *converged)
+{
+	double h[LM_MAX_PARAMS * LM_MAX_PARAMS], g[LM_MAX_PARAMS], lambda = 1e-3;
+	int k = lw->k, it;
+
+	*converged = false;
+	for (it = 0; it < max_iter; it++) {
+		double cost, sigma = 1.0;
+		bool accepted = false, tiny = false;
+
+		update_residuals(lw, q);
+		if (kind != WEIGHT_NONE)
+			sigma = robust_sigma(lw);
+		for (size_t i = 0; i < lw->used; i++)
+			lw->weight[i] = robust_weight(kind, lw->resid[i], sigma);
+		cost = build_normal(lw, q, h, g);
+		for (int tries = 0; tries < 12 && !accepted; tries++) {
+			double a[LM_MAX_PARAMS * LM_MAX_PARAMS], step[LM_MAX_PARAMS], trial[LM_MAX_PARAMS];
+			double step_max = 0.0, q_max = 0.0, trial_cost;
+
+			memcpy(a, h, sizeof(a));
+			for (int d = 0; d < k; d++) {
+				a[d * k + d] += lambda * h[d * k + d] + 1e-15;
+				step[d] = -g[d];
+			}
+			if (LAPACKE_dposv(LAPACK_ROW_MAJOR, 'U', k, 1, a, k, step, 1) != 0) {
+				lambda *= 10.0;
+				continue;
+			}
+			for (int d = 0; d < k; d++) {
+				if (!isfinite(step[d]))
+					return -EDOM;
+				trial[d] = q[d] + step[d];
+				step_max = fmax(step_max, fabs(step[d]));
+				q_max = fmax(q_max, fabs(q[d]));
+			}
+			trial_cost = weighted_cost(lw, trial);
+			if (trial_cost <= cost) {
+				accepted = true;
+				tiny = step_max < 1e-10 * (1.0 + q_max) || cost - trial_cost <= 1e-15 * cost;
+				memcpy(q, trial, (size_t)k * sizeof(double));
+				lambda = fmax(lambda / 10.0, 1e-12);
+			} else {
+				lambda *= 10.0;
+			}
+		}
+		if (!accepted || tiny) {
+			*converged = true;
+			return it + 1;
+		}
+	}
+	return it;
+}
+
+int calib_fit_refine(const double (*x)[3], size_t n, enum calib_method model,
+		     const struct calib_fit_options *opt, double b[3], double w[3][3],
+		     double *weights_out, struct calib_refine_report *rep)
+{
+	struct lm_work lw = {.x = x, .n = n, .model = model, .k = param_count(model)};
+	double q[LM_MAX_PARAMS], h[LM_MAX_PARAMS * LM_MAX_PARAMS], g[LM_MAX_PARAMS];
+	double sigma = 1.0, sum2 = 0.0;
+	enum weight_kind final_kind = WEIGHT_NONE;
+	size_t inliers = 0;
+	bool converged = false;
+	int used_iterations = 0, rc = 0, max_iter = opt->max_iterations > 0 ? opt->max_iterations : 30;
+
+	memset(rep, 0, sizeof(*rep));
+	if (lw.k == 0 || n < (size_t)lw.k + 1)
+		return -EINVAL;
+	lw.stride = opt->max_samples > 0 && n > opt->max_samples ? n / opt->max_samples : 1;
+	lw.used = (n + lw.stride - 1) / lw.stride;
+	lw.resid = malloc(3 * lw.used * sizeof(double));
+	if (!lw.resid)
+		return -ENOMEM;
+	lw.weight = lw.resid + lw.used;
+	lw.scratch = lw.weight + lw.used;
+	params_pack(model, b, w, q);
+
+	if (opt->robust == CALIB_ROBUST_NONE) {
+		rc = lm_phase(&lw, WEIGHT_NONE, max_iter, q, &converged);
+	} else {
+		rc = lm_phase(&lw, WEIGHT_HUBER, max_iter, q, &converged);
+		final_kind = WEIGHT_HUBER;
+		if (rc >= 0 && opt->robust == CALIB_ROBUST_TUKEY) {
+			used_iterations += rc;
+			rc = lm_phase(&lw, WEIGHT_TUKEY, max_iter, q, &converged);
+			final_kind = WEIGHT_TUKEY;
+		}
+	}
+	if (rc < 0)
+		goto out;
+	used_iterations += rc;
+
+	/* Final weights over every row with the robust scale of the rows LM used. */
+	update_residuals(&lw, q);
+	if (final_kind != WEIGHT_NONE)
+		sigma = robust_sigma(&lw);
+	params_unpack(model, q, b, w);
+	for (size_t row = 0; row < n; row++) {
+		double r = residual_jacobian(model, b, w, x[row], NULL);
+		double wt = robust_weight(final_kind, r, sigma);
+
+		if (weights_out)
+			weights_out[row] = wt;
+		if (wt > 0.0) {
+			sum2 += r * r;
+			inliers++;
+		} else {
+			rep->outliers++;
+		}
+	}
+	for (size_t i = 0; i < lw.used; i++)
+		lw.weight[i] = robust_weight(final_kind, lw.resid[i], sigma) > 0.0 ? 1.0 : 0.0;
+	build_normal(&lw, q, h, g);
+	rep->condition_number = condition_of(h, lw.k);
+	rep->iterations = used_iterations;
+	rep->converged = converged;
+	rep->rms = inliers ? sqrt(sum2 / inliers) : 0.0;
+	rc = 0;
+	for (int d = 0; d < lw.k; d++)
+		if (!isfinite(q[d]))
+			rc = -EDOM;
+out:
+	free(lw.resid);
+	return rc;
+}
+
+/* ---- normalisation and the algebraic starts ---- */
+
+struct normalisation {
+	double mean[3];
+	double scale;     /* RMS distance from the mean */
+};
+
+static int normalise(const double (*raw)[3], size_t n, struct normalisation *nz, double (**out)[3],
+		     struct error_info *err)
+{
+	double (*x)[3];
+	double s2 = 0.0;
+
+	memset(nz, 0, sizeof(*nz));
+	for (size_t i = 0; i < n; i++) {
+		for (int a = 0; a < 3; a++) {
+			if (!isfinite(raw[i][a]))
+				return error_info_set(err, -EINVAL,
+						      "sample %zu has a non-finite value: drop or repair that row", i);
+			nz->mean[a] += raw[i][a] / (double)n;
+		}
+	}
+	for (size_t i = 0; i < n; i++) {
+		double d[3];
+
+		vec3_sub(raw[i], nz->mean, d);
+		s2 += vec3_dot(d, d) / (double)n;
+	}
+	nz->scale = sqrt(s2);
+	if (!(nz->scale > 0.0))
+		return error_info_set(err, -EDOM,
+				      "all %zu samples are identical: rotate the sensor through many orientations", n);
+	x = malloc(n * sizeof(*x));
+	if (!x)
+		return error_info_set(err, -ENOMEM, "out of memory for %zu samples", n);
+	for (size_t i = 0; i < n; i++)
+		for (int a = 0; a < 3; a++)
+			x[i][a] = (raw[i][a] - nz->mean[a]) / nz->scale;
+	*out = x;
+	return 0;
+}
+
+/* Symmetric square root of a positive definite 3x3 (dsyev); -EDOM unless all eigenvalues > 0. */
+static int sym_sqrt_pd(const double a[3][3], double out[3][3])
+{
+	double v[9], eig[3];
+
+	memcpy(v, a, sizeof(v));
+	if (LAPACKE_dsyev(LAPACK_ROW_MAJOR, 'V', 'U', 3, v, 3, eig) != 0)
+		return -EDOM;
+	for (int i = 0; i < 3; i++)
+		if (!(eig[i] > 0.0))
+			return -EDOM;
+	for (int r = 0; r < 3; r++)
+		for (int c = 0; c < 3; c++) {
+			out[r][c] = 0.0;
+			for (int e = 0; e < 3; e++)
+				out[r][c] += v[r * 3 + e] * sqrt(eig[e]) * v[c * 3 + e];
+		}
+	return 0;
+}
+
+/* Linear least squares on the rows with keep[i] (or all when keep is NULL); p has cols
+ * entries. Row layouts: ELLIPSOID x^2 y^2 z^2 2xy 2xz 2yz 2x 2y 2z = 1; DIAGONAL the
+ * same without cross terms; SPHERE 2x 2y 2z 1 = |x|^2. */
+static int algebraic_solve(const double (*x)[3], size_t n, const unsigned char *keep,
+			   enum calib_method model, double *p)
+{
+	int cols = model == CALIB_METHOD_ELLIPSOID ? 9 : model == CALIB_METHOD_DIAGONAL ? 6 : 4;
+	size_t rows = 0;
+	double *a, *rhs;
+	int rc;
+
+	for (size_t i = 0; i < n; i++)
+		rows += !keep || keep[i];
+	if (rows < (size_t)cols + 1)
+		return -EDOM;
+	a = malloc(rows * (size_t)(cols + 1) * sizeof(double));
+	if (!a)
+		return -ENOMEM;
+	rhs = a + rows * (size_t)cols;
+	for (size_t i = 0, r = 0; i < n; i++) {
+		const double *v = x[i];
+		double *row = a + r * (size_t)cols;
+
+		if (keep && !keep[i])
+			continue;
+		if (model == CALIB_METHOD_SPHERE) {
+			row[0] = 2 * v[0], row[1] = 2 * v[1], row[2] = 2 * v[2], row[3] = 1.0;
+			rhs[r] = vec3_dot(v, v);
+		} else if (model == CALIB_METHOD_DIAGONAL) {
+			row[0] = v[0] * v[0], row[1] = v[1] * v[1], row[2] = v[2] * v[2];
+			row[3] = 2 * v[0], row[4] = 2 * v[1], row[5] = 2 * v[2];
+			rhs[r] = 1.0;
+		} else {
+			row[0] = v[0] * v[0], row[1] = v[1] * v[1], row[2] = v[2] * v[2];
+			row[3] = 2 * v[0] * v[1], row[4] = 2 * v[0] * v[2], row[5] = 2 * v[1] * v[2];
+			row[6] = 2 * v[0], row[7] = 2 * v[1], row[8] = 2 * v[2];
+			rhs[r] = 1.0;
+		}
+		r++;
+	}
+	rc = LAPACKE_dgels(LAPACK_ROW_MAJOR, 'N', (lapack_int)rows, cols, 1, a, cols, rhs, 1);
+	if (rc == 0)
+		memcpy(p, rhs, (size_t)cols * sizeof(double));
+	free(a);
+	return rc == 0 ? 0 : -EDOM;
+}
+
+/* Algebraic coefficients -> centre b and W mapping the quadric onto the unit sphere. */
+static int algebraic_to_model(enum calib_method model, const double *p, double b[3], double w[3][3])
+{
+	memset(w, 0, 9 * sizeof(double));
+	if (model == CALIB_METHOD_SPHERE) {
+		double r2 = p[3] + p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
+
+		if (!(r2 > 0.0))
+			return -EDOM;
+		b[0] = p[0], b[1] = p[1], b[2] = p[2];
+		w[0][0] = w[1][1] = w[2][2] = 1.0 / sqrt(r2);
+		return 0;
+	}
+	if (model == CALIB_METHOD_DIAGONAL) {
+		double k = 1.0;
+
+		for (int i = 0; i < 3; i++) {
+			if (!(fabs(p[i]) > 0.0))
+				return -EDOM;
+			b[i] = -p[3 + i] / p[i];
+			k += p[i] * b[i] * b[i];
+		}
+		for (int i = 0; i < 3; i++) {
+			if (!(p[i] / k > 0.0))
+				return -EDOM;
+			w[i][i] = sqrt(p[i] / k);
+		}
+		return 0;
+	}
+	{
+		double a[3][3] = {{p[0], p[3], p[4]}, {p[3], p[1], p[5]}, {p[4], p[5], p[2]}};
+		double v[9], eig[3], vt[3], k;
+
+		memcpy(v, a, sizeof(v));
+		if (LAPACKE_dsyev(LAPACK_ROW_MAJOR, 'V', 'U', 3, v, 3, eig) != 0)
+			return -EDOM;
+		for (int e = 0; e < 3; e++)
+			if (!(fabs(eig[e]) > 1e-12 * fabs(eig[2])))
+				return -EDOM;
+		/* b = -A^-1 v through the eigen decomposition already at hand. */
+		for (int e = 0; e < 3; e++)
+			vt[e] = (v[0 * 3 + e] * p[6] + v[1 * 3 + e] * p[7] + v[2 * 3 + e] * p[8]) / eig[e];
+		for (int r = 0; r < 3; r++)
+			b[r] = -(v[r * 3 + 0] * vt[0] + v[r * 3 + 1] * vt[1] + v[r * 3 + 2] * vt[2]);
+		k = 1.0;
+		for (int r = 0; r < 3; r++)
+			for (int c = 0; c < 3; c++)
+				k += b[r] * a[r][c] * b[c];
+		for (int r = 0; r < 3; r++)
+			for (int c = 0; c < 3; c++)
+				a[r][c] /= k;
+		return sym_sqrt_pd(a, w);
+	}
+}
+
+/* Algebraic start; with robust options, refit once without rows whose geometric residual
+ * exceeds 5 robust sigmas, so a few spikes cannot bend the start. */
+static int algebraic_start(const double (*x)[3], size_t n, enum calib_method model,
+			   const struct calib_fit_options *opt, double b[3], double w[3][3])
+{
+	double p[9], *r;
+	unsigned char *keep;
+	int rc = algebraic_solve(x, n, NULL, model, p);
+
+	if (rc == 0)
+		rc = algebraic_to_model(model, p, b, w);
+	if (rc != 0 || opt->robust == CALIB_ROBUST_NONE)
+		return rc;
+	r = malloc(n * (sizeof(double) + 1));
+	if (!r)
+		return -ENOMEM;
+	keep = (unsigned char *)(r + n);
+	for (size_t i = 0; i < n; i++)
+		r[i] = fabs(residual_jacobian(model, b, w, x[i], NULL));
+	{
+		double sigma;
+		double *copy = malloc(n * sizeof(double));
+
+		if (!copy) {
+			free(r);
+			return -ENOMEM;
+		}
+		memcpy(copy, r, n * sizeof(double));
+		sigma = fmax(SIGMA_FLOOR, MAD_TO_SIGMA * select_kth(copy, n, n / 2));
+		free(copy);
+		for (size_t i = 0; i < n; i++)
+			keep[i] = r[i] <= 5.0 * sigma;
+	}
+	if (algebraic_solve(x, n, keep, model, p) == 0) {
+		double b2[3], w2[3][3];
+
+		if (algebraic_to_model(model, p, b2, w2) == 0) {
+			memcpy(b, b2, sizeof(b2));
+			memcpy(w, w2, sizeof(w2));
+		}
+	}
+	free(r);
+	return 0;
+}
+
+static double det3(const double m[3][3])
+{
+	return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+	       m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+	       m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+}
+
+static int fit_3d(enum calib_method model, const double (*raw)[3], size_t n,
+		  const struct calib_fit_options *opt, struct calib_fit_result *res, struct error_info *err)
+{
+	struct normalisation nz;
+	struct calib_refine_report rep;
+	double (*x)[3] = NULL, b[3], w[3][3], det, field;
+	int rc, need = param_count(model) + 1;
+
+	memset(res, 0, sizeof(*res));
+	res->method = model;
+	res->sample_count = n;
+	if (n < (size_t)need * 2)
+		return error_info_set(err, -EINVAL,
+				      "%s fit needs at least %d samples, got %zu: record longer while rotating the sensor",
+				      calib_method_name(model), need * 2, n);
+	rc = normalise(raw, n, &nz, &x, err);
+	if (rc)
+		return rc;
+	rc = algebraic_start((const double (*)[3])x, n, model, opt, b, w);
+	if (rc == -EDOM && model != CALIB_METHOD_SPHERE) {
+		/* Not an ellipsoid algebraically (sparse or noisy data): LM can still find one
+		 * from the sphere start; the ladder judges the result. */
+		rc = algebraic_start((const double (*)[3])x, n, CALIB_METHOD_SPHERE, opt, b, w);
+	}
+	if (rc) {
+		free(x);
+		return error_info_set(err, rc == -ENOMEM ? -ENOMEM : -EDOM,
+				      "the %zu samples do not describe a closed surface (algebraic %s fit failed): "
+				      "rotate the sensor through all orientations", n, calib_method_name(model));
+	}
+	rc = calib_fit_refine((const double (*)[3])x, n, model, opt, b, w, NULL, &rep);
+	free(x);
+	if (rc)
+		return error_info_set(err, rc, "%s refinement diverged on %zu samples: the data do not "
+				      "determine this model; try --method sphere or record a fuller tumble",
+				      calib_method_name(model), n);
+	/* Back to input units: x = (m - mean) / s, so W_raw = W / s, b_raw = mean + s b. */
+	for (int r = 0; r < 3; r++) {
+		res->model.offset[r] = nz.mean[r] + nz.scale * b[r];
+		for (int c = 0; c < 3; c++)
+			w[r][c] /= nz.scale;
+	}
+	det = det3(w);
+	{
+		double check[3][3];
+
+		if (!(det > 0.0) || sym_sqrt_pd(w, check) != 0)
+			return error_info_set(err, -EDOM, "%s fit gave a matrix that is not positive definite: "
+					      "the samples do not determine it; record a fuller tumble",
+					      calib_method_name(model));
+	}
+	res->radius = 1.0 / cbrt(det);
+	field = opt->expected_field > 0.0 ? opt->expected_field : res->radius;
+	for (int r = 0; r < 3; r++)
+		for (int c = 0; c < 3; c++)
+			res->model.matrix[r][c] = w[r][c] * field;
+	res->field_reference = field;
+	res->residual_rms = rep.rms * field;
+	res->residual_rms_pct = rep.rms * 100.0;
+	res->outlier_count = rep.outliers;
+	res->iterations = rep.iterations;
+	res->converged = rep.converged;
+	res->condition_number = rep.condition_number;
+	snprintf(res->reason, sizeof(res->reason), "%s fit requested", calib_method_name(model));
+	return 0;
+}
+
+int calib_fit_ellipsoid(const double (*raw)[3], size_t n, const struct calib_fit_options *opt,
+			struct calib_fit_result *res, struct error_info *err)
+{
+	return fit_3d(CALIB_METHOD_ELLIPSOID, raw, n, opt, res, err);
+}
+
+int calib_fit_diagonal(const double (*raw)[3], size_t n, const struct calib_fit_options *opt,
+		       struct calib_fit_result *res, struct error_info *err)
+{
+	return fit_3d(CALIB_METHOD_DIAGONAL, raw, n, opt, res, err);
+}
+
+int calib_fit_sphere(const double (*raw)[3], size_t n, const struct calib_fit_options *opt,
+		     struct calib_fit_result *res, struct error_info *err)
+{
+	return fit_3d(CALIB_METHOD_SPHERE, raw, n, opt, res, err);
+}
