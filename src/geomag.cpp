@@ -76,7 +76,13 @@ std::vector<std::string> search_directories(void)
 		dirs.emplace_back(build_data + "/magnetic");
 	dirs.emplace_back(std::string(HEADINGD_DATADIR) + "/magnetic");
 	try {
-		dirs.emplace_back(GeographicLib::MagneticModel::DefaultMagneticPath());
+		/* repeats $GEOGRAPHICLIB_MAGNETIC_PATH when set: list each directory once */
+		std::string fallback = GeographicLib::MagneticModel::DefaultMagneticPath();
+		bool seen = false;
+		for (const std::string &d : dirs)
+			seen = seen || d == fallback;
+		if (!seen)
+			dirs.push_back(fallback);
 	} catch (...) {
 		/* only a bad_alloc could land here; the other candidates still stand */
 	}
@@ -146,7 +152,7 @@ extern "C" {
 struct geomag *geomag_open(const char *name, const char *dir, struct error_info *err)
 {
 	error_info_clear(err);
-	if (!name)
+	if (!name || !*name)
 		name = GEOMAG_DEFAULT_MODEL;
 	if (!valid_model_name(name)) {
 		error_info_set(err, -EINVAL,

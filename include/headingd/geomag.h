@@ -54,7 +54,7 @@ struct geomag_utm {
 	double scale;              /* point scale factor k */
 };
 
-/* name: "wmm2025" (NULL = GEOMAG_DEFAULT_MODEL); dir: NULL or "" to search (see above).
+/* name: "wmm2025" (NULL or "" = GEOMAG_DEFAULT_MODEL); dir: NULL or "" to search (see above).
  * Returns NULL with err set (-ENOENT: no directory holds the model, the message lists
  * every directory searched; -EINVAL: the files exist but GeographicLib rejected them). */
 struct geomag *geomag_open(const char *name, const char *dir, struct error_info *err);
