@@ -20,7 +20,8 @@ option(HEADINGD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 # Warnings apply to project code only (generated LCM bindings get their own, milder set).
 set(HEADINGD_WARNINGS
   -Wall -Wextra -Werror -Wshadow -Wpointer-arith -Wcast-align -Wwrite-strings
-  -Wformat=2 -Wundef -Wvla -Wnull-dereference)
+  -Wformat=2 -Wundef -Wvla -Wnull-dereference
+  -Wno-format-truncation)  # bounded message buffers truncate by design
 set(HEADINGD_C_WARNINGS -Wstrict-prototypes -Wmissing-prototypes -Wold-style-definition)
 
 if(HEADINGD_SANITIZE)
