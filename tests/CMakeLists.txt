@@ -15,6 +15,8 @@ foreach(test_source ${HEADINGD_TEST_SOURCES})
     HEADINGD_BINARY_DIR="${CMAKE_BINARY_DIR}")
   target_link_libraries(${test_name} PRIVATE headingd_core)
   set_target_properties(${test_name} PROPERTIES LINKER_LANGUAGE CXX)
+  # Tests may run the CLI and read the build-tree magnetic model.
+  add_dependencies(${test_name} headingd headingd_magnetic_model)
   add_test(NAME ${test_name} COMMAND ${test_name})
   set_tests_properties(${test_name} PROPERTIES TIMEOUT 300
     ENVIRONMENT "HEADINGD_BIN=$<TARGET_FILE:headingd>")

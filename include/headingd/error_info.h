@@ -8,6 +8,14 @@
 
 #include <stddef.h>
 
+#ifdef __cplusplus
+extern "C" {
+#ifdef __cplusplus
+}
+#endif
+
+#endif
+
 #define ERROR_INFO_TEXT_MAX 512
 
 struct error_info {
@@ -27,5 +35,9 @@ int error_info_set(struct error_info *err, int code, const char *fmt, ...)
  * Returns err->code. Safe on NULL. */
 int error_info_prefix(struct error_info *err, const char *fmt, ...)
 	__attribute__((format(printf, 2, 3)));
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif
