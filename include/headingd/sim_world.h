@@ -1,6 +1,27 @@
 /* sim_world: the physical world the simulated LSM303 lives in, as a pure function of
  * time and seed. It knows the ground truth (heading, pitch, roll) that tests compare
- * against. Conventions: include/headingd/frames.h. */
+ * against. Conventions: include/headingd/frames.h.
+ *
+ * Physics (R = body FRD -> NED from sim_motion, F = diag(1, -1, -1) FRD -> FLU):
+ *   accel_clean = F R^T (0, 0, -g)                    specific force at rest, FLU
+ *   accel       = accel_clean + linear + vibration + noise
+ *   mag_clean   = F R^T earth_field_ned_ut            the truth, accel (FLU) frame
+ *   mag         = S R_mis mag_clean + hard_iron + disruptor (when on) + noise
+ * with R_mis = Rz(yaw) Ry(pitch) Rx(roll) of misalignment_deg (maps accel-frame
+ * components to mag-frame components) and S = soft_iron.
+ *
+ * North: the world frame's N axis is GEOGRAPHIC north. The Earth field may have an
+ * east component: declination D = atan2(field_E, field_N). The truth heading_deg is
+ * from MAGNETIC north (what a compass measures, = geographic heading - D); the
+ * geographic heading is in geo_heading_deg. The default field has no east component,
+ * so the two coincide.
+ *
+ * Noise: gaussian, from sim_noise keyed by (seed, t in whole microseconds, channel),
+ * so a sample's noise depends only on seed and t. Default levels (datasheet-like):
+ *   mag 0.3 uT/axis: LSM303AGR DS11917 Table 3 "RMS noise, high-resolution" 3 mgauss;
+ *     the DLHC datasheet gives no figure, 0.3 uT is ~3 LSB at its +-1.3 gauss gain.
+ *   accel 0.02 m/s^2/axis: noise density 220 ug/sqrt(Hz) (LSM303DLHC DocID018771
+ *     Table 3 "An", normal mode) over ~100 Hz: 220e-6 * 10 * 9.81 = 0.0216 m/s^2. */
 #ifndef HEADINGD_SIM_WORLD_H
 #define HEADINGD_SIM_WORLD_H
 
@@ -43,7 +64,7 @@ struct sim_params {
 	/* Static pose / starting pose, degrees. */
 	double heading_deg, pitch_deg, roll_deg;
 	double spin_rate_dps;    /* SPIN: yaw rate */
-	double tumble_rate_dps;  /* TUMBLE: angular speed of the tumble */
+	double tumble_rate_dps;  /* TUMBLE: rate of the fast roll (whole sphere in ~60 s at 90) */
 	double drive_tilt_deg;   /* DRIVE: max tilt */
 
 	/* Magnetic disturbances of the host, in the sensor frame: m_raw = S * R_mis * m_true + h. */
@@ -64,6 +85,17 @@ struct sim_params {
 	double disruptor_period_s;      /* 0 = never on */
 	double disruptor_duty;          /* fraction of the period it is on, starting at phase 0 */
 
+	/* Ambient temperature (the temperature outputs report it). */
+	double temperature_c;
+
+	/* LSM303AGR only: the magnetometer's own zero-gauss offset (DS11917 Table 3,
+	 * "M_TyOff", typ. +-60 mgauss), added to its output unless OFF_CANC (CFG_REG_B_M
+	 * bit 1) is set; and the drift of its output per degree away from 25 C while
+	 * COMP_TEMP_EN (CFG_REG_A_M bit 7) is clear. Both default to 0 (so the default
+	 * simulated AGR reads the world's mag_ut whatever the driver configures). */
+	double agr_zero_offset_ut[3];
+	double agr_uncomp_tempco_ut_per_c;
+
 	/* Scheduled bus fault: from fault_start_s for fault_duration_s (0 = none). */
 	enum sim_fault fault;
 	double fault_start_s;
@@ -74,9 +106,12 @@ struct sim_params {
  * (before quantisation, in the sensor frame). */
 struct sim_world_state {
 	double t_s;
-	double heading_deg;      /* true heading of the body x axis, clockwise from magnetic north */
-	double pitch_deg;
-	double roll_deg;
+	double heading_deg;      /* true heading of the body x axis, clockwise from magnetic north, [0, 360) */
+	double pitch_deg;        /* nose up +, [-90, 90] */
+	double roll_deg;         /* right side down +, (-180, 180] */
+	double geo_heading_deg;  /* heading from geographic north, [0, 360) */
+	double declination_deg;  /* of the configured Earth field, east +: geo = heading + declination */
+	double accel_clean_mps2[3]; /* gravity only (the truth for pitch/roll) */
 	double accel_mps2[3];    /* specific force incl. linear accel, vibration, noise */
 	double mag_ut[3];        /* field incl. hard/soft iron, misalignment, disruptor, noise */
 	double mag_clean_ut[3];  /* Earth field only, rotated into the accel frame (the truth) */
@@ -85,7 +120,8 @@ struct sim_world_state {
 };
 
 /* Defaults: DLHC, static at heading 0, level, Earth field (20, 0, 45) uT NED,
- * no iron, datasheet-like noise, seed 1. */
+ * no iron, datasheet-like noise (above), seed 1, 25 C, spin 30 deg/s, tumble 90 deg/s,
+ * drive tilt 5 deg, no linear accel/vibration/disruptor/fault. */
 void sim_params_defaults(struct sim_params *p);
 
 /* Evaluate the world at t_s. Deterministic: the same params and t give the same state
@@ -95,8 +131,9 @@ void sim_world_at(const struct sim_params *p, double t_s, struct sim_world_state
 /* Active bus fault at t (SIM_FAULT_NONE when outside the scheduled window). */
 enum sim_fault sim_world_fault_at(const struct sim_params *p, double t_s);
 
-/* Names for config files and messages ("static", "spin", "tumble", "drive"; "lsm303dlhc", ...).
- * _parse returns 0 or -EINVAL. */
+/* Names for config files and messages ("static", "spin", "tumble", "drive";
+ * "lsm303dlhc", "lsm303agr", "foreign"; "none", "nack", "absent", "stuck", "eio",
+ * "reset"). _parse is case-insensitive, also takes "dlhc"/"agr", and returns 0 or -EINVAL. */
 const char *sim_motion_name(enum sim_motion m);
 int sim_motion_parse(const char *name, enum sim_motion *out);
 const char *sim_part_name(enum sim_part p);
