@@ -29,6 +29,9 @@
 /* Residuals below this (normalised units, ~1e-6 of the radius) are noise-free data:
  * keep the robust scale from collapsing to zero. */
 #define SIGMA_FLOOR 1e-6
+/* LM iterations run on about this many rows; the rest only join the final polish. */
+#define COARSE_ROWS 1500
+#define FINE_ITERATIONS 4
 
 void calib_fit_options_defaults(struct calib_fit_options *opt)
 {
@@ -309,7 +312,10 @@ static double condition_of(const double *h, int k)
 }
 
 /* One robust phase of IRLS-LM. Returns iterations used, or -EDOM. */
-static int lm_phase(struct lm_work *lw, enum weight_kind kind, int max_iter, double *q, bool *converged)
+/* freeze: weights from the start only (plain weighted LM, converges quadratically);
+ * otherwise IRLS, re-weighting every iteration. */
+static int lm_phase(struct lm_work *lw, enum weight_kind kind, int max_iter, bool freeze, double *q,
+		    bool *converged)
 {
 	double h[LM_MAX_PARAMS * LM_MAX_PARAMS], g[LM_MAX_PARAMS], lambda = 1e-3;
 	int k = lw->k, it;
@@ -319,11 +325,13 @@ static int lm_phase(struct lm_work *lw, enum weight_kind kind, int max_iter, dou
 		double cost, sigma = 1.0;
 		bool accepted = false, tiny = false;
 
-		update_residuals(lw, q);
-		if (kind != WEIGHT_NONE)
-			sigma = robust_sigma(lw);
-		for (size_t i = 0; i < lw->used; i++)
-			lw->weight[i] = robust_weight(kind, lw->resid[i], sigma);
+		if (it == 0 || !freeze) {
+			update_residuals(lw, q);
+			if (kind != WEIGHT_NONE)
+				sigma = robust_sigma(lw);
+			for (size_t i = 0; i < lw->used; i++)
+				lw->weight[i] = robust_weight(kind, lw->resid[i], sigma);
+		}
 		cost = build_normal(lw, q, h, g);
 		for (int tries = 0; tries < 12 && !accepted; tries++) {
 			double a[LM_MAX_PARAMS * LM_MAX_PARAMS], step[LM_MAX_PARAMS], trial[LM_MAX_PARAMS];
@@ -348,7 +356,7 @@ static int lm_phase(struct lm_work *lw, enum weight_kind kind, int max_iter, dou
 			trial_cost = weighted_cost(lw, trial);
 			if (trial_cost <= cost) {
 				accepted = true;
-				tiny = step_max < 1e-10 * (1.0 + q_max) || cost - trial_cost <= 1e-15 * cost;
+				tiny = step_max < 1e-6 * (1.0 + q_max) || cost - trial_cost <= 1e-10 * cost;
 				memcpy(q, trial, (size_t)k * sizeof(double));
 				lambda = fmax(lambda / 10.0, 1e-12);
 			} else {
@@ -372,35 +380,49 @@ int calib_fit_refine(const double (*x)[3], size_t n, enum calib_method model,
 	double sigma = 1.0, sum2 = 0.0;
 	enum weight_kind final_kind = WEIGHT_NONE;
 	size_t inliers = 0;
-	bool converged = false;
+	bool converged = false, fine_pass;
 	int used_iterations = 0, rc = 0, max_iter = opt->max_iterations > 0 ? opt->max_iterations : 30;
 
 	memset(rep, 0, sizeof(*rep));
 	if (lw.k == 0 || n < (size_t)lw.k + 1)
 		return -EINVAL;
-	lw.stride = opt->max_samples > 0 && n > opt->max_samples ? n / opt->max_samples : 1;
+	/* Coarse to fine: the robust phases run on an evenly strided subset (the answer is
+	 * statistically the same, the cost is not), then one short polish over every row. */
+	if (opt->max_samples > 0)
+		lw.stride = n > opt->max_samples ? n / opt->max_samples : 1;
+	else
+		lw.stride = n > 2 * COARSE_ROWS ? n / COARSE_ROWS : 1;
+	fine_pass = opt->max_samples == 0 && lw.stride > 1;
 	lw.used = (n + lw.stride - 1) / lw.stride;
-	lw.resid = malloc(3 * lw.used * sizeof(double));
+	lw.resid = malloc(3 * n * sizeof(double));
 	if (!lw.resid)
 		return -ENOMEM;
-	lw.weight = lw.resid + lw.used;
-	lw.scratch = lw.weight + lw.used;
+	lw.weight = lw.resid + n;
+	lw.scratch = lw.weight + n;
 	params_pack(model, b, w, q);
 
 	if (opt->robust == CALIB_ROBUST_NONE) {
-		rc = lm_phase(&lw, WEIGHT_NONE, max_iter, q, &converged);
+		rc = lm_phase(&lw, WEIGHT_NONE, max_iter, false, q, &converged);
 	} else {
-		rc = lm_phase(&lw, WEIGHT_HUBER, max_iter, q, &converged);
+		rc = lm_phase(&lw, WEIGHT_HUBER, max_iter, false, q, &converged);
 		final_kind = WEIGHT_HUBER;
 		if (rc >= 0 && opt->robust == CALIB_ROBUST_TUKEY) {
 			used_iterations += rc;
-			rc = lm_phase(&lw, WEIGHT_TUKEY, max_iter, q, &converged);
+			rc = lm_phase(&lw, WEIGHT_TUKEY, max_iter, false, q, &converged);
 			final_kind = WEIGHT_TUKEY;
 		}
 	}
 	if (rc < 0)
 		goto out;
 	used_iterations += rc;
+	if (fine_pass) {
+		lw.stride = 1;
+		lw.used = n;
+		rc = lm_phase(&lw, final_kind, FINE_ITERATIONS, true, q, &converged);
+		if (rc < 0)
+			goto out;
+		used_iterations += rc;
+	}
 
 	/* Final weights over every row with the robust scale of the rows LM used. */
 	update_residuals(&lw, q);
@@ -670,11 +692,25 @@ static int fit_3d(enum calib_method model, const double (*raw)[3], size_t n,
 	rc = normalise(raw, n, &nz, &x, err);
 	if (rc)
 		return rc;
-	rc = algebraic_start((const double (*)[3])x, n, model, opt, b, w);
-	if (rc == -EDOM && model != CALIB_METHOD_SPHERE) {
-		/* Not an ellipsoid algebraically (sparse or noisy data): LM can still find one
-		 * from the sphere start; the ladder judges the result. */
-		rc = algebraic_start((const double (*)[3])x, n, CALIB_METHOD_SPHERE, opt, b, w);
+	{
+		/* The algebraic answer is only a start: a strided subset is plenty. */
+		size_t stride = n > 2 * COARSE_ROWS ? n / COARSE_ROWS : 1, m = (n + stride - 1) / stride;
+		double (*xs)[3] = stride > 1 ? malloc(m * sizeof(*xs)) : x;
+
+		if (!xs) {
+			free(x);
+			return error_info_set(err, -ENOMEM, "out of memory for %zu samples", n);
+		}
+		for (size_t i = 0; stride > 1 && i < m; i++)
+			memcpy(xs[i], x[i * stride], sizeof(xs[0]));
+		rc = algebraic_start((const double (*)[3])xs, m, model, opt, b, w);
+		if (rc == -EDOM && model != CALIB_METHOD_SPHERE) {
+			/* Not an ellipsoid algebraically (sparse or noisy data): LM can still
+			 * find one from the sphere start; the ladder judges the result. */
+			rc = algebraic_start((const double (*)[3])xs, m, CALIB_METHOD_SPHERE, opt, b, w);
+		}
+		if (xs != x)
+			free(xs);
 	}
 	if (rc) {
 		free(x);
