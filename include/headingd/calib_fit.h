@@ -143,4 +143,83 @@ size_t calib_fit_rows_accel(const struct sample *samples, size_t n, double (*row
 int calib_accel_fit(const double (*raw_mps2)[3], size_t n, const struct calib_fit_options *opt,
 		    struct calib_fit_result *res, struct error_info *err);
 
+/* ---- quality report (calib_quality.c) ---- */
+
+enum calib_reject {
+	CALIB_REJECT_FIELD = 1u << 0,       /* fitted field outside [field_min, field_max] */
+	CALIB_REJECT_EXPECTED = 1u << 1,    /* fitted field too far from the expected (WMM) field */
+	CALIB_REJECT_OFFSET = 1u << 2,      /* an offset beyond the sensor's range */
+	CALIB_REJECT_MATRIX = 1u << 3,      /* an eigenvalue of W outside [w_eig_min, w_eig_max] */
+	CALIB_REJECT_RESIDUAL = 1u << 4,    /* residual RMS above the bound */
+	CALIB_REJECT_COVERAGE = 1u << 5,    /* coverage below min_coverage (when set) */
+	CALIB_REJECT_CONDITION = 1u << 6,   /* normal matrix too ill-conditioned */
+};
+
+struct calib_quality_limits {
+	double expected_field;       /* WMM total field (uT) or 0 = unknown */
+	double max_field_error_pct;  /* |fitted - expected| / expected, default 25 */
+	double field_min, field_max; /* default 10, 90 (uT); both 0 = no absolute check */
+	double range;                /* sensor full scale (uT); |offset| must stay below; 0 = unchecked */
+	double w_eig_min, w_eig_max; /* default 0.2, 5 */
+	double max_residual_pct;     /* default 5 */
+	double min_coverage;         /* 0..1, default 0 (reported, not enforced) */
+	double max_condition;        /* default 1e9 */
+};
+/* Magnetometer defaults (field 10-90 uT, W eigenvalues 0.2-5, residual 5 %, range unchecked). */
+void calib_quality_limits_defaults(struct calib_quality_limits *lim);
+
+struct calib_quality {
+	enum calib_method method;
+	size_t sample_count, outlier_count;
+	double residual_rms_pct;       /* of |corrected| vs field_reference, % */
+	double coverage;               /* share of equal-area cells with a corrected direction, 0..1 */
+	double largest_gap_deg;
+	double condition_number;
+	double fitted_field;           /* fit radius, input units */
+	double expected_field;         /* 0 = unknown */
+	double field_error_pct;        /* (fitted - expected)/expected*100, 0 when unknown */
+	double w_eigenvalues[3];       /* ascending */
+	double max_abs_offset;
+	bool has_alignment;
+	double alignment_deg;          /* mag-to-accel rotation angle (calib_align) */
+	double dip_std_before_deg, dip_std_after_deg;
+	bool accepted;
+	unsigned reject;               /* enum calib_reject bits */
+	char reasons[512];             /* "accepted" or each failed check with its numbers */
+};
+
+/* Evaluate a fit on its samples against the limits. Pure. */
+void calib_quality_evaluate(const double (*raw)[3], size_t n, const struct calib_fit_result *fit,
+			    const struct calib_quality_limits *lim, struct calib_quality *q);
+
+/* ---- magnetometer-to-accelerometer alignment (calib_align.c) ---- */
+
+struct calib_align_options {
+	double gravity_tolerance_mps2; /* use rows with | |a| - 9.80665 | below this; default 0.5 */
+	double max_angle_deg;          /* larger estimates are refused (-EDOM); default 10 */
+	int max_iterations;            /* Gauss-Newton iterations, default 10 */
+};
+void calib_align_options_defaults(struct calib_align_options *opt);
+
+struct calib_alignment {
+	double matrix[3][3];           /* A: rotation applied after W (mag frame -> accel frame) */
+	double rotation_vector_rad[3]; /* axis * angle of A */
+	double angle_deg;
+	double dip_reference_deg;      /* mean dip of A m vs the plane normal to a, down positive */
+	double dip_std_before_deg, dip_std_after_deg;
+	size_t used;                   /* rows that passed the gravity test */
+	int iterations;
+};
+
+/* m_corr: calibrated magnetometer rows (W (m - b)); a: accelerometer rows (specific force,
+ * up positive), sampled together. Finds the small rotation A that makes the dip angle
+ * between A m and a most constant over the tumble. Returns 0, -EINVAL (too few rows near
+ * 1 g) or -EDOM (no stable solution / larger than max_angle_deg). */
+int calib_align_estimate(const double (*m_corr)[3], const double (*a)[3], size_t n,
+			 const struct calib_align_options *opt, struct calib_alignment *out,
+			 struct error_info *err);
+
+/* Dip (deg, down positive) of m relative to the plane normal to the specific force a. */
+double calib_dip_deg(const double m[3], const double a[3]);
+
 #endif
