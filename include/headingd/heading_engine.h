@@ -57,7 +57,7 @@ struct heading_reference {
 
 struct heading_output {
 	double t_s;
-	double heading_mag_deg;    /* last good value while invalid */
+	double heading_mag_deg;    /* last good value while invalid (NaN before the first) */
 	double heading_true_deg;   /* NAN without location */
 	double heading_grid_deg;   /* NAN without location */
 	double declination_deg;    /* NAN without location */
@@ -68,7 +68,8 @@ struct heading_output {
 	double dip_deg;
 	bool valid;
 	unsigned reject;           /* enum heading_reject bits */
-	double age_s;              /* age of the last good heading, 0 when this one is good */
+	double age_s;              /* age of the last good heading, 0 when this one is good,
+	                            * -1 when there has been none yet */
 	bool declination_flagged;
 };
 
