@@ -126,7 +126,8 @@ int lcm_publisher_diagnose(const char *url, struct error_info *err)
 		return error_info_set(err, -ENETUNREACH,
 				      "no multicast route to %s: bring up a network interface or add "
 				      "`ip route add 224.0.0.0/4 dev lo`, or set [lcm] url = memq:// for "
-				      "local-only", group);
+				      "local-only (in-process: no other program receives it; the Unix socket "
+				      "still serves clients)", group);
 	if (rc < 0)
 		return error_info_set(err, -saved, "LCM: cannot reach multicast group %s: %s", group,
 				      strerror(saved));
