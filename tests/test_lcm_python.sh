@@ -31,12 +31,15 @@ for tool in "$pub" "$csub"; do
 done
 
 echo "== Python lcm module"
+# From / and with lcm.LCM: in a source tree, the lcm/ directory of .lcm files would otherwise
+# import as an empty namespace package.
+has_lcm() { (cd / && "$1" -c 'import lcm; lcm.LCM') 2>/dev/null; }
 py=""
-if python3 -c 'import lcm' 2>/dev/null; then
+if has_lcm python3; then
 	py=python3
 else
 	venv="$bin/lcm-venv"
-	if ! "$venv/bin/python" -c 'import lcm' 2>/dev/null; then
+	if ! has_lcm "$venv/bin/python"; then
 		rm -rf "$venv"
 		python3 -m venv "$venv" || skip "python3 -m venv failed (install python3-venv); C parts checked only by test_lcm_publisher"
 		if ! timeout 180 "$venv/bin/pip" install --quiet --disable-pip-version-check "lcm==$LCM_PIP_VERSION"; then

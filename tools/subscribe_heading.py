@@ -87,7 +87,8 @@ def main():
 
     try:
         import lcm
-    except ImportError:
+        lcm.LCM  # an lcm/ directory of .lcm files in the cwd imports as an empty package
+    except (ImportError, AttributeError):
         sys.exit("subscribe_heading.py: the `lcm` module is missing: pip install lcm")
     headingd = import_bindings()
     msg_type, to_dict = ((headingd.raw_sample_t, raw_dict) if args.type == "raw"
