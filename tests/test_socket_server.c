@@ -41,8 +41,8 @@ struct fake_daemon {
 	uint64_t last_disconnected;
 };
 
-static char dir[64];
-static char sock_path[128];
+static char dir[40];
+static char sock_path[96];
 
 static double now_s(void)
 {
