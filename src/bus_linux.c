@@ -135,8 +135,14 @@ int bus_linux_open(struct bus *bus, const char *path, struct error_info *err)
 	if (bl->fd < 0) {
 		rc = bus_linux_errno();
 		free(bl);
-		return error_info_set(err, rc, "cannot open %s: %s", path,
-				      bus_error_hint(bus, 0, rc, hint, sizeof(hint)));
+		if (rc == -ENOENT || rc == -EACCES || rc == -EPERM)
+			return error_info_set(err, rc, "cannot open %s: %s", path,
+					      bus_error_hint(bus, 0, rc, hint, sizeof(hint)));
+		/* ENODEV/ENXIO: a stale node whose adapter went away; EISDIR etc.: a wrong path. */
+		return error_info_set(err, rc,
+				      "cannot open %s: %s: give the /dev/i2c-N of the bus the board is "
+				      "on (`i2cdetect -l` lists them)",
+				      path, strerror(-rc));
 	}
 	if (ioctl(bl->fd, I2C_FUNCS, &funcs) < 0) {
 		rc = bus_linux_errno();

@@ -49,6 +49,20 @@ static int bus_failed(struct bus *bus, uint8_t addr, int rc, struct error_info *
 			      bus_error_hint(bus, addr, rc, hint, sizeof(hint)));
 }
 
+/* Append "; what to do" to the message and set its code (error_info has prefix only). */
+static int error_info_suffix(struct error_info *err, int code, const char *advice)
+{
+	size_t used;
+
+	if (!err)
+		return code;
+	err->code = code;
+	used = strlen(err->text);
+	if (used < sizeof(err->text))
+		snprintf(err->text + used, sizeof(err->text) - used, ": %s", advice);
+	return code;
+}
+
 /* "0x48 0x34 0x33 ('H43')" for identity messages. */
 static void bytes_format(const uint8_t *v, size_t n, char *buf, size_t len)
 {
@@ -228,9 +242,9 @@ static int configure(struct lsm303 *dev, struct error_info *err)
 	rc = ctrl_compare(dev, err);
 	if (rc == -ESTALE) {
 		error_info_prefix(err, "configuration did not stick");
-		return error_info_set(err, -EIO,
-				      "%s: the part does not hold its settings; power-cycle the board and "
-				      "check the supply", err ? err->text : "");
+		return error_info_suffix(err, -EIO,
+					 "the part does not hold its settings; power-cycle the board and "
+					 "check the supply");
 	}
 	if (rc < 0)
 		return rc;
@@ -245,10 +259,12 @@ static int configure(struct lsm303 *dev, struct error_info *err)
 int lsm303_open(struct lsm303 *dev, struct bus *bus, const struct lsm303_settings *settings,
 		struct error_info *err)
 {
+	struct lsm303_settings defaults;
 	enum lsm303_part_id found;
 	const struct lsm303_part *p;
 	int rc;
 
+	lsm303_settings_defaults(&defaults);
 	memset(dev, 0, sizeof(*dev));
 	dev->bus = bus;
 	if (settings)
@@ -275,6 +291,12 @@ int lsm303_open(struct lsm303 *dev, struct bus *bus, const struct lsm303_setting
 		double hz = s == LSM303_SENSOR_ACCEL ? dev->settings.accel_odr_hz : dev->settings.mag_odr_hz;
 		double fs = s == LSM303_SENSOR_ACCEL ? dev->settings.accel_range_g
 						     : dev->settings.mag_range_gauss;
+
+		/* Unset (0) means the default, not "slowest possible". */
+		if (!(hz > 0.0))
+			hz = s == LSM303_SENSOR_ACCEL ? defaults.accel_odr_hz : defaults.mag_odr_hz;
+		if (!(fs > 0.0))
+			fs = s == LSM303_SENSOR_ACCEL ? defaults.accel_range_g : defaults.mag_range_gauss;
 
 		dev->rate_index[s] = lsm303_part_rate_pick(d, hz);
 		dev->scale_index[s] = lsm303_part_scale_pick(d, fs);
@@ -333,10 +355,9 @@ int lsm303_verify(struct lsm303 *dev, struct error_info *err)
 	rc = ctrl_compare(dev, err);
 	if (rc == -ESTALE) {
 		dev->counters.verify_mismatches++;
-		error_info_set(err, -ESTALE,
-			       "%s: the part lost its configuration (brown-out or reset?); "
-			       "re-initialise it and check the supply if this repeats",
-			       err ? err->text : "");
+		error_info_suffix(err, -ESTALE,
+				  "the part lost its configuration (brown-out or reset?); "
+				  "re-initialise it and check the supply if this repeats");
 	}
 	return rc;
 }
@@ -401,7 +422,13 @@ static int temperature_read(struct lsm303 *dev, struct error_info *err)
 	char doing[256];
 	int rc;
 
-	rc = regs_read(dev->bus, d, t->reg, b, 2);
+	if (t->burst) {
+		rc = regs_read(dev->bus, d, t->reg, b, 2);
+	} else {
+		rc = regs_read(dev->bus, d, t->reg, b, 1);
+		if (rc == 0)
+			rc = regs_read(dev->bus, d, (uint8_t)(t->reg + 1), b + 1, 1);
+	}
 	if (rc < 0) {
 		snprintf(doing, sizeof(doing), "reading the temperature of the %s %s on %s",
 			 dev->part->display_name, d->name, dev->bus->name);

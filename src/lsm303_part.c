@@ -34,6 +34,10 @@ static const struct lsm303_rate accel_rates[] = {
  * output). Bits 2:0 are 0 (DLHC: reserved and SIM; AGR: self-test off, SPI_ENABLE 0). */
 #define ACCEL_CTRL_REG4_A_BDU_HR 0x88
 #define ACCEL_CTRL_REG1_A_XYZ_EN 0x07
+/* CTRL_REG2_A (21h): FDS bit 3 = 0 bypasses the high-pass filter on the outputs (a
+ * filtered output would remove gravity, i.e. the tilt). Reset value 0, written anyway
+ * because another program may have left it set. */
+#define ACCEL_CTRL_REG2_A_HPF_OFF 0x00
 
 /* DLHC Table 3 "Mechanical characteristics", LA_So: 1, 2, 4, 12 mg/LSB at 2, 4, 8,
  * 16 g (per 12-bit count). */
@@ -56,6 +60,7 @@ static const struct lsm303_scale agr_accel_scales[] = {
 
 /* Range before enable so the first sample after power-up is already in the right scale. */
 static const struct lsm303_ctrl dlhc_accel_ctrl[] = {
+	{ "CTRL_REG2_A", 0x21, ACCEL_CTRL_REG2_A_HPF_OFF, 0x00, 0x00, 0x00 },
 	{ "CTRL_REG4_A", 0x23, ACCEL_CTRL_REG4_A_BDU_HR, 0x00, 0x30, 0x00 },
 	{ "CTRL_REG1_A", 0x20, ACCEL_CTRL_REG1_A_XYZ_EN, 0xF0, 0x00, 0x00 },
 };
@@ -64,6 +69,7 @@ static const struct lsm303_ctrl dlhc_accel_ctrl[] = {
  * sensor (which also needs BDU set in CTRL_REG4_A, AGR 4.5 "Temperature sensor"). */
 static const struct lsm303_ctrl agr_accel_ctrl[] = {
 	{ "TEMP_CFG_REG_A", 0x1F, 0xC0, 0x00, 0x00, 0x00 },
+	{ "CTRL_REG2_A", 0x21, ACCEL_CTRL_REG2_A_HPF_OFF, 0x00, 0x00, 0x00 },
 	{ "CTRL_REG4_A", 0x23, ACCEL_CTRL_REG4_A_BDU_HR, 0x00, 0x30, 0x00 },
 	{ "CTRL_REG1_A", 0x20, ACCEL_CTRL_REG1_A_XYZ_EN, 0xF0, 0x00, 0x00 },
 };
@@ -113,6 +119,16 @@ static const struct lsm303_scale agr_mag_scales[] = {
  * instead of ODR/2: less noise, and a heading does not need the extra bandwidth).
  * Mode (CFG_REG_A_M) last, so conversions start with the rest already set. */
 static const struct lsm303_ctrl agr_mag_ctrl[] = {
+	/* OFFSET_X/Y/Z_REG_L/H_M (45h..4Ah): the chip subtracts these hard-iron offsets
+	 * from its outputs. headingd's calibration does that itself, so they are zeroed:
+	 * values left by another program (and lost at the next power cycle) would
+	 * silently shift the stored calibration. */
+	{ "OFFSET_X_REG_L_M", 0x45, 0x00, 0x00, 0x00, 0x00 },
+	{ "OFFSET_X_REG_H_M", 0x46, 0x00, 0x00, 0x00, 0x00 },
+	{ "OFFSET_Y_REG_L_M", 0x47, 0x00, 0x00, 0x00, 0x00 },
+	{ "OFFSET_Y_REG_H_M", 0x48, 0x00, 0x00, 0x00, 0x00 },
+	{ "OFFSET_Z_REG_L_M", 0x49, 0x00, 0x00, 0x00, 0x00 },
+	{ "OFFSET_Z_REG_H_M", 0x4A, 0x00, 0x00, 0x00, 0x00 },
 	{ "CFG_REG_C_M", 0x62, 0x10, 0x00, 0x00, 0x00 },
 	{ "CFG_REG_B_M", 0x61, 0x01, 0x00, 0x00, 0x02 },
 	{ "CFG_REG_A_M", 0x60, 0x80, 0x0C, 0x00, 0x00 },
@@ -164,8 +180,10 @@ static const struct lsm303_part part_dlhc = {
 	},
 	/* TEMP_OUT_H_M (31h) = TEMP[11:4], TEMP_OUT_L_M (32h) bits 7:4 = TEMP[3:0]
 	 * (DLHC 7.2.10-7.2.11), 8 LSB/degC (Table 4); enabled by CRA_REG_M TEMP_EN. The
-	 * datasheet gives no offset, so only changes are meaningful. */
-	.temp = { .present = true, .sensor = LSM303_SENSOR_MAG, .reg = 0x31, .big_endian = true,
+	 * datasheet gives no offset, so only changes are meaningful. The mag's documented
+	 * pointer roll-over covers 00h..0Ch only, so the two bytes are read one at a time. */
+	.temp = { .present = true, .sensor = LSM303_SENSOR_MAG, .reg = 0x31, .burst = false,
+		  .big_endian = true,
 		  .shift = 4, .c_per_lsb = 1.0 / 8.0, .offset_c = 0.0, .absolute = false },
 };
 
@@ -178,14 +196,15 @@ static const struct lsm303_part part_agr = {
 		/* Address 0011110b (AGR 6.1.1 Table 20), WHO_AM_I_M (4Fh) = 0x40. The mag
 		 * auto-increments without SUB bit 7 (the accel rule does not apply to it).
 		 * STATUS_REG_M (67h) Zyxda bit 3 precedes OUTX_L_REG_M (68h): one burst reads
-		 * status then X, Y, Z, little-endian 16-bit two's complement. No overflow code:
-		 * a saturated axis sits at a rail of the 16-bit range. */
+		 * status then X, Y, Z, little-endian 16-bit two's complement. No overflow code,
+		 * and the datasheet does not say where the output clips (+-50 gauss nominal is
+		 * beyond 16 bits at 1.5 mgauss/LSB): +-32767 and -32768 all count as a rail. */
 		[LSM303_SENSOR_MAG] = {
 			.name = "magnetometer", .addr = 0x1E, .id_name = "WHO_AM_I_M",
 			.id_reg = 0x4F, .id_len = 1, .id_value = { 0x40 },
 			.autoinc = 0x00, .status_reg = 0x67, .status_ready = 0x08,
 			.out_reg = 0x68, .out_axis = { 0, 1, 2 }, .out_big_endian = false,
-			.out_shift = 0, .raw_min = INT16_MIN, .raw_max = INT16_MAX,
+			.out_shift = 0, .raw_min = -INT16_MAX, .raw_max = INT16_MAX,
 			.has_overflow_code = false,
 			.rates = agr_mag_rates, .rate_count = ARRAY_LEN(agr_mag_rates),
 			.scales = agr_mag_scales, .scale_count = ARRAY_LEN(agr_mag_scales),
@@ -195,7 +214,8 @@ static const struct lsm303_part part_agr = {
 	/* OUT_TEMP_L_A (0Ch), OUT_TEMP_H_A (0Dh), little-endian, left-justified two's
 	 * complement: 1 digit/degC at 8 bits (AGR Table 4, TSDr), i.e. 256 per degC in the
 	 * 16-bit word, 0 at the nominal 25 degC (the offset is not trimmed per part). */
-	.temp = { .present = true, .sensor = LSM303_SENSOR_ACCEL, .reg = 0x0C, .big_endian = false,
+	.temp = { .present = true, .sensor = LSM303_SENSOR_ACCEL, .reg = 0x0C, .burst = true,
+		  .big_endian = false,
 		  .shift = 0, .c_per_lsb = 1.0 / 256.0, .offset_c = 25.0, .absolute = true },
 };
 
@@ -274,3 +294,8 @@ uint8_t lsm303_part_ctrl_value(const struct lsm303_ctrl *c, uint8_t rate_code, u
 	return (uint8_t)(c->fixed | field_put(c->rate_mask, rate_code) |
 			 field_put(c->scale_mask, scale_code) | (option ? c->option_mask : 0));
 }
+
+_Static_assert(ARRAY_LEN(dlhc_accel_ctrl) <= LSM303_CTRL_MAX, "LSM303_CTRL_MAX too small");
+_Static_assert(ARRAY_LEN(agr_accel_ctrl) <= LSM303_CTRL_MAX, "LSM303_CTRL_MAX too small");
+_Static_assert(ARRAY_LEN(dlhc_mag_ctrl) <= LSM303_CTRL_MAX, "LSM303_CTRL_MAX too small");
+_Static_assert(ARRAY_LEN(agr_mag_ctrl) <= LSM303_CTRL_MAX, "LSM303_CTRL_MAX too small");

@@ -71,7 +71,8 @@ struct lsm303 {
 	struct lsm303_counters counters;
 };
 
-/* Defaults: part auto, accel 100 Hz +-2 g, mag 75 Hz, +-1.9 gauss, offset cancellation off. */
+/* Defaults: part auto, accel 100 Hz +-2 g, mag 75 Hz, +-1.9 gauss, offset cancellation off.
+ * A rate or range left at 0 (or negative) in the settings given to lsm303_open means this default. */
 void lsm303_settings_defaults(struct lsm303_settings *s);
 
 /* Identify the part on the bus without configuring it: *found is DLHC or AGR.

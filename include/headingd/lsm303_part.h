@@ -55,7 +55,7 @@ struct lsm303_ctrl {
 };
 
 #define LSM303_ID_MAX 3
-#define LSM303_CTRL_MAX 4
+#define LSM303_CTRL_MAX 10
 
 struct lsm303_sensor_desc {
 	const char *name;             /* "accelerometer", "magnetometer" */
@@ -85,7 +85,8 @@ struct lsm303_sensor_desc {
 struct lsm303_temp_desc {
 	bool present;
 	enum lsm303_sensor sensor;    /* which device holds the registers */
-	uint8_t reg;                  /* first of the two bytes */
+	uint8_t reg;                  /* first of the two bytes (the second is reg + 1) */
+	bool burst;                   /* false: read the two bytes one at a time */
 	bool big_endian;
 	uint8_t shift;                /* right shift that right-justifies the word */
 	double c_per_lsb;
