@@ -1,0 +1,318 @@
+/* test_replay: `headingd replay` end to end. The test writes raw CSVs whose headings are
+ * known exactly (noise-free field (20, 0, 45) uT NED seen by a body at a given heading,
+ * pitch and roll, frames.h conventions), runs the binary and compares its JSON lines
+ * against the ground truth (1e-3 deg), with and without a [location], and checks that a bad
+ * line is reported with its line number. */
+#include <errno.h>
+#include <stdbool.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <jansson.h>
+
+#include "check.h"
+#include "headingd/vec3.h"
+
+#define TOL_DEG 1e-3
+
+static const double field_ned_ut[3] = { 20.0, 0.0, 45.0 };
+
+struct pose {
+	double heading_deg, pitch_deg, roll_deg;
+};
+
+/* What a level-calibrated sensor in a body at this pose reads (FLU body frame). */
+static void pose_readings(const struct pose *p, double accel_mps2[3], double mag_ut[3])
+{
+	double r[3][3];
+	double up_force_ned[3] = { 0.0, 0.0, -STANDARD_GRAVITY_MPS2 }; /* specific force at rest points up */
+	double frd[3];
+
+	/* R: body FRD -> NED; readings are R^T * world vector, then FRD -> FLU. */
+	mat3_from_euler_zyx(p->roll_deg * RAD_PER_DEG, p->pitch_deg * RAD_PER_DEG, p->heading_deg * RAD_PER_DEG, r);
+	mat3_mul_vec_transposed(r, field_ned_ut, frd);
+	mag_ut[0] = frd[0];
+	mag_ut[1] = -frd[1];
+	mag_ut[2] = -frd[2];
+	mat3_mul_vec_transposed(r, up_force_ned, frd);
+	accel_mps2[0] = frd[0];
+	accel_mps2[1] = -frd[1];
+	accel_mps2[2] = -frd[2];
+}
+
+static void write_file(const char *path, const char *text)
+{
+	FILE *f = fopen(path, "w");
+	CHECK(f != NULL);
+	if (!f)
+		return;
+	fputs(text, f);
+	fclose(f);
+}
+
+/* Write poses as a CSV, one row every dt_s seconds, with an unknown column and comments. */
+static void write_csv(const char *path, const struct pose *poses, size_t n, double dt_s)
+{
+	FILE *f = fopen(path, "w");
+	CHECK(f != NULL);
+	if (!f)
+		return;
+	fprintf(f, "# synthetic recording for test_replay\nt,ax,ay,az,mx,my,mz,note\n");
+	for (size_t i = 0; i < n; i++) {
+		double a[3], m[3];
+		pose_readings(&poses[i], a, m);
+		fprintf(f, "%.6f,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,x\n", (double)i * dt_s, a[0], a[1], a[2], m[0],
+			m[1], m[2]);
+	}
+	fclose(f);
+}
+
+struct run {
+	int status;
+	size_t lines;
+	json_t *objs[512];
+	char err[4096];
+};
+
+static void run_replay(const char *args, struct run *r)
+{
+	const char *bin = getenv("HEADINGD_BIN");
+	char cmd[2048];
+	char errpath[] = "/tmp/test_replay_err_XXXXXX";
+	int efd = mkstemp(errpath);
+	char line[4096];
+
+	memset(r, 0, sizeof(*r));
+	if (efd >= 0)
+		close(efd);
+	snprintf(cmd, sizeof(cmd), "'%s' replay %s 2>%s", bin ? bin : HEADINGD_BINARY_DIR "/headingd", args, errpath);
+	FILE *p = popen(cmd, "r");
+	CHECK(p != NULL);
+	if (!p)
+		return;
+	while (fgets(line, sizeof(line), p)) {
+		json_error_t jerr;
+		json_t *obj = json_loads(line, 0, &jerr);
+		CHECK_MSG(obj != NULL, "not JSON: %s", line);
+		if (obj && r->lines < 512)
+			r->objs[r->lines++] = obj;
+		else
+			json_decref(obj);
+	}
+	int st = pclose(p);
+	r->status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+	FILE *e = fopen(errpath, "r");
+	if (e) {
+		size_t n = fread(r->err, 1, sizeof(r->err) - 1, e);
+		r->err[n] = '\0';
+		fclose(e);
+	}
+	unlink(errpath);
+}
+
+static void run_free(struct run *r)
+{
+	for (size_t i = 0; i < r->lines; i++)
+		json_decref(r->objs[i]);
+	r->lines = 0;
+}
+
+static double num(const json_t *obj, const char *key)
+{
+	const json_t *v = json_object_get(obj, key);
+	return json_is_number(v) ? json_number_value(v) : NAN;
+}
+
+static bool is_null(const json_t *obj, const char *key)
+{
+	return json_is_null(json_object_get(obj, key));
+}
+
+static double angle_err(double a, double b)
+{
+	return fabs(angle_diff_deg(a, b));
+}
+
+/* Level, every 10 degrees, one second apart (so the default gates and filters have nothing
+ * to object to): default config, no location. */
+static void test_level_default_config(const char *dir)
+{
+	struct pose poses[36];
+	char csv[512], args[1024];
+	struct run r;
+
+	for (int i = 0; i < 36; i++)
+		poses[i] = (struct pose){ 10.0 * i + 5.0, 0.0, 0.0 };
+	snprintf(csv, sizeof(csv), "%s/level.csv", dir);
+	write_csv(csv, poses, 36, 1.0);
+	snprintf(args, sizeof(args), "--input '%s'", csv);
+	run_replay(args, &r);
+	CHECK_MSG(r.status == 0, "status %d: %s", r.status, r.err);
+	CHECK_INT_EQ(r.lines, 36);
+	for (size_t i = 0; i < r.lines && i < 36; i++) {
+		const json_t *o = r.objs[i];
+		CHECK_NEAR(num(o, "t"), (double)i, 1e-9);
+		CHECK_MSG(angle_err(num(o, "heading_mag"), poses[i].heading_deg) <= TOL_DEG, "row %zu: %.6f vs %.6f", i,
+			  num(o, "heading_mag"), poses[i].heading_deg);
+		CHECK_NEAR(num(o, "pitch"), 0, TOL_DEG);
+		CHECK_NEAR(num(o, "roll"), 0, TOL_DEG);
+		CHECK_NEAR(num(o, "field"), sqrt(20.0 * 20.0 + 45.0 * 45.0), 1e-6);
+		CHECK_NEAR(num(o, "dip"), atan2(45.0, 20.0) * DEG_PER_RAD, TOL_DEG);
+		CHECK(json_is_true(json_object_get(o, "valid")));
+		CHECK(json_array_size(json_object_get(o, "reject")) == 0);
+		/* no [location]: true/grid/declination/convergence are null */
+		CHECK(is_null(o, "heading_true") && is_null(o, "heading_grid"));
+		CHECK(is_null(o, "declination") && is_null(o, "convergence"));
+	}
+	if (r.lines > 0) {
+		/* keys in the documented order */
+		static const char *const order[] = { "t", "heading_mag", "heading_true", "heading_grid", "declination",
+						     "convergence", "pitch", "roll", "field", "dip", "valid", "reject" };
+		const char *key;
+		json_t *value;
+		size_t k = 0;
+		json_object_foreach(r.objs[0], key, value) {
+			(void)value;
+			if (k < sizeof(order) / sizeof(order[0]))
+				CHECK_MSG(!strcmp(key, order[k]), "key %zu is %s, expected %s", k, key, order[k]);
+			k++;
+		}
+	}
+	run_free(&r);
+}
+
+/* Tilts up to 45 degrees at every quadrant, rows 10 ms apart: the config turns the
+ * accelerometer low-pass and the rate gate off so that each row stands alone. */
+static void test_tilted(const char *dir)
+{
+	struct pose poses[96];
+	size_t n = 0;
+	char csv[512], conf[512], args[1200];
+	struct run r;
+
+	for (int h = 0; h < 8; h++)
+		for (int t = 0; t < 12; t++) {
+			double pitch = (t % 4 - 1.5) * 20.0;   /* -30 .. 30 */
+			double roll = ((t / 4) - 1.0) * 45.0;  /* -45, 0, 45 */
+			poses[n++] = (struct pose){ 45.0 * h + 7.0, pitch, roll };
+		}
+	snprintf(csv, sizeof(csv), "%s/tilted.csv", dir);
+	write_csv(csv, poses, n, 0.01);
+	snprintf(conf, sizeof(conf), "%s/tilted.conf", dir);
+	write_file(conf, "[filter]\naccel_lowpass_hz = 0\n[gates]\nrate_enabled = false\nholdoff_s = 0\n");
+	snprintf(args, sizeof(args), "--input '%s' --config '%s'", csv, conf);
+	run_replay(args, &r);
+	CHECK_MSG(r.status == 0, "status %d: %s", r.status, r.err);
+	CHECK_INT_EQ(r.lines, n);
+	double worst = 0;
+	for (size_t i = 0; i < r.lines && i < n; i++) {
+		const json_t *o = r.objs[i];
+		double e = angle_err(num(o, "heading_mag"), poses[i].heading_deg);
+		worst = e > worst || isnan(e) ? e : worst;
+		CHECK_NEAR(num(o, "pitch"), poses[i].pitch_deg, TOL_DEG);
+		CHECK_NEAR(num(o, "roll"), poses[i].roll_deg, TOL_DEG);
+		CHECK(json_is_true(json_object_get(o, "valid")));
+	}
+	CHECK_MSG(worst <= TOL_DEG, "worst heading error %.6g deg", worst);
+	run_free(&r);
+}
+
+/* With a [location]: true = magnetic + declination, grid = true - convergence, from the WMM
+ * at the site and --date. Nashua, NH in 2026: declination about -13.9 deg. */
+static void test_location(const char *dir)
+{
+	struct pose poses[4] = { { 35.0, 0, 0 }, { 125.0, 0, 0 }, { 215.0, 0, 0 }, { 305.0, 0, 0 } };
+	char csv[512], conf[512], args[1200];
+	struct run r;
+
+	snprintf(csv, sizeof(csv), "%s/site.csv", dir);
+	write_csv(csv, poses, 4, 1.0);
+	snprintf(conf, sizeof(conf), "%s/site.conf", dir);
+	/* the synthetic field is not Nashua's: field and dip gates off */
+	write_file(conf, "[location]\nlatitude_deg = 42.7654\nlongitude_deg = -71.4676\n"
+			 "[gates]\nfield_enabled = false\ndip_enabled = false\n");
+	snprintf(args, sizeof(args), "--input '%s' --config '%s' --date 2026-06-01", csv, conf);
+	run_replay(args, &r);
+	CHECK_MSG(r.status == 0, "status %d: %s", r.status, r.err);
+	CHECK_INT_EQ(r.lines, 4);
+	for (size_t i = 0; i < r.lines && i < 4; i++) {
+		const json_t *o = r.objs[i];
+		double mag = num(o, "heading_mag"), tru = num(o, "heading_true"), grid = num(o, "heading_grid");
+		double decl = num(o, "declination"), conv = num(o, "convergence");
+		CHECK(angle_err(mag, poses[i].heading_deg) <= TOL_DEG);
+		CHECK_MSG(decl > -14.5 && decl < -13.3, "declination %.3f", decl);
+		/* zone 19 central meridian is 69 W: Nashua is west of it, so convergence < 0 */
+		CHECK_MSG(conv < 0 && conv > -3, "convergence %.3f", conv);
+		CHECK(angle_err(tru, mag + decl) <= 1e-6);
+		CHECK(angle_err(grid, tru - conv) <= 1e-6);
+		CHECK(json_is_true(json_object_get(o, "valid")));
+	}
+	if (r.lines == 4)
+		CHECK_MSG(angle_err(num(r.objs[0], "heading_true"), 21.1) < 0.3, "35 deg magnetic is %.3f true",
+			  num(r.objs[0], "heading_true"));
+	run_free(&r);
+}
+
+static void test_errors(const char *dir)
+{
+	char csv[512], args[1200], want[600];
+	struct run r;
+
+	snprintf(csv, sizeof(csv), "%s/bad.csv", dir);
+	write_file(csv, "# header comment\nt,ax,ay,az,mx,my,mz\n0,0,0,9.8,20,0,-45\n1,0,0,9.8,20,zero,-45\n");
+	snprintf(args, sizeof(args), "--input '%s'", csv);
+	run_replay(args, &r);
+	CHECK(r.status != 0);
+	snprintf(want, sizeof(want), "%s:4: column my: 'zero' is not a number", csv);
+	CHECK_MSG(strstr(r.err, want) != NULL, "stderr '%s' lacks '%s'", r.err, want);
+	CHECK_INT_EQ(r.lines, 0);
+	run_free(&r);
+
+	/* mag-only recordings cannot be tilt-compensated */
+	snprintf(csv, sizeof(csv), "%s/magonly.csv", dir);
+	write_file(csv, "mx,my,mz\n20,0,-45\n");
+	snprintf(args, sizeof(args), "--input '%s'", csv);
+	run_replay(args, &r);
+	CHECK(r.status != 0);
+	CHECK_MSG(strstr(r.err, "has no ax,ay,az columns") != NULL, "stderr: %s", r.err);
+	run_free(&r);
+
+	/* a bad config names its file and line */
+	char conf[512];
+	snprintf(conf, sizeof(conf), "%s/bad.conf", dir);
+	write_file(conf, "[filter]\naccel_lowpass_hz = -1\n");
+	snprintf(csv, sizeof(csv), "%s/level.csv", dir);
+	snprintf(args, sizeof(args), "--input '%s' --config '%s'", csv, conf);
+	run_replay(args, &r);
+	CHECK(r.status != 0);
+	snprintf(want, sizeof(want), "%s:2: [filter] accel_lowpass_hz = -1", conf);
+	CHECK_MSG(strstr(r.err, want) != NULL, "stderr '%s' lacks '%s'", r.err, want);
+	run_free(&r);
+
+	run_replay("", &r);
+	CHECK_INT_EQ(r.status, 2);
+	CHECK(strstr(r.err, "--input") != NULL);
+	run_free(&r);
+}
+
+int main(void)
+{
+	char dir[] = "/tmp/test_replay_XXXXXX";
+	if (!mkdtemp(dir)) {
+		perror("mkdtemp");
+		return 1;
+	}
+	test_level_default_config(dir);
+	test_tilted(dir);
+	test_location(dir);
+	test_errors(dir);
+
+	char cmd[600];
+	snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
+	if (system(cmd) != 0)
+		fprintf(stderr, "could not remove %s\n", dir);
+	return check_exit();
+}
