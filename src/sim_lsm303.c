@@ -10,7 +10,6 @@
 #include <time.h>
 
 #include "headingd/sim_lsm303_regs.h"
-#include "headingd/vec3.h"
 
 #define ADDR_ACCEL 0x19
 #define ADDR_MAG 0x1E
@@ -129,128 +128,6 @@ static void dev_reconfigure(struct sim_lsm303 *sim, struct sim_dev *d, double t_
 	}
 }
 
-/* ---- output encoding ---- */
-
-static void put16(uint8_t *regs, uint8_t lo_addr, uint8_t hi_addr, int32_t value)
-{
-	uint16_t u = (uint16_t)((uint32_t)value & 0xFFFFu);
-
-	regs[lo_addr] = (uint8_t)(u & 0xFF);
-	regs[hi_addr] = (uint8_t)(u >> 8);
-}
-
-static int32_t clampi(long v, long lo, long hi)
-{
-	return (int32_t)(v < lo ? lo : v > hi ? hi : v);
-}
-
-/* Accelerometer outputs: DLHC 8.1.1/8.1.4, AGR 8.20-8.25: right-justified counts of
- * 8/10/12 bits placed left-justified in 16, little-endian (big-endian with BLE). */
-static void encode_accel(struct sim_lsm303 *sim, struct sim_dev *d, bool overrun)
-{
-	uint8_t c1 = d->regs[SIM_REG_CTRL_REG1_A], c4 = d->regs[SIM_REG_CTRL_REG4_A];
-	int bits = sim_lsm303_regs_accel_bits(c1, c4);
-	double mg_per_lsb = sim_lsm303_regs_accel_mg_per_lsb(part_of(sim), c1, c4);
-	double fs_g = sim_lsm303_regs_accel_full_scale_g(c4);
-	long code_max = (1L << (bits - 1)) - 1, code_min = -(1L << (bits - 1));
-	bool ble = (c4 & 0x40) != 0;
-	uint8_t status = 0;
-
-	/* The 16 g range codes go to ~24 g (12 mg/LSB * 2048): the sensing element clips
-	 * at full scale first. Lower ranges clip at the code limits. */
-	if (fs_g >= 16.0) {
-		code_max = (long)(fs_g * 1000.0 / mg_per_lsb);
-		code_min = -code_max;
-	}
-	for (int i = 0; i < 3; i++) {
-		uint8_t lo = (uint8_t)(SIM_REG_OUT_X_L_A + 2 * i), hi = (uint8_t)(lo + 1);
-		int32_t counts = 0;
-
-		if (c1 & (1u << i)) {
-			double mg = d->truth.accel_mps2[i] / STANDARD_GRAVITY_MPS2 * 1000.0;
-
-			counts = clampi(lround(mg / mg_per_lsb), code_min, code_max);
-			status |= (uint8_t)(1u << i);
-			if (overrun)
-				status |= (uint8_t)(0x10u << i);
-		}
-		if (ble)
-			put16(d->regs, hi, lo, counts * (1 << (16 - bits)));
-		else
-			put16(d->regs, lo, hi, counts * (1 << (16 - bits)));
-	}
-	if (status & 0x07)
-		status |= 0x08;
-	if (status & 0x70)
-		status |= 0x80;
-	d->regs[SIM_REG_STATUS_REG_A] = status;
-
-	/* AGR temperature (8.2, 8.5): with TEMP_EN = 11, OUT_TEMP is two's complement,
-	 * left-justified, 0 at 25 C; 10-bit at 4 LSB/C (1 LSB/C in the high byte). */
-	if (part_of(sim) == SIM_PART_LSM303AGR && (d->regs[SIM_REG_TEMP_CFG_REG_A] & 0xC0) == 0xC0) {
-		int32_t t = clampi(lround((d->truth.temperature_c - 25.0) * 4.0), -512, 511);
-		uint8_t aux = d->regs[SIM_REG_STATUS_REG_AUX_A];
-
-		put16(d->regs, SIM_REG_OUT_TEMP_L_A, SIM_REG_OUT_TEMP_H_A, t * 64);
-		d->regs[SIM_REG_STATUS_REG_AUX_A] = (uint8_t)(0x04 | ((aux & 0x04) ? 0x40 : 0x00));
-	}
-}
-
-/* DLHC magnetometer outputs (8.2.4-8.2.5, Table 75): X, Z, Y, high byte first,
- * 12-bit two's complement -2048..2047; an axis out of range reads -4096. */
-static void encode_dlhc_mag(struct sim_dev *d)
-{
-	static const uint8_t hi_addr[3] = { 0x03, 0x07, 0x05 }; /* X, Y, Z */
-	double gain_xy, gain_z;
-
-	sim_lsm303_regs_dlhc_gain(d->regs[SIM_REG_CRB_REG_M], &gain_xy, &gain_z);
-	for (int i = 0; i < 3; i++) {
-		double gauss = d->truth.mag_ut[i] / 100.0;
-		long counts = lround(gauss * (i == 2 ? gain_z : gain_xy));
-
-		if (counts < -2048 || counts > 2047)
-			counts = -4096;
-		put16(d->regs, (uint8_t)(hi_addr[i] + 1), hi_addr[i], (int32_t)counts);
-	}
-	d->regs[SIM_REG_SR_REG_M] = 0x01; /* DRDY */
-
-	/* TEMP_OUT_H/L_M (8.2.9-8.2.10): 12-bit left-justified, 8 LSB/C. The datasheet
-	 * gives no zero point; the simulator reads 0 at 25 C. Only with TEMP_EN. */
-	if (d->regs[SIM_REG_CRA_REG_M] & 0x80) {
-		int32_t t = clampi(lround((d->truth.temperature_c - 25.0) * 8.0), -2048, 2047);
-
-		put16(d->regs, SIM_REG_TEMP_OUT_L_M, SIM_REG_TEMP_OUT_H_M, t * 16);
-	}
-}
-
-/* AGR magnetometer outputs (8.x OUTX_L_REG_M..): little-endian X, Y, Z (big-endian
- * with BLE), 1.5 mgauss/LSB, minus the OFFSET_x_REG_M hard-iron offsets. */
-static void encode_agr_mag(struct sim_lsm303 *sim, struct sim_dev *d, bool overrun)
-{
-	uint8_t cfg_a = d->regs[SIM_REG_CFG_REG_A_M];
-	bool off_canc = (d->regs[SIM_REG_CFG_REG_B_M] & 0x02) != 0;
-	bool ble = (d->regs[SIM_REG_CFG_REG_C_M] & 0x08) != 0;
-
-	for (int i = 0; i < 3; i++) {
-		uint8_t lo = (uint8_t)(SIM_REG_OUTX_L_REG_M + 2 * i), hi = (uint8_t)(lo + 1);
-		uint8_t off_lo = (uint8_t)(SIM_REG_OFFSET_X_REG_L_M + 2 * i);
-		int16_t offset = (int16_t)(uint16_t)(d->regs[off_lo] | (d->regs[off_lo + 1] << 8));
-		double ut = d->truth.mag_ut[i];
-		int32_t counts;
-
-		if (!off_canc)
-			ut += sim->p.agr_zero_offset_ut[i];
-		if (!(cfg_a & 0x80))
-			ut += sim->p.agr_uncomp_tempco_ut_per_c * (d->truth.temperature_c - 25.0);
-		counts = clampi(lround(ut * 10.0 / 1.5) - offset, -32767, 32767);
-		if (ble)
-			put16(d->regs, hi, lo, counts);
-		else
-			put16(d->regs, lo, hi, counts);
-	}
-	d->regs[SIM_REG_STATUS_REG_M] = (uint8_t)(overrun ? 0xFF : 0x0F);
-}
-
 /* ---- sample latching ---- */
 
 /* Output byte index 0..5 of a register, or -1 when it is not an output. */
@@ -300,11 +177,11 @@ static void dev_latch(struct sim_lsm303 *sim, struct sim_dev *d, double t_sample
 	d->have_sample = true;
 	d->read_mask = 0;
 	if (!d->is_mag)
-		encode_accel(sim, d, overrun);
+		sim_lsm303_regs_encode_accel(part_of(sim), d->regs, &d->truth, overrun);
 	else if (part_of(sim) == SIM_PART_LSM303DLHC)
-		encode_dlhc_mag(d);
+		sim_lsm303_regs_encode_dlhc_mag(d->regs, &d->truth);
 	else
-		encode_agr_mag(sim, d, overrun);
+		sim_lsm303_regs_encode_agr_mag(&sim->p, d->regs, &d->truth, overrun);
 }
 
 static void dev_advance(struct sim_lsm303 *sim, struct sim_dev *d, double t_s)

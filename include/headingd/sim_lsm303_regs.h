@@ -81,4 +81,14 @@ double sim_lsm303_regs_mag_odr_hz(enum sim_part part, uint8_t odr_reg);
 /* DLHC gain in LSB/gauss from CRB_REG_M for X/Y and for Z. */
 void sim_lsm303_regs_dlhc_gain(uint8_t crb, double *xy_lsb_per_gauss, double *z_lsb_per_gauss);
 
+/* Encode one new sample into the output (and status) registers as the part does,
+ * reading the configuration from the same register file. overrun: the previous
+ * sample was not read (sets the xOR bits). */
+void sim_lsm303_regs_encode_accel(enum sim_part part, uint8_t regs[SIM_REG_COUNT],
+				  const struct sim_world_state *truth, bool overrun);
+void sim_lsm303_regs_encode_dlhc_mag(uint8_t regs[SIM_REG_COUNT], const struct sim_world_state *truth);
+/* p: the AGR zero-gauss offset and uncompensated temperature drift. */
+void sim_lsm303_regs_encode_agr_mag(const struct sim_params *p, uint8_t regs[SIM_REG_COUNT],
+				    const struct sim_world_state *truth, bool overrun);
+
 #endif
