@@ -1,5 +1,5 @@
 # LCM message types: compiled by lcm-gen at build time (C for the daemon; Python is generated
-# into tools/ by tools/gen-lcm-python.sh so it ships with the examples).
+# into tools/ by tools/gen-lcm-bindings.sh so it ships with the examples).
 file(GLOB HEADINGD_LCM_TYPES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.lcm)
 set(LCM_C_OUT ${CMAKE_CURRENT_BINARY_DIR}/c)
 set(HEADINGD_LCM_C_SOURCES "")
