@@ -21,6 +21,7 @@
 
 #include <jansson.h>
 
+#include "headingd/calib_file.h"
 #include "headingd/commands.h"
 #include "headingd/config.h"
 #include "headingd/geomag.h"
@@ -180,15 +181,6 @@ static json_t *output_json(const struct heading_output *out, const struct raw_tr
 	return obj;
 }
 
-static int load_calibration(const char *path, struct calibration *cal, struct error_info *err)
-{
-	(void)cal;
-	/* calib_file.h (the calibration file reader) has not landed yet. */
-	return error_info_set(err, -ENOTSUP,
-			      "cannot read calibration %s: this build has no calibration file reader yet; "
-			      "replay without --calibration", path);
-}
-
 int cmd_replay_main(int argc, char **argv)
 {
 	struct replay_options opts;
@@ -229,7 +221,7 @@ int cmd_replay_main(int argc, char **argv)
 	}
 
 	calibration_identity(&cal);
-	if (opts.calibration && load_calibration(opts.calibration, &cal, &err) < 0) {
+	if (opts.calibration && calib_file_read_path(opts.calibration, &cal, NULL, &err) < 0) {
 		fprintf(stderr, "headingd replay: %s\n", err.text);
 		goto out;
 	}

@@ -14,6 +14,7 @@
 #include <jansson.h>
 
 #include "check.h"
+#include "headingd/calib_file.h"
 #include "headingd/vec3.h"
 
 #define TOL_DEG 1e-3
@@ -53,8 +54,13 @@ static void write_file(const char *path, const char *text)
 	fclose(f);
 }
 
-/* Write poses as a CSV, one row every dt_s seconds, with an unknown column and comments. */
-static void write_csv(const char *path, const struct pose *poses, size_t n, double dt_s)
+/* The host's iron, as the sensor sees it: raw = S * m + b. */
+static const double hard_iron_ut[3] = { 30.0, -15.0, 10.0 };
+static const double soft_iron[3][3] = { { 1.10, 0.05, 0.0 }, { 0.05, 0.92, 0.02 }, { 0.0, 0.02, 1.0 } };
+
+/* Write poses as a CSV, one row every dt_s seconds, with an unknown column and comments;
+ * with iron, the magnetometer columns carry soft_iron and hard_iron_ut. */
+static void write_csv_iron(const char *path, const struct pose *poses, size_t n, double dt_s, bool iron)
 {
 	FILE *f = fopen(path, "w");
 	CHECK(f != NULL);
@@ -64,10 +70,20 @@ static void write_csv(const char *path, const struct pose *poses, size_t n, doub
 	for (size_t i = 0; i < n; i++) {
 		double a[3], m[3];
 		pose_readings(&poses[i], a, m);
+		if (iron) {
+			double sm[3];
+			mat3_mul_vec(soft_iron, m, sm);
+			vec3_add(sm, hard_iron_ut, m);
+		}
 		fprintf(f, "%.6f,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,x\n", (double)i * dt_s, a[0], a[1], a[2], m[0],
 			m[1], m[2]);
 	}
 	fclose(f);
+}
+
+static void write_csv(const char *path, const struct pose *poses, size_t n, double dt_s)
+{
+	write_csv_iron(path, poses, n, dt_s, false);
 }
 
 struct run {
@@ -256,6 +272,84 @@ static void test_location(const char *dir)
 	run_free(&r);
 }
 
+/* Inverse of a 3x3 matrix (the test's own, by cofactors). */
+static void mat3_inverse(const double m[3][3], double out[3][3])
+{
+	double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+		     m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+		     m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+	for (int i = 0; i < 3; i++)
+		for (int j = 0; j < 3; j++) {
+			int r0 = (j + 1) % 3, r1 = (j + 2) % 3, c0 = (i + 1) % 3, c1 = (i + 2) % 3;
+			out[i][j] = (m[r0][c0] * m[r1][c1] - m[r0][c1] * m[r1][c0]) / det;
+		}
+}
+
+/* --calibration: a recording through iron is corrected by a calibration file holding
+ * exactly the inverse of that iron (W = S^-1, b); without it the heading is visibly wrong. */
+static void test_calibration(const char *dir)
+{
+	struct pose poses[24];
+	char csv[512], cal_path[512], conf[512], args[1600];
+	struct run r;
+	struct error_info err;
+
+	for (int i = 0; i < 24; i++)
+		poses[i] = (struct pose){ 15.0 * i, (i % 3 - 1) * 20.0, (i % 4 - 1.5) * 10.0 };
+	snprintf(csv, sizeof(csv), "%s/iron.csv", dir);
+	write_csv_iron(csv, poses, 24, 0.01, true);
+	snprintf(conf, sizeof(conf), "%s/iron.conf", dir);
+	write_file(conf, "[filter]\naccel_lowpass_hz = 0\n[gates]\nrate_enabled = false\nholdoff_s = 0\n");
+
+	struct calibration cal;
+	calibration_identity(&cal);
+	cal.has_mag = true;
+	memcpy(cal.mag.offset, hard_iron_ut, sizeof(cal.mag.offset));
+	mat3_inverse(soft_iron, cal.mag.matrix);
+	cal.field_reference_ut = sqrt(20.0 * 20.0 + 45.0 * 45.0);
+	struct calib_file_meta meta;
+	memset(&meta, 0, sizeof(meta));
+	snprintf(meta.method, sizeof(meta.method), "ellipsoid");
+	snprintf(meta.sensor_part, sizeof(meta.sensor_part), "lsm303dlhc");
+	meta.sample_count = 24;
+	snprintf(cal_path, sizeof(cal_path), "%s/cal.json", dir);
+	CHECK_MSG(calib_file_write_path(cal_path, &cal, &meta, &err) == 0, "%s", err.text);
+
+	snprintf(args, sizeof(args), "--input '%s' --config '%s' --calibration '%s'", csv, conf, cal_path);
+	run_replay(args, &r);
+	CHECK_MSG(r.status == 0, "status %d: %s", r.status, r.err);
+	CHECK_INT_EQ(r.lines, 24);
+	double worst = 0;
+	for (size_t i = 0; i < r.lines && i < 24; i++) {
+		double e = angle_err(num(r.objs[i], "heading_mag"), poses[i].heading_deg);
+		worst = e > worst || isnan(e) ? e : worst;
+		CHECK_NEAR(num(r.objs[i], "field"), cal.field_reference_ut, 1e-6);
+	}
+	CHECK_MSG(worst <= TOL_DEG, "calibrated: worst heading error %.6g deg", worst);
+	run_free(&r);
+
+	/* the same recording uncalibrated is tens of degrees off somewhere */
+	snprintf(args, sizeof(args), "--input '%s' --config '%s'", csv, conf);
+	run_replay(args, &r);
+	CHECK_INT_EQ(r.status, 0);
+	worst = 0;
+	for (size_t i = 0; i < r.lines && i < 24; i++) {
+		double e = angle_err(num(r.objs[i], "heading_mag"), poses[i].heading_deg);
+		worst = e > worst ? e : worst;
+	}
+	CHECK_MSG(worst > 10.0, "uncalibrated worst error only %.3g deg: the iron is not in the data", worst);
+	run_free(&r);
+
+	/* a damaged calibration file is refused, naming the file */
+	write_file(cal_path, "{\"format\": \"headingd-calibration\"");
+	snprintf(args, sizeof(args), "--input '%s' --calibration '%s'", csv, cal_path);
+	run_replay(args, &r);
+	CHECK(r.status != 0);
+	CHECK_MSG(strstr(r.err, cal_path) != NULL, "stderr: %s", r.err);
+	CHECK_INT_EQ(r.lines, 0);
+	run_free(&r);
+}
+
 static void test_errors(const char *dir)
 {
 	char csv[512], args[1200], want[600];
@@ -308,6 +402,7 @@ int main(void)
 	test_level_default_config(dir);
 	test_tilted(dir);
 	test_location(dir);
+	test_calibration(dir);
 	test_errors(dir);
 
 	char cmd[600];
