@@ -296,8 +296,57 @@ static void test_clean_false_rejects(void)
 	CHECK(worst < 5.0);
 }
 
+/* Without a location the expected field and dip come from the calibration; with neither
+ * the field and dip gates cannot judge and stay quiet. */
+static void test_expectation_sources(void)
+{
+	struct heading_engine_config cfg;
+	struct heading_engine e;
+	struct heading_output o;
+	struct calibration cal;
+	double strong_ned[3], incl = atan2(field_ned_ut[2], field_ned_ut[0]) + 10.0 * RAD_PER_DEG;
+	double dipped_ned[3] = {vec3_norm(field_ned_ut) * cos(incl), 0.0, vec3_norm(field_ned_ut) * sin(incl)};
+	struct sample s;
+
+	vec3_scale(field_ned_ut, 1.3, strong_ned);
+	heading_engine_config_defaults(&cfg);
+	calibration_identity(&cal);
+	cal.has_mag = true;
+	cal.field_reference_ut = vec3_norm(field_ned_ut);
+	cal.has_dip_reference = true;
+	cal.dip_reference_deg = atan2(field_ned_ut[2], field_ned_ut[0]) * DEG_PER_RAD;
+
+	heading_engine_init(&e, &cfg, &cal, NULL);
+	make_sample(&s, 0.0, 10.0, 0.0, 0.0, strong_ned, gravity_ned_mps2, 0.0, 0.0);
+	heading_engine_step(&e, &s, false, &o);
+	CHECK_INT_EQ(o.reject, HEADING_REJECT_FIELD);
+	heading_engine_init(&e, &cfg, &cal, NULL);
+	make_sample(&s, 0.0, 10.0, 0.0, 0.0, dipped_ned, gravity_ned_mps2, 0.0, 0.0);
+	heading_engine_step(&e, &s, false, &o);
+	CHECK_INT_EQ(o.reject, HEADING_REJECT_DIP);
+
+	/* the WMM reference wins over the calibration's when there is a location */
+	{
+		struct heading_reference ref;
+
+		site_reference(&ref);
+		ref.total_field_ut = 1.3 * vec3_norm(field_ned_ut);
+		heading_engine_init(&e, &cfg, &cal, &ref);
+		make_sample(&s, 0.0, 10.0, 0.0, 0.0, strong_ned, gravity_ned_mps2, 0.0, 0.0);
+		heading_engine_step(&e, &s, false, &o);
+		CHECK_INT_EQ(o.reject, 0);
+	}
+
+	heading_engine_init(&e, &cfg, NULL, NULL);
+	make_sample(&s, 0.0, 10.0, 0.0, 0.0, strong_ned, gravity_ned_mps2, 0.0, 0.0);
+	heading_engine_step(&e, &s, false, &o);
+	CHECK_INT_EQ(o.reject, 0);
+	CHECK(o.valid);
+}
+
 int main(void)
 {
+	test_expectation_sources();
 	test_gate_functions();
 	test_holdoff_timing();
 	test_injected(D_FIELD, HEADING_REJECT_FIELD);
