@@ -49,6 +49,7 @@ void calib_quality_evaluate(const double (*raw)[3], size_t n, const struct calib
 {
 	struct sphere_coverage cov;
 	double copy[9];
+	bool planar;
 
 	memset(q, 0, sizeof(*q));
 	q->accepted = true;
@@ -76,14 +77,18 @@ void calib_quality_evaluate(const double (*raw)[3], size_t n, const struct calib
 	for (int a = 0; a < 3; a++)
 		q->max_abs_offset = fmax(q->max_abs_offset, fabs(fit->model.offset[a]));
 
+	/* Planar fits see only the horizontal component: it may be anything below the total
+	 * field, so only the upper limits apply to it. */
+	planar = fit->method == CALIB_METHOD_PLANAR;
 	if ((lim->field_min > 0.0 || lim->field_max > 0.0) &&
-	    !(q->fitted_field >= lim->field_min && q->fitted_field <= lim->field_max))
+	    !((planar || q->fitted_field >= lim->field_min) && q->fitted_field <= lim->field_max))
 		reject(q, CALIB_REJECT_FIELD,
 		       "fitted field %.1f is outside %.0f-%.0f uT: wrong units, a magnet nearby, or a broken sensor",
 		       q->fitted_field, lim->field_min, lim->field_max);
 	if (lim->expected_field > 0.0) {
 		q->field_error_pct = 100.0 * (q->fitted_field - lim->expected_field) / lim->expected_field;
-		if (!(fabs(q->field_error_pct) <= lim->max_field_error_pct))
+		if (!(planar ? q->field_error_pct <= lim->max_field_error_pct
+			     : fabs(q->field_error_pct) <= lim->max_field_error_pct))
 			reject(q, CALIB_REJECT_EXPECTED,
 			       "fitted field %.1f differs from the expected %.1f uT by %.0f %% (limit %.0f %%): "
 			       "check the configured location, or move away from iron while calibrating",
