@@ -58,10 +58,11 @@ static void apply_overrides(const struct daemon_options *opts, struct headingd_c
 	if (opts->lcm_url)
 		snprintf(cfg->lcm.url, sizeof(cfg->lcm.url), "%s", opts->lcm_url);
 	if (opts->state_dir) {
+		char name[sizeof(cfg->calibration.file)];
 		const char *base = strrchr(cfg->calibration.file, '/');
 
-		snprintf(cfg->calibration.file, sizeof(cfg->calibration.file), "%s/%s", opts->state_dir,
-			 base ? base + 1 : cfg->calibration.file);
+		snprintf(name, sizeof(name), "%s", base ? base + 1 : cfg->calibration.file);
+		snprintf(cfg->calibration.file, sizeof(cfg->calibration.file), "%s/%s", opts->state_dir, name);
 	}
 }
 
