@@ -1,8 +1,8 @@
 /* sim_lsm303_regs: the register maps of the simulated parts (addresses, reset values,
  * which registers are writable) and the encodings of their control fields, as tables.
  *
- * Sources: LSM303DLHC datasheet DocID018771 Rev 2 section 7 (register mapping, Table 17)
- * and sections 8.1-8.3 (register description); LSM303AGR datasheet DS11917 Rev 9 (2016)
+ * Sources: LSM303DLHC datasheet DocID018771 section 7 (register mapping, Table 17)
+ * and sections 8.1-8.3 (register description); LSM303AGR datasheet DocID027765 Rev 9 (2016)
  * section 7 (Table 26) and sections 8.1-8.2. Register addresses are 7-bit. */
 #ifndef HEADINGD_SIM_LSM303_REGS_H
 #define HEADINGD_SIM_LSM303_REGS_H

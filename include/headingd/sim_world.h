@@ -18,7 +18,7 @@
  *
  * Noise: gaussian, from sim_noise keyed by (seed, t in whole microseconds, channel),
  * so a sample's noise depends only on seed and t. Default levels (datasheet-like):
- *   mag 0.3 uT/axis: LSM303AGR DS11917 Table 3 "RMS noise, high-resolution" 3 mgauss;
+ *   mag 0.3 uT/axis: LSM303AGR DocID027765 Table 3 "RMS noise, high-resolution" 3 mgauss;
  *     the DLHC datasheet gives no figure, 0.3 uT is ~3 LSB at its +-1.3 gauss gain.
  *   accel 0.02 m/s^2/axis: noise density 220 ug/sqrt(Hz) (LSM303DLHC DocID018771
  *     Table 3 "An", normal mode) over ~100 Hz: 220e-6 * 10 * 9.81 = 0.0216 m/s^2. */
@@ -88,7 +88,7 @@ struct sim_params {
 	/* Ambient temperature (the temperature outputs report it). */
 	double temperature_c;
 
-	/* LSM303AGR only: the magnetometer's own zero-gauss offset (DS11917 Table 3,
+	/* LSM303AGR only: the magnetometer's own zero-gauss offset (DocID027765 Table 3,
 	 * "M_TyOff", typ. +-60 mgauss), added to its output unless OFF_CANC (CFG_REG_B_M
 	 * bit 1) is set; and the drift of its output per degree away from 25 C while
 	 * COMP_TEMP_EN (CFG_REG_A_M bit 7) is clear. Both default to 0 (so the default
