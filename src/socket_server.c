@@ -9,6 +9,8 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include "headingd/byte_queue.h"
+#include "headingd/line_buffer.h"
 #include "headingd/peer_auth.h"
 #include "headingd/socket_listen.h"
 
@@ -27,11 +29,9 @@ struct client {
 	struct socket_peer peer;
 	bool read_closed;       /* peer shut down its writing side */
 	bool out_armed;         /* EPOLLOUT registered */
-	bool discarding;        /* skipping the rest of an over-long line */
-	char *in;               /* max_line_bytes */
-	size_t in_len;
-	char *out;              /* pending output [out_start, out_len) */
-	size_t out_start, out_len, out_cap;
+	struct line_buffer in;  /* bounded at max_line_bytes */
+	struct byte_queue out;  /* bounded at max_output_bytes */
+	struct socket_server *srv;
 };
 
 struct socket_server {
@@ -100,10 +100,8 @@ static void client_close(struct socket_server *srv, struct client *c, bool notif
 	close(c->fd);
 	c->fd = -1;
 	c->generation++;
-	free(c->in);
-	free(c->out);
-	c->in = c->out = NULL;
-	c->in_len = c->out_start = c->out_len = c->out_cap = 0;
+	line_buffer_free(&c->in);
+	byte_queue_free(&c->out);
 	if (c->peer.watching)
 		srv->stats.watchers--;
 	if (c->peer.watching && c->peer.raw)
@@ -125,9 +123,7 @@ static bool client_alive(const struct client *c, uint32_t generation)
  * syscall). Returns false when the client was dropped. */
 static bool client_send(struct socket_server *srv, struct client *c, const char *data, size_t len)
 {
-	size_t pending;
-
-	if (c->out_len == c->out_start) {
+	if (byte_queue_size(&c->out) == 0) {
 		ssize_t n = send(c->fd, data, len, MSG_NOSIGNAL | MSG_DONTWAIT);
 
 		if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
@@ -141,37 +137,13 @@ static bool client_send(struct socket_server *srv, struct client *c, const char 
 		if (len == 0)
 			return true;
 	}
-	pending = c->out_len - c->out_start;
-	if (pending + len > srv->cfg.max_output_bytes) {
+	if (!byte_queue_push(&c->out, data, len)) {
 		/* A reader this far behind is stuck or too slow: dropping it is the only way to
 		 * keep its backlog from costing memory and time to everyone else. */
 		srv->stats.dropped_slow++;
 		client_close(srv, c, true);
 		return false;
 	}
-	if (c->out_start > 0 && c->out_len + len > c->out_cap) {
-		memmove(c->out, c->out + c->out_start, pending);
-		c->out_len = pending;
-		c->out_start = 0;
-	}
-	if (c->out_len + len > c->out_cap) {
-		size_t cap = c->out_cap ? c->out_cap : 4096;
-		char *grown;
-
-		while (cap < c->out_len + len)
-			cap *= 2;
-		if (cap > srv->cfg.max_output_bytes)
-			cap = srv->cfg.max_output_bytes;
-		grown = realloc(c->out, cap);
-		if (!grown) {
-			client_close(srv, c, true);
-			return false;
-		}
-		c->out = grown;
-		c->out_cap = cap;
-	}
-	memcpy(c->out + c->out_len, data, len);
-	c->out_len += len;
 	if (!c->out_armed) {
 		c->out_armed = true;
 		if (client_update_events(srv, c) < 0) {
@@ -206,8 +178,10 @@ static bool client_send_error(struct socket_server *srv, struct client *c, const
 
 static void client_flush(struct socket_server *srv, struct client *c)
 {
-	while (c->out_start < c->out_len) {
-		ssize_t n = send(c->fd, c->out + c->out_start, c->out_len - c->out_start, MSG_NOSIGNAL | MSG_DONTWAIT);
+	while (byte_queue_size(&c->out) > 0) {
+		size_t pending;
+		const char *data = byte_queue_peek(&c->out, &pending);
+		ssize_t n = send(c->fd, data, pending, MSG_NOSIGNAL | MSG_DONTWAIT);
 
 		if (n < 0) {
 			if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)
@@ -215,9 +189,8 @@ static void client_flush(struct socket_server *srv, struct client *c)
 			client_close(srv, c, true);
 			return;
 		}
-		c->out_start += (size_t)n;
+		byte_queue_consume(&c->out, (size_t)n);
 	}
-	c->out_start = c->out_len = 0;
 	c->out_armed = false;
 	if (c->read_closed && !c->peer.watching) {
 		/* Said everything it asked for and hung up its side: done. */
@@ -339,50 +312,31 @@ static void handle_line(struct socket_server *srv, struct client *c, const char 
 	socket_command_release(&cmd);
 }
 
-/* Split what arrived into lines; an over-long line gets one ERROR and is skipped up to its
- * newline (the connection stays usable). Returns false when the client was dropped. */
-static bool client_consume(struct socket_server *srv, struct client *c, const char *data, size_t len)
+/* line_buffer sink: the client is alive while these return true. */
+static bool client_on_line(void *user, const char *line, size_t len)
 {
+	struct client *c = user;
 	uint32_t generation = c->generation;
 
-	while (len > 0) {
-		const char *nl = memchr(data, '\n', len);
-		size_t chunk = nl ? (size_t)(nl - data) : len;
+	handle_line(c->srv, c, line, len);
+	return client_alive(c, generation);
+}
 
-		if (!c->discarding) {
-			if (c->in_len + chunk > srv->cfg.max_line_bytes) {
-				char message[160];
+/* An over-long line gets one ERROR and is skipped up to its newline; the connection stays. */
+static bool client_on_overflow(void *user)
+{
+	struct client *c = user;
+	char message[160];
 
-				c->discarding = true;
-				c->in_len = 0;
-				srv->stats.malformed++;
-				snprintf(message, sizeof(message),
-					 "line longer than %zu bytes: ignored; send one short JSON object per line",
-					 srv->cfg.max_line_bytes);
-				if (!client_send_error(srv, c, NULL, message))
-					return false;
-			} else {
-				memcpy(c->in + c->in_len, data, chunk);
-				c->in_len += chunk;
-			}
-		}
-		if (!nl)
-			break;
-		if (!c->discarding)
-			handle_line(srv, c, c->in, c->in_len);
-		if (!client_alive(c, generation))
-			return false;
-		c->discarding = false;
-		c->in_len = 0;
-		data = nl + 1;
-		len -= chunk + 1;
-	}
-	return true;
+	c->srv->stats.malformed++;
+	snprintf(message, sizeof(message), "line longer than %zu bytes: ignored; send one short JSON object per line",
+		 c->srv->cfg.max_line_bytes);
+	return client_send_error(c->srv, c, NULL, message);
 }
 
 static void client_read(struct socket_server *srv, struct client *c)
 {
-	uint32_t generation = c->generation;
+	const struct line_buffer_sink sink = { client_on_line, client_on_overflow, c };
 	char buf[SERVER_READ_CHUNK];
 	int round;
 
@@ -398,19 +352,16 @@ static void client_read(struct socket_server *srv, struct client *c)
 		if (n == 0) {
 			/* Half-close: a last line without newline still counts, replies still go out;
 			 * watchers keep streaming until their socket fails. */
-			if (c->in_len > 0 && !c->discarding)
-				handle_line(srv, c, c->in, c->in_len);
-			if (!client_alive(c, generation))
+			if (!line_buffer_finish(&c->in, &sink))
 				return;
-			c->in_len = 0;
 			c->read_closed = true;
-			if (c->out_len == c->out_start && !c->peer.watching)
+			if (byte_queue_size(&c->out) == 0 && !c->peer.watching)
 				client_close(srv, c, true);
 			else if (client_update_events(srv, c) < 0)
 				client_close(srv, c, true);
 			return;
 		}
-		if (!client_consume(srv, c, buf, (size_t)n))
+		if (!line_buffer_feed(&c->in, buf, (size_t)n, &sink))
 			return;
 	}
 }
@@ -465,13 +416,14 @@ static void accept_clients(struct socket_server *srv)
 			cred.uid = (uid_t)-1;
 			cred.gid = (gid_t)-1;
 		}
-		c->in = malloc(srv->cfg.max_line_bytes);
-		if (!c->in) {
+		if (line_buffer_init(&c->in, srv->cfg.max_line_bytes) < 0) {
 			close(fd);
 			return;
 		}
+		byte_queue_init(&c->out, srv->cfg.max_output_bytes);
+		c->srv = srv;
 		c->fd = fd;
-		c->read_closed = c->out_armed = c->discarding = false;
+		c->read_closed = c->out_armed = false;
 		c->peer.client_id = srv->next_client_id++;
 		c->peer.pid = cred.pid;
 		c->peer.uid = cred.uid;
@@ -481,8 +433,7 @@ static void accept_clients(struct socket_server *srv)
 		if (epoll_ctl(srv->epoll_fd, EPOLL_CTL_ADD, fd, &ev) < 0) {
 			close(fd);
 			c->fd = -1;
-			free(c->in);
-			c->in = NULL;
+			line_buffer_free(&c->in);
 			return;
 		}
 		srv->stats.clients++;

@@ -255,6 +255,13 @@ static void test_socket_file(void)
 	socket_server_close(srv);
 }
 
+static int compare_double(const void *a, const void *b)
+{
+	double x = *(const double *)a, y = *(const double *)b;
+
+	return (x > y) - (x < y);
+}
+
 static void make_heading(struct heading_output *h, int i)
 {
 	memset(h, 0, sizeof(*h));
@@ -297,7 +304,8 @@ static void test_watchers_and_stuck_client(void)
 	size_t n_peers, i;
 	int next_a = 0, next_b = 0, bad_a = 0, bad_b = 0;
 	uint64_t stuck_id = 0;
-	double worst_broadcast_s = 0.0;
+	static double broadcast_s[N];
+	double p50_s, p99_s;
 	json_t *obj;
 	int k;
 
@@ -353,8 +361,7 @@ static void test_watchers_and_stuck_client(void)
 		make_heading(&h, k);
 		t0 = now_s();
 		socket_server_broadcast_heading(srv, &h, 1700000000000000LL + k * 10000LL);
-		if (now_s() - t0 > worst_broadcast_s)
-			worst_broadcast_s = now_s() - t0;
+		broadcast_s[k] = now_s() - t0;
 		socket_server_dispatch(srv);
 		drain_headings(&a, &next_a, &bad_a);
 		drain_headings(&b, &next_b, &bad_b);
@@ -372,10 +379,15 @@ static void test_watchers_and_stuck_client(void)
 	CHECK_INT_EQ(stats.watchers, 2);
 	CHECK_INT_EQ(d.disconnects, 1);
 	CHECK(d.last_disconnected == stuck_id);
-	/* never blocking: a broadcast is a few syscalls, not a wait for the slow reader */
-	CHECK_MSG(worst_broadcast_s < 0.05, "worst broadcast %.3f s", worst_broadcast_s);
-	printf("watchers: %d and %d of %d headings in order, stuck client dropped, worst broadcast %.1f us\n",
-	       next_a, next_b, N, worst_broadcast_s * 1e6);
+	/* never blocking: a broadcast is a few syscalls, not a wait for the slow reader (a
+	 * blocking server would hang here). p99, not max: on a loaded 2-core machine any call can
+	 * be preempted for a scheduler tick or two. */
+	qsort(broadcast_s, N, sizeof(broadcast_s[0]), compare_double);
+	p50_s = broadcast_s[N / 2];
+	p99_s = broadcast_s[N * 99 / 100];
+	CHECK_MSG(p99_s < 0.005, "broadcast p99 %.3f ms", p99_s * 1e3);
+	printf("watchers: %d and %d of %d headings in order, stuck client dropped; broadcast p50 %.1f us, "
+	       "p99 %.1f us, max %.1f us\n", next_a, next_b, N, p50_s * 1e6, p99_s * 1e6, broadcast_s[N - 1] * 1e6);
 	/* the stuck client finds what the kernel had buffered, then EOF: nothing left hanging */
 	{
 		size_t total = 0;
