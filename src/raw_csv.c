@@ -263,6 +263,9 @@ int raw_csv_parse(const char *text, size_t len, const char *name, struct raw_rec
 		name = "<csv>";
 	memset(out, 0, sizeof(*out));
 	error_info_clear(err);
+	/* A UTF-8 byte-order mark (spreadsheet exports) would otherwise hide the first column name. */
+	if (cur.len >= 3 && !memcmp(cur.text, "\xEF\xBB\xBF", 3))
+		cur.pos = 3;
 
 	while (next_line(&cur, &line, &n)) {
 		if (line_is_skippable(line, n))

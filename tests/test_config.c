@@ -1,6 +1,7 @@
 /* test_config: the INI loader against the key table, hand-written configs with known
  * contents and errors, and the shipped config/headingd.conf and config/sim.conf. */
 #include <errno.h>
+#include <stdint.h>
 #include <regex.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -450,6 +451,52 @@ static void test_shipped_sim_conf(void)
 	free(text);
 }
 
+/* Deterministic mutations of a valid config: accepted, or refused with "x.conf:" first;
+ * never a crash or a leak (ASan build). */
+static void test_mutations(void)
+{
+	const char *base = "[sensor]\nbus = sim\nrate_hz = 50\n[sim]\nsoft_iron = 1,0,0,0,1,0,0,0,1\n"
+			   "[location]\nlatitude_deg = 1\nlongitude_deg = 2\n[disruptors]\nm = gpiochip0:3\n";
+	size_t len = strlen(base);
+	static const char alphabet[] = "[]=;#,\n -.0123456789 abcxyz:";
+	uint64_t x = 0x2545F4914F6CDD1Dull;
+	char buf[512];
+	int accepted = 0, refused = 0;
+
+	for (int iter = 0; iter < 3000; iter++) {
+		memcpy(buf, base, len);
+		size_t n = len;
+		for (int e = 0; e < 1 + iter % 3; e++) {
+			x ^= x << 13;
+			x ^= x >> 7;
+			x ^= x << 17;
+			size_t pos = (size_t)(x % n);
+			char c = alphabet[(x >> 20) % (sizeof(alphabet) - 1)];
+			if ((x >> 40) % 3 == 0 && n + 2 < sizeof(buf)) {
+				memmove(buf + pos + 1, buf + pos, n - pos);
+				buf[pos] = c;
+				n++;
+			} else if ((x >> 40) % 3 == 1 && n > 1) {
+				memmove(buf + pos, buf + pos + 1, n - pos - 1);
+				n--;
+			} else {
+				buf[pos] = c;
+			}
+		}
+		buf[n] = '\0';
+		struct headingd_config cfg;
+		struct error_info err;
+		int rc = load(buf, &cfg, &err);
+		if (rc == 0) {
+			accepted++;
+		} else {
+			refused++;
+			CHECK_MSG(rc == -EINVAL && !strncmp(err.text, "x.conf:", 7), "rc %d, '%s'", rc, err.text);
+		}
+	}
+	CHECK(accepted > 100 && refused > 100);
+}
+
 static void test_file_errors(void)
 {
 	struct headingd_config cfg;
@@ -479,6 +526,7 @@ int main(void)
 	test_gpio_parse();
 	test_shipped_headingd_conf();
 	test_shipped_sim_conf();
+	test_mutations();
 	test_file_errors();
 	return check_exit();
 }

@@ -1,6 +1,7 @@
 /* test_raw_csv: the raw-sample CSV parser and writer against hand-written inputs whose
  * contents are known exactly, plus the shared real recordings. */
 #include <errno.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -152,6 +153,66 @@ static void test_many_rows(void)
 	free(text);
 }
 
+static void test_bom(void)
+{
+	struct raw_recording rec;
+	struct error_info err;
+	CHECK_INT_EQ(parse("\xEF\xBB\xBFt,mx,my,mz\n2.5,1,2,3\n", &rec, &err), 0);
+	CHECK(rec.has_time);
+	if (rec.count == 1)
+		CHECK_NEAR(rec.samples[0].t_s, 2.5, 0);
+	raw_recording_free(&rec);
+}
+
+/* Deterministic mutations of a valid file: the parser either accepts the text or refuses it
+ * with a "x.csv:LINE:" or "x.csv:" message; it never crashes or leaks (ASan build). */
+static void test_mutations(void)
+{
+	const char *base = "# c\nt,ax,ay,az,mx,my,mz,true_heading_mag\n0.1,0,0,9.8,20,0,-45,10\n"
+			   "0.2,0.1,0,9.8,21,1,-44,\n0.3,-1e-3,2,9.7,19,-1,-46,nan\n";
+	size_t len = strlen(base);
+	static const char alphabet[] = ",\n\r#-.e0123456789 \tabcxyz\0";
+	uint64_t x = 0x9E3779B97F4A7C15ull;
+	char buf[256];
+	int accepted = 0, refused = 0;
+
+	for (int iter = 0; iter < 3000; iter++) {
+		memcpy(buf, base, len);
+		size_t n = len;
+		int edits = 1 + iter % 4;
+		for (int e = 0; e < edits; e++) {
+			x ^= x << 13;
+			x ^= x >> 7;
+			x ^= x << 17;
+			size_t pos = (size_t)(x % n);
+			char c = alphabet[(x >> 20) % (sizeof(alphabet) - 1)];
+			if ((x >> 40) % 3 == 0 && n + 1 < sizeof(buf)) { /* insert */
+				memmove(buf + pos + 1, buf + pos, n - pos);
+				buf[pos] = c;
+				n++;
+			} else if ((x >> 40) % 3 == 1 && n > 1) { /* delete */
+				memmove(buf + pos, buf + pos + 1, n - pos - 1);
+				n--;
+			} else {
+				buf[pos] = c;
+			}
+		}
+		struct raw_recording rec;
+		struct error_info err;
+		int rc = raw_csv_parse(buf, n, "x.csv", &rec, &err);
+		if (rc == 0) {
+			accepted++;
+			CHECK(rec.count <= 3);
+			raw_recording_free(&rec);
+		} else {
+			refused++;
+			CHECK_MSG(rc == -EINVAL && !strncmp(err.text, "x.csv:", 6), "rc %d, '%s'", rc, err.text);
+			CHECK(rec.samples == NULL);
+		}
+	}
+	CHECK(accepted > 100 && refused > 100);
+}
+
 static void test_write_read_roundtrip(void)
 {
 	char path[] = "/tmp/test_raw_csv_XXXXXX";
@@ -235,6 +296,8 @@ int main(void)
 	test_errors();
 	test_not_nul_terminated();
 	test_many_rows();
+	test_bom();
+	test_mutations();
 	test_write_read_roundtrip();
 	test_shared_recordings();
 	return check_exit();
