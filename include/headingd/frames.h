@@ -6,7 +6,8 @@
  *
  * Heading: of the body x axis, degrees in [0, 360), clockwise from north seen from
  * above (0 = north, 90 = east). Computed as in the talk: East = m x a, North = a x East,
- * heading = atan2(East . x, North . x).
+ * heading = atan2(East . x, North . x), with East and North normalised first (North = a x East
+ * is |a| times longer than East; unnormalised, only the four cardinal headings come out right).
  * Pitch: nose (x) up positive, pitch = asin(a_x / |a|), in [-90, 90].
  * Roll: right side down positive, roll = atan2(a_y, a_z), in (-180, 180].
  * World frame for the simulator: NED (north, east, down); Earth field given as NED
