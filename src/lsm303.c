@@ -397,6 +397,8 @@ static int sensor_read(struct lsm303 *dev, enum lsm303_sensor s, struct error_in
 	}
 	if (!(buf[0] & d->status_ready))
 		return 0;
+	if (buf[0] & d->status_overrun)
+		dev->counters.overruns++;
 
 	for (int i = 0; i < 3; i++) {
 		int16_t raw = word_decode(buf + 1 + 2 * i, d->out_big_endian, d->out_shift);

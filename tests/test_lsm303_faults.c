@@ -257,8 +257,43 @@ static void test_accel_saturation(enum sim_part part)
 	sim_lsm303_destroy(sim);
 }
 
+/* Polling slower than the ODR loses samples: counted as overruns (ZYXOR); polling
+ * faster than the ODR loses none. */
+static void test_overrun(enum sim_part part)
+{
+	struct sim_params p;
+	struct sim_lsm303 *sim;
+	struct bus bus;
+	struct lsm303 dev;
+	struct sample s;
+	double t = 0;
+
+	params_clean(&p, part);
+	sim = sim_lsm303_create(&p, SIM_CLOCK_VIRTUAL);
+	sim_lsm303_bus(sim, &bus);
+	CHECK_INT_EQ(lsm303_open(&dev, &bus, NULL, NULL), 0);
+	CHECK_INT_EQ(read_both(&dev, sim, &t, &s), 0);
+	for (int i = 0; i < 200; i++) {
+		t += 0.001;
+		sim_lsm303_set_time(sim, t);
+		lsm303_sample_read(&dev, &s, NULL);
+	}
+	CHECK_MSG(dev.counters.overruns == 0, "%s fast polling: %lu overruns", sim_part_name(part),
+		  dev.counters.overruns);
+	for (int i = 0; i < 10; i++) {
+		t += 0.05; /* 20 Hz polling of a 100 Hz accelerometer */
+		sim_lsm303_set_time(sim, t);
+		CHECK_INT_EQ(lsm303_sample_read(&dev, &s, NULL), 0);
+	}
+	CHECK_MSG(dev.counters.overruns >= 10, "%s slow polling: %lu overruns", sim_part_name(part),
+		  dev.counters.overruns);
+	sim_lsm303_destroy(sim);
+}
+
 int main(void)
 {
+	test_overrun(SIM_PART_LSM303DLHC);
+	test_overrun(SIM_PART_LSM303AGR);
 	test_bus_faults(SIM_PART_LSM303DLHC);
 	test_bus_faults(SIM_PART_LSM303AGR);
 	test_reset(SIM_PART_LSM303DLHC);

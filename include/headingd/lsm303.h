@@ -48,6 +48,8 @@ struct lsm303_counters {
 	unsigned long verifies;         /* lsm303_verify calls */
 	unsigned long verify_mismatches;/* control registers found changed */
 	unsigned long saturated;        /* samples with a saturated axis */
+	unsigned long overruns;         /* readings that followed an unread one (polled slower
+					 * than the ODR: raise the poll rate or lower the ODR) */
 };
 
 /* Bits of lsm303.fresh: which sensors the last lsm303_sample_read got new data from. */

@@ -67,6 +67,7 @@ struct lsm303_sensor_desc {
 	uint8_t autoinc;              /* OR-ed into the sub-address of multi-byte reads */
 	uint8_t status_reg;           /* data-ready status, read before the outputs */
 	uint8_t status_ready;         /* ZYXDA / DRDY mask */
+	uint8_t status_overrun;       /* ZYXOR mask (a sample was overwritten unread), 0 = none */
 	uint8_t out_reg;              /* first output register */
 	uint8_t out_axis[3];          /* axis (0=x,1=y,2=z) of the i-th 16-bit output word */
 	bool out_big_endian;          /* high byte at the lower address */
