@@ -233,7 +233,7 @@ static const double accel_odr_choices[] = { 1, 10, 25, 50, 100, 200, 400, 1344 }
 /* CTRL_REG4_A FS field: +-2, 4, 8, 16 g (DLHC Table 27, AGR Table 39). */
 static const double accel_range_choices[] = { 2, 4, 8, 16 };
 /* DLHC CRA_REG_M DO field (Table 72): 0.75..220 Hz; AGR CFG_REG_A_M ODR (Table 90): 10, 20,
- * 50, 100 Hz; 0 = let the driver choose for the detected part. */
+ * 50, 100 Hz; 0 = the driver's default for the detected part (lsm303.h). */
 static const double mag_odr_choices[] = { 0, 0.75, 1.5, 3, 7.5, 10, 15, 20, 30, 50, 75, 100, 220 };
 /* DLHC CRB_REG_M GN field (Table 75): +-1.3..8.1 gauss. */
 static const double mag_range_choices[] = { 1.3, 1.9, 2.5, 4.0, 4.7, 5.6, 8.1 };

@@ -61,7 +61,7 @@ struct config_sensor {
 	double rate_hz;               /* poll rate of the timerfd */
 	double accel_odr_hz;          /* 1, 10, 25, 50, 100, 200, 400, 1344 */
 	int accel_range_g;            /* 2, 4, 8, 16 */
-	double mag_odr_hz;            /* 0 = auto (the part's lowest rate >= rate_hz, else its fastest) */
+	double mag_odr_hz;            /* 0 = the part's default (DLHC 75, AGR 100; lsm303.h) */
 	double mag_range_gauss;       /* DLHC gain: 1.3, 1.9, 2.5, 4.0, 4.7, 5.6, 8.1 (AGR: fixed 50) */
 	bool mag_offset_cancellation; /* AGR only */
 	struct config_gpio_line drdy; /* data-ready line; not configured = poll on the timer */
