@@ -3,6 +3,8 @@
 #include "headingd/socket_server.h"
 
 #include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/epoll.h>
@@ -43,7 +45,7 @@ struct socket_server {
 	struct peer_auth_policy policy;
 	int epoll_fd;
 	int listen_fd;
-	bool listen_paused;     /* out of file descriptors: accept again after a close */
+	int spare_fd;           /* reserve for turning clients away when out of descriptors */
 	struct socket_listen_file file;
 	struct client *clients; /* max_clients slots */
 	uint64_t next_client_id;
@@ -78,18 +80,6 @@ static int client_update_events(struct socket_server *srv, struct client *c)
 	return epoll_ctl(srv->epoll_fd, EPOLL_CTL_MOD, c->fd, &ev);
 }
 
-static void listen_resume(struct socket_server *srv)
-{
-	struct epoll_event ev = { 0 };
-
-	if (!srv->listen_paused)
-		return;
-	ev.events = EPOLLIN;
-	ev.data.u64 = SERVER_LISTEN_TAG;
-	if (epoll_ctl(srv->epoll_fd, EPOLL_CTL_MOD, srv->listen_fd, &ev) == 0)
-		srv->listen_paused = false;
-}
-
 static void client_close(struct socket_server *srv, struct client *c, bool notify)
 {
 	uint64_t id = c->peer.client_id;
@@ -109,7 +99,6 @@ static void client_close(struct socket_server *srv, struct client *c, bool notif
 	memset(&c->peer, 0, sizeof(c->peer));
 	srv->stats.clients--;
 	srv->stats.closed++;
-	listen_resume(srv);
 	if (notify && srv->cb.disconnected)
 		srv->cb.disconnected(srv->cb.user, id);
 }
@@ -366,15 +355,13 @@ static void client_read(struct socket_server *srv, struct client *c)
 	}
 }
 
-static void refuse_full(struct socket_server *srv, int fd)
+static void refuse(struct socket_server *srv, int fd, const char *message)
 {
-	char line[200];
-	int len = snprintf(line, sizeof(line),
-			   "{\"class\":\"ERROR\",\"message\":\"too many clients (max %u): try again later or "
-			   "raise max_clients in the daemon's config\"}\n", srv->cfg.max_clients);
+	char line[256];
+	int len = snprintf(line, sizeof(line), "{\"class\":\"ERROR\",\"message\":\"%s\"}\n", message);
 
 	/* Best effort: a fresh socket buffer always has room for one short line. */
-	if (send(fd, line, (size_t)len, MSG_NOSIGNAL | MSG_DONTWAIT) < 0) {
+	if (len > 0 && send(fd, line, (size_t)len, MSG_NOSIGNAL | MSG_DONTWAIT) < 0) {
 		/* nothing more to do for a client we are turning away */
 	}
 	close(fd);
@@ -394,12 +381,15 @@ static void accept_clients(struct socket_server *srv)
 		int fd = accept4(srv->listen_fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
 
 		if (fd < 0) {
-			if (errno == EMFILE || errno == ENFILE || errno == ENOBUFS || errno == ENOMEM) {
-				/* Level-triggered: stop listening until a client goes, or we would spin. */
-				ev.events = 0;
-				ev.data.u64 = SERVER_LISTEN_TAG;
-				if (epoll_ctl(srv->epoll_fd, EPOLL_CTL_MOD, srv->listen_fd, &ev) == 0)
-					srv->listen_paused = srv->stats.clients > 0;
+			if ((errno == EMFILE || errno == ENFILE) && srv->spare_fd >= 0) {
+				/* Out of descriptors: a pending connection would keep the level-triggered
+				 * listener readable forever. Free the spare, take the connection, say why
+				 * and close it, then take the spare back. */
+				close(srv->spare_fd);
+				fd = accept4(srv->listen_fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
+				if (fd >= 0)
+					refuse(srv, fd, "the daemon is out of file descriptors: see its log");
+				srv->spare_fd = open("/dev/null", O_RDONLY | O_CLOEXEC);
 			}
 			return;
 		}
@@ -407,7 +397,11 @@ static void accept_clients(struct socket_server *srv)
 			if (srv->clients[i].fd < 0)
 				c = &srv->clients[i];
 		if (!c) {
-			refuse_full(srv, fd);
+			char message[160];
+
+			snprintf(message, sizeof(message), "too many clients (max %u): try again later or raise "
+				 "max_clients in the daemon's config", srv->cfg.max_clients);
+			refuse(srv, fd, message);
 			continue;
 		}
 		if (getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &cred_len) < 0) {
@@ -638,6 +632,7 @@ struct socket_server *socket_server_open(const struct socket_server_config *cfg,
 	}
 	srv->cfg = *cfg;
 	srv->epoll_fd = srv->listen_fd = -1;
+	srv->spare_fd = open("/dev/null", O_RDONLY | O_CLOEXEC);
 	srv->next_client_id = 1;
 	srv->path = strdup(cfg->path ? cfg->path : SOCKET_SERVER_DEFAULT_PATH);
 	srv->group = dup_or_null(cfg->group);
@@ -694,6 +689,8 @@ void socket_server_close(struct socket_server *srv)
 	}
 	if (srv->epoll_fd >= 0)
 		close(srv->epoll_fd);
+	if (srv->spare_fd >= 0)
+		close(srv->spare_fd);
 	free(srv->clients);
 	free(srv->path);
 	free(srv->group);

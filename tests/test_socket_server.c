@@ -14,6 +14,7 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
@@ -538,6 +539,44 @@ static void test_limits_and_half_close(void)
 	obj = tclient_next(srv, &c[0], 2000);
 	CHECK(is_class(obj, "VERSION"));
 	json_decref(obj);
+
+	/* out of file descriptors: the newcomer is told why instead of the listener spinning */
+	{
+		struct rlimit old, low;
+		int fds[128], nfds = 0;
+		struct tclient extra;
+		unsigned long refused_before;
+
+		close(c[1].fd);   /* make room under max_clients: this is about descriptors */
+		pump(srv, 5);
+		socket_server_get_stats(srv, &stats);
+		refused_before = stats.refused_full;
+		getrlimit(RLIMIT_NOFILE, &old);
+		low = old;
+		low.rlim_cur = 96;
+		CHECK(setrlimit(RLIMIT_NOFILE, &low) == 0);
+		while (nfds < 128 && (fds[nfds] = dup(0)) >= 0)
+			nfds++;
+		CHECK(nfds < 128 && errno == EMFILE);
+		close(fds[--nfds]);                   /* exactly one left: the client's socket */
+		CHECK_INT_EQ(tclient_connect(&extra), 0);
+		pump(srv, 5);
+		obj = tclient_next(srv, &extra, 1000);
+		CHECK(is_class(obj, "ERROR"));
+		CHECK(obj && strstr(json_string_value(json_object_get(obj, "message")), "file descriptors") != NULL);
+		json_decref(obj);
+		socket_server_get_stats(srv, &stats);
+		CHECK_INT_EQ(stats.refused_full, refused_before + 1);
+		close(extra.fd);
+		while (nfds > 0)
+			close(fds[--nfds]);
+		setrlimit(RLIMIT_NOFILE, &old);
+		/* and accepting works again */
+		CHECK_INT_EQ(tclient_connect(&c[1]), 0);
+		obj = tclient_next(srv, &c[1], 2000);
+		CHECK(is_class(obj, "VERSION"));
+		json_decref(obj);
+	}
 
 	/* control as the test's own user (root or the daemon's user: always allowed) */
 	obj = request(srv, &c[0], "{\"cmd\":\"calibrate\",\"action\":\"start\",\"method\":\"auto\"}\n");

@@ -69,7 +69,7 @@ struct socket_server_stats {
 	unsigned raw_watchers;
 	unsigned long accepted;
 	unsigned long dropped_slow;     /* output queue overflowed */
-	unsigned long refused_full;     /* over max_clients */
+	unsigned long refused_full;     /* turned away: over max_clients or out of descriptors */
 	unsigned long closed;           /* every client that went away, for any reason */
 	unsigned long malformed;        /* ERROR replies to bad input */
 	unsigned long denied;           /* refused by peer_auth */
