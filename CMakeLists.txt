@@ -56,7 +56,7 @@ if(HEADINGD_EXCLUDE_REGEX)
   list(FILTER HEADINGD_CXX_SOURCES EXCLUDE REGEX "${HEADINGD_EXCLUDE_REGEX}")
 endif()
 
-add_subdirectory(lcm)
+add_subdirectory(src/lcm)
 
 add_library(headingd_core STATIC ${HEADINGD_C_SOURCES} ${HEADINGD_CXX_SOURCES})
 target_include_directories(headingd_core PUBLIC ${CMAKE_SOURCE_DIR}/include)

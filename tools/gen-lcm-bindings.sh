@@ -20,7 +20,7 @@ command -v lcm-gen >/dev/null || { echo "$0: lcm-gen not found: apt install libl
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 mkdir -p "$tmp/c" "$tmp/python"
-lcm-gen --c --c-cpath "$tmp/c" --c-hpath "$tmp/c" --python --ppath "$tmp/python" "$top"/lcm/*.lcm
+lcm-gen --c --c-cpath "$tmp/c" --c-hpath "$tmp/c" --python --ppath "$tmp/python" "$top"/src/lcm/*.lcm
 cat >"$tmp/README.md" <<README
 # Generated LCM bindings for headingd
 

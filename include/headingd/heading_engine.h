@@ -19,7 +19,7 @@
 #include "headingd/mount.h"
 #include "headingd/sample.h"
 
-/* Reject bits: identical to headingd.heading_t's REJECT_* constants (lcm/heading_t.lcm). */
+/* Reject bits: identical to headingd.heading_t's REJECT_* constants (src/lcm/heading_t.lcm). */
 enum heading_reject {
 	HEADING_REJECT_FIELD = 1u << 0,
 	HEADING_REJECT_DIP = 1u << 1,
