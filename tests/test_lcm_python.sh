@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # test_lcm_python: LCM interoperability of the shipped pieces.
-#  1. tools/lcm_bindings (shipped generated code) matches what lcm-gen makes from lcm/*.lcm.
+#  1. tools/lcm_bindings (shipped generated code) matches what lcm-gen makes from src/lcm/*.lcm.
 #  2. Inside a private network namespace (unshare -n; lo up with multicast, 224.0.0.0/4 via lo;
 #     nothing reaches this machine's interfaces), tools/publish_heading_tool publishes a known
 #     series over udpm through lcm_publisher (LCM 1.3.1, C) and both example subscribers, the C

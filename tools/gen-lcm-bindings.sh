@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerate the shipped LCM bindings (C and Python) from lcm/*.lcm into tools/lcm_bindings/.
+# Regenerate the shipped LCM bindings (C and Python) from src/lcm/*.lcm into tools/lcm_bindings/.
 #   tools/gen-lcm-bindings.sh          write them (commit the result)
 #   tools/gen-lcm-bindings.sh --check  exit 1 if the shipped copy differs from what lcm-gen makes
 # The daemon itself does not use this copy: CMake runs lcm-gen at build time (lcm/CMakeLists.txt).

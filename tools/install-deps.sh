@@ -12,7 +12,7 @@ packages=(
 	liblapacke-dev liblapack-dev libblas-dev      # eigen/least-squares solves in the fits
 	systemd                                       # systemd-analyze for unit checks
 	iproute2 util-linux                           # private network namespaces for LCM tests
-	python3-pip
+	python3-pip python3-venv                     # the Python LCM subscriber test (pip lcm)
 )
 if [ "${HEADINGD_DEPS_EXTRA:-}" != "" ]; then
 	read -r -a extra <<<"$HEADINGD_DEPS_EXTRA"
