@@ -62,7 +62,10 @@ add_library(headingd_core STATIC ${HEADINGD_C_SOURCES} ${HEADINGD_CXX_SOURCES})
 target_include_directories(headingd_core PUBLIC ${CMAKE_SOURCE_DIR}/include)
 target_compile_options(headingd_core PRIVATE ${HEADINGD_WARNINGS}
   $<$<COMPILE_LANGUAGE:C>:${HEADINGD_C_WARNINGS}>)
+# libgpiod 1.6 (Debian bookworm, Raspberry Pi OS) and 2.x differ in API: gpio_lines.c picks.
+string(REGEX MATCH "^[0-9]+" HEADINGD_GPIOD_API_MAJOR "${GPIOD_VERSION}")
 target_compile_definitions(headingd_core PRIVATE
+  HEADINGD_GPIOD_API_MAJOR=${HEADINGD_GPIOD_API_MAJOR}
   _GNU_SOURCE
   HEADINGD_VERSION="${PROJECT_VERSION}"
   HEADINGD_DATADIR="${HEADINGD_DATADIR}"
@@ -84,5 +87,8 @@ add_subdirectory(tools)
 
 enable_testing()
 add_subdirectory(tests)
+if(HEADINGD_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
 
 install(TARGETS headingd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

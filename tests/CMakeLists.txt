@@ -12,7 +12,8 @@ foreach(test_source ${HEADINGD_TEST_SOURCES})
   target_compile_definitions(${test_name} PRIVATE _GNU_SOURCE
     HEADINGD_SHARED_DIR="${HEADINGD_SHARED_DIR}"
     HEADINGD_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-    HEADINGD_BINARY_DIR="${CMAKE_BINARY_DIR}")
+    HEADINGD_BINARY_DIR="${CMAKE_BINARY_DIR}"
+    HEADINGD_VERSION="${PROJECT_VERSION}")
   target_link_libraries(${test_name} PRIVATE headingd_core)
   set_target_properties(${test_name} PROPERTIES LINKER_LANGUAGE CXX)
   # Tests may run the CLI and read the build-tree magnetic model.
