@@ -1,0 +1,67 @@
+#!/usr/bin/env bash
+# build-initramfs.sh OUT.cpio HEADINGD_BIN KERNEL_DIR: a small initramfs (uncompressed newc
+# cpio: nothing to decompress under emulation) holding busybox, the headingd binary and
+# every shared library either links (found with ldd, so a sanitizer build brings its
+# runtime along), the kernel modules fetched by fetch-kernel.sh, and the test scripts
+# init + vm-test.sh from this directory.
+set -euo pipefail
+
+out=${1:?usage: build-initramfs.sh OUT.cpio HEADINGD_BIN KERNEL_DIR}
+headingd_bin=${2:?}
+kernel_dir=${3:?}
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+
+busybox=${HEADINGD_QEMU_BUSYBOX:-}
+if [ -z "$busybox" ]; then
+	for b in /bin/busybox /usr/bin/busybox; do
+		[ -x "$b" ] && busybox=$b && break
+	done
+fi
+[ -n "$busybox" ] || { echo "build-initramfs: no busybox (apt-get install busybox-static)" >&2; exit 1; }
+for applet in i2cget i2cset insmod rmmod awk timeout; do
+	"$busybox" --list | grep -x "$applet" >/dev/null ||
+		{ echo "build-initramfs: $busybox lacks the $applet applet" >&2; exit 1; }
+done
+
+root=$(mktemp -d "${TMPDIR:-/tmp}/headingd-initramfs.XXXXXX")
+trap 'rm -rf "$root"' EXIT
+mkdir -p "$root"/{bin,sbin,etc,proc,sys,dev,tmp,run,lib/modules,usr/bin,usr/sbin}
+
+# A file and, for a dynamic executable, the libraries it needs, at the same paths (the
+# loader's own path included: ldd prints it without "=>").
+copy_with_libs() {
+	local src=$1 dst=$2 lib
+	cp -L "$src" "$root/$dst"
+	chmod 755 "$root/$dst"
+	{ ldd "$src" 2>/dev/null || true; } | awk '/=> \// { print $3 } /^[[:space:]]*\// { print $1 }' |
+		while read -r lib; do
+			[ -e "$root/$lib" ] && continue
+			mkdir -p "$root/$(dirname "$lib")"
+			cp -L "$lib" "$root/$lib"
+		done
+}
+
+copy_with_libs "$busybox" bin/busybox
+copy_with_libs "$headingd_bin" bin/headingd
+# The loader is looked up by its canonical path in the ELF header; on a merged-/usr host
+# ldd may print /lib64/ld-linux-x86-64.so.2 or the /usr path: keep both spellings.
+if [ -e "$root/lib64/ld-linux-x86-64.so.2" ] && [ ! -e "$root/usr/lib64" ]; then
+	ln -s ../lib64 "$root/usr/lib64"
+fi
+
+cp "$kernel_dir"/modules/*.ko "$root/lib/modules/"
+cp "$kernel_dir/load-order" "$root/lib/modules/load-order"
+
+install -m 755 "$here/init" "$root/init"
+install -m 755 "$here/vm-test.sh" "$root/vm-test.sh"
+
+# Users and groups for the daemon's socket ownership and peer checks (glibc >= 2.34 has
+# the "files" NSS backend built in, so no libnss_files is needed).
+printf 'root:x:0:0:root:/root:/bin/sh\nnobody:x:65534:65534:nobody:/nonexistent:/bin/false\n' \
+	>"$root/etc/passwd"
+printf 'root:x:0:\nnogroup:x:65534:\n' >"$root/etc/group"
+
+mkdir -p "$(dirname "$out")"
+(cd "$root" && find . -mindepth 1 | LC_ALL=C sort | cpio -o -H newc --quiet -R 0:0) >"$out.tmp"
+mv "$out.tmp" "$out"
+echo "build-initramfs: $out ($(du -h "$out" | cut -f1))"
