@@ -32,7 +32,9 @@ done
 	skip "busybox not installed (apt-get install busybox-static)"
 
 mkdir -p "$work"
-"$here/qemu/fetch-kernel.sh" "$work/kernel-cache"
+# HEADINGD_QEMU_CACHE: share one kernel download between build trees (one test at a time).
+cache=${HEADINGD_QEMU_CACHE:-$work/kernel-cache}
+"$here/qemu/fetch-kernel.sh" "$cache"
 rc=$?
 if [ $rc -eq 2 ]; then
 	skip "Debian's kernel package could not be downloaded (no network to the Debian mirror?)"
@@ -40,7 +42,7 @@ elif [ $rc -ne 0 ]; then
 	echo "FAIL: fetching the kernel failed (exit $rc)"
 	exit 1
 fi
-kernel_dir="$work/kernel-cache/current"
+kernel_dir="$cache/current"
 
 "$here/qemu/build-initramfs.sh" "$work/initramfs.cpio" "$bin" "$kernel_dir" || {
 	echo "FAIL: building the initramfs failed"

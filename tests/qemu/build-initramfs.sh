@@ -43,6 +43,17 @@ copy_with_libs() {
 
 copy_with_libs "$busybox" bin/busybox
 copy_with_libs "$headingd_bin" bin/headingd
+# busybox-static's awk is built without math (no atan2/sqrt): the expected headings are
+# computed with the host's mawk (Debian priority "required"), copied in as /bin/mathawk.
+mathawk=
+for a in mawk gawk; do
+	if command -v "$a" >/dev/null && "$a" 'BEGIN { exit !(atan2(0, -1) > 3.14) }'; then
+		mathawk=$(command -v "$a")
+		break
+	fi
+done
+[ -n "$mathawk" ] || { echo "build-initramfs: no awk with math functions (apt-get install mawk)" >&2; exit 1; }
+copy_with_libs "$mathawk" bin/mathawk
 # The loader is looked up by its canonical path in the ELF header; on a merged-/usr host
 # ldd may print /lib64/ld-linux-x86-64.so.2 or the /usr path: keep both spellings.
 if [ -e "$root/lib64/ld-linux-x86-64.so.2" ] && [ ! -e "$root/usr/lib64" ]; then

@@ -50,18 +50,20 @@ near_deg() {
 }
 
 # ---- ground truth: include/headingd/frames.h ----------------------------------------------
-# Sensor frame = body frame here (identity mount). East = m x a, North = a x East,
-# heading = atan2(East.x, North.x) in [0, 360); pitch = asin(a_x / |a|). Inputs are raw
+# Sensor frame = body frame here (identity mount). East = m x a, North = a x East (both
+# normalised), heading = atan2(East.x, North.x) in [0, 360); pitch = asin(a_x / |a|). Inputs are raw
 # right-justified counts and the datasheet sensitivities (accel per count; mag X/Y and Z
 # per count), so the expectation is computed from the preload, not from headingd.
 expect() {
-	awk -v ax="$1" -v ay="$2" -v az="$3" -v sa="$4" -v mx="$5" -v my="$6" -v mz="$7" \
+	mathawk -v ax="$1" -v ay="$2" -v az="$3" -v sa="$4" -v mx="$5" -v my="$6" -v mz="$7" \
 		-v sxy="$8" -v sz="$9" 'BEGIN {
 		pi = atan2(0, -1)
 		ax *= sa; ay *= sa; az *= sa; mx *= sxy; my *= sxy; mz *= sz
 		ex = my * az - mz * ay; ey = mz * ax - mx * az; ez = mx * ay - my * ax
-		nx = ay * ez - az * ey
-		h = atan2(ex, nx) * 180 / pi; if (h < 0) h += 360
+		nx = ay * ez - az * ey; ny = az * ex - ax * ez; nz = ax * ey - ay * ex
+		# East and North are unit vectors in the formula (|North| = |a| |East|).
+		ne = sqrt(ex * ex + ey * ey + ez * ez); nn = sqrt(nx * nx + ny * ny + nz * nz)
+		h = atan2(ex / ne, nx / nn) * 180 / pi; if (h < 0) h += 360
 		n = sqrt(ax * ax + ay * ay + az * az); s = ax / n
 		p = atan2(s, sqrt(1 - s * s)) * 180 / pi
 		printf "%.4f %.4f\n", h, p }'
@@ -199,14 +201,19 @@ wait_status() {
 	done
 }
 
-# wait_heading WANT_HEADING WANT_PITCH SECONDS: until a valid heading within 0.5 deg (and
-# pitch within 0.5 deg) arrives; HJ holds the last message, WAITED the time it took.
+# Heading and pitch tolerance. The preload is exact counts, so once the accelerometer
+# low-pass has settled the only error left is floating point: 0.05 deg is tight enough to
+# catch a wrong sensitivity, axis order or sign, and loose enough to never flake.
+TOL_DEG=0.05
+
+# wait_heading WANT_HEADING WANT_PITCH SECONDS: until a valid heading within TOL_DEG (and
+# pitch within TOL_DEG) arrives; HJ holds the last message, WAITED the time it took.
 wait_heading() {
 	t0=$(now_s)
 	while :; do
 		HJ=$(heading_json 1)
-		if [ "$(jval valid "$HJ")" = true ] && near_deg "$(jval heading_mag "$HJ")" "$1" 0.5 &&
-			near "$(jval pitch "$HJ")" "$2" 0.5; then
+		if [ "$(jval valid "$HJ")" = true ] && near_deg "$(jval heading_mag "$HJ")" "$1" "$TOL_DEG" &&
+			near "$(jval pitch "$HJ")" "$2" "$TOL_DEG"; then
 			WAITED=$(elapsed "$t0")
 			return 0
 		fi
@@ -266,6 +273,7 @@ write_config() { # FILE, extra [sensor] lines on stdin
 
 # ===========================================================================================
 info "kernel $(uname -r), $(nproc) cpu"
+mathawk 'BEGIN { exit !(atan2(0, -1) > 3.14159) }' || fail "no /bin/mathawk with atan2: expected headings cannot be computed"
 
 for m in $(cat /lib/modules/load-order); do
 	[ "$m" = i2c-stub ] && continue
@@ -357,9 +365,9 @@ if wait_status sensor_state ok 20; then
 
 	set -- $(expect 0 0 500 "$SA" 150 100 -300 "$SXY" "$SZ")
 	if wait_heading "$1" "$2" 5; then
-		pass "dlhc run: heading $(jval heading_mag "$HJ") deg, want $1 (level, preloaded field) +-0.5"
+		pass "dlhc run: heading $(jval heading_mag "$HJ") deg, want $1 (level, preloaded field) +-$TOL_DEG"
 	else
-		fail "dlhc run: heading message $HJ; want valid heading_mag $1 pitch $2 (+-0.5)"
+		fail "dlhc run: heading message $HJ; want valid heading_mag $1 pitch $2 (+-$TOL_DEG)"
 	fi
 
 	# Nose up 20 degrees (|a| = 1 g) and a new field: the heading must follow.
@@ -369,7 +377,7 @@ if wait_status sensor_state ok 20; then
 	if wait_heading "$1" "$2" 5; then
 		pass "dlhc run: follows changed registers: heading $(jval heading_mag "$HJ") (want $1), pitch $(jval pitch "$HJ") (want $2) after ${WAITED} s"
 	else
-		fail "dlhc run: after changing the registers: $HJ; want heading_mag $1 pitch $2 (+-0.5)"
+		fail "dlhc run: after changing the registers: $HJ; want heading_mag $1 pitch $2 (+-$TOL_DEG)"
 	fi
 	HEAD2=$1 PITCH2=$2
 
@@ -385,6 +393,12 @@ if wait_status sensor_state ok 20; then
 		pass "dlhc run: lost configuration (brown-out) rewritten by the verify after $(elapsed "$t0") s"
 	else
 		fail "dlhc run: CTRL_REG1_A $(rd 0x19 0x20), MR_REG_M $(rd 0x1e 0x02) 5 s after a simulated brown-out; want 0x67, 0x00"
+	fi
+	# The log must say which register changed, what it read and what was expected.
+	if grep -q 'CTRL_REG1_A.*0x07.*0x67' /tmp/daemon.log; then
+		pass "dlhc run: brown-out logged naming the register: $(grep -m1 'CTRL_REG1_A.*0x07.*0x67' /tmp/daemon.log)"
+	else
+		fail "dlhc run: brown-out log line does not name CTRL_REG1_A, 0x07 read, 0x67 expected: $(grep -m1 -i 'configuration' /tmp/daemon.log)"
 	fi
 
 	# The accelerometer stops being an LSM303 (WHO_AM_I 0x00: a stuck bus) and loses its
@@ -516,9 +530,9 @@ EOF
 			"0x1e 0x61 0x03 CFG_REG_B_M" "0x1e 0x60 0x88 CFG_REG_A_M"
 		set -- $(expect 0 0 1020 "$SA" -100 173 -300 0.15 0.15)
 		if wait_heading "$1" "$2" 5; then
-			pass "agr run: heading $(jval heading_mag "$HJ") deg, want $1 +-0.5"
+			pass "agr run: heading $(jval heading_mag "$HJ") deg, want $1 +-$TOL_DEG"
 		else
-			fail "agr run: heading message $HJ; want valid heading_mag $1 pitch $2 (+-0.5)"
+			fail "agr run: heading message $HJ; want valid heading_mag $1 pitch $2 (+-$TOL_DEG)"
 		fi
 		# Roll right side down 30 degrees and a new field.
 		accel_preload 0 510 883
@@ -527,12 +541,12 @@ EOF
 		if wait_heading "$1" "$2" 5; then
 			pass "agr run: follows changed registers: heading $(jval heading_mag "$HJ") (want $1) after ${WAITED} s"
 		else
-			fail "agr run: after changing the registers: $HJ; want heading_mag $1 pitch $2 (+-0.5)"
+			fail "agr run: after changing the registers: $HJ; want heading_mag $1 pitch $2 (+-$TOL_DEG)"
 		fi
 		HJ=$(heading_json 1)
 		r=$(jval roll "$HJ")
-		want_roll=$(awk 'BEGIN { print atan2(510, 883) * 180 / atan2(0, -1) }')
-		near "$r" "$want_roll" 0.5 && pass "agr run: roll $r (want $want_roll)" ||
+		want_roll=$(mathawk 'BEGIN { print atan2(510, 883) * 180 / atan2(0, -1) }')
+		near "$r" "$want_roll" "$TOL_DEG" && pass "agr run: roll $r (want $want_roll)" ||
 			fail "agr run: roll '$r', want $want_roll"
 	else
 		fail "agr run: sensor_state not ok within 20 s: status '$ST'"
