@@ -333,7 +333,7 @@ static void write_histogram(FILE *out, const double *resid, size_t n_resid, doub
 	f.x_min = -lim;
 	f.x_max = lim;
 	f.y_min = 0.0;
-	f.y_max = max_count ? 1.15 * (double)max_count : 1.0;
+	f.y_max = max_count ? 1.2 * (double)max_count : 1.0;
 
 	svg_plot_text(out, x_px + 0.5 * w_px, y_px - 50.0,
 		      "font-size=\"15\" font-weight=\"bold\" text-anchor=\"middle\" fill=\"#222222\"",
@@ -347,15 +347,22 @@ static void write_histogram(FILE *out, const double *resid, size_t n_resid, doub
 	if (isfinite(rms_ut) && rms_ut > 0.0) {
 		svg_plot_vline(out, &f, -rms_ut, "stroke=\"" COLOUR_REJECTED "\" stroke-width=\"1.5\" stroke-dasharray=\"5 3\"");
 		svg_plot_vline(out, &f, rms_ut, "stroke=\"" COLOUR_REJECTED "\" stroke-width=\"1.5\" stroke-dasharray=\"5 3\"");
-		svg_plot_textf(out, svg_plot_px_x(&f, rms_ut) + 4.0, y_px + 16.0,
-			       "font-size=\"12\" fill=\"" COLOUR_REJECTED "\"", "RMS %s (%s)",
+		bool right_room = svg_plot_px_x(&f, rms_ut) < x_px + 0.65 * w_px;
+
+		/* beside the +RMS line, on whichever side the label fits inside the frame */
+		svg_plot_textf(out, svg_plot_px_x(&f, rms_ut) + (right_room ? 4.0 : -4.0), y_px + 16.0,
+			       right_room ? "font-size=\"12\" fill=\"" COLOUR_REJECTED "\""
+					  : "font-size=\"12\" text-anchor=\"end\" fill=\"" COLOUR_REJECTED "\"",
+			       "RMS %s (%s)",
 			       fmt_num(a, sizeof(a), rms_ut, 2, "uT"),
 			       fmt_num(b, sizeof(b), 100.0 * rms_ut / ref_ut, 2, "%"));
 	}
-	svg_plot_textf(out, x_px + 6.0, y_px + 16.0, "font-size=\"11\" fill=\"#333333\"",
-		       "%zu samples, RMS of all %s", n_resid, fmt_num(a, sizeof(a), rms_all, 2, "uT"));
+	/* below the axis label, where no bar can hide them */
+	svg_plot_textf(out, x_px, y_px + h_px + 56.0, "font-size=\"11\" fill=\"#333333\"",
+		       "%zu samples, RMS of all %s (the fit's RMS leaves its outliers out)", n_resid,
+		       fmt_num(a, sizeof(a), rms_all, 2, "uT"));
 	if (clamped)
-		svg_plot_textf(out, x_px + 6.0, y_px + 31.0, "font-size=\"11\" fill=\"" COLOUR_REJECTED "\"",
+		svg_plot_textf(out, x_px, y_px + h_px + 71.0, "font-size=\"11\" fill=\"" COLOUR_REJECTED "\"",
 			       "%zu beyond +/-%s counted in the end bins", clamped, fmt_num(a, sizeof(a), lim, 2, "uT"));
 }
 
@@ -437,7 +444,7 @@ static void write_table(FILE *out, const struct calibration *cal, const struct c
 
 static double total_height(double header_end_px)
 {
-	return header_end_px + 40.0 + 420.0 + 420.0;
+	return header_end_px + 40.0 + 420.0 + 70.0 + 270.0 + 90.0;
 }
 
 int calib_report_svg_write(FILE *out, const double (*raw_ut)[3], size_t n, const struct calibration *cal,
