@@ -178,6 +178,13 @@ check_regs() {
 	else fail "$what: control registers:$bad"; fi
 }
 
+# A sanitizer build's report in a probe's stderr is a failure even if probe exited 0.
+san_check() { # FILE WHAT
+	if grep -qE 'runtime error:|AddressSanitizer|LeakSanitizer' "$1"; then
+		fail "$2: sanitizer report: $(grep -m1 -E 'runtime error:|Sanitizer' "$1")"
+	fi
+}
+
 # ---- daemon ---------------------------------------------------------------------------
 # `status --json` is pretty-printed: fold it to one compact line for jval.
 status_json() {
@@ -247,6 +254,10 @@ daemon_stop() { # WHAT
 	if [ $rc -eq 0 ]; then pass "$1: daemon exits 0 on SIGTERM"
 	else fail "$1: daemon exit status $rc on SIGTERM"; fi
 	DAEMON_PID=
+	# A sanitizer build reports and carries on (UBSan) or exits non-zero (ASan, LSan).
+	if grep -qE 'runtime error:|AddressSanitizer|LeakSanitizer' /tmp/daemon.log; then
+		fail "$1: sanitizer report in the daemon log: $(grep -m1 -E 'runtime error:|Sanitizer' /tmp/daemon.log)"
+	fi
 	sed 's/^/QEMU-TEST LOG: daemon: /' /tmp/daemon.log | tail -n 25
 }
 
@@ -300,6 +311,7 @@ dlhc_mag_preload 150 100 -300
 
 P=$(timeout 20 "$HEADINGD" probe --bus "/dev/i2c-$BUS" --json 2>/tmp/probe.err)
 rc=$?
+san_check /tmp/probe.err "dlhc probe"
 info "dlhc probe: $P"
 if [ $rc -ne 0 ]; then
 	fail "dlhc probe: exit $rc: $(cat /tmp/probe.err)"
@@ -328,6 +340,7 @@ dlhc_ctrl_reset
 P=$(timeout 20 "$HEADINGD" probe --bus "/dev/i2c-$BUS" --json --accel-odr 200 --accel-range 4 \
 	--mag-odr 30 --mag-range 2.5 2>/tmp/probe.err)
 rc=$?
+san_check /tmp/probe.err "dlhc probe (4 g, 2.5 G)"
 if [ $rc -ne 0 ]; then
 	fail "dlhc probe (4 g, 2.5 G): exit $rc: $(cat /tmp/probe.err)"
 else
@@ -482,6 +495,7 @@ if stub_load 0x19,0x1e; then
 	agr_mag_preload -100 173 -300
 	P=$(timeout 20 "$HEADINGD" probe --bus "/dev/i2c-$BUS" --json 2>/tmp/probe.err)
 	rc=$?
+	san_check /tmp/probe.err "agr probe"
 	info "agr probe: $P"
 	if [ $rc -ne 0 ]; then
 		fail "agr probe: exit $rc: $(cat /tmp/probe.err)"
