@@ -291,7 +291,7 @@ static void write_legend(FILE *out, double x, double y, double ref_ut)
 
 /* Residual histogram: |m_cal| - ref over every finite sample. */
 static void write_histogram(FILE *out, const double *resid, size_t n_resid, double ref_ut, double rms_ut,
-			    double x_px, double y_px, double w_px, double h_px)
+			    bool planar, double x_px, double y_px, double w_px, double h_px)
 {
 	struct svg_plot_frame f = {.x_px = x_px, .y_px = y_px, .width_px = w_px, .height_px = h_px};
 	size_t counts[HIST_BINS] = {0}, max_count = 0, clamped = 0;
@@ -359,8 +359,9 @@ static void write_histogram(FILE *out, const double *resid, size_t n_resid, doub
 	}
 	/* below the axis label, where no bar can hide them */
 	svg_plot_textf(out, x_px, y_px + h_px + 56.0, "font-size=\"11\" fill=\"#333333\"",
-		       "%zu samples, RMS of all %s (the fit's RMS leaves its outliers out)", n_resid,
-		       fmt_num(a, sizeof(a), rms_all, 2, "uT"));
+		       "%zu samples, RMS of all %s (the fit's RMS counts inliers only%s)", n_resid,
+		       fmt_num(a, sizeof(a), rms_all, 2, "uT"),
+		       planar ? ", and of the in-plane magnitude: a planar fit cannot pin the third axis" : "");
 	if (clamped)
 		svg_plot_textf(out, x_px, y_px + h_px + 71.0, "font-size=\"11\" fill=\"" COLOUR_REJECTED "\"",
 			       "%zu beyond +/-%s counted in the end bins", clamped, fmt_num(a, sizeof(a), lim, 2, "uT"));
@@ -557,7 +558,8 @@ int calib_report_svg_write(FILE *out, const double (*raw_ut)[3], size_t n, const
 			       "font-size=\"11\" text-anchor=\"end\" fill=\"#777777\"",
 			       "panels show every %zu%s sample (%zu of %zu)", stride,
 			       stride == 2 ? "nd" : stride == 3 ? "rd" : "th", d.n_sel, n);
-	write_histogram(out, resid, n_resid, d.ref_ut, rms_ut, 80.0, hist_y + 70.0, 560.0, 270.0);
+	write_histogram(out, resid, n_resid, d.ref_ut, rms_ut,
+			summary->method && strcmp(summary->method, "planar") == 0, 80.0, hist_y + 70.0, 560.0, 270.0);
 	write_table(out, cal, summary, d.ref_ut, 760.0, hist_y + 40.0);
 	fputs("</svg>\n", out);
 	if (fflush(out) != 0 || ferror(out))
