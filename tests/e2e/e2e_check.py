@@ -1,0 +1,230 @@
+#!/usr/bin/env python3
+"""Checks for the daemon end-to-end tests (tests/test_daemon_*.sh): each subcommand reads
+what the clients captured, compares it with the simulator's ground truth or the configured
+rate, prints the numbers it judged and exits 1 (with FAIL lines) when a bound is exceeded.
+
+Heading noise model (stated once, used by every bound): the simulator adds white noise of
+noise_ut (1 sigma per axis) to the magnetometer; the heading is atan2 of the horizontal
+components, so one sample's heading error is noise_ut / B_h radians, B_h = the horizontal
+field (20 uT for the default Earth field 20, 0, 45 uT). Accelerometer noise (0.02 m/s^2 ->
+0.12 deg of tilt, low-passed, times tan(dip) ~2.25) adds ~0.15 deg in quadrature.
+"""
+import argparse
+import bisect
+import csv
+import json
+import math
+import sys
+
+failures = []
+
+
+def fail(msg):
+    failures.append(msg)
+    print("FAIL: " + msg)
+
+
+def wrap180(d):
+    return (d + 180.0) % 360.0 - 180.0
+
+
+def heading_sigma_deg(noise_ut, horizontal_ut, accel_noise_mps2=0.02, dip_deg=66.0):
+    mag = math.degrees(noise_ut / horizontal_ut)
+    tilt = math.degrees(accel_noise_mps2 / 9.80665) * 0.56 * math.tan(math.radians(dip_deg))
+    return math.hypot(mag, tilt)
+
+
+def read_jsonl(path, cls=None):
+    out = []
+    with open(path) as f:
+        for line in f:
+            line = line.strip()
+            if not line:
+                continue
+            m = json.loads(line)
+            if cls is None or m.get("class") == cls:
+                out.append(m)
+    return out
+
+
+class Truth:
+    """headingd record CSV, looked up by sample time t. The socket prints t with 12
+    significant digits (10 us on a monotonic clock of hours), the CSV with 6 decimals, so a
+    match is the nearest row within 50 us (samples are >= 2.5 ms apart)."""
+
+    def __init__(self, path):
+        with open(path) as f:
+            lines = [l for l in f if not l.startswith("#")]
+        rows = sorted((float(r["t"]), (float(r["true_heading_mag"]), float(r["true_pitch"]),
+                                       float(r["true_roll"]))) for r in csv.DictReader(lines))
+        self.t = [r[0] for r in rows]
+        self.v = [r[1] for r in rows]
+
+    def get(self, t):
+        i = bisect.bisect_left(self.t, t)
+        best = None
+        for j in (i - 1, i):
+            if 0 <= j < len(self.t) and abs(self.t[j] - t) < 50e-6:
+                best = self.v[j]
+        return best
+
+
+def stats(errors):
+    n = len(errors)
+    mean = sum(errors) / n
+    rms = math.sqrt(sum(e * e for e in errors) / n)
+    std = math.sqrt(sum((e - mean) ** 2 for e in errors) / max(n - 1, 1))
+    return mean, std, rms
+
+
+def check_noise_stats(label, errors, sigma, bias_allow_deg, min_n):
+    """Mean error within 4 sigma/sqrt(N) + bias_allow; sample std between 0.6 and 1.5 x the
+    model (a daemon that smoothed, dropped or duplicated samples would show here)."""
+    if len(errors) < min_n:
+        fail(f"{label}: only {len(errors)} samples, need {min_n}")
+        return
+    mean, std, rms = stats(errors)
+    bound = 4.0 * sigma / math.sqrt(len(errors)) + bias_allow_deg
+    print(f"{label}: N={len(errors)} mean error {mean:+.3f} deg (bound {bound:.3f}), "
+          f"std {std:.3f} deg (model {sigma:.3f}, allowed {0.6 * sigma:.3f}..{1.5 * sigma:.3f}), "
+          f"RMS {rms:.3f}, worst {max(abs(e) for e in errors):.2f}")
+    if abs(mean) > bound:
+        fail(f"{label}: mean heading error {mean:+.3f} deg exceeds {bound:.3f}")
+    if not 0.6 * sigma <= std <= 1.5 * sigma:
+        fail(f"{label}: heading scatter {std:.3f} deg is not the noise model's {sigma:.3f} (0.6..1.5x)")
+    worst = max(abs(e) for e in errors)
+    if worst > 6.0 * sigma + bias_allow_deg:
+        fail(f"{label}: a heading is {worst:.2f} deg off (more than 6 sigma)")
+
+
+def cmd_static(a):
+    """Subscriber/watch output (JSON lines with heading_mag) against a fixed true heading."""
+    sigma = heading_sigma_deg(a.noise_ut, a.horizontal_ut)
+    for path in a.files:
+        msgs = read_jsonl(path)
+        errs = [wrap180(m["heading_mag"] - a.truth) for m in msgs if m.get("valid")]
+        if len(errs) != len(msgs):
+            fail(f"{path}: {len(msgs) - len(errs)} of {len(msgs)} headings invalid in a clean static run")
+        for key, want in (("pitch", a.pitch), ("roll", a.roll)):
+            vals = [m[key] for m in msgs if m.get(key) is not None]
+            if vals:
+                mean = sum(vals) / len(vals)
+                print(f"{path}: mean {key} {mean:+.3f} deg (truth {want:+.3f}, bound 0.3)")
+                if abs(mean - want) > 0.3:
+                    fail(f"{path}: mean {key} {mean:.3f} deg, truth {want:.3f}")
+        check_noise_stats(path, errs, sigma, a.bias_deg, a.min_n)
+
+
+def join_truth(watch_path, record_path, lcm_paths):
+    """(label, [errors]) lists: socket HEADING joined to the recording on t; LCM messages
+    joined to the socket HEADING on utime (the daemon stamps both with the same utime)."""
+    truth = Truth(record_path)
+    heads = [m for m in read_jsonl(watch_path, "HEADING") if m.get("valid")]
+    by_utime = {m["utime"]: m for m in heads}
+    out = []
+    errs = []
+    for m in heads:
+        tr = truth.get(m["t"])
+        if tr is not None:
+            errs.append(wrap180(m["heading_mag"] - tr[0]))
+    out.append((watch_path, errs))
+    for p in lcm_paths:
+        errs = []
+        unmatched = 0
+        for m in read_jsonl(p):
+            h = by_utime.get(m["utime"])
+            if h is None:
+                unmatched += 1
+                continue
+            if abs(wrap180(m["heading_mag"] - h["heading_mag"])) > 1e-6:
+                fail(f"{p}: utime {m['utime']}: LCM heading {m['heading_mag']} != socket {h['heading_mag']}")
+            tr = truth.get(h["t"])
+            if tr is not None:
+                errs.append(wrap180(m["heading_mag"] - tr[0]))
+        print(f"{p}: {len(errs)} LCM headings traced to truth ({unmatched} outside the socket capture)")
+        out.append((p, errs))
+    return out
+
+
+def cmd_truth(a):
+    """Moving case: error RMS against the recorded truth, bound sqrt(sigma^2 + lag^2) x 1.3
+    where lag = spin rate x one magnetometer conversion period (the sample may be that old)."""
+    sigma = heading_sigma_deg(a.noise_ut, a.horizontal_ut)
+    lag = a.rate_dps / a.mag_odr_hz
+    bound = 1.3 * math.hypot(sigma, lag) + a.extra_deg
+    for label, errs in join_truth(a.watch, a.record, a.lcm):
+        if len(errs) < a.min_n:
+            fail(f"{label}: only {len(errs)} headings matched to truth, need {a.min_n}")
+            continue
+        mean, std, rms = stats(errs)
+        print(f"{label}: N={len(errs)} error mean {mean:+.3f} std {std:.3f} RMS {rms:.3f} deg "
+              f"(bound {bound:.3f} = 1.3 x hypot(noise {sigma:.3f}, lag {lag:.3f}) + {a.extra_deg})")
+        if rms > bound:
+            fail(f"{label}: heading error RMS {rms:.3f} deg exceeds {bound:.3f}")
+        if abs(mean) > lag + 4 * sigma / math.sqrt(len(errs)) + a.extra_deg:
+            fail(f"{label}: mean heading error {mean:+.3f} deg is a bias beyond the sample lag")
+
+
+def cmd_stream(a):
+    """A watcher's stream: t and utime strictly increasing, no gaps (no step above 1.5 periods),
+    count within 2 % of rate x span."""
+    period = 1.0 / a.rate_hz
+    for path in a.files:
+        msgs = read_jsonl(path, "HEADING")
+        if len(msgs) < 10:
+            fail(f"{path}: only {len(msgs)} HEADING messages")
+            continue
+        ts = [m["t"] for m in msgs]
+        us = [m["utime"] for m in msgs]
+        back_t = sum(1 for x, y in zip(ts, ts[1:]) if y <= x)
+        back_u = sum(1 for x, y in zip(us, us[1:]) if y <= x)
+        gaps = [y - x for x, y in zip(ts, ts[1:]) if y - x > 1.5 * period]
+        span = ts[-1] - ts[0]
+        expected = span * a.rate_hz + 1
+        dev = (len(msgs) - expected) / expected
+        print(f"{path}: {len(msgs)} messages over {span:.2f} s, expected {expected:.0f} "
+              f"({100 * dev:+.2f} %, bound 2 %), {len(gaps)} gaps > 1.5 periods"
+              + (f" (largest {1000 * max(gaps):.1f} ms)" if gaps else ""))
+        if back_t or back_u:
+            fail(f"{path}: out of order: {back_t} t and {back_u} utime steps backwards")
+        if gaps:
+            fail(f"{path}: {len(gaps)} gaps in the stream")
+        if abs(dev) > 0.02:
+            fail(f"{path}: {len(msgs)} messages, {expected:.0f} expected at {a.rate_hz} Hz")
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__)
+    sub = p.add_subparsers(dest="cmd", required=True)
+    s = sub.add_parser("static")
+    s.add_argument("--truth", type=float, required=True)
+    s.add_argument("--pitch", type=float, default=0.0)
+    s.add_argument("--roll", type=float, default=0.0)
+    s.add_argument("--noise-ut", type=float, default=0.3)
+    s.add_argument("--horizontal-ut", type=float, default=20.0)
+    s.add_argument("--bias-deg", type=float, default=0.1)
+    s.add_argument("--min-n", type=int, default=50)
+    s.add_argument("files", nargs="+")
+    s.set_defaults(fn=cmd_static)
+    t = sub.add_parser("truth")
+    t.add_argument("--watch", required=True)
+    t.add_argument("--record", required=True)
+    t.add_argument("--lcm", nargs="*", default=[])
+    t.add_argument("--noise-ut", type=float, default=0.3)
+    t.add_argument("--horizontal-ut", type=float, default=20.0)
+    t.add_argument("--rate-dps", type=float, default=0.0)
+    t.add_argument("--mag-odr-hz", type=float, default=75.0)
+    t.add_argument("--extra-deg", type=float, default=0.1)
+    t.add_argument("--min-n", type=int, default=50)
+    t.set_defaults(fn=cmd_truth)
+    st = sub.add_parser("stream")
+    st.add_argument("--rate-hz", type=float, required=True)
+    st.add_argument("files", nargs="+")
+    st.set_defaults(fn=cmd_stream)
+    a = p.parse_args()
+    a.fn(a)
+    sys.exit(1 if failures else 0)
+
+
+if __name__ == "__main__":
+    main()
