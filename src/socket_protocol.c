@@ -448,7 +448,8 @@ int socket_protocol_parse_heading(const json_t *obj, struct heading_output *h, i
 	if (!socket_protocol_message_class(obj) || strcmp(socket_protocol_message_class(obj), "HEADING") != 0)
 		return error_info_set(err, -EINVAL, "not a HEADING object");
 	rc |= get_real(obj, "t", false, &h->t_s, err);
-	rc |= get_real(obj, "heading_mag", false, &h->heading_mag_deg, err);
+	/* null before the first good heading (heading_engine.h: NaN), as the daemon sends it */
+	rc |= get_real(obj, "heading_mag", true, &h->heading_mag_deg, err);
 	rc |= get_real(obj, "heading_true", true, &h->heading_true_deg, err);
 	rc |= get_real(obj, "heading_grid", true, &h->heading_grid_deg, err);
 	rc |= get_real(obj, "declination", true, &h->declination_deg, err);
