@@ -11,6 +11,10 @@
  * board costs nothing; recovery after the device answers again is within one period. */
 #define SENSOR_RETRY_INITIAL_S 0.1
 #define SENSOR_RETRY_MAX_S 2.0
+/* A part that stops converting (a brown-out leaves it powered down with data-ready clear)
+ * shows only as "no new data": read back its registers after this long without a sample
+ * rather than waiting for the next verify_interval_s, so it is re-initialised in ~0.5 s. */
+#define SENSOR_NO_DATA_VERIFY_S 0.5
 
 static enum lsm303_part_id part_from_config(enum config_sensor_part part)
 {
@@ -139,12 +143,18 @@ int sensor_link_poll(struct sensor_link *link, double now_s, struct sample *out,
 		}
 		link_up(link);
 	}
-	if (link->config.verify_interval_s > 0.0 && now_s - link->last_verify_s >= link->config.verify_interval_s) {
+	if ((link->config.verify_interval_s > 0.0 && now_s - link->last_verify_s >= link->config.verify_interval_s) ||
+	    (link->last_sample_s > 0.0 && now_s - link->last_sample_s >= SENSOR_NO_DATA_VERIFY_S &&
+	     now_s - link->last_verify_s >= SENSOR_NO_DATA_VERIFY_S)) {
 		link->last_verify_s = now_s;
 		rc = lsm303_verify(&link->dev, &err);
 		if (rc == -ESTALE) {
 			log_warning("sensor: %s; re-initialising", err.text);
+			/* Kept for status: the cause of the gap in headings. */
+			link->last_error = err;
 			rc = lsm303_reinit(&link->dev, &err);
+			if (rc == 0)
+				link->recoveries++;
 		}
 		if (rc < 0) {
 			link_failed(link, now_s, &err);
