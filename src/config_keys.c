@@ -279,6 +279,8 @@ static const struct config_key keys[] = {
 	K_CUSTOM("sim", "fault", sim.fault, parse_sim_fault, "none, nack, absent, stuck, eio or reset"),
 	K_DOUBLE("sim", "fault_start_s", sim.fault_start_s, 0, 1e6),
 	K_DOUBLE("sim", "fault_duration_s", sim.fault_duration_s, 0, 1e6),
+	K_DOUBLE("sim", "fault_period_s", sim.fault_period_s, 0, 1e6),
+	K_INT("sim", "fault_after_transfers", sim.fault_after_transfers, 0, 1000000),
 	K_DOUBLES("sim", "earth_field_ut", sim.earth_field_ned_ut, -100, 100),
 
 	/* [location] */

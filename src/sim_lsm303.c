@@ -43,7 +43,10 @@ struct sim_lsm303 {
 
 	enum sim_fault injected;
 	double injected_until_s;
-	bool scheduled_reset_done;
+	long reset_window_done;    /* last scheduled RESET window applied, -1 none */
+	unsigned long transfers;   /* bus transfers so far (fault_after_transfers) */
+	bool schedule_armed;       /* the schedule's clock runs (always, unless after_transfers) */
+	double schedule_origin_s;  /* sim time the schedule's times count from */
 	struct sim_lsm303_counters counters;
 };
 
@@ -59,11 +62,33 @@ static double now_s(const struct sim_lsm303 *sim)
 	return (double)(ts.tv_sec - sim->start.tv_sec) + (double)(ts.tv_nsec - sim->start.tv_nsec) * 1e-9;
 }
 
+/* The schedule of sim_params, on its own clock: from creation, or from the N-th transfer
+ * with fault_after_transfers (nothing is scheduled before that transfer). */
+static long schedule_window(const struct sim_lsm303 *sim, double t_s)
+{
+	if (!sim->schedule_armed)
+		return -1;
+	return sim_world_fault_window_at(&sim->p, t_s - sim->schedule_origin_s);
+}
+
 static enum sim_fault fault_now(const struct sim_lsm303 *sim, double t_s)
 {
 	if (sim->injected != SIM_FAULT_NONE && t_s < sim->injected_until_s)
 		return sim->injected;
-	return sim_world_fault_at(&sim->p, t_s);
+	if (!sim->schedule_armed)
+		return SIM_FAULT_NONE;
+	return sim_world_fault_at(&sim->p, t_s - sim->schedule_origin_s);
+}
+
+/* Count a transfer; the N-th one starts the schedule's clock when fault_after_transfers. */
+static void note_transfer(struct sim_lsm303 *sim, double t_s)
+{
+	sim->transfers++;
+	if (!sim->schedule_armed && sim->p.fault_after_transfers > 0 &&
+	    sim->transfers >= (unsigned long)sim->p.fault_after_transfers) {
+		sim->schedule_armed = true;
+		sim->schedule_origin_s = t_s;
+	}
 }
 
 static void dev_reset(struct sim_dev *d)
@@ -212,16 +237,16 @@ static void dev_advance(struct sim_lsm303 *sim, struct sim_dev *d, double t_s)
 	d->last_k = k;
 }
 
-/* Bring the simulation to t: a scheduled brown-out resets the registers once, on the
- * first tick at or after its start (even if no transfer fell inside its window);
+/* Bring the simulation to t: a scheduled brown-out resets the registers once per window,
+ * on the first tick at or after the window opened (even if no transfer fell inside it);
  * stuck outputs do not advance. */
 static void sim_tick(struct sim_lsm303 *sim, double t_s, enum sim_fault fault)
 {
 	const struct sim_params *p = &sim->p;
+	long window = p->fault == SIM_FAULT_RESET ? schedule_window(sim, t_s) : -1;
 
-	if (p->fault == SIM_FAULT_RESET && p->fault_duration_s > 0.0 && t_s >= p->fault_start_s &&
-	    !sim->scheduled_reset_done) {
-		sim->scheduled_reset_done = true;
+	if (window > sim->reset_window_done) {
+		sim->reset_window_done = window;
 		dev_reset(&sim->accel);
 		dev_reset(&sim->mag);
 	}
@@ -316,11 +341,13 @@ static int sim_bus_read(void *ctx, uint8_t addr, uint8_t reg, uint8_t *buf, size
 {
 	struct sim_lsm303 *sim = ctx;
 	double t = now_s(sim);
-	enum sim_fault fault = fault_now(sim, t);
+	enum sim_fault fault;
 	struct sim_dev *d;
 	unsigned r;
 	bool dlhc_mag;
 
+	note_transfer(sim, t);
+	fault = fault_now(sim, t);
 	sim->counters.reads++;
 	if (fault_errno(fault)) {
 		sim->counters.faulted++;
@@ -343,12 +370,14 @@ static int sim_bus_write(void *ctx, uint8_t addr, uint8_t reg, uint8_t value)
 {
 	struct sim_lsm303 *sim = ctx;
 	double t = now_s(sim);
-	enum sim_fault fault = fault_now(sim, t);
+	enum sim_fault fault;
 	struct sim_dev *d;
 	bool single;
 	unsigned r;
 	uint8_t v;
 
+	note_transfer(sim, t);
+	fault = fault_now(sim, t);
 	sim->counters.writes++;
 	if (fault_errno(fault)) {
 		sim->counters.faulted++;
@@ -402,6 +431,8 @@ struct sim_lsm303 *sim_lsm303_create(const struct sim_params *params, enum sim_c
 		return NULL;
 	sim->p = *params;
 	sim->clock = clock;
+	sim->reset_window_done = -1;
+	sim->schedule_armed = params->fault_after_transfers == 0;
 	clock_gettime(CLOCK_MONOTONIC, &sim->start);
 	sim->accel.present = sim_lsm303_regs_map(params->part, false, &sim->accel.map);
 	sim->mag.is_mag = true;
@@ -493,8 +524,13 @@ void sim_lsm303_set_params(struct sim_lsm303 *sim, const struct sim_params *para
 	sim->p = *params;
 	/* The register maps belong to the part that was created. */
 	sim->p.part = part;
-	/* A brown-out scheduled in the past is not replayed. */
-	sim->scheduled_reset_done = params->fault == SIM_FAULT_RESET && t >= params->fault_start_s;
+	/* A brown-out scheduled in the past is not replayed (the transfer count and the
+	 * schedule's origin carry over). */
+	if (!sim->schedule_armed && params->fault_after_transfers == 0) {
+		sim->schedule_armed = true;
+		sim->schedule_origin_s = 0.0;
+	}
+	sim->reset_window_done = params->fault == SIM_FAULT_RESET ? schedule_window(sim, t) : -1;
 }
 
 void sim_lsm303_counters(const struct sim_lsm303 *sim, struct sim_lsm303_counters *out)

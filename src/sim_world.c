@@ -2,6 +2,7 @@
 #include "headingd/sim_world.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stddef.h>
 #include <string.h>
@@ -118,13 +119,27 @@ void sim_world_at(const struct sim_params *p, double t_s, struct sim_world_state
 	out->temperature_c = p->temperature_c + 0.05 * sim_noise_gaussian(p->seed, tick, NOISE_TEMPERATURE);
 }
 
+long sim_world_fault_window_at(const struct sim_params *p, double t_s)
+{
+	double k;
+
+	if (p->fault == SIM_FAULT_NONE || p->fault_duration_s <= 0.0 || t_s < p->fault_start_s)
+		return -1;
+	if (p->fault_period_s <= 0.0)
+		return 0;
+	k = floor((t_s - p->fault_start_s) / p->fault_period_s);
+	return k > (double)LONG_MAX ? LONG_MAX : (long)k;
+}
+
 enum sim_fault sim_world_fault_at(const struct sim_params *p, double t_s)
 {
-	if (p->fault == SIM_FAULT_NONE || p->fault_duration_s <= 0.0)
+	long k = sim_world_fault_window_at(p, t_s);
+	double opened_s;
+
+	if (k < 0)
 		return SIM_FAULT_NONE;
-	if (t_s >= p->fault_start_s && t_s < p->fault_start_s + p->fault_duration_s)
-		return p->fault;
-	return SIM_FAULT_NONE;
+	opened_s = p->fault_start_s + (p->fault_period_s > 0.0 ? (double)k * p->fault_period_s : 0.0);
+	return t_s < opened_s + p->fault_duration_s ? p->fault : SIM_FAULT_NONE;
 }
 
 struct name_entry {

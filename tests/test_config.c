@@ -51,6 +51,8 @@ static const struct {
 	{ "sim", "fault", "nack" },
 	{ "sim", "fault_start_s", "5" },
 	{ "sim", "fault_duration_s", "2" },
+	{ "sim", "fault_period_s", "10" },
+	{ "sim", "fault_after_transfers", "7" },
 	{ "sim", "earth_field_ut", "18, -2, 50" },
 	{ "location", "latitude_deg", "42.7654" },
 	{ "location", "longitude_deg", "-71.4676" },

@@ -96,10 +96,18 @@ struct sim_params {
 	double agr_zero_offset_ut[3];
 	double agr_uncomp_tempco_ut_per_c;
 
-	/* Scheduled bus fault: from fault_start_s for fault_duration_s (0 = none). */
+	/* Scheduled bus fault: from fault_start_s for fault_duration_s (0 = none); with
+	 * fault_period_s > 0 the window opens again every fault_period_s from fault_start_s on
+	 * (a device that keeps disappearing and returning; a RESET browns out once per window).
+	 * fault_after_transfers > 0 (sim_lsm303 only) measures fault_start_s from the N-th bus
+	 * transfer (1-based: that transfer is the first one faulted when fault_start_s = 0)
+	 * instead of from the start, so a fault can hit the middle of the driver's
+	 * initialisation whatever the timing. */
 	enum sim_fault fault;
 	double fault_start_s;
 	double fault_duration_s;
+	double fault_period_s;
+	int fault_after_transfers;      /* 0 = off */
 };
 
 /* What the world is at time t: ground truth plus the physical vectors the sensor sees
@@ -128,8 +136,13 @@ void sim_params_defaults(struct sim_params *p);
  * (noise is derived from seed and t, not from call order). */
 void sim_world_at(const struct sim_params *p, double t_s, struct sim_world_state *out);
 
-/* Active bus fault at t (SIM_FAULT_NONE when outside the scheduled window). */
+/* Active bus fault at t (SIM_FAULT_NONE when outside the scheduled window). Times are
+ * those of the schedule: fault_after_transfers is sim_lsm303's business and ignored here. */
 enum sim_fault sim_world_fault_at(const struct sim_params *p, double t_s);
+
+/* Index of the fault window that has opened last by t: -1 before the first (or with no
+ * fault scheduled), 0 for the first, k for the (k+1)-th when fault_period_s > 0. */
+long sim_world_fault_window_at(const struct sim_params *p, double t_s);
 
 /* Names for config files and messages ("static", "spin", "tumble", "drive";
  * "lsm303dlhc", "lsm303agr", "foreign"; "none", "nack", "absent", "stuck", "eio",
