@@ -230,6 +230,17 @@ wait_heading() {
 	done
 }
 
+# wait_invalid SECONDS: until a HEADING flagged invalid arrives (HJ holds it).
+wait_invalid() {
+	t0=$(now_s)
+	while :; do
+		HJ=$(heading_json 1)
+		[ "$(jval valid "$HJ")" = false ] && return 0
+		near "$(elapsed "$t0")" 0 "$1" || return 1
+		sleep 0.1
+	done
+}
+
 daemon_start() { # CONFIG
 	rm -f "$SOCK"
 	mkdir -p /tmp/state
@@ -393,6 +404,23 @@ if wait_status sensor_state ok 20; then
 		fail "dlhc run: after changing the registers: $HJ; want heading_mag $1 pitch $2 (+-$TOL_DEG)"
 	fi
 	HEAD2=$1 PITCH2=$2
+
+	# Stuck part: data-ready never set again (STATUS_REG_A, SR_REG_M = 0). The last reading
+	# must not be passed on as current: headings go invalid, and come back with the data.
+	acc 0x27 0x00
+	mag 0x09 0x00
+	if wait_invalid 4; then
+		pass "dlhc stale: no new data: heading flagged invalid (reject $(jval reject "$HJ"), age $(jval age "$HJ") s)"
+	else
+		fail "dlhc stale: 4 s without data-ready, heading still $HJ"
+	fi
+	acc 0x27 0x0f
+	mag 0x09 0x01
+	if wait_heading "$HEAD2" "$PITCH2" 4; then
+		pass "dlhc stale: data-ready again: valid heading after ${WAITED} s"
+	else
+		fail "dlhc stale: data-ready again, but heading $HJ"
+	fi
 
 	# Brown-out: the part forgets its configuration (power-on values) while the bus works.
 	acc 0x20 0x07
@@ -562,6 +590,44 @@ EOF
 		want_roll=$(mathawk 'BEGIN { print atan2(510, 883) * 180 / atan2(0, -1) }')
 		near "$r" "$want_roll" "$TOL_DEG" && pass "agr run: roll $r (want $want_roll)" ||
 			fail "agr run: roll '$r', want $want_roll"
+
+		# Saturation: magnetometer X at the top of its 16-bit range is a clipped reading,
+		# not a field; the heading is flagged, then valid again once X is back in range.
+		mag16 0x68 32767 le
+		if wait_invalid 4; then
+			jval reject "$HJ" | grep -q saturated &&
+				pass "agr saturation: mag X at +32767: heading invalid, reject $(jval reject "$HJ")" ||
+				fail "agr saturation: heading invalid but reject $(jval reject "$HJ") does not say saturated"
+		else
+			fail "agr saturation: mag X at +32767, heading still $HJ"
+		fi
+		# Back in range: trusted again only after [gates] holdoff_s (0.5 s by default) of
+		# clean samples. Timed from the message stream itself (each HEADING's "t" is the
+		# sample's CLOCK_MONOTONIC time, /proc/uptime's clock here), not from polling.
+		set -- $(expect 0 510 883 "$SA" 120 60 -280 0.15 0.15)
+		timeout 10 "$HEADINGD" watch --socket "$SOCK" --count 100 --json >/tmp/watch.log 2>&1 &
+		wpid=$!
+		sleep 0.3
+		ts=$(now_s)
+		mag16 0x68 120 le
+		wait "$wpid"
+		first=$(grep '"class":"HEADING"' /tmp/watch.log | while read -r line; do
+			t=$(jval t "$line")
+			near "$t" 0 "$ts" && continue # before the write
+			[ "$(jval valid "$line")" = true ] && near_deg "$(jval heading_mag "$line")" "$1" "$TOL_DEG" &&
+				{ echo "$t"; break; }
+		done)
+		if [ -n "$first" ]; then
+			took=$(awk -v a="$ts" -v b="$first" 'BEGIN { printf "%.3f", b - a }')
+			pass "agr saturation: back in range: valid heading again ${took} s after the write"
+			if near "$took" 0 0.48; then
+				fail "agr saturation: trusted again ${took} s after the write, before the 0.5 s hold-off"
+			else
+				pass "agr saturation: hold-off respected (${took} s >= 0.5 s)"
+			fi
+		else
+			fail "agr saturation: no valid heading ($1) within 2 s after the write: $(tail -n1 /tmp/watch.log)"
+		fi
 	else
 		fail "agr run: sensor_state not ok within 20 s: status '$ST'"
 	fi
