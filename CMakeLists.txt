@@ -12,6 +12,11 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo)
 endif()
 
+# The shipped unit runs /usr/bin/headingd and reads /etc/headingd: install there by default
+# (GNUInstallDirs then puts sysconf in /etc). -DCMAKE_INSTALL_PREFIX=... still overrides.
+if(CMAKE_INSTALL_PREFIX_INITIALIZED_TO_DEFAULT)
+  set(CMAKE_INSTALL_PREFIX /usr CACHE PATH "install prefix" FORCE)
+endif()
 include(GNUInstallDirs)
 
 option(HEADINGD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
@@ -87,8 +92,38 @@ add_subdirectory(tools)
 
 enable_testing()
 add_subdirectory(tests)
-if(HEADINGD_FUZZ)
+# tests/fuzz builds the corpus replayers always and the libFuzzer targets only with HEADINGD_FUZZ.
+if(EXISTS ${CMAKE_SOURCE_DIR}/tests/fuzz/CMakeLists.txt)
   add_subdirectory(tests/fuzz)
 endif()
 
+# ---- install layout (also the Debian package's; see tools/packaging/) ----
 install(TARGETS headingd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# systemd's own pkg-config variables give the distribution's directories (bookworm:
+# /lib/systemd/system, /usr/lib/sysusers.d); the fallbacks are the same.
+pkg_get_variable(HEADINGD_SYSTEMD_UNITDIR systemd systemdsystemunitdir)
+pkg_get_variable(HEADINGD_SYSUSERSDIR systemd sysusersdir)
+if(NOT HEADINGD_SYSTEMD_UNITDIR)
+  set(HEADINGD_SYSTEMD_UNITDIR /lib/systemd/system)
+endif()
+if(NOT HEADINGD_SYSUSERSDIR)
+  set(HEADINGD_SYSUSERSDIR /usr/lib/sysusers.d)
+endif()
+set(HEADINGD_SYSTEMD_UNITDIR ${HEADINGD_SYSTEMD_UNITDIR} CACHE PATH "where headingd.service goes")
+set(HEADINGD_SYSUSERSDIR ${HEADINGD_SYSUSERSDIR} CACHE PATH "where the sysusers.d file goes")
+install(FILES systemd/headingd.service DESTINATION ${HEADINGD_SYSTEMD_UNITDIR})
+install(FILES systemd/headingd.sysusers DESTINATION ${HEADINGD_SYSUSERSDIR} RENAME headingd.conf)
+# The config is a conffile in the package (tools/packaging/conffiles): dpkg keeps local edits.
+install(FILES config/headingd.conf DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/headingd)
+install(FILES config/sim.conf DESTINATION ${CMAKE_INSTALL_DATADIR}/headingd)
+# (The magnetic model: tools/CMakeLists.txt; the .lcm type files: src/lcm/CMakeLists.txt.)
+install(DIRECTORY tools/lcm_bindings/python/ DESTINATION ${CMAKE_INSTALL_DATADIR}/headingd/lcm/python
+  PATTERN __pycache__ EXCLUDE)
+install(DIRECTORY tools/lcm_bindings/c/ DESTINATION ${CMAKE_INSTALL_DATADIR}/headingd/lcm/c)
+install(FILES tools/subscribe_heading_tool.c tools/publish_heading_tool.c
+  DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
+install(PROGRAMS tools/subscribe_heading.py DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR} RENAME copyright)
+
+include(tools/packaging/cpack.cmake)
