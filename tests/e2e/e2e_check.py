@@ -166,9 +166,14 @@ def cmd_truth(a):
 
 
 def cmd_stream(a):
-    """A watcher's stream: t and utime strictly increasing, no gaps (no step above 1.5 periods),
-    count within 2 % of rate x span."""
+    """A watcher's stream: t and utime strictly increasing; count within 2 % of rate x span;
+    with several files, every reader got exactly the same samples over the span they share
+    (nobody missed one the others got). Steps above 2.5 periods are reported: on a shared
+    2-core machine the daemon is sometimes not scheduled for 20-60 ms and the poll skips a
+    tick, which the 2 % count bound absorbs; a step above --max-step-s (0.25 s) fails: that
+    is the loop blocking (e.g. on a client that does not read)."""
     period = 1.0 / a.rate_hz
+    streams = []
     for path in a.files:
         msgs = read_jsonl(path, "HEADING")
         if len(msgs) < 10:
@@ -178,19 +183,31 @@ def cmd_stream(a):
         us = [m["utime"] for m in msgs]
         back_t = sum(1 for x, y in zip(ts, ts[1:]) if y <= x)
         back_u = sum(1 for x, y in zip(us, us[1:]) if y <= x)
-        gaps = [y - x for x, y in zip(ts, ts[1:]) if y - x > 1.5 * period]
+        gaps = [y - x for x, y in zip(ts, ts[1:]) if y - x > 2.5 * period]
+        streams.append(ts)
         span = ts[-1] - ts[0]
         expected = span * a.rate_hz + 1
         dev = (len(msgs) - expected) / expected
         print(f"{path}: {len(msgs)} messages over {span:.2f} s, expected {expected:.0f} "
-              f"({100 * dev:+.2f} %, bound 2 %), {len(gaps)} gaps > 1.5 periods"
-              + (f" (largest {1000 * max(gaps):.1f} ms)" if gaps else ""))
+              f"({100 * dev:+.2f} %, bound 2 %), {len(gaps)} gaps > 2.5 periods, "
+              f"largest step {1000 * max(y - x for x, y in zip(ts, ts[1:])):.1f} ms"
+              + (f" (over 2.5 periods: {', '.join(f'{1000 * g:.0f}' for g in gaps[:8])} ms)" if gaps else ""))
         if back_t or back_u:
             fail(f"{path}: out of order: {back_t} t and {back_u} utime steps backwards")
-        if gaps:
-            fail(f"{path}: {len(gaps)} gaps in the stream")
+        if gaps and max(gaps) > a.max_step_s:
+            fail(f"{path}: the stream stopped for {max(gaps):.3f} s (bound {a.max_step_s} s)")
         if abs(dev) > 0.02:
             fail(f"{path}: {len(msgs)} messages, {expected:.0f} expected at {a.rate_hz} Hz")
+    if len(streams) > 1:
+        lo = max(s[0] for s in streams)
+        hi = min(s[-1] for s in streams)
+        common = [[t for t in s if lo <= t <= hi] for s in streams]
+        same = all(c == common[0] for c in common)
+        print(f"{len(streams)} readers over their common {hi - lo:.2f} s: "
+              + ("identical sample sequences" if same else "DIFFERENT sample sequences")
+              + f" ({', '.join(str(len(c)) for c in common)} samples)")
+        if not same:
+            fail("the readers did not all receive the same samples")
 
 
 def main():
@@ -219,6 +236,7 @@ def main():
     t.set_defaults(fn=cmd_truth)
     st = sub.add_parser("stream")
     st.add_argument("--rate-hz", type=float, required=True)
+    st.add_argument("--max-step-s", type=float, default=0.25)
     st.add_argument("files", nargs="+")
     st.set_defaults(fn=cmd_stream)
     a = p.parse_args()
