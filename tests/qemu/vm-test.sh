@@ -13,6 +13,12 @@
 # as a real part answers both. The magnetometers increment by themselves (no SUB bit 7), so
 # their registers exist only at R: a driver that set bit 7 there would read zeros and fail.
 # A chip address not in chip_addr makes every transfer fail (the device "does not answer").
+#
+# Scenarios: LSM303DLHC (probe with defaults and with the daemon's settings; daemon: control
+# registers, heading level and tilted, register changes followed, stale data-ready, brown-out
+# re-initialisation, wrong WHO_AM_I, adapter removed, accelerometer address missing,
+# recovery time), then LSM303AGR (probe, wrong configured part refused, daemon: control
+# registers incl. offset cancellation, heading, roll, saturation and its hold-off).
 
 FAILS=0
 PASSES=0
@@ -241,6 +247,24 @@ wait_invalid() {
 	done
 }
 
+# check_stream WHAT WANT_HEADING WANT_PITCH: `watch --count 3`: three HEADING messages, in
+# time order, each valid and at the expected heading and pitch.
+check_stream() {
+	timeout 10 "$HEADINGD" watch --socket "$SOCK" --count 3 --json 2>&1 | grep '"class":"HEADING"' >/tmp/stream.log
+	n=0 bad= last=0
+	while read -r line; do
+		n=$((n + 1))
+		t=$(jval t "$line")
+		near "$t" 0 "$last" && bad="$bad message $n not after the previous (t $t);"
+		last=$t
+		[ "$(jval valid "$line")" = true ] && near_deg "$(jval heading_mag "$line")" "$2" "$TOL_DEG" &&
+			near "$(jval pitch "$line")" "$3" "$TOL_DEG" || bad="$bad message $n: $line;"
+	done </tmp/stream.log
+	[ "$n" -eq 3 ] || bad="$bad $n HEADING messages, want 3;"
+	if [ -z "$bad" ]; then pass "$1: watch --count 3: three valid headings in order at $2"
+	else fail "$1: watch --count 3:$bad"; fi
+}
+
 daemon_start() { # CONFIG
 	rm -f "$SOCK"
 	mkdir -p /tmp/state
@@ -390,6 +414,7 @@ if wait_status sensor_state ok 20; then
 	set -- $(expect 0 0 500 "$SA" 150 100 -300 "$SXY" "$SZ")
 	if wait_heading "$1" "$2" 5; then
 		pass "dlhc run: heading $(jval heading_mag "$HJ") deg, want $1 (level, preloaded field) +-$TOL_DEG"
+		check_stream "dlhc run" "$1" "$2"
 	else
 		fail "dlhc run: heading message $HJ; want valid heading_mag $1 pitch $2 (+-$TOL_DEG)"
 	fi
@@ -573,6 +598,7 @@ EOF
 		set -- $(expect 0 0 1020 "$SA" -100 173 -300 0.15 0.15)
 		if wait_heading "$1" "$2" 5; then
 			pass "agr run: heading $(jval heading_mag "$HJ") deg, want $1 +-$TOL_DEG"
+			check_stream "agr run" "$1" "$2"
 		else
 			fail "agr run: heading message $HJ; want valid heading_mag $1 pitch $2 (+-$TOL_DEG)"
 		fi
