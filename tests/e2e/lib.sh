@@ -68,9 +68,13 @@ e2e_start() {
 	local conf=$1 secs=$2
 	shift 2
 	rm -f "$E2E_SOCK"
-	timeout --signal=KILL $((${secs%.*} + 30)) "$HEADINGD_BIN" run --config "$conf" --socket "$E2E_SOCK" \
+	# Not under timeout(1): signals must reach headingd itself (timeout would take SIGHUP as
+	# its own). --seconds bounds it, and a guard kills it 30 s later whatever happens.
+	"$HEADINGD_BIN" run --config "$conf" --socket "$E2E_SOCK" \
 		--state-dir "$E2E_WORK" --seconds "$secs" "$@" 2>"$E2E_WORK/daemon.log" &
 	daemon_pid=$!
+	(sleep $((${secs%.*} + 30)) && kill -KILL "$daemon_pid" 2>/dev/null) >/dev/null 2>&1 &
+	E2E_PIDS+=($!)
 	for _ in $(seq 100); do
 		[ -S "$E2E_SOCK" ] && return 0
 		kill -0 "$daemon_pid" 2>/dev/null || fail "the daemon exited at start-up"
