@@ -16,7 +16,13 @@ Unix socket. It ships the World Magnetic Model 2025, the LCM message types with
 Python bindings, and example subscribers.")
 # Installed binaries are stripped (the build tree keeps its debug information).
 set(CPACK_STRIP_FILES ON)
-set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+# The package installs where the build was configured to (the paths compiled into the binary,
+# e.g. the magnetic model's HEADINGD_DATADIR, must match); the unit expects /usr.
+set(CPACK_PACKAGING_INSTALL_PREFIX ${CMAKE_INSTALL_PREFIX})
+if(NOT CMAKE_INSTALL_PREFIX STREQUAL "/usr")
+  message(WARNING "CMAKE_INSTALL_PREFIX is ${CMAKE_INSTALL_PREFIX}: the Debian package and "
+    "systemd/headingd.service expect /usr (configure with -DCMAKE_INSTALL_PREFIX=/usr)")
+endif()
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_RELEASE 1)
 set(CPACK_DEBIAN_PACKAGE_SECTION electronics)

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Cross-build headingd for a Raspberry Pi architecture and run its tests under qemu-user.
+#   tools/cross-test.sh [arm64|armhf]        (default arm64; build tree: build-<arch>/)
+# HEADINGD_CROSS_PACKAGE=1 also builds the .deb for that architecture.
+#
+# ctest runs each test executable through CMAKE_CROSSCOMPILING_EMULATOR (qemu-aarch64 -L /).
+# Left out, by name (tests/CMakeLists.txt has no labels yet), because qemu-user cannot run them
+# as written, not because they fail on ARM:
+#   - every tests/*.sh: bash runs $HEADINGD_BIN, an ARM ELF, directly; without a binfmt_misc
+#     registration (this container has none, and registering one changes the host kernel's
+#     table) the kernel refuses it with ENOEXEC;
+#   - test_replay, test_geomag: they popen()/system() the headingd CLI and wmm_convert_tool
+#     through /bin/sh, which is the host's, with the same ENOEXEC;
+#   - test_bus_linux: it drives real i2c-dev ioctls, and qemu-user translates none of them
+#     (I2C_SLAVE/I2C_SMBUS come back ENOSYS instead of the kernel's answer).
+# Everything else (drivers on the simulator, fits, tilt, gates, WMM, socket server, ...) runs
+# as ARM code.
+set -euo pipefail
+top=$(cd "$(dirname "$0")/.." && pwd)
+arch=${1:-arm64}
+case "$arch" in
+	arm64) toolchain=aarch64-linux-gnu.cmake ;;
+	armhf) toolchain=arm-linux-gnueabihf.cmake ;;
+	*) echo "usage: $0 [arm64|armhf]" >&2; exit 2 ;;
+esac
+dir=${HEADINGD_CROSS_BUILD_DIR:-$top/build-$arch}
+"$top/tools/install-deps.sh" --cross "$arch" "$dir"
+cmake -S "$top" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	-DCMAKE_TOOLCHAIN_FILE="$top/tools/cmake/$toolchain" >/dev/null
+cmake --build "$dir" -j "$(nproc)"
+if [ "${HEADINGD_CROSS_PACKAGE:-0}" = 1 ]; then
+	(cd "$dir" && cpack -G DEB >/dev/null && ls "$dir"/headingd_*_"$arch".deb)
+fi
+
+exclude='^test_(replay|geomag|bus_linux)$'
+for script in "$top"/tests/*.sh; do
+	exclude="$exclude|^$(basename "$script" .sh)\$"
+done
+echo "== tests: $arch build under qemu-user (not run here: shell tests, test_replay, test_geomag, test_bus_linux)"
+ctest --test-dir "$dir" --output-on-failure -j 2 -E "$exclude"
