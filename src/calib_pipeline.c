@@ -15,6 +15,7 @@ void calib_pipeline_options_defaults(struct calib_pipeline_options *opt)
 	opt->method = CALIB_METHOD_AUTO;
 	opt->inclination_deg = NAN;
 	opt->max_residual_pct = 5.0;
+	opt->min_coverage = 0.4;
 	opt->align = true;
 	opt->sensor_part = "";
 }
@@ -89,6 +90,8 @@ int calib_pipeline_run(const struct sample *samples, size_t n, const struct cali
 	lim.expected_field = opt->expected_field_ut;
 	lim.range = opt->range_ut;
 	lim.max_residual_pct = opt->max_residual_pct;
+	/* A planar fit covers a ring by design: coverage of the sphere is not its measure. */
+	lim.min_coverage = out->fit.method == CALIB_METHOD_PLANAR ? 0.0 : opt->min_coverage;
 	calib_quality_evaluate((const double (*)[3])mag, n_mag, &out->fit, &lim, &out->quality);
 
 	calibration_identity(&out->calibration);

@@ -4,7 +4,6 @@
  * true_roll columns so recordings can be scored. */
 #include <getopt.h>
 #include <jansson.h>
-#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -13,6 +12,7 @@
 #include "headingd/commands.h"
 #include "headingd/raw_csv.h"
 #include "headingd/socket_client.h"
+#include "headingd/socket_protocol.h"
 
 static double monotonic_s(void)
 {
@@ -20,38 +20,6 @@ static double monotonic_s(void)
 
 	clock_gettime(CLOCK_MONOTONIC, &ts);
 	return (double)ts.tv_sec + (double)ts.tv_nsec / 1e9;
-}
-
-static double get_number(json_t *obj, const char *key, bool *ok)
-{
-	json_t *v = json_object_get(obj, key);
-
-	if (!json_is_number(v)) {
-		*ok = false;
-		return 0.0;
-	}
-	return json_number_value(v);
-}
-
-/* RAW object -> sample (+ truth when the simulator sent it). */
-static bool raw_from_json(json_t *msg, struct sample *s, struct raw_truth *truth, bool *has_truth)
-{
-	static const char *accel_keys[3] = { "ax", "ay", "az" };
-	static const char *mag_keys[3] = { "mx", "my", "mz" };
-	bool ok = true, truth_ok = true;
-
-	memset(s, 0, sizeof(*s));
-	s->t_s = get_number(msg, "t", &ok);
-	for (int i = 0; i < 3; i++) {
-		s->accel_mps2[i] = get_number(msg, accel_keys[i], &ok);
-		s->mag_ut[i] = get_number(msg, mag_keys[i], &ok);
-	}
-	s->has_accel = s->has_mag = ok;
-	truth->heading_mag_deg = get_number(msg, "true_heading_mag", &truth_ok);
-	truth->pitch_deg = get_number(msg, "true_pitch", &truth_ok);
-	truth->roll_deg = get_number(msg, "true_roll", &truth_ok);
-	*has_truth = truth_ok;
-	return ok;
 }
 
 int cmd_record_main(int argc, char **argv)
@@ -125,7 +93,8 @@ int cmd_record_main(int argc, char **argv)
 		if (rc < 0)
 			break;
 		cls = json_string_value(json_object_get(msg, "class"));
-		if (cls && !strcmp(cls, "RAW") && raw_from_json(msg, &s, &truth, &has_truth)) {
+		if (cls && !strcmp(cls, "RAW") && socket_protocol_parse_raw(msg, &s, &truth, &has_truth, NULL) == 0 &&
+		    s.has_accel && s.has_mag) {
 			if (!header_done) {
 				fprintf(out, "# recorded by headingd record from %s\n", path);
 				raw_csv_write_header(out, has_truth);

@@ -97,21 +97,24 @@ static void recal_reset(struct daemon_recalibration *r)
 	memset(r, 0, sizeof(*r));
 }
 
-static json_t *progress_object(const struct daemon_state *d, const char *state)
+/* Every CALIBRATE object names the action it answers ("progress" for the pushed updates),
+ * so a client can tell its reply from the progress stream. */
+static json_t *progress_object(const struct daemon_state *d, const char *action, const char *state)
 {
 	const struct daemon_recalibration *r = &d->recal;
 	char guidance[384];
 
 	calib_session_guidance(&r->session, guidance, sizeof(guidance));
-	return json_pack("{s:s,s:s,s:f,s:f,s:I,s:I,s:s,s:f,s:f}", "class", "CALIBRATE", "state", state, "coverage",
+	return json_pack("{s:s,s:s,s:s,s:f,s:f,s:I,s:I,s:s,s:f,s:f}", "class", "CALIBRATE", "action", action,
+			 "state", state, "coverage",
 			 calib_session_coverage(&r->session), "goal", r->session.config.coverage_goal, "samples",
 			 (json_int_t)r->session.count, "offered", (json_int_t)r->session.seen, "guidance", guidance,
 			 "elapsed", now_s() - r->started_s, "timeout", r->timeout_s);
 }
 
-static json_t *reply(const char *state, const char *key, json_t *value)
+static json_t *reply(const char *action, const char *state, const char *key, json_t *value)
 {
-	json_t *o = json_pack("{s:s,s:s}", "class", "CALIBRATE", "state", state);
+	json_t *o = json_pack("{s:s,s:s,s:s}", "class", "CALIBRATE", "action", action, "state", state);
 
 	if (o && key)
 		json_object_set_new(o, key, value);
@@ -149,7 +152,7 @@ void daemon_calibration_offer(struct daemon_state *d, const struct sample *s)
 	r->last_progress_s = t;
 	calib_session_refresh(&r->session);
 	state = recal_state(d);
-	msg = progress_object(d, state);
+	msg = progress_object(d, "progress", state);
 	if (socket_server_send(d->server, r->client_id, msg) == -ENOENT) {
 		log_info("calibration: the client went away; cancelled");
 		recal_reset(r);
@@ -187,16 +190,30 @@ static json_t *action_start(struct daemon_state *d, const struct socket_command 
 	r->timeout_s = json_is_number(timeout) ? json_number_value(timeout) : 0.0;
 	log_info("calibration: started by uid %u (method %s%s)", (unsigned)peer->uid, method,
 		 r->accel ? ", with accelerometer" : "");
-	return progress_object(d, "collecting");
+	return progress_object(d, "start", "collecting");
 }
 
-static json_t *action_fit(struct daemon_state *d)
+/* Up to max raw magnetometer samples, evenly strided, for the client's SVG report. */
+static json_t *samples_json(const struct calib_session *session, size_t max)
+{
+	json_t *arr = json_array();
+	size_t step = session->count > max ? (session->count + max - 1) / max : 1;
+
+	for (size_t i = 0; arr && i < session->count; i += step) {
+		const double *m = session->samples[i].mag_ut;
+
+		json_array_append_new(arr, json_pack("[f,f,f]", m[0], m[1], m[2]));
+	}
+	return arr;
+}
+
+static json_t *action_fit(struct daemon_state *d, const struct socket_command *cmd)
 {
 	struct daemon_recalibration *r = &d->recal;
 	struct calib_pipeline_options opt;
 	struct calib_pipeline_result *res = calloc(1, sizeof(*res));
 	struct error_info err;
-	json_t *report;
+	json_t *out;
 	char *text = NULL;
 	size_t len = 0;
 	FILE *mem;
@@ -216,27 +233,35 @@ static json_t *action_fit(struct daemon_state *d)
 		free(res);
 		return socket_protocol_build_error("calibrate", err.text);
 	}
-	report = calib_pipeline_report_json(res, NULL);
+	mem = open_memstream(&text, &len);
+	if (!mem || calib_file_write(mem, &res->calibration, &res->meta, &err) < 0) {
+		if (mem)
+			fclose(mem);
+		free(text);
+		free(res);
+		return socket_protocol_build_error("calibrate", "cannot serialise the calibration");
+	}
+	fclose(mem);
+	out = reply("fit", "fitted", "report", calib_pipeline_report_json(res, NULL));
+	/* As text, not as an object: the socket prints numbers with 12 digits, which would
+	 * break the file's checksum. */
+	json_object_set_new(out, "file", json_string(text));
+	if (json_is_true(json_object_get(cmd->args, "samples")))
+		json_object_set_new(out, "samples", samples_json(&r->session, 500));
+	free(r->candidate_json);
+	r->candidate_json = NULL;
+	r->fitted = false;
 	if (res->quality.accepted) {
-		mem = open_memstream(&text, &len);
-		if (!mem || calib_file_write(mem, &res->calibration, &res->meta, &err) < 0) {
-			if (mem)
-				fclose(mem);
-			free(text);
-			free(res);
-			json_decref(report);
-			return socket_protocol_build_error("calibrate", "cannot serialise the calibration");
-		}
-		fclose(mem);
-		free(r->candidate_json);
 		r->candidate_json = text;
 		r->candidate = res->calibration;
 		r->fitted = true;
+	} else {
+		free(text);
 	}
 	log_info("calibration: %s fit on %zu samples: %s (%s)", calib_method_name(res->fit.method),
 		 r->session.count, res->quality.accepted ? "accepted" : "rejected", res->quality.reasons);
 	free(res);
-	return reply("fitted", "report", report);
+	return out;
 }
 
 static json_t *action_apply(struct daemon_state *d)
@@ -253,7 +278,7 @@ static json_t *action_apply(struct daemon_state *d)
 	log_info("calibration: saved to %s (previous kept as %s.bak) and applied", path, path);
 	recal_reset(r);
 	daemon_calibration_load(d);
-	return reply("applied", "path", json_string(path));
+	return reply("apply", "applied", "path", json_string(path));
 }
 
 static json_t *action_rollback(struct daemon_state *d)
@@ -269,7 +294,7 @@ static json_t *action_rollback(struct daemon_state *d)
 		return socket_protocol_build_error("calibrate", d->calibration.problem[0]
 									? d->calibration.problem
 									: "the restored calibration could not be loaded");
-	return reply("rolled-back", "path", json_string(path));
+	return reply("rollback", "rolled-back", "path", json_string(path));
 }
 
 json_t *daemon_calibration_command(struct daemon_state *d, const struct socket_command *cmd,
@@ -290,15 +315,15 @@ json_t *daemon_calibration_command(struct daemon_state *d, const struct socket_c
 		return socket_protocol_build_error("calibrate", "another client is calibrating");
 	if (!strcmp(action, "progress")) {
 		calib_session_refresh(&r->session);
-		return progress_object(d, recal_state(d));
+		return progress_object(d, "progress", recal_state(d));
 	}
 	if (!strcmp(action, "cancel")) {
 		recal_reset(r);
 		log_info("calibration: cancelled; the previous calibration stays in force");
-		return reply("cancelled", NULL, NULL);
+		return reply("cancel", "cancelled", NULL, NULL);
 	}
 	if (!strcmp(action, "fit"))
-		return action_fit(d);
+		return action_fit(d, cmd);
 	if (!strcmp(action, "apply"))
 		return action_apply(d);
 	return socket_protocol_build_error("calibrate", "unknown action: start, progress, fit, apply, cancel, rollback");

@@ -25,6 +25,8 @@ struct calib_pipeline_options {
 	double inclination_deg;        /* WMM inclination for the error estimate; NAN = unknown */
 	double range_ut;               /* sensor full scale, 0 = unchecked */
 	double max_residual_pct;       /* default 5 */
+	double min_coverage;           /* share of the sphere a non-planar fit needs, default 0.4:
+	                                  an ellipsoid from one side of the sphere extrapolates */
 	bool accel;                    /* also fit the accelerometer */
 	bool align;                    /* estimate the mag-to-accel rotation (default true) */
 	const char *sensor_part;       /* for the file, "" unknown */

@@ -1,0 +1,143 @@
+#!/usr/bin/env python3
+"""Client-side checks for the recalibration tests (standard library only).
+
+  heading_check.py live SOCKET SECONDS         live HEADING vs the simulator's truth (RAW objects)
+  heading_check.py replay REPLAY.jsonl         `headingd replay` output (with true_* columns) vs truth
+  heading_check.py request SOCKET JSON         send one command, print the first CALIBRATE/ERROR reply
+  heading_check.py start-cancel SOCKET         start a calibration, then cancel it
+
+Error statistics are of the systematic error: the per-sample error averaged over 1-s windows
+(the heading engine's accuracy target), printed as one JSON object:
+{"samples": n, "valid_share": x, "rms_deg": .., "p95_deg": .., "max_deg": ..}.
+"""
+import json
+import math
+import socket
+import sys
+import time
+
+
+def angle_diff(a, b):
+    d = (a - b) % 360.0
+    return d - 360.0 if d > 180.0 else d
+
+
+def stats(errors_by_window, samples, valid):
+    means = [sum(w) / len(w) for w in errors_by_window if len(w) >= 5]
+    if not means:
+        return {"samples": samples, "valid_share": 0.0, "rms_deg": None, "p95_deg": None, "max_deg": None}
+    absmeans = sorted(abs(m) for m in means)
+    p95 = absmeans[min(len(absmeans) - 1, int(math.ceil(0.95 * len(absmeans))) - 1)]
+    return {
+        "samples": samples,
+        "windows": len(means),
+        "valid_share": valid / samples if samples else 0.0,
+        "rms_deg": math.sqrt(sum(m * m for m in means) / len(means)),
+        "p95_deg": p95,
+        "max_deg": absmeans[-1],
+    }
+
+
+class Client:
+    def __init__(self, path):
+        self.sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        self.sock.settimeout(10)
+        self.sock.connect(path)
+        self.buf = b""
+        greeting = self.receive()
+        assert greeting.get("class") == "VERSION", greeting
+
+    def send(self, obj):
+        self.sock.sendall((json.dumps(obj) + "\n").encode())
+
+    def receive(self):
+        while b"\n" not in self.buf:
+            chunk = self.sock.recv(65536)
+            if not chunk:
+                raise EOFError("headingd closed the connection")
+            self.buf += chunk
+        line, self.buf = self.buf.split(b"\n", 1)
+        return json.loads(line)
+
+    def request(self, obj):
+        """Send a command; return its reply (progress pushes carry action "progress")."""
+        self.send(obj)
+        while True:
+            msg = self.receive()
+            if msg.get("class") == "ERROR":
+                return msg
+            if msg.get("class") == "CALIBRATE" and msg.get("action") == obj.get("action"):
+                return msg
+
+
+def live(path, seconds, max_tilt_deg=60.0):
+    c = Client(path)
+    c.send({"cmd": "watch", "raw": True})
+    truth = None
+    windows, current, window_start = [], [], None
+    samples = valid = 0
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        msg = c.receive()
+        cls = msg.get("class")
+        if cls == "RAW":
+            truth = msg
+        elif cls == "HEADING" and truth is not None and "true_heading_mag" in truth:
+            samples += 1
+            t = truth["t"]
+            if window_start is None or t - window_start >= 1.0:
+                if current:
+                    windows.append(current)
+                current, window_start = [], t
+            tilted = abs(truth["true_pitch"]) > max_tilt_deg or abs(truth["true_roll"]) > max_tilt_deg
+            if msg.get("valid") and msg.get("heading_mag") is not None and not tilted:
+                valid += 1
+                current.append(angle_diff(msg["heading_mag"], truth["true_heading_mag"]))
+            truth = None
+    if current:
+        windows.append(current)
+    return stats(windows, samples, valid)
+
+
+def replay(path, max_tilt_deg=60.0):
+    windows, current, window_start = [], [], None
+    samples = valid = 0
+    with open(path) as f:
+        for line in f:
+            row = json.loads(line)
+            samples += 1
+            if window_start is None or row["t"] - window_start >= 1.0:
+                if current:
+                    windows.append(current)
+                current, window_start = [], row["t"]
+            if abs(row["true_pitch"]) > max_tilt_deg or abs(row["true_roll"]) > max_tilt_deg:
+                continue
+            if row["heading_mag"] is None or not row["valid"]:
+                continue
+            valid += 1
+            current.append(angle_diff(row["heading_mag"], row["true_heading_mag"]))
+    if current:
+        windows.append(current)
+    return stats(windows, samples, valid)
+
+
+def main(argv):
+    if argv[1] == "live":
+        print(json.dumps(live(argv[2], float(argv[3]))))
+    elif argv[1] == "replay":
+        print(json.dumps(replay(argv[2])))
+    elif argv[1] == "request":
+        print(json.dumps(Client(argv[2]).request(json.loads(argv[3]))))
+    elif argv[1] == "start-cancel":
+        c = Client(argv[2])
+        started = c.request({"cmd": "calibrate", "action": "start", "method": "auto"})
+        time.sleep(1.0)
+        cancelled = c.request({"cmd": "calibrate", "action": "cancel"})
+        after = c.request({"cmd": "calibrate", "action": "progress"})
+        print(json.dumps({"started": started, "cancelled": cancelled, "after": after}))
+    else:
+        raise SystemExit("unknown mode " + argv[1])
+
+
+if __name__ == "__main__":
+    main(sys.argv)
