@@ -138,5 +138,5 @@ sys.exit(0 if good else 1)' "$out"
 for deb in "$@"; do
 	test_one "$(readlink -f "$deb")"
 done
-echo "package tests: $passed passed, $failed failed"
+echo "packaging: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]
