@@ -175,6 +175,17 @@ void heading_engine_step_missing(struct heading_engine *engine, double t_s, stru
 	counters_account(engine, out);
 }
 
+/* The flags and references every output gets, however it was produced. */
+static void finish_output(struct heading_engine *engine, struct heading_output *out)
+{
+	if (engine->config.require_calibration && !engine->calibration.has_mag) {
+		out->reject |= HEADING_REJECT_UNCALIBRATED;
+		out->valid = false;
+	}
+	output_north_references(engine, out);
+	counters_account(engine, out);
+}
+
 void heading_engine_step(struct heading_engine *engine, const struct sample *s, bool disruptor_active,
 			 struct heading_output *out)
 {
@@ -186,6 +197,16 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 	bool trusted;
 	int rc;
 
+	if ((!s->has_accel || !s->has_mag) && s->saturated) {
+		/* The driver withholds a clipped reading (lsm303.h): no heading comes from it, but it
+		 * is a disturbance like any other gate, so the hold-off runs from it too. */
+		output_clear(out, s->t_s);
+		gate_holdoff_update(&engine->holdoff, cfg->gates.holdoff_s, s->t_s, HEADING_REJECT_SATURATED);
+		output_hold(engine, out);
+		out->reject = HEADING_REJECT_SATURATED;
+		finish_output(engine, out);
+		return;
+	}
 	if (!s->has_accel || !s->has_mag) {
 		heading_engine_step_missing(engine, s->t_s, out);
 		return;
@@ -244,10 +265,5 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 		}
 	}
 
-	if (cfg->require_calibration && !engine->calibration.has_mag) {
-		out->reject |= HEADING_REJECT_UNCALIBRATED;
-		out->valid = false;
-	}
-	output_north_references(engine, out);
-	counters_account(engine, out);
+	finish_output(engine, out);
 }
