@@ -210,6 +210,62 @@ def cmd_stream(a):
             fail("the readers did not all receive the same samples")
 
 
+def cmd_fault(a):
+    """A bus fault of --duration-s seconds injected mid-run. The first heading flagged
+    "sensor" marks the fault's start (the next poll after it; the stream runs at --rate-hz).
+    While the fault lasts every heading must be invalid with "sensor"; the first valid one
+    after must come within --recover-s of the fault's end, and the headings after it must
+    match the truth again (mean within 4 sigma/sqrt(N) + 0.1 deg)."""
+    msgs = read_jsonl(a.file, "HEADING")
+    first_bad = next((i for i, m in enumerate(msgs) if "sensor" in m["reject"]), None)
+    if first_bad is None:
+        span = f"{msgs[-1]['t'] - msgs[0]['t']:.2f} s" if msgs else "nothing"
+        fail(f"{a.file}: no heading flagged 'sensor' during the fault ({len(msgs)} headings over {span})")
+        return
+    if first_bad == 0:
+        fail(f"{a.file}: the stream starts inside the fault")
+        return
+    t_fail = msgs[first_bad]["t"]
+    t_end = t_fail + a.duration_s
+    during = [m for m in msgs[first_bad:] if m["t"] < t_end - 2.0 / a.rate_hz]
+    wrong = [m for m in during if m["valid"] or "sensor" not in m["reject"]]
+    after = next((m for m in msgs[first_bad:] if m["t"] >= t_fail and m["valid"]), None)
+    print(f"{a.file}: valid until {msgs[first_bad - 1]['t'] - msgs[0]['t']:.3f} s, 'sensor' from "
+          f"{t_fail - msgs[0]['t']:.3f} s; {len(during)} headings during the {a.duration_s} s fault, "
+          f"{len(wrong)} of them not flagged 'sensor'")
+    if wrong:
+        fail(f"{a.file}: {len(wrong)} headings during the fault are valid or lack 'sensor' "
+             f"(first at {wrong[0]['t'] - t_fail:.3f} s into it: {wrong[0]['reject']})")
+    if len(during) < 0.5 * a.duration_s * a.rate_hz:
+        fail(f"{a.file}: only {len(during)} headings during the fault: the daemon must keep "
+             "publishing (invalid) headings while the sensor is gone")
+    if after is None:
+        fail(f"{a.file}: no valid heading after the fault")
+        return
+    recovery = after["t"] - t_end
+    print(f"{a.file}: valid again {recovery:.3f} s after the fault's end (bound {a.recover_s} s)")
+    if not -2.0 / a.rate_hz <= recovery <= a.recover_s:
+        fail(f"{a.file}: valid headings came back {recovery:.3f} s after the fault's end "
+             f"(bound 0..{a.recover_s} s)")
+    if a.truth is not None:
+        sigma = heading_sigma_deg(a.noise_ut, a.horizontal_ut)
+        errs = [wrap180(m["heading_mag"] - a.truth) for m in msgs if m["t"] >= after["t"] and m["valid"]]
+        check_noise_stats(a.file + " after recovery", errs, sigma, 0.1, 20)
+
+
+def cmd_gap(a):
+    """Longest stretch without a valid heading: must be between --min-s and --max-s."""
+    msgs = read_jsonl(a.file, "HEADING")
+    ts = [m["t"] for m in msgs if m["valid"]]
+    if len(ts) < 2:
+        fail(f"{a.file}: fewer than 2 valid headings")
+        return
+    gap = max(y - x for x, y in zip(ts, ts[1:]))
+    print(f"{a.file}: longest stretch without a valid heading {gap:.3f} s (bounds {a.min_s}..{a.max_s} s)")
+    if not a.min_s <= gap <= a.max_s:
+        fail(f"{a.file}: longest stretch without a valid heading {gap:.3f} s, want {a.min_s}..{a.max_s} s")
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__)
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -239,6 +295,20 @@ def main():
     st.add_argument("--max-step-s", type=float, default=0.25)
     st.add_argument("files", nargs="+")
     st.set_defaults(fn=cmd_stream)
+    fa = sub.add_parser("fault")
+    fa.add_argument("--duration-s", type=float, required=True)
+    fa.add_argument("--rate-hz", type=float, required=True)
+    fa.add_argument("--recover-s", type=float, default=2.0)
+    fa.add_argument("--truth", type=float)
+    fa.add_argument("--noise-ut", type=float, default=0.3)
+    fa.add_argument("--horizontal-ut", type=float, default=20.0)
+    fa.add_argument("file")
+    fa.set_defaults(fn=cmd_fault)
+    g = sub.add_parser("gap")
+    g.add_argument("--min-s", type=float, required=True)
+    g.add_argument("--max-s", type=float, required=True)
+    g.add_argument("file")
+    g.set_defaults(fn=cmd_gap)
     a = p.parse_args()
     a.fn(a)
     sys.exit(1 if failures else 0)
