@@ -314,8 +314,15 @@ static uint8_t dev_read_byte(struct sim_lsm303 *sim, struct sim_dev *d, unsigned
 	if (reg >= SIM_REG_COUNT || d->map.kind[reg] == SIM_REG_ABSENT)
 		return 0; /* DLHC 5.1.3: "any attempt to read an invalid address returns 0" */
 	v = d->regs[reg];
-	if (stuck)
+	if (stuck) {
+		/* A stuck part: its status says new data every time, its outputs never change
+		 * (the failure a driver cannot see in the status bits; only the values tell). */
+		if (d->is_mag && part_of(sim) == SIM_PART_LSM303DLHC && reg == SIM_REG_SR_REG_M)
+			return (uint8_t)((v & ~0x02u) | 0x01u);
+		if (reg == (d->is_mag ? SIM_REG_STATUS_REG_M : SIM_REG_STATUS_REG_A))
+			return (uint8_t)(v | 0x0Fu);
 		return v;
+	}
 	idx = output_index(sim, d, (uint8_t)reg);
 	if (idx >= 0)
 		dev_note_output_read(sim, d, idx);

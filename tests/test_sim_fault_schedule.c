@@ -220,6 +220,51 @@ static void test_eio_in_the_middle_of_init(void)
 	CHECK_INT_EQ(failed_opens, (int)clean_transfers);
 }
 
+/* STUCK after the driver has read everything (status cleared): the status still reports
+ * new data on every read, the outputs never change. Accel at 0x19 and DLHC mag at 0x1E. */
+static void test_stuck_reports_data_ready(void)
+{
+	struct sim_params p;
+	struct sim_lsm303 *sim;
+	struct bus bus;
+	uint8_t a0[6], m0[6], a1[6], m1[6], st;
+
+	sim_params_defaults(&p);
+	p.motion = SIM_MOTION_SPIN;
+	p.fault = SIM_FAULT_STUCK;
+	p.fault_start_s = 1.0;
+	p.fault_duration_s = 1.0;
+	sim = sim_lsm303_create(&p, SIM_CLOCK_VIRTUAL);
+	sim_lsm303_bus(sim, &bus);
+	CHECK_INT_EQ(bus_write(&bus, ACC, 0x20, 0x57), 0); /* 100 Hz, xyz on */
+	CHECK_INT_EQ(bus_write(&bus, MAG, 0x00, 0x18), 0); /* 75 Hz */
+	CHECK_INT_EQ(bus_write(&bus, MAG, 0x02, 0x00), 0); /* continuous */
+	sim_lsm303_set_time(sim, 0.95);
+	CHECK_INT_EQ(bus_read(&bus, ACC, 0xA8, a0, 6), 0);
+	CHECK_INT_EQ(bus_read(&bus, MAG, 0x03, m0, 6), 0);
+	CHECK_INT_EQ(read1(&bus, ACC, 0x27, &st), 0);
+	CHECK_INT_EQ(st & 0x08, 0); /* read: no new data yet */
+	CHECK_INT_EQ(read1(&bus, MAG, 0x09, &st), 0);
+	CHECK_INT_EQ(st & 0x01, 0);
+	for (int i = 0; i < 20; i++) {
+		sim_lsm303_set_time(sim, 1.0 + 0.04 * i);
+		CHECK_INT_EQ(read1(&bus, ACC, 0x27, &st), 0);
+		CHECK_INT_EQ(st & 0x08, 0x08);
+		CHECK_INT_EQ(read1(&bus, MAG, 0x09, &st), 0);
+		CHECK_INT_EQ(st & 0x03, 0x01);
+		CHECK_INT_EQ(bus_read(&bus, ACC, 0xA8, a1, 6), 0);
+		CHECK_INT_EQ(bus_read(&bus, MAG, 0x03, m1, 6), 0);
+		CHECK(memcmp(a0, a1, 6) == 0);
+		CHECK(memcmp(m0, m1, 6) == 0);
+	}
+	/* After the window: moving again (30 deg/s spin plus noise). */
+	sim_lsm303_set_time(sim, 2.5);
+	CHECK_INT_EQ(bus_read(&bus, MAG, 0x03, m1, 6), 0);
+	CHECK(memcmp(m0, m1, 6) != 0);
+	bus_close(&bus);
+	sim_lsm303_destroy(sim);
+}
+
 int main(void)
 {
 	test_periodic_window_pure();
@@ -227,5 +272,6 @@ int main(void)
 	test_reset_once_per_window();
 	test_after_transfers();
 	test_eio_in_the_middle_of_init();
+	test_stuck_reports_data_ready();
 	return check_exit();
 }

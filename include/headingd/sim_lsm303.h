@@ -31,8 +31,9 @@
  * - Single mode (DLHC MR = 1, AGR MD = 01): one sample 1/ODR after the write, then
  *   MD reads back 11 (idle).
  * - Faults (scheduled in sim_params or injected): NACK every transfer -EREMOTEIO,
- *   ABSENT -ENXIO, EIO -EIO (both addresses); STUCK: transfers succeed but outputs and
- *   status freeze (data-ready stays set); RESET: at its start all registers return to
+ *   ABSENT -ENXIO, EIO -EIO (both addresses); STUCK: transfers succeed, outputs freeze
+ *   and the status registers report new data on every read (data-ready set, LOCK clear);
+ *   RESET: at its start all registers return to
  *   their reset values (so sampling stops until the driver configures the part again).
  * - SIM_PART_FOREIGN: 0x19 answers WHO_AM_I_A = 0x44 and nothing else; 0x1E -ENXIO. */
 #ifndef HEADINGD_SIM_LSM303_H
