@@ -67,13 +67,14 @@ if ! fuzzer_links; then
 fi
 
 # --- build: only the fuzz binaries (the rest of the tree is the gcc builds' business) ---
+mkdir -p "$build"
 CC=clang CXX=clang++ cmake -S "$top" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug \
-	-DHEADINGD_FUZZ=ON -DHEADINGD_SANITIZE=ON >"$build.cmake.log" 2>&1 ||
-	{ cat "$build.cmake.log" >&2; echo "fuzz.sh: configuring $build failed" >&2; exit 2; }
+	-DHEADINGD_FUZZ=ON -DHEADINGD_SANITIZE=ON >"$build/fuzz-cmake.log" 2>&1 ||
+	{ cat "$build/fuzz-cmake.log" >&2; echo "fuzz.sh: configuring $build failed" >&2; exit 2; }
 build_targets=()
 for t in "${targets[@]}"; do build_targets+=("fuzz_$t"); done
-cmake --build "$build" -j 2 --target "${build_targets[@]}" >"$build.build.log" 2>&1 ||
-	{ tail -n 40 "$build.build.log" >&2; echo "fuzz.sh: building the fuzz targets failed (log: $build.build.log)" >&2; exit 2; }
+cmake --build "$build" -j 2 --target "${build_targets[@]}" >"$build/fuzz-build.log" 2>&1 ||
+	{ tail -n 40 "$build/fuzz-build.log" >&2; echo "fuzz.sh: building the fuzz targets failed (log: $build/fuzz-build.log)" >&2; exit 2; }
 
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"

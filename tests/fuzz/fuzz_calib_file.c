@@ -4,11 +4,15 @@
  * Properties besides memory safety: 0 or -EINVAL, a message naming the file on failure and the
  * identity calibration left behind (the daemon then runs uncalibrated); a file that loads has
  * finite matrices and, written back with calib_file_write, loads again to bit-identical
- * parameters and the same metadata (what `headingd calibrate` rollback relies on). */
+ * parameters and the same metadata (what `headingd calibrate` rollback relies on). A file
+ * refused only for its checksum is retried with the right one, so the fuzzer also explores
+ * the parameters behind the checksum. */
 #include <errno.h>
 #include <math.h>
 #include <stdbool.h>
 #include <string.h>
+
+#include <jansson.h>
 
 #include "fuzz_check.h"
 #include "headingd/calib_file.h"
@@ -68,22 +72,20 @@ static void check_round_trip(const struct calibration *cal, const struct calib_f
 	free(text);
 }
 
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+/* Parse text and check every property; returns parse's rc with err filled. */
+static int check_text(const char *text, size_t size, struct error_info *err)
 {
 	struct calibration cal;
 	struct calib_file_meta meta;
-	struct error_info err;
-	char *text = fuzz_exact(data, size);
 	int rc;
 
 	/* Text that is not JSON leaves cal untouched, the rest resets it: start from identity. */
 	calibration_identity(&cal);
-	rc = calib_file_parse(text, size, "fuzz.json", &cal, &meta, &err);
-
+	rc = calib_file_parse(text, size, "fuzz.json", &cal, &meta, err);
 	FUZZ_REQUIRE(rc == 0 || rc == -EINVAL, "rc %d", rc);
-	FUZZ_NOTE("%s", rc == 0 ? "accepted" : err.text);
+	FUZZ_NOTE("%s", rc == 0 ? "accepted" : err->text);
 	if (rc != 0) {
-		FUZZ_REQUIRE(err.code == rc && strstr(err.text, "fuzz.json") != NULL, "message: %s", err.text);
+		FUZZ_REQUIRE(err->code == rc && strstr(err->text, "fuzz.json") != NULL, "message: %s", err->text);
 		FUZZ_REQUIRE(is_identity(&cal), "a refused file left parameters behind");
 	} else {
 		FUZZ_REQUIRE(meta.version == CALIB_FILE_VERSION, "version %d", meta.version);
@@ -93,9 +95,47 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 					     "non-finite matrix accepted");
 		check_round_trip(&cal, &meta);
 	}
-	/* meta is optional. */
-	rc = calib_file_parse(text, size, "fuzz.json", &cal, NULL, NULL);
-	FUZZ_REQUIRE(rc == 0 || rc == -EINVAL, "rc %d without meta", rc);
+	/* meta and err are optional. */
+	FUZZ_REQUIRE(calib_file_parse(text, size, "fuzz.json", &cal, NULL, NULL) == rc, "rc differs without meta");
+	return rc;
+}
+
+/* Nearly every mutation of a parameter breaks the checksum, which would keep the fuzzer out
+ * of everything behind it. So a file refused only for its checksum is tried once more with the
+ * checksum the parser expected (from its message), re-serialised by jansson. */
+static void retry_with_checksum(const char *text, size_t size, const char *message)
+{
+	static const char marker[] = "does not match the parameters (";
+	const char *at = strstr(message, marker);
+	char sum[32];
+	json_t *root;
+	char *fixed;
+
+	if (!at || sscanf(at + strlen(marker), "%31[^)]", sum) != 1)
+		return;
+	root = json_loadb(text, size, JSON_REJECT_DUPLICATES, NULL);
+	if (!json_is_object(root) || json_object_set_new(root, "checksum", json_string(sum)) != 0) {
+		json_decref(root);
+		return;
+	}
+	fixed = json_dumps(root, JSON_REAL_PRECISION(17));
+	json_decref(root);
+	if (fixed) {
+		struct error_info err;
+
+		FUZZ_NOTE("retrying with checksum %s", sum);
+		check_text(fixed, strlen(fixed), &err);
+		free(fixed);
+	}
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+	struct error_info err;
+	char *text = fuzz_exact(data, size);
+
+	if (check_text(text, size, &err) == -EINVAL)
+		retry_with_checksum(text, size, err.text);
 	free(text);
 	return 0;
 }
