@@ -2,7 +2,8 @@
 # The whole test suite: installs dependencies, builds the release and the ASan+UBSan trees and
 # runs ctest in both; builds the Debian package and tests it in a throwaway bookworm root;
 # cross-builds for arm64, runs its unit and simulator tests under qemu-user, and tests the arm64
-# package too. This is README's test command and what .ci/run calls.
+# package too; builds the GPIO module against libgpiod 2.x (tools/check-gpiod2.sh). This is
+# README's test command and what .ci/run calls.
 #   HEADINGD_SKIP_PACKAGE=1   leave out the package tests (they need Debian's mirror)
 #   HEADINGD_CROSS_ARCHES="arm64 armhf"   cross architectures to test (default arm64; "" = none)
 set -euo pipefail
@@ -32,6 +33,8 @@ for arch in ${HEADINGD_CROSS_ARCHES-arm64}; do
 		"$top/tools/cross-test.sh" "$arch" || status=1
 	[ "${HEADINGD_SKIP_PACKAGE:-0}" = 1 ] || debs+=("$top/build-$arch"/headingd_*_"$arch".deb)
 done
+step "libgpiod 2.x: build and test_gpio_lines against bookworm-backports' libgpiod 2.1.3"
+"$top/tools/check-gpiod2.sh" "$top/build-gpiod2" || status=1
 if [ ${#debs[@]} -gt 0 ]; then
 	step "package tests: ${debs[*]##*/}"
 	"$top/tools/packaging/test-deb.sh" "$top/build/pkgtest" "${debs[@]}" || status=1
