@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# bench_daemon.sh: the running daemon's cost, printed (not a pass/fail test).
+#   tools/bench_daemon.sh [BUILD_DIR] [SECONDS]      (defaults: ./build, 20)
+# headingd run on the simulator at 100 Hz inside a private network namespace (LCM udpm to
+# the default URL: lo with multicast, 224.0.0.0/4 via lo; nothing leaves the namespace), with
+# 4 socket clients watching (tools/bench_daemon_client: sensor read -> client latency from the
+# HEADING's "t", the sample's CLOCK_MONOTONIC read time) and an LCM subscriber. Over the
+# window it reads /proc/PID/stat utime+stime (CPU per sample, % of one core) and
+# /proc/PID/status VmRSS/VmHWM. Targets: <= 1 % of one core, p99 <= 2 ms, RSS <= 10 MB.
+set -euo pipefail
+build=$(cd "${1:-build}" && pwd)
+secs=${2:-20}
+src=$(cd "$(dirname "$0")/.." && pwd)
+if [ -z "${BENCH_IN_NETNS:-}" ]; then
+	for ns in "unshare -n" "unshare -r -n"; do
+		if $ns true 2>/dev/null; then
+			exec $ns env BENCH_IN_NETNS=1 bash "$0" "$build" "$secs"
+		fi
+	done
+	echo "bench_daemon: unshare -n not permitted; cannot run LCM udpm privately" >&2
+	exit 1
+fi
+ip link set lo up multicast on
+ip route add 224.0.0.0/4 dev lo
+work=$(mktemp -d /tmp/headingd-bench.XXXXXX)
+pids=()
+trap 'for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; rm -rf "$work"' EXIT
+cat >"$work/bench.conf" <<CONF
+[sensor]
+bus = sim
+rate_hz = 100
+[sim]
+motion = drive
+[log]
+level = warning
+CONF
+sock="$work/headingd.sock"
+"$build/headingd" run --config "$work/bench.conf" --socket "$sock" --state-dir "$work" --seconds $((secs + 5)) \
+	2>"$work/daemon.log" &
+dpid=$!
+pids+=($dpid)
+for _ in $(seq 50); do [ -S "$sock" ] && break; sleep 0.1; done
+[ -S "$sock" ] || { cat "$work/daemon.log"; exit 1; }
+hz=$(getconf CLK_TCK)
+for i in 1 2 3 4; do
+	"$build/tools/bench_daemon_client" "$sock" $((secs + 3)) >"$work/client$i.out" &
+	pids+=($!)
+done
+"$build/tools/subscribe_heading_tool" --count 0 >/dev/null 2>&1 &
+pids+=($!)
+sleep 1 # clients connected, steady state
+cpu_ticks() { awk '{print $14 + $15}' "/proc/$dpid/stat"; }
+samples() { "$build/headingd" status --json --socket "$sock" | python3 -c 'import json,sys; print(json.load(sys.stdin)["gates"]["samples"])'; }
+t0=$(date +%s.%N); c0=$(cpu_ticks); s0=$(samples)
+sleep "$secs"
+t1=$(date +%s.%N); c1=$(cpu_ticks); s1=$(samples)
+status=$("$build/headingd" status --json --socket "$sock")
+rss=$(awk '/VmRSS/ {print $2}' "/proc/$dpid/status")
+hwm=$(awk '/VmHWM/ {print $2}' "/proc/$dpid/status")
+wait "${pids[1]}" "${pids[2]}" "${pids[3]}" "${pids[4]}" || true
+python3 - "$t0" "$t1" "$c0" "$c1" "$s0" "$s1" "$hz" "$rss" "$hwm" "$work"/client*.out <<PY
+import json, sys
+t0, t1, c0, c1, s0, s1, hz, rss, hwm = map(float, sys.argv[1:10])
+st = json.loads('''$status''')
+wall = t1 - t0
+cpu_s = (c1 - c0) / hz
+n = s1 - s0
+print(f"window {wall:.1f} s, {n:.0f} samples ({n / wall:.1f} Hz; status rate {st['rate_measured_hz']:.2f} Hz), "
+      f"clients {st['clients']} (watchers {st['watchers']}), LCM {st['lcm_state']}, dropped {st['clients_dropped']}")
+print(f"CPU: {cpu_s * 1000:.0f} ms over the window = {100 * cpu_s / wall:.3f} % of one core "
+      f"(target <= 1 %), {1e6 * cpu_s / n:.1f} us per sample (clock tick {1000 / hz:.0f} ms)")
+print(f"RSS: VmRSS {rss / 1024:.2f} MB, VmHWM {hwm / 1024:.2f} MB (target <= 10 MB)")
+for p in sys.argv[10:]:
+    print(f"latency sensor read -> socket client ({p.rsplit('/', 1)[1]}): {open(p).read().strip()} (target p99 <= 2000)")
+PY
