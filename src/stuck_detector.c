@@ -52,6 +52,15 @@ bool stuck_detector_feed(struct stuck_detector *d, enum stuck_sensor sensor, con
 	return d->stuck[sensor];
 }
 
+bool stuck_detector_feed_sample(struct stuck_detector *d, const struct sample *s, bool accel_new, bool mag_new)
+{
+	if (accel_new && !(s->saturated & SAMPLE_SAT_ACCEL_ANY))
+		stuck_detector_feed(d, STUCK_SENSOR_ACCEL, s->accel_raw);
+	if (mag_new && !(s->saturated & SAMPLE_SAT_MAG_ANY))
+		stuck_detector_feed(d, STUCK_SENSOR_MAG, s->mag_raw);
+	return stuck_detector_any(d);
+}
+
 bool stuck_detector_any(const struct stuck_detector *d)
 {
 	for (int s = 0; s < STUCK_SENSOR_COUNT; s++)

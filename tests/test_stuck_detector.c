@@ -58,6 +58,40 @@ static void test_rule(void)
 	CHECK(strcmp(stuck_sensor_name(STUCK_SENSOR_ACCEL), "accelerometer") == 0);
 }
 
+/* Whole samples: only new, unsaturated readings count. */
+static void test_feed_sample(void)
+{
+	struct stuck_detector d;
+	struct sample s;
+	unsigned n = STUCK_DETECTOR_DEFAULT_MAG_MAX_IDENTICAL;
+
+	memset(&s, 0, sizeof(s));
+	s.mag_raw[0] = -4096;
+	s.mag_raw[1] = -4096;
+	s.mag_raw[2] = -4096;
+	s.accel_raw[2] = 1000;
+	stuck_detector_init(&d, NULL);
+	/* A clipped magnetometer repeats its overflow code: not stuck. */
+	s.saturated = SAMPLE_SAT_MAG_X | SAMPLE_SAT_MAG_Y | SAMPLE_SAT_MAG_Z;
+	for (unsigned i = 0; i < 10 * n; i++)
+		CHECK(!stuck_detector_feed_sample(&d, &s, true, true));
+	/* A held (not new) reading does not count either. */
+	s.saturated = 0;
+	CHECK(!stuck_detector_feed_sample(&d, &s, true, true));
+	for (unsigned i = 0; i < 10 * n; i++)
+		CHECK(!stuck_detector_feed_sample(&d, &s, true, false));
+	/* New and unsaturated: the n-th repeat is stuck. */
+	for (unsigned i = 1; i < n; i++)
+		CHECK(!stuck_detector_feed_sample(&d, &s, true, true));
+	CHECK(stuck_detector_feed_sample(&d, &s, true, true));
+	/* A saturated reading in the middle of a frozen run leaves it stuck. */
+	s.saturated = SAMPLE_SAT_MAG_X;
+	s.mag_raw[0] = 2047;
+	CHECK(stuck_detector_feed_sample(&d, &s, true, true));
+	s.saturated = 0;
+	CHECK(!stuck_detector_feed_sample(&d, &s, true, true));
+}
+
 /* Live readings of a static part through the driver: the longest run of repeats, and the
  * detector's verdicts; then a 1 s STUCK window. */
 static void run_part(enum sim_part part, double mag_range_gauss, unsigned *longest_run, unsigned *false_alarms,
@@ -152,6 +186,7 @@ static void test_evidence(void)
 int main(void)
 {
 	test_rule();
+	test_feed_sample();
 	test_evidence();
 	return check_exit();
 }

@@ -25,6 +25,8 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "headingd/sample.h"
+
 enum stuck_sensor {
 	STUCK_SENSOR_ACCEL = 0,
 	STUCK_SENSOR_MAG = 1,
@@ -56,6 +58,12 @@ void stuck_detector_reset(struct stuck_detector *d);
 
 /* One new reading of one sensor (raw counts). Returns true while that sensor is stuck. */
 bool stuck_detector_feed(struct stuck_detector *d, enum stuck_sensor sensor, const int16_t raw[3]);
+
+/* One poll's sample: feeds each sensor whose reading is new (accel_new / mag_new: the
+ * driver's fresh bits) and not saturated (clipped outputs repeat legitimately, and the
+ * saturation gate reports them; a saturated reading leaves the run as it was). Returns
+ * true while any sensor is stuck. */
+bool stuck_detector_feed_sample(struct stuck_detector *d, const struct sample *s, bool accel_new, bool mag_new);
 
 /* Any sensor stuck now. */
 bool stuck_detector_any(const struct stuck_detector *d);
