@@ -23,6 +23,7 @@ void calib_quality_limits_defaults(struct calib_quality_limits *lim)
 	lim->w_eig_max = 5.0;
 	lim->max_residual_pct = 5.0;
 	lim->max_condition = 1e9;
+	lim->min_turn_coverage = 0.75;
 }
 
 static void reject(struct calib_quality *q, unsigned bit, const char *fmt, ...)
@@ -42,6 +43,35 @@ static void reject(struct calib_quality *q, unsigned bit, const char *fmt, ...)
 	va_start(args, fmt);
 	vsnprintf(q->reasons + len, sizeof(q->reasons) - len, fmt, args);
 	va_end(args);
+}
+
+/* Planar: how much of a full turn the corrected samples span, as the share of 36 sectors of
+ * 10 degrees of azimuth about the plane normal that hold a sample. A ground robot that turned
+ * a quarter circle fits a perfectly good arc, and extrapolates it badly. */
+static double turn_coverage(const double (*raw)[3], size_t n, const struct calib_fit_result *fit)
+{
+	double normal[3] = { 0.0, 0.0, 1.0 }, u[3], v[3], helper[3] = { 1.0, 0.0, 0.0 };
+	bool hit[36] = { false };
+	unsigned filled = 0;
+
+	vec3_normalize(fit->plane_normal, normal);
+	if (fabs(normal[0]) > 0.9) {
+		helper[0] = 0.0;
+		helper[1] = 1.0;
+	}
+	vec3_cross(normal, helper, u);
+	vec3_normalize(u, u);
+	vec3_cross(normal, u, v);
+	for (size_t i = 0; i < n; i++) {
+		double c[3], az;
+
+		calib_model_apply(&fit->model, raw[i], c);
+		az = atan2(vec3_dot(c, v), vec3_dot(c, u)) * DEG_PER_RAD;
+		hit[(unsigned)(angle_wrap_360_deg(az) / 10.0) % 36u] = true;
+	}
+	for (int k = 0; k < 36; k++)
+		filled += hit[k];
+	return filled / 36.0;
 }
 
 void calib_quality_evaluate(const double (*raw)[3], size_t n, const struct calib_fit_result *fit,
@@ -70,6 +100,9 @@ void calib_quality_evaluate(const double (*raw)[3], size_t n, const struct calib
 	}
 	q->coverage = sphere_coverage_fraction(&cov, 1);
 	q->largest_gap_deg = sphere_coverage_largest_gap_deg(&cov);
+
+	if (fit->method == CALIB_METHOD_PLANAR && fit->has_plane)
+		q->turn_coverage = turn_coverage(raw, n, fit);
 
 	memcpy(copy, fit->model.matrix, sizeof(copy));
 	if (LAPACKE_dsyev(LAPACK_ROW_MAJOR, 'N', 'U', 3, copy, 3, q->w_eigenvalues) != 0)
@@ -112,6 +145,11 @@ void calib_quality_evaluate(const double (*raw)[3], size_t n, const struct calib
 		reject(q, CALIB_REJECT_COVERAGE,
 		       "orientation coverage %.0f %% is below %.0f %% (largest gap %.0f deg): rotate through "
 		       "the missing orientations", 100.0 * q->coverage, 100.0 * lim->min_coverage, q->largest_gap_deg);
+	if (planar && lim->min_turn_coverage > 0.0 && !(q->turn_coverage >= lim->min_turn_coverage))
+		reject(q, CALIB_REJECT_COVERAGE,
+		       "the samples cover %.0f %% of a full turn (need %.0f %%): turn the robot slowly on the "
+		       "spot through at least one full circle", 100.0 * q->turn_coverage,
+		       100.0 * lim->min_turn_coverage);
 	if (lim->max_condition > 0.0 && !(q->condition_number <= lim->max_condition))
 		reject(q, CALIB_REJECT_CONDITION,
 		       "the fit is ill-conditioned (condition number %.3g > %.3g): the samples do not "

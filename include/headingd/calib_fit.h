@@ -163,6 +163,8 @@ struct calib_quality_limits {
 	double w_eig_min, w_eig_max; /* default 0.2, 5 */
 	double max_residual_pct;     /* default 5 */
 	double min_coverage;         /* 0..1, default 0 (reported, not enforced) */
+	double min_turn_coverage;    /* planar fits: share of a full turn (36 sectors of 10 deg
+	                                about the plane normal) the samples must cover, default 0.75 */
 	double max_condition;        /* default 1e9 */
 };
 /* Magnetometer defaults (field 10-90 uT, W eigenvalues 0.2-5, residual 5 %, range unchecked). */
@@ -173,6 +175,7 @@ struct calib_quality {
 	size_t sample_count, outlier_count;
 	double residual_rms_pct;       /* of |corrected| vs field_reference, % */
 	double coverage;               /* share of equal-area cells with a corrected direction, 0..1 */
+	double turn_coverage;          /* planar: share of 10-degree sectors of a turn, 0..1 */
 	double largest_gap_deg;
 	double condition_number;
 	double fitted_field;           /* fit radius, input units */
