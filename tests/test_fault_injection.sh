@@ -102,7 +102,7 @@ scenario eio_init 8 "fault = eio\nfault_after_transfers = 3\nfault_start_s = 0\n
 scenario reset 12 "fault = reset\nfault_start_s = 2.4\nfault_duration_s = 0.01\nfault_period_s = 3" \
 	--fault-start-s 2.4 --fault-duration-s 0 --fault-period-s 3 --reset --min-windows 3
 scenario saturation 12 "disruptor_ut = 1000, 1000, 1000\ndisruptor_period_s = 3\ndisruptor_duty = 0.3" \
-	--fault-start-s 0 --fault-duration-s 0.9 --fault-period-s 3 --reject saturated,sensor --min-windows 3
+	--fault-start-s 0 --fault-duration-s 0.9 --fault-period-s 3 --reject saturated --min-windows 3
 scenario stuck 12 "fault = stuck\nfault_start_s = 2\nfault_duration_s = 1.5\nfault_period_s = 4" \
 	--fault-start-s 2 --fault-duration-s 1.5 --fault-period-s 4 --detect-s 0.5 --min-windows 2
 scenario cycles "$CYCLES_S" "fault = absent\nfault_start_s = 1\nfault_duration_s = 0.4\nfault_period_s = 1" \
