@@ -122,6 +122,11 @@ for dir in "$WORK"/*/; do
 	if [ "$rc" != 0 ]; then
 		sed "s/^/  $name: /" "$dir/fails" >&2
 		status=1
+		if [ "$name" = stuck ]; then
+			echo "  stuck: frozen outputs are published as valid headings: the daemon must judge the" \
+				"values (include/headingd/stuck_detector.h: feed every sample in sensor_link_poll" \
+				"and treat a stuck verdict as a sensor failure)" >&2
+		fi
 	fi
 	if [ "$drc" != 0 ]; then
 		echo "FAIL: $name: headingd exit status $drc" >&2
