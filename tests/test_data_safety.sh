@@ -47,6 +47,9 @@ else
 	tail -n 20 "$WORK/kill/daemon.log" >&2
 	fail "kill -9 during save"
 fi
+if grep -Eq "AddressSanitizer|runtime error|LeakSanitizer" "$WORK/kill/daemon.log"; then
+	fail "kill loop: sanitizer report in the daemon log"
+fi
 GOOD="$WORK/kill/calibration.json"
 [ -s "$GOOD" ] || { fail "the kill loop left no calibration file to use as the control"; exit 1; }
 
@@ -116,6 +119,9 @@ EOF
 	DPID=
 	[ "$rc" -eq 0 ] || fail "$name: exit status $rc after SIGTERM"
 	cmp -s "$dir/original" "$dir/calibration.json" || fail "$name: the daemon changed the calibration file"
+	if grep -Eq "AddressSanitizer|runtime error|LeakSanitizer" "$dir/log"; then
+		fail "$name: sanitizer report: $(grep -E -m1 "AddressSanitizer|runtime error|LeakSanitizer" "$dir/log")"
+	fi
 	python3 - "$expect" "$seen" "$dir/log" "$name" <<'EOF' || status=1
 import json, sys
 expect, seen, log, name = sys.argv[1], json.loads(sys.argv[2]), open(sys.argv[3]).read(), sys.argv[4]

@@ -14,14 +14,17 @@
 # during a fault, every valid HEADING within 3 deg of the truth, valid again at most 2.0 s
 # after the device answers again, the daemon exits 0 on SIGTERM. In the cycles scenario also:
 # descriptors (/proc/PID/fd) exactly equal after warm-up (5 s) and at the end; VmRSS at the
-# end at most 256 kB above its peak between 3 and 8 s.
+# end at most 256 kB above its peak between 3 and 8 s (under ASan, whose quarantine grows RSS
+# by design, LeakSanitizer at the daemon's exit takes the place of the RSS check).
 # The scenarios run in parallel (light: 50 Hz each).
 set -uo pipefail
 
 BIN=${HEADINGD_BIN:?HEADINGD_BIN must point at the headingd binary}
 SRC=${HEADINGD_SOURCE_DIR:-$(cd "$(dirname "$0")/.." && pwd)}
 WATCH="$SRC/tests/soak/fault_watch.py"
+SANITIZED=0
 if ldd "$BIN" 2>/dev/null | grep -q libasan; then
+	SANITIZED=1
 	CYCLES_S=${HEADINGD_FAULT_CYCLES_SECONDS:-18}
 else
 	CYCLES_S=${HEADINGD_FAULT_CYCLES_SECONDS:-30}
@@ -163,7 +166,14 @@ if [ "$(wc -l <"$c/samples" 2>/dev/null || echo 0)" -ge 10 ]; then
 	growth=$((rss_end - rss_warm))
 	echo "cycles: fds $fd_warm after warm-up, $fd_end at the end; VmRSS warm-up peak $rss_warm kB, end $rss_end kB (growth $growth kB, tolerance $RSS_TOL_KB)"
 	[ "$fd_end" -eq "$fd_warm" ] || { echo "FAIL: descriptors leaked across fault cycles" >&2; status=1; }
-	[ "$growth" -le "$RSS_TOL_KB" ] || { echo "FAIL: memory grew by $growth kB across fault cycles" >&2; status=1; }
+	if [ "$SANITIZED" = 1 ]; then
+		# ASan's quarantine keeps freed memory out of reuse, so RSS grows by design; its
+		# LeakSanitizer, run at the daemon's exit (checked in the log above), is the leak test.
+		echo "cycles: RSS tolerance not applied under ASan (quarantine); LeakSanitizer checked at exit"
+	elif [ "$growth" -gt "$RSS_TOL_KB" ]; then
+		echo "FAIL: memory grew by $growth kB across fault cycles" >&2
+		status=1
+	fi
 else
 	echo "FAIL: cycles: fd/RSS samples missing" >&2
 	status=1

@@ -10,12 +10,15 @@
 #     left; VmRSS at the end at most SOAK_RSS_TOLERANCE_KB (256) above its peak during the
 #     first 30 s of client churn (the warm-up: every behaviour has happened by then).
 # Under a sanitizer build (the binary links libasan) the default duration is 20 s, which
-# keeps the suite's per-test budget; HEADINGD_SOAK_SECONDS overrides either default.
+# keeps the suite's per-test budget, and the RSS bound is replaced by LeakSanitizer at the
+# daemon's exit (ASan's quarantine grows RSS by design); HEADINGD_SOAK_SECONDS overrides.
 set -euo pipefail
 
 BIN=${HEADINGD_BIN:?HEADINGD_BIN must point at the headingd binary}
 SRC=${HEADINGD_SOURCE_DIR:-$(cd "$(dirname "$0")/.." && pwd)}
+SANITIZED=0
 if ldd "$BIN" 2>/dev/null | grep -q libasan; then
+	SANITIZED=1
 	DEFAULT_SECONDS=20
 else
 	DEFAULT_SECONDS=120
@@ -137,7 +140,13 @@ EOF
 RSS_WARM=$(awk -v w="$WARMUP_S" '$1 <= w && $2 > m { m = $2 } END { print m + 0 }' "$WORK/rss.log")
 GROWTH=$((RSS_END - RSS_WARM))
 echo "VmRSS peak in the first ${WARMUP_S} s of churn $RSS_WARM kB, at the end $RSS_END kB: growth $GROWTH kB (tolerance $RSS_TOL_KB)"
-[ "$GROWTH" -le "$RSS_TOL_KB" ] || fail "memory grew by $GROWTH kB after warm-up"
+if [ "$SANITIZED" = 1 ]; then
+	# ASan's quarantine keeps freed memory out of reuse: RSS grows by design. LeakSanitizer
+	# at the daemon's exit (the log check below) is the leak test there.
+	echo "RSS tolerance not applied under ASan; LeakSanitizer checks at exit"
+elif [ "$GROWTH" -gt "$RSS_TOL_KB" ]; then
+	fail "memory grew by $GROWTH kB after warm-up"
+fi
 
 # SIGTERM: a clean stop, exit status 0.
 kill -TERM "$PID"
