@@ -17,8 +17,11 @@ sleep 0.5
 echo "== SIGHUP, good config: rate_hz 50 -> 20"
 e2e_write_config "$conf" 20 sim.motion=static sim.heading_deg=200
 kill -HUP "$daemon_pid"
-sleep 0.5
-rate=$(e2e_status_field rate_configured_hz)
+for _ in $(seq 30); do # a loaded machine may take a moment to serve the signal
+	rate=$(e2e_status_field rate_configured_hz)
+	[ "$rate" = 20.0 ] && break
+	sleep 0.1
+done
 [ "$rate" = 20.0 ] || fail "after a good SIGHUP status shows rate $rate, want 20"
 grep -q "reloaded" "$E2E_WORK/daemon.log" || fail "the log does not say the config was reloaded"
 timeout 10 "$HEADINGD_BIN" watch --json --count 50 --socket "$E2E_SOCK" >"$E2E_WORK/w20.jsonl" ||
@@ -28,7 +31,7 @@ python3 "$E2E_CHECK" stream --rate-hz 20 "$E2E_WORK/w20.jsonl" || fail "the stre
 echo "== SIGHUP, bad config: unknown key on line 4"
 printf '[sensor]\nbus = sim\nrate_hz = 10\nno_such_key = 1\n' >"$conf"
 kill -HUP "$daemon_pid"
-sleep 0.5
+for _ in $(seq 30); do grep -q "reload refused" "$E2E_WORK/daemon.log" && break; sleep 0.1; done
 kill -0 "$daemon_pid" 2>/dev/null || fail "the daemon died on a bad config"
 grep -q "reload refused" "$E2E_WORK/daemon.log" || fail "the log does not say the reload was refused"
 grep -q "$conf:4" "$E2E_WORK/daemon.log" || fail "the refusal does not name $conf:4"
