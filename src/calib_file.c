@@ -89,6 +89,37 @@ static json_t *quality_json(const struct calib_quality *q)
 			 "accepted", q->accepted, "reasons", q->reasons);
 }
 
+/* The informational numbers status and the report show (outside the checksum: they do not
+ * change what is applied). Missing or malformed entries read as NAN. */
+static double number_or_nan(const json_t *obj, const char *key)
+{
+	const json_t *v = json_object_get(obj, key);
+
+	return json_is_number(v) ? json_number_value(v) : NAN;
+}
+
+static void quality_from_json(const json_t *q_json, struct calib_quality *q)
+{
+	const json_t *alignment = json_object_get(q_json, "alignment_deg");
+
+	memset(q, 0, sizeof(*q));
+	calib_method_parse(json_string_value(json_object_get(q_json, "method")) ?: "auto", &q->method);
+	q->sample_count = (size_t)json_integer_value(json_object_get(q_json, "samples"));
+	q->outlier_count = (size_t)json_integer_value(json_object_get(q_json, "outliers"));
+	q->residual_rms_pct = number_or_nan(q_json, "residual_rms_pct");
+	q->coverage = number_or_nan(q_json, "coverage_pct") / 100.0;
+	q->largest_gap_deg = number_or_nan(q_json, "largest_gap_deg");
+	q->condition_number = number_or_nan(q_json, "condition_number");
+	q->fitted_field = number_or_nan(q_json, "fitted_field");
+	q->expected_field = number_or_nan(q_json, "expected_field");
+	q->field_error_pct = number_or_nan(q_json, "field_error_pct");
+	q->max_abs_offset = number_or_nan(q_json, "max_abs_offset");
+	q->has_alignment = json_is_number(alignment);
+	q->alignment_deg = q->has_alignment ? json_number_value(alignment) : NAN;
+	q->accepted = json_is_true(json_object_get(q_json, "accepted"));
+	snprintf(q->reasons, sizeof(q->reasons), "%s", json_string_value(json_object_get(q_json, "reasons")) ?: "");
+}
+
 static json_t *calibration_json(const struct calibration *cal, const struct calib_file_meta *meta)
 {
 	char created[32], checksum[32];
@@ -209,6 +240,8 @@ static int parse_root(json_t *root, const char *name, struct calibration *cal, s
 	if (json_is_integer(json_object_get(root, "sample_count")))
 		meta->sample_count = (size_t)json_integer_value(json_object_get(root, "sample_count"));
 	meta->has_quality = json_is_object(json_object_get(root, "quality"));
+	if (meta->has_quality)
+		quality_from_json(json_object_get(root, "quality"), &meta->quality);
 
 	calibration_identity(cal);
 	mag = json_object_get(root, "mag");

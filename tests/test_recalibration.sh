@@ -110,8 +110,11 @@ else
 fi
 
 # 4. Before: the uncalibrated heading error on a tumble recording, through replay with the
-#    gates off (they would rightly hold every uncalibrated heading).
+#    gates off (they would rightly hold every uncalibrated heading) and no accelerometer
+#    low-pass (at 90 deg/s its lag, not the calibration, would dominate the error).
 cat >"$dir/replay.conf" <<CONF
+[filter]
+accel_lowpass_hz = 0
 [gates]
 field_enabled = false
 dip_enabled = false
@@ -137,7 +140,7 @@ fi
 python3 -c "import xml.dom.minidom,sys; xml.dom.minidom.parse(sys.argv[1])" "$dir/report.svg" &&
 	pass "SVG report is well-formed XML" || fail "SVG report"
 status=$("$bin" status --socket "$sock" --json)
-expect 'd["calibration"]["calibrated"] is True' "$status" "status after apply"
+expect 'd["calibration"]["calibrated"] is True and d["calibration"]["residual_pct"] > 0 and d["calibration"]["expected_error_deg"] < 2' "$status" "status after apply"
 
 # 6. After, offline: the same tumble recording replayed with the new file.
 "$bin" replay --input "$dir/tumble.csv" --config "$dir/replay.conf" --calibration "$cal" >"$dir/after.jsonl"

@@ -34,7 +34,7 @@ struct calib_file_meta {
 	size_t sample_count;
 	int version;              /* filled by parse */
 	bool has_quality;         /* write: include quality; parse: the file had one (its
-	                             contents are informational and are not read back) */
+	                             contents are informational: read back for status, outside the checksum) */
 	struct calib_quality quality;
 };
 

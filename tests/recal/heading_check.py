@@ -71,29 +71,34 @@ class Client:
 
 
 def live(path, seconds, max_tilt_deg=60.0):
+    """Pair each HEADING with the RAW object of the same sample (same t; the daemon sends
+    HEADING first) and score it against the simulator's truth carried by the RAW object."""
     c = Client(path)
     c.send({"cmd": "watch", "raw": True})
-    truth = None
+    headings = {}
     windows, current, window_start = [], [], None
     samples = valid = 0
     end = time.monotonic() + seconds
     while time.monotonic() < end:
         msg = c.receive()
         cls = msg.get("class")
-        if cls == "RAW":
-            truth = msg
-        elif cls == "HEADING" and truth is not None and "true_heading_mag" in truth:
-            samples += 1
-            t = truth["t"]
-            if window_start is None or t - window_start >= 1.0:
-                if current:
-                    windows.append(current)
-                current, window_start = [], t
-            tilted = abs(truth["true_pitch"]) > max_tilt_deg or abs(truth["true_roll"]) > max_tilt_deg
-            if msg.get("valid") and msg.get("heading_mag") is not None and not tilted:
-                valid += 1
-                current.append(angle_diff(msg["heading_mag"], truth["true_heading_mag"]))
-            truth = None
+        if cls == "HEADING":
+            headings[msg["t"]] = msg
+            continue
+        if cls != "RAW" or "true_heading_mag" not in msg or msg["t"] not in headings:
+            continue
+        heading = headings.pop(msg["t"])
+        headings.clear()
+        samples += 1
+        t = msg["t"]
+        if window_start is None or t - window_start >= 1.0:
+            if current:
+                windows.append(current)
+            current, window_start = [], t
+        tilted = abs(msg["true_pitch"]) > max_tilt_deg or abs(msg["true_roll"]) > max_tilt_deg
+        if heading.get("valid") and heading.get("heading_mag") is not None and not tilted:
+            valid += 1
+            current.append(angle_diff(heading["heading_mag"], msg["true_heading_mag"]))
     if current:
         windows.append(current)
     return stats(windows, samples, valid)
