@@ -20,10 +20,6 @@
 #include "fuzz_check.h"
 #include "headingd/socket_protocol.h"
 
-/* Finite values near DBL_MAX print to 12 digits as a number larger than DBL_MAX, which no
- * JSON reader takes back; no heading field is that large, so build mode stays below. */
-#define BUILD_MAX_ABS 1e300
-
 struct byte_reader {
 	const uint8_t *p;
 	size_t n;
@@ -49,8 +45,6 @@ static double take_double(struct byte_reader *r)
 	double v;
 
 	memcpy(&v, &bits, sizeof(v));
-	if (isfinite(v) && fabs(v) > BUILD_MAX_ABS)
-		v = fmod(v, BUILD_MAX_ABS);
 	return v;
 }
 
