@@ -5,6 +5,7 @@
  * ini_parse_stream through a reader that counts lines itself: the handler runs right after
  * the reader returned the key's line, so the count is the key's line. */
 #include "headingd/config.h"
+#include "headingd/stuck_detector.h"
 
 #include <errno.h>
 #include <ini.h>
@@ -53,6 +54,7 @@ void config_defaults(struct headingd_config *cfg)
 	cfg->sensor.mag_offset_cancellation = false;
 	cfg->sensor.drdy.offset = -1;
 	cfg->sensor.verify_interval_s = 5.0;
+	cfg->sensor.stuck_readings = STUCK_DETECTOR_DEFAULT_MAG_MAX_IDENTICAL;
 
 	sim_params_defaults(&cfg->sim);
 

@@ -251,6 +251,7 @@ static const struct config_key keys[] = {
 	K_CUSTOM("sensor", "drdy_line", sensor.drdy, parse_gpio_line,
 		 "empty, a line name (GPIO4) or chip:offset (gpiochip0:4), optionally :active-low"),
 	K_DOUBLE("sensor", "verify_interval_s", sensor.verify_interval_s, 0, 3600),
+	K_INT("sensor", "stuck_readings", sensor.stuck_readings, 0, 1000),
 
 	/* [sim] */
 	K_CUSTOM("sim", "part", sim.part, parse_sim_part,

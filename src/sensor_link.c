@@ -10,7 +10,8 @@
 /* Retry quickly at first (a loose wire that comes back), then settle at 2 s so a missing
  * board costs nothing; recovery after the device answers again is within one period. */
 #define SENSOR_RETRY_INITIAL_S 0.1
-#define SENSOR_RETRY_MAX_S 2.0
+/* 1.5 s: recovery within 2 s of the device answering again, with a margin for the poll. */
+#define SENSOR_RETRY_MAX_S 1.5
 /* A part that stops converting (a brown-out leaves it powered down with data-ready clear)
  * shows only as "no new data": read back its registers after this long without a sample
  * rather than waiting for the next verify_interval_s, so it is re-initialised in ~0.5 s. */
@@ -48,6 +49,14 @@ int sensor_link_init(struct sensor_link *link, const struct config_sensor *cfg, 
 		link->sim_params = *sim;
 	link->state = SENSOR_LINK_STARTING;
 	backoff_init(&link->retry, SENSOR_RETRY_INITIAL_S, SENSOR_RETRY_MAX_S);
+	{
+		struct stuck_detector_config stuck;
+
+		stuck_detector_config_defaults(&stuck);
+		stuck.max_identical[STUCK_SENSOR_MAG] = (unsigned)cfg->stuck_readings;
+		/* Kept across reopens: a part still frozen after re-init is caught at once. */
+		stuck_detector_init(&link->stuck, &stuck);
+	}
 	if (cfg->sim) {
 		link->sim = sim_lsm303_create(&link->sim_params, SIM_CLOCK_MONOTONIC);
 		if (!link->sim)
@@ -165,6 +174,15 @@ int sensor_link_poll(struct sensor_link *link, double now_s, struct sample *out,
 	if (rc == -EAGAIN)
 		return rc;
 	if (rc < 0) {
+		link_failed(link, now_s, &err);
+		return -ENODEV;
+	}
+	if (stuck_detector_feed_sample(&link->stuck, out, link->dev.fresh & LSM303_FRESH_ACCEL,
+				       link->dev.fresh & LSM303_FRESH_MAG)) {
+		error_info_set(&err, -EIO,
+			       "the %s magnetometer's outputs are frozen (the same reading %d times in a row "
+			       "while it reports new data): re-initialising it; power-cycle the sensor if this repeats",
+			       sensor_link_part_name(link), link->config.stuck_readings + 1);
 		link_failed(link, now_s, &err);
 		return -ENODEV;
 	}

@@ -26,6 +26,7 @@ static const struct {
 	{ "sensor", "mag_offset_cancellation", "yes" },
 	{ "sensor", "drdy_line", "gpiochip0:4:active-low" },
 	{ "sensor", "verify_interval_s", "0" },
+	{ "sensor", "stuck_readings", "0" },
 	{ "sim", "part", "lsm303agr" },
 	{ "sim", "motion", "tumble" },
 	{ "sim", "seed", "18446744073709551615" },

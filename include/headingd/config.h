@@ -66,6 +66,7 @@ struct config_sensor {
 	bool mag_offset_cancellation; /* AGR only */
 	struct config_gpio_line drdy; /* data-ready line; not configured = poll on the timer */
 	double verify_interval_s;     /* read back control registers this often; 0 = never */
+	int stuck_readings;           /* identical new mag readings in a row that mean frozen outputs; 0 = off */
 };
 
 struct config_location {

@@ -18,6 +18,7 @@
 #include "headingd/raw_csv.h"
 #include "headingd/sample.h"
 #include "headingd/sim_lsm303.h"
+#include "headingd/stuck_detector.h"
 
 enum sensor_link_state {
 	SENSOR_LINK_STARTING,   /* never answered yet */
@@ -34,6 +35,7 @@ struct sensor_link {
 	struct lsm303 dev;
 	enum sensor_link_state state;
 	struct backoff retry;
+	struct stuck_detector stuck;   /* frozen outputs ([sensor] stuck_readings) */
 	double last_verify_s;
 	double last_sample_s;
 	unsigned long failures;        /* transitions into RETRYING */

@@ -302,6 +302,10 @@ write_config() { # FILE, extra [sensor] lines on stdin
 		echo "bus = /dev/i2c-$BUS"
 		cat
 		echo "verify_interval_s = 1"
+		# i2c-stub's registers hold still between i2cset calls, exactly what a frozen part
+		# looks like; the stuck-output detector has its own tests (test_stuck_detector,
+		# test_fault_injection), so it is off here.
+		echo "stuck_readings = 0"
 		echo "[gates]"
 		# Register steps are not rotations: the turn-rate gate would rightly call a jump of
 		# 100 degrees between two samples implausible.
