@@ -67,7 +67,8 @@ void config_defaults(struct headingd_config *cfg)
 
 	snprintf(cfg->lcm.url, sizeof(cfg->lcm.url), "udpm://239.255.76.67:7667?ttl=0");
 	snprintf(cfg->lcm.channel, sizeof(cfg->lcm.channel), "HEADING");
-	snprintf(cfg->lcm.raw_channel, sizeof(cfg->lcm.raw_channel), "HEADING_RAW");
+	/* Raw samples are for logging: off unless asked for (each costs a second message). */
+	cfg->lcm.raw_channel[0] = '\0';
 
 	snprintf(cfg->socket.path, sizeof(cfg->socket.path), "/run/headingd/headingd.sock");
 	cfg->socket.mode = 0660;

@@ -1,6 +1,7 @@
 /* socket_server: non-blocking Unix-socket server for an epoll loop (see
  * include/headingd/socket_server.h). */
 #include "headingd/socket_server.h"
+#include "headingd/log.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -51,10 +52,26 @@ struct socket_server {
 	uint64_t next_client_id;
 	char *version_line;
 	size_t version_len;
-	char *latest_heading;   /* serialised, for poll */
+	char *latest_heading;   /* serialised, for poll; NULL until needed */
 	size_t latest_heading_len;
+	bool have_latest;       /* the latest heading, kept as a struct so that nobody watching */
+	struct heading_output latest; /* costs no JSON formatting (most of the per-sample CPU) */
+	int64_t latest_utime_us;
 	struct socket_server_stats stats;
 };
+
+/* Build the poll/watch line for the latest heading. */
+static void serialise_latest(struct socket_server *srv)
+{
+	json_t *obj = socket_protocol_build_heading(&srv->latest, srv->latest_utime_us);
+	size_t len = 0;
+	char *line = obj ? socket_protocol_serialize(obj, &len) : NULL;
+
+	json_decref(obj);
+	free(srv->latest_heading);
+	srv->latest_heading = line;
+	srv->latest_heading_len = line ? len : 0;
+}
 
 void socket_server_config_defaults(struct socket_server_config *cfg)
 {
@@ -130,6 +147,9 @@ static bool client_send(struct socket_server *srv, struct client *c, const char 
 		/* A reader this far behind is stuck or too slow: dropping it is the only way to
 		 * keep its backlog from costing memory and time to everyone else. */
 		srv->stats.dropped_slow++;
+		log_warning("socket: dropped client %llu (pid %ld, uid %ld): it did not read its messages "
+			    "(%zu bytes queued)", (unsigned long long)c->peer.client_id, (long)c->peer.pid,
+			    (long)c->peer.uid, byte_queue_size(&c->out));
 		client_close(srv, c, true);
 		return false;
 	}
@@ -274,6 +294,8 @@ static void handle_line(struct socket_server *srv, struct client *c, const char 
 		client_send_json(srv, c, socket_protocol_build_watch(c->peer.watching, c->peer.raw));
 		break;
 	case SOCKET_CMD_POLL:
+		if (srv->have_latest && !srv->latest_heading)
+			serialise_latest(srv);
 		if (srv->latest_heading)
 			client_send(srv, c, srv->latest_heading, srv->latest_heading_len);
 		else
@@ -486,18 +508,16 @@ static void broadcast(struct socket_server *srv, const char *line, size_t len, b
 
 void socket_server_broadcast_heading(struct socket_server *srv, const struct heading_output *h, int64_t utime_us)
 {
-	json_t *obj = socket_protocol_build_heading(h, utime_us);
-	size_t len;
-	char *line = obj ? socket_protocol_serialize(obj, &len) : NULL;
-
-	json_decref(obj);
-	if (!line)
-		return;
+	srv->latest = *h;
+	srv->latest_utime_us = utime_us;
+	srv->have_latest = true;
 	free(srv->latest_heading);
-	srv->latest_heading = line;
-	srv->latest_heading_len = len;
-	if (srv->stats.watchers > 0)
-		broadcast(srv, line, len, false);
+	srv->latest_heading = NULL;
+	if (srv->stats.watchers == 0)
+		return; /* serialised on demand if someone polls */
+	serialise_latest(srv);
+	if (srv->latest_heading)
+		broadcast(srv, srv->latest_heading, srv->latest_heading_len, false);
 }
 
 void socket_server_broadcast_raw(struct socket_server *srv, const struct sample *s, const struct raw_truth *truth)

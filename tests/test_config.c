@@ -80,7 +80,7 @@ static const struct {
 	{ "calibration", "require", "true" },
 	{ "lcm", "url", "memq://" },
 	{ "lcm", "channel", "HDG" },
-	{ "lcm", "raw_channel", "" },
+	{ "lcm", "raw_channel", "HEADING_RAW" },
 	{ "socket", "path", "/tmp/h.sock" },
 	{ "socket", "group", "robot" },
 	{ "socket", "mode", "0640" },
@@ -123,7 +123,7 @@ static void test_defaults(void)
 	CHECK(!strcmp(cfg.location.model, "wmm2025"));
 	CHECK(!strcmp(cfg.lcm.url, "udpm://239.255.76.67:7667?ttl=0"));
 	CHECK(!strcmp(cfg.lcm.channel, "HEADING"));
-	CHECK(!strcmp(cfg.lcm.raw_channel, "HEADING_RAW"));
+	CHECK(!strcmp(cfg.lcm.raw_channel, ""));
 	CHECK(!strcmp(cfg.socket.path, "/run/headingd/headingd.sock"));
 	CHECK_INT_EQ(cfg.socket.mode, 0660);
 	CHECK_INT_EQ(cfg.socket.max_clients, 16);
