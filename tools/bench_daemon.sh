@@ -50,17 +50,18 @@ done
 pids+=($!)
 sleep 1 # clients connected, steady state
 cpu_ticks() { awk '{print $14 + $15}' "/proc/$dpid/stat"; }
+user_ticks() { awk '{print $14}' "/proc/$dpid/stat"; }
 samples() { "$build/headingd" status --json --socket "$sock" | python3 -c 'import json,sys; print(json.load(sys.stdin)["gates"]["samples"])'; }
-t0=$(date +%s.%N); c0=$(cpu_ticks); s0=$(samples)
+t0=$(date +%s.%N); c0=$(cpu_ticks); u0=$(user_ticks); s0=$(samples)
 sleep "$secs"
-t1=$(date +%s.%N); c1=$(cpu_ticks); s1=$(samples)
+t1=$(date +%s.%N); c1=$(cpu_ticks); u1=$(user_ticks); s1=$(samples)
 status=$("$build/headingd" status --json --socket "$sock")
 rss=$(awk '/VmRSS/ {print $2}' "/proc/$dpid/status")
 hwm=$(awk '/VmHWM/ {print $2}' "/proc/$dpid/status")
 wait "${pids[1]}" "${pids[2]}" "${pids[3]}" "${pids[4]}" || true
-python3 - "$t0" "$t1" "$c0" "$c1" "$s0" "$s1" "$hz" "$rss" "$hwm" "$work"/client*.out <<PY
+python3 - "$t0" "$t1" "$c0" "$c1" "$s0" "$s1" "$hz" "$rss" "$hwm" "$u0" "$u1" "$work"/client*.out <<PY
 import json, sys
-t0, t1, c0, c1, s0, s1, hz, rss, hwm = map(float, sys.argv[1:10])
+t0, t1, c0, c1, s0, s1, hz, rss, hwm, u0, u1 = map(float, sys.argv[1:12])
 st = json.loads('''$status''')
 wall = t1 - t0
 cpu_s = (c1 - c0) / hz
@@ -69,7 +70,10 @@ print(f"window {wall:.1f} s, {n:.0f} samples ({n / wall:.1f} Hz; status rate {st
       f"clients {st['clients']} (watchers {st['watchers']}), LCM {st['lcm_state']}, dropped {st['clients_dropped']}")
 print(f"CPU: {cpu_s * 1000:.0f} ms over the window = {100 * cpu_s / wall:.3f} % of one core "
       f"(target <= 1 %), {1e6 * cpu_s / n:.1f} us per sample (clock tick {1000 / hz:.0f} ms)")
+user_s = (u1 - u0) / hz
+print(f"  of which user space {100 * user_s / wall:.3f} % and kernel {100 * (cpu_s - user_s) / wall:.3f} % "
+      f"as /proc accounts it (a virtual machine may book all of it as user time)")
 print(f"RSS: VmRSS {rss / 1024:.2f} MB, VmHWM {hwm / 1024:.2f} MB (target <= 10 MB)")
-for p in sys.argv[10:]:
+for p in sys.argv[12:]:
     print(f"latency sensor read -> socket client ({p.rsplit('/', 1)[1]}): {open(p).read().strip()} (target p99 <= 2000)")
 PY
