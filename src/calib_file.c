@@ -91,6 +91,22 @@ static json_t *quality_json(const struct calib_quality *q)
 
 /* The informational numbers status and the report show (outside the checksum: they do not
  * change what is applied). Missing or malformed entries read as NAN. */
+/* A text field, whole or not at all: cutting it could split a UTF-8 character, and then the
+ * file could be read but never written back. Absent fields stay empty. */
+static int copy_text_field(const json_t *root, const char *key, char *dst, size_t size, const char *name,
+			   struct error_info *err)
+{
+	const json_t *v = json_object_get(root, key);
+
+	if (!json_is_string(v))
+		return 0;
+	if (json_string_length(v) >= size)
+		return error_info_set(err, -EINVAL, "%s: \"%s\" is longer than %zu bytes: " FIX_HINT, name, key,
+				      size - 1);
+	memcpy(dst, json_string_value(v), json_string_length(v) + 1);
+	return 0;
+}
+
 static double number_or_nan(const json_t *obj, const char *key)
 {
 	const json_t *v = json_object_get(obj, key);
@@ -228,15 +244,11 @@ static int parse_root(json_t *root, const char *name, struct calibration *cal, s
 	method = json_object_get(root, "method");
 	if (!json_is_string(method))
 		return error_info_set(err, -EINVAL, "%s: \"method\" is missing: " FIX_HINT, name);
-	snprintf(meta->method, sizeof(meta->method), "%s", json_string_value(method));
-	if (json_is_string(json_object_get(root, "method_reason")))
-		snprintf(meta->method_reason, sizeof(meta->method_reason), "%s",
-			 json_string_value(json_object_get(root, "method_reason")));
-	if (json_is_string(json_object_get(root, "sensor_part")))
-		snprintf(meta->sensor_part, sizeof(meta->sensor_part), "%s",
-			 json_string_value(json_object_get(root, "sensor_part")));
-	if (json_is_string(json_object_get(root, "created")))
-		snprintf(meta->created, sizeof(meta->created), "%s", json_string_value(json_object_get(root, "created")));
+	if (copy_text_field(root, "method", meta->method, sizeof(meta->method), name, err) < 0 ||
+	    copy_text_field(root, "method_reason", meta->method_reason, sizeof(meta->method_reason), name, err) < 0 ||
+	    copy_text_field(root, "sensor_part", meta->sensor_part, sizeof(meta->sensor_part), name, err) < 0 ||
+	    copy_text_field(root, "created", meta->created, sizeof(meta->created), name, err) < 0)
+		return -EINVAL;
 	if (json_is_integer(json_object_get(root, "sample_count")))
 		meta->sample_count = (size_t)json_integer_value(json_object_get(root, "sample_count"));
 	meta->has_quality = json_is_object(json_object_get(root, "quality"));
