@@ -52,7 +52,6 @@ void config_defaults(struct headingd_config *cfg)
 	 * robot's hard iron (easily 0.5 G) would clip at 1.3 G. */
 	cfg->sensor.mag_range_gauss = 1.9;
 	cfg->sensor.mag_offset_cancellation = false;
-	cfg->sensor.drdy.offset = -1;
 	cfg->sensor.verify_interval_s = 5.0;
 	cfg->sensor.stuck_readings = STUCK_DETECTOR_DEFAULT_MAG_MAX_IDENTICAL;
 
@@ -362,10 +361,10 @@ static int handle_disruptor(struct load_state *st, const char *name, const char 
 		return fail(st, st->lineno, "[disruptors] more than %d disruptors; combine lines or remove some",
 			    CONFIG_DISRUPTORS_MAX);
 	struct config_disruptor *d = &cfg->disruptors[cfg->disruptor_count];
-	if (config_gpio_line_parse(value, &d->line) < 0)
-		return fail(st, st->lineno, "[disruptors] %s = %s: not a GPIO line; valid: a line name "
-			    "(GPIO27) or chip:offset (gpiochip0:27), optionally followed by :active-high "
-			    "(default) or :active-low", name, value);
+	struct error_info line_err;
+
+	if (config_gpio_line_parse(value, &d->line, &line_err) < 0)
+		return fail(st, st->lineno, "[disruptors] %s = %s: %s", name, value, line_err.text);
 	snprintf(d->name, sizeof(d->name), "%s", name);
 	st->disruptor_line[cfg->disruptor_count] = st->lineno;
 	cfg->disruptor_count++;

@@ -129,77 +129,26 @@ static int parse_gpio_line(const struct config_key *key, const char *value, void
 			   size_t why_len)
 {
 	struct config_gpio_line *line = dst;
+	struct error_info err;
+
 	(void)key;
 	if (value[0] == '\0') {
 		memset(line, 0, sizeof(*line));
-		line->offset = -1;
 		return 0;
 	}
-	if (config_gpio_line_parse(value, line) == 0)
+	if (config_gpio_line_parse(value, line, &err) == 0)
 		return 0;
-	snprintf(why, why_len, "'%s' is not a GPIO line spec", value);
+	snprintf(why, why_len, "%s", err.text);
 	return -EINVAL;
 }
 
-static bool copy_token(char *dst, size_t dst_len, const char *s, size_t n)
+int config_gpio_line_parse(const char *text, struct config_gpio_line *out, struct error_info *err)
 {
-	if (n == 0 || n >= dst_len)
-		return false;
-	for (size_t i = 0; i < n; i++)
-		if (s[i] == ' ' || s[i] == '\t' || s[i] == ',')
-			return false;
-	memcpy(dst, s, n);
-	dst[n] = '\0';
-	return true;
-}
+	struct config_gpio_line line = { .configured = true };
+	int rc = gpio_line_spec_parse(text, &line.spec, err);
 
-int config_gpio_line_parse(const char *text, struct config_gpio_line *out)
-{
-	struct config_gpio_line line = { .configured = true, .offset = -1 };
-	const char *tok[4];
-	size_t len[4];
-	size_t count = 0;
-	const char *s = text;
-
-	/* Split on ':' into at most three tokens. */
-	for (;;) {
-		if (count == 3)
-			return -EINVAL;
-		const char *colon = strchr(s, ':');
-		tok[count] = s;
-		len[count] = colon ? (size_t)(colon - s) : strlen(s);
-		count++;
-		if (!colon)
-			break;
-		s = colon + 1;
-	}
-	/* An optional polarity suffix. */
-	if (count > 1) {
-		const char *last = tok[count - 1];
-		size_t n = len[count - 1];
-		if (n == 10 && !strncasecmp(last, "active-low", n)) {
-			line.active_low = true;
-			count--;
-		} else if (n == 11 && !strncasecmp(last, "active-high", n)) {
-			count--;
-		}
-	}
-	if (count == 1) {
-		if (!copy_token(line.name, sizeof(line.name), tok[0], len[0]))
-			return -EINVAL;
-	} else if (count == 2) {
-		char digits[16];
-		if (!copy_token(line.chip, sizeof(line.chip), tok[0], len[0]) ||
-		    !copy_token(digits, sizeof(digits), tok[1], len[1]))
-			return -EINVAL;
-		char *end;
-		long off = strtol(digits, &end, 10);
-		if (*end != '\0' || off < 0 || off > 4095)
-			return -EINVAL;
-		line.offset = (int)off;
-	} else {
-		return -EINVAL;
-	}
+	if (rc < 0)
+		return rc;
 	*out = line;
 	return 0;
 }

@@ -139,15 +139,6 @@ static void on_disruptor_edge(void *ctx, int fd, uint32_t events)
 		log_warning("disruptor line: %s", err.text);
 }
 
-static void gpio_spec_from_config(const struct config_gpio_line *line, struct gpio_line_spec *spec)
-{
-	memset(spec, 0, sizeof(*spec));
-	snprintf(spec->chip, sizeof(spec->chip), "%s", line->chip);
-	spec->offset = line->offset < 0 ? 0u : (unsigned)line->offset;
-	snprintf(spec->name, sizeof(spec->name), "%s", line->name);
-	spec->active_low = line->active_low;
-}
-
 static void disruptors_close(struct daemon_state *d)
 {
 	if (!d->disruptors)
@@ -169,7 +160,7 @@ static void disruptors_open(struct daemon_state *d)
 	if (n == 0)
 		return;
 	for (size_t i = 0; i < n; i++)
-		gpio_spec_from_config(&d->cfg.disruptors[i].line, &specs[i]);
+		specs[i] = d->cfg.disruptors[i].line.spec;
 	if (gpio_line_set_open(&d->disruptors, specs, n, GPIO_LINE_EDGE_BOTH, "headingd-disruptor", &err) < 0) {
 		log_error("disruptor lines: %s; the disruptor gate is off", err.text);
 		daemon_state_note_error(d, err.text);

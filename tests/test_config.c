@@ -220,8 +220,8 @@ static void test_values_land(void)
 	CHECK_NEAR(cfg.sensor.rate_hz, 25.5, 0);
 	CHECK_INT_EQ(cfg.sensor.accel_range_g, 16);
 	CHECK_NEAR(cfg.sensor.mag_odr_hz, 220, 0);
-	CHECK(cfg.sensor.drdy.configured && !strcmp(cfg.sensor.drdy.name, "GPIO4") && cfg.sensor.drdy.offset == -1 &&
-	      !cfg.sensor.drdy.active_low);
+	CHECK(cfg.sensor.drdy.configured && !strcmp(cfg.sensor.drdy.spec.name, "GPIO4") &&
+	      cfg.sensor.drdy.spec.chip[0] == '\0' && !cfg.sensor.drdy.spec.active_low);
 	CHECK_INT_EQ(cfg.sim.motion, SIM_MOTION_SPIN);
 	CHECK_INT_EQ(cfg.sim.seed, 42);
 	CHECK_NEAR(cfg.sim.soft_iron[0][1], 2, 0);
@@ -250,13 +250,13 @@ static void test_values_land(void)
 	CHECK_INT_EQ(cfg.disruptor_count, 2);
 	if (cfg.disruptor_count == 2) {
 		CHECK(!strcmp(cfg.disruptors[0].name, "motor_left"));
-		CHECK(!strcmp(cfg.disruptors[0].line.chip, "gpiochip0"));
-		CHECK_INT_EQ(cfg.disruptors[0].line.offset, 17);
-		CHECK(!cfg.disruptors[0].line.active_low);
+		CHECK(!strcmp(cfg.disruptors[0].line.spec.chip, "gpiochip0"));
+		CHECK_INT_EQ(cfg.disruptors[0].line.spec.offset, 17);
+		CHECK(!cfg.disruptors[0].line.spec.active_low);
 		CHECK(!strcmp(cfg.disruptors[1].name, "motor-right"));
-		CHECK(!strcmp(cfg.disruptors[1].line.name, "GPIO27"));
-		CHECK(cfg.disruptors[1].line.chip[0] == '\0');
-		CHECK(cfg.disruptors[1].line.active_low);
+		CHECK(!strcmp(cfg.disruptors[1].line.spec.name, "GPIO27"));
+		CHECK(cfg.disruptors[1].line.spec.chip[0] == '\0');
+		CHECK(cfg.disruptors[1].line.spec.active_low);
 	}
 	CHECK_INT_EQ(cfg.log_level, LOG_LEVEL_WARNING);
 
@@ -300,7 +300,7 @@ static void test_errors(void)
 	expect_error("[sensor]\npart = lsm9ds1\n", "'lsm9ds1' is not a known part; valid: auto, lsm303dlhc or lsm303agr");
 	expect_error("[sensor]\nbus = i2c-1\n", "x.conf:2: [sensor] bus = i2c-1: not a device path");
 	expect_error("[sensor]\nbus =\n", "x.conf:2: [sensor] bus = : the value is empty");
-	expect_error("[sensor]\ndrdy_line = gpiochip0:x\n", "x.conf:2: [sensor] drdy_line = gpiochip0:x: 'gpiochip0:x' is not a GPIO line spec");
+	expect_error("[sensor]\ndrdy_line = gpiochip0:x\n", "x.conf:2: [sensor] drdy_line = gpiochip0:x: GPIO line 'gpiochip0:x': offset 'x' is not a line number");
 	expect_error("[socket]\nmode = 0968\n", "x.conf:2: [socket] mode = 0968: '0968' is not an octal number");
 	expect_error("[socket]\nmode = 01777\n", "out of range; valid: an octal mode from 0000 to 0777");
 	expect_error("[socket]\nmax_clients = 0\n", "valid: an integer from 1 to 1024");
@@ -318,9 +318,9 @@ static void test_errors(void)
 	expect_error("[location]\nlatitude_deg = 91\nlongitude_deg = 0\n", "valid: a number from -90 to 90");
 	expect_error("rate_hz = 50\n", "x.conf:1: 'rate_hz' is outside any section");
 	expect_error("[sensor]\nthis is not a key\n", "x.conf:2: not 'key = value', '[section]' or a comment");
-	expect_error("[disruptors]\nmotor = \n", "x.conf:2: [disruptors] motor = : not a GPIO line");
+	expect_error("[disruptors]\nmotor = \n", "x.conf:2: [disruptors] motor = : empty GPIO line");
 	expect_error("[disruptors]\nmotor = GPIO1\nmotor = GPIO2\n", "x.conf:3: [disruptors] motor given twice (first at line 2)");
-	expect_error("[disruptors]\nmotor = gpiochip0:1:2:active-low\n", "not a GPIO line");
+	expect_error("[disruptors]\nmotor = gpiochip0:1:2:active-low\n", "unknown option '2'");
 	expect_error("[disruptors]\na=GPIO1\nb=GPIO2\nc=GPIO3\nd=GPIO4\ne=GPIO5\nf=GPIO6\ng=GPIO7\nh=GPIO8\ni=GPIO9\n",
 		     "x.conf:10: [disruptors] more than 8 disruptors");
 
@@ -337,14 +337,17 @@ static void test_errors(void)
 static void test_gpio_parse(void)
 {
 	struct config_gpio_line line;
-	CHECK_INT_EQ(config_gpio_line_parse("gpiochip1:5", &line), 0);
-	CHECK(line.configured && !strcmp(line.chip, "gpiochip1") && line.offset == 5 && !line.active_low);
-	CHECK_INT_EQ(config_gpio_line_parse("DRDY:active-low", &line), 0);
-	CHECK(!strcmp(line.name, "DRDY") && line.offset == -1 && line.active_low);
-	CHECK_INT_EQ(config_gpio_line_parse("", &line), -EINVAL);
-	CHECK_INT_EQ(config_gpio_line_parse(":3", &line), -EINVAL);
-	CHECK_INT_EQ(config_gpio_line_parse("chip:-1", &line), -EINVAL);
-	CHECK_INT_EQ(config_gpio_line_parse("a b", &line), -EINVAL);
+	struct error_info err;
+
+	CHECK_INT_EQ(config_gpio_line_parse("gpiochip1:5", &line, &err), 0);
+	CHECK(line.configured && !strcmp(line.spec.chip, "gpiochip1") && line.spec.offset == 5 && !line.spec.active_low);
+	CHECK_INT_EQ(config_gpio_line_parse("DRDY:active-low", &line, &err), 0);
+	CHECK(!strcmp(line.spec.name, "DRDY") && line.spec.chip[0] == '\0' && line.spec.active_low);
+	CHECK_INT_EQ(config_gpio_line_parse("", &line, &err), -EINVAL);
+	CHECK_INT_EQ(config_gpio_line_parse(":3", &line, &err), -EINVAL);
+	CHECK_INT_EQ(config_gpio_line_parse("chip:-1", &line, &err), -EINVAL);
+	CHECK_INT_EQ(config_gpio_line_parse("a b", &line, &err), -EINVAL);
+	CHECK(strlen(err.text) > 0);
 }
 
 static char *slurp(const char *path)

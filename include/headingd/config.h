@@ -22,6 +22,7 @@
 #include <stdint.h>
 
 #include "headingd/error_info.h"
+#include "headingd/gpio_lines.h"
 #include "headingd/heading_engine.h"
 #include "headingd/log.h"
 #include "headingd/sim_world.h"
@@ -40,13 +41,11 @@ enum config_sensor_part {
 };
 
 /* A GPIO line, by name ("GPIO27") or by chip and offset ("gpiochip0:17"), with an optional
- * polarity suffix (":active-high", the default, or ":active-low"). */
+ * polarity suffix (":active-high", the default, or ":active-low"): gpio_lines' own spec, so
+ * the config accepts exactly what the GPIO module can open. */
 struct config_gpio_line {
 	bool configured;
-	char chip[CONFIG_NAME_MAX];   /* "gpiochip0" (as given); "" when looked up by name */
-	char name[CONFIG_NAME_MAX];   /* line name; "" when given as chip:offset */
-	int offset;                   /* line offset on chip; -1 when looked up by name */
-	bool active_low;
+	struct gpio_line_spec spec;
 };
 
 struct config_disruptor {
@@ -124,8 +123,9 @@ int config_load_string(const char *text, const char *name, struct headingd_confi
 /* Read and parse a file: -ENOENT/-EACCES/... when it cannot be read, else as above. */
 int config_load_file(const char *path, struct headingd_config *cfg, struct error_info *err);
 
-/* Parse a GPIO line spec ("GPIO27", "gpiochip0:17", "...:active-low"). 0 or -EINVAL. */
-int config_gpio_line_parse(const char *text, struct config_gpio_line *out);
+/* Parse a GPIO line spec ("GPIO27", "gpiochip0:17", "...:active-low") with
+ * gpio_line_spec_parse. 0 or -EINVAL with err saying what is valid. */
+int config_gpio_line_parse(const char *text, struct config_gpio_line *out, struct error_info *err);
 
 const char *config_sensor_part_name(enum config_sensor_part part);
 

@@ -76,11 +76,13 @@ static void check_key(const struct config_key *key, const struct headingd_config
 
 static void check_line(const struct config_gpio_line *line)
 {
-	FUZZ_REQUIRE(strnlen(line->chip, sizeof(line->chip)) < sizeof(line->chip), "gpio chip not terminated");
-	FUZZ_REQUIRE(strnlen(line->name, sizeof(line->name)) < sizeof(line->name), "gpio name not terminated");
+	const struct gpio_line_spec *spec = &line->spec;
+
+	FUZZ_REQUIRE(strnlen(spec->chip, sizeof(spec->chip)) < sizeof(spec->chip), "gpio chip not terminated");
+	FUZZ_REQUIRE(strnlen(spec->name, sizeof(spec->name)) < sizeof(spec->name), "gpio name not terminated");
 	if (line->configured)
-		FUZZ_REQUIRE((line->chip[0] != '\0') != (line->name[0] != '\0'),
-			     "a configured line has exactly one of chip ('%s') and name ('%s')", line->chip, line->name);
+		FUZZ_REQUIRE((spec->chip[0] != '\0') != (spec->name[0] != '\0'),
+			     "a configured line has exactly one of chip ('%s') and name ('%s')", spec->chip, spec->name);
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
