@@ -166,21 +166,17 @@ static void publish(struct daemon_state *d, const struct heading_output *out, co
 	}
 }
 
-static void on_sample_timer(void *ctx, int fd, uint32_t events)
+/* One poll of the sensor and, when it has new data, one heading out. Called by the sample
+ * timer, and by data-ready edges when a DRDY line is configured. */
+static void process_sample(struct daemon_state *d)
 {
-	struct daemon_state *d = ctx;
 	struct heading_output out;
 	struct raw_truth truth;
 	struct sample s;
-	uint64_t expirations;
 	bool has_truth;
-	double now;
+	double now = monotonic_s();
 	int rc;
 
-	(void)events;
-	if (read(fd, &expirations, sizeof(expirations)) != sizeof(expirations))
-		return;
-	now = monotonic_s();
 	d->last_tick_s = now;
 	d->ticks++;
 	if (now - d->reference_updated_s > 86400.0)
@@ -207,6 +203,70 @@ static void on_sample_timer(void *ctx, int fd, uint32_t events)
 	publish(d, &out, &s, &truth, has_truth);
 	daemon_calibration_offer(d, &s);
 	daemon_state_update_status(d);
+}
+
+static void on_sample_timer(void *ctx, int fd, uint32_t events)
+{
+	uint64_t expirations;
+
+	(void)events;
+	if (read(fd, &expirations, sizeof(expirations)) != sizeof(expirations))
+		return;
+	process_sample(ctx);
+}
+
+static void on_drdy_edge(void *ctx, int fd, uint32_t events)
+{
+	struct daemon_state *d = ctx;
+	struct error_info err;
+
+	(void)fd;
+	(void)events;
+	if (gpio_line_set_service(d->drdy, 0, &err) < 0)
+		log_warning("data-ready line: %s", err.text);
+	process_sample(d);
+}
+
+static void drdy_close(struct daemon_state *d)
+{
+	if (!d->drdy)
+		return;
+	event_loop_remove(&d->loop, gpio_line_set_fd(d->drdy, 0));
+	gpio_line_set_close(d->drdy);
+	d->drdy = NULL;
+}
+
+/* With a data-ready line the sensor is read on its rising edges, and the timer only keeps
+ * house (retries, LCM, "no data" detection) at DRDY_HOUSEKEEPING_HZ, polling too, so that a
+ * line that stops toggling degrades to slow polling instead of silence. */
+#define DRDY_HOUSEKEEPING_HZ 5.0
+
+static void drdy_open(struct daemon_state *d)
+{
+	struct error_info err;
+	char name[GPIO_LINE_SPEC_TEXT_MAX];
+
+	if (!d->cfg.sensor.drdy.configured)
+		return;
+	gpio_line_spec_format(&d->cfg.sensor.drdy.spec, name, sizeof(name));
+	if (gpio_line_set_open(&d->drdy, &d->cfg.sensor.drdy.spec, 1, GPIO_LINE_EDGE_RISING, "headingd-drdy",
+			       &err) < 0) {
+		log_error("data-ready line %s: %s; polling on the timer at %.0f Hz instead", name, err.text,
+			  d->cfg.sensor.rate_hz);
+		daemon_state_note_error(d, err.text);
+		d->drdy = NULL;
+		return;
+	}
+	if (event_loop_add(&d->loop, gpio_line_set_fd(d->drdy, 0), EPOLLIN, on_drdy_edge, d) < 0) {
+		log_error("data-ready line %s: cannot watch its events; polling on the timer instead", name);
+		gpio_line_set_close(d->drdy);
+		d->drdy = NULL;
+		return;
+	}
+	log_info("reading the sensor on rising edges of %s", name);
+	/* Read once now that edges are armed: if the line was already high (a sample nobody
+	 * read), reading clears it, and the next conversion makes the edge we wait for. */
+	process_sample(d);
 }
 
 static void on_signal(void *ctx, int fd, uint32_t events)
@@ -269,7 +329,7 @@ static int setup_fds(struct daemon_state *d, struct error_info *err)
 	d->watchdog_fd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
 	if (d->signal_fd < 0 || d->timer_fd < 0 || d->watchdog_fd < 0)
 		return error_info_set(err, -errno, "cannot create timer/signal fds: %s", strerror(errno));
-	rc = timer_set_period(d->timer_fd, 1.0 / d->cfg.sensor.rate_hz);
+	rc = daemon_state_timer_reset(d);
 	wd_us = notify_watchdog_interval_us(&d->notify);
 	if (wd_us > 0 && (double)wd_us / 1e6 < watchdog_period_s)
 		watchdog_period_s = (double)wd_us / 1e6;
@@ -290,7 +350,9 @@ static int setup_fds(struct daemon_state *d, struct error_info *err)
 
 int daemon_state_timer_reset(struct daemon_state *d)
 {
-	return timer_set_period(d->timer_fd, 1.0 / d->cfg.sensor.rate_hz);
+	drdy_close(d);
+	drdy_open(d);
+	return timer_set_period(d->timer_fd, 1.0 / (d->drdy ? DRDY_HOUSEKEEPING_HZ : d->cfg.sensor.rate_hz));
 }
 
 int daemon_state_config_load(struct daemon_state *d, struct headingd_config *cfg, struct error_info *err)
@@ -355,6 +417,7 @@ int daemon_run(const struct daemon_options *opts)
 	status = 0;
 	notify_stopping(&d.notify, "stopping");
 out:
+	drdy_close(&d);
 	daemon_state_close(&d);
 	if (d.geomag)
 		geomag_close(d.geomag);

@@ -58,6 +58,7 @@ struct daemon_state {
 	struct socket_server *server;
 	struct lcm_publisher lcm;
 	struct gpio_line_set *disruptors;
+	struct gpio_line_set *drdy;          /* data-ready line, NULL = timer polling */
 	struct geomag *geomag;
 	double reference_updated_s;
 	struct daemon_calibration_info calibration;
