@@ -127,10 +127,13 @@ int calib_align_estimate(const double (*m)[3], const double (*a)[3], size_t n,
 
 	memset(out, 0, sizeof(*out));
 	mat3_identity(out->matrix);
-	rows = malloc(n * sizeof(*rows) + 5 * n * sizeof(double) + 1);
-	if (!rows)
+	rows = malloc(n * sizeof(*rows) + 1);
+	jac = malloc(5 * n * sizeof(double) + 1); /* separate: doubles need their own alignment */
+	if (!rows || !jac) {
+		free(rows);
+		free(jac);
 		return error_info_set(err, -ENOMEM, "out of memory for %zu samples", n);
-	jac = (double *)(rows + n);
+	}
 	res = jac + 3 * n;
 	scratch = res + n;
 	for (size_t i = 0; i < n; i++) {
@@ -142,6 +145,7 @@ int calib_align_estimate(const double (*m)[3], const double (*a)[3], size_t n,
 	out->used = used;
 	if (used < 50) {
 		free(rows);
+		free(jac);
 		return error_info_set(err, -EINVAL,
 				      "only %zu samples with |a| within %.2f m/s^2 of 1 g: alignment needs a slow "
 				      "tumble with the accelerometer recorded; hold still between turns",
@@ -205,5 +209,6 @@ int calib_align_estimate(const double (*m)[3], const double (*a)[3], size_t n,
 		}
 	}
 	free(rows);
+	free(jac);
 	return rc;
 }

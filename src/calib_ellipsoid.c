@@ -487,7 +487,10 @@ static int normalise(const double (*raw)[3], size_t n, struct normalisation *nz,
 		s2 += vec3_dot(d, d) / (double)n;
 	}
 	nz->scale = sqrt(s2);
-	if (!(nz->scale > 0.0))
+	/* Relative to the values themselves: summing n equal numbers need not give them back
+	 * exactly (rounding differs between x86-64 and arm64 FMA), so "identical" is a spread
+	 * far below any sensor's resolution, not exactly zero. */
+	if (!(nz->scale > 1e-9 * (1.0 + vec3_norm(nz->mean))))
 		return error_info_set(err, -EDOM,
 				      "all %zu samples are identical: rotate the sensor through many orientations", n);
 	x = malloc(n * sizeof(*x));
