@@ -19,8 +19,7 @@
 # Known ARM failures (real differences from x86-64, reported to the module's owner) run too, but
 # on their own and without failing this script until fixed; the script says loudly what they did.
 # HEADINGD_CROSS_KNOWN_FAIL overrides the list ("" = none: every test counts).
-#   arm64: test_calib_ellipsoid: 100 identical samples fit "successfully" (returns 0, not
-#          -EDOM) on aarch64; the degeneracy check depends on rounding.
+#   (none at present; arm64's test_calib_ellipsoid degeneracy failure was fixed in calib_ellipsoid.c)
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 arch=${1:-arm64}
@@ -39,7 +38,6 @@ if [ "${HEADINGD_CROSS_PACKAGE:-0}" = 1 ]; then
 fi
 
 case "$arch" in
-	arm64) known_default="test_calib_ellipsoid" ;;
 	*) known_default="" ;;
 esac
 known=${HEADINGD_CROSS_KNOWN_FAIL-$known_default}
