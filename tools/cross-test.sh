@@ -37,9 +37,7 @@ if [ "${HEADINGD_CROSS_PACKAGE:-0}" = 1 ]; then
 	(cd "$dir" && cpack -G DEB >/dev/null && ls "$dir"/headingd_*_"$arch".deb)
 fi
 
-case "$arch" in
-	*) known_default="" ;;
-esac
+known_default="" # per-arch lists of known failures go here, each reported to its owner
 known=${HEADINGD_CROSS_KNOWN_FAIL-$known_default}
 exclude='^test_(replay|geomag|bus_linux)$'
 for script in "$top"/tests/*.sh; do
