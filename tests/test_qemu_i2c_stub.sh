@@ -6,7 +6,10 @@
 # i2c-stub emulating an LSM303DLHC and then an LSM303AGR; `headingd probe` and
 # `headingd run` are checked for the detected part, the control registers written, the
 # heading on the socket against the preloaded field, following register changes, and clear
-# errors and recovery when the device stops answering.
+# errors and recovery when the device stops answering. In the same boot (tests/qemu/gpio-test.sh)
+# the GPIO lines: disruptor and data-ready lines through libgpiod on a test-only gpiolib chip
+# (tests/qemu/gpio-mock/, built against the kernel's own linux-headers package at test time,
+# because Debian's kernel ships neither gpio-mockup nor gpio-sim).
 #
 # Needs the packages in tests/qemu/packages.txt. Prints "SKIPPED: reason" and exits 0 only
 # when qemu or the kernel cannot be obtained; any FAIL from the VM, or a VM that does not
@@ -44,7 +47,26 @@ elif [ $rc -ne 0 ]; then
 fi
 kernel_dir="$cache/current"
 
-"$here/qemu/build-initramfs.sh" "$work/initramfs.cpio" "$bin" "$kernel_dir" || {
+# The GPIO checks need a GPIO chip: Debian's kernel has no gpio-mockup/gpio-sim, so a
+# test-only one is built against the kernel's own headers (tests/qemu/build-gpio-mock.sh).
+# Not obtainable (no mirror, no gcc-12): the I2C checks still run and the GPIO ones are
+# reported NOTRUN; a module that fails to build is a failure.
+gpio_mock=
+"$here/qemu/build-gpio-mock.sh" "$kernel_dir" >"$work/gpio-mock.log" 2>&1
+grc=$?
+if [ $grc -eq 0 ]; then
+	gpio_mock="$kernel_dir/gpio/headingd_gpio_mock.ko"
+	tail -n1 "$work/gpio-mock.log"
+elif [ $grc -eq 2 ]; then
+	export HEADINGD_QEMU_GPIO_WHY="$(tail -n1 "$work/gpio-mock.log")"
+	echo "GPIO checks will not run: $HEADINGD_QEMU_GPIO_WHY"
+else
+	cat "$work/gpio-mock.log"
+	echo "FAIL: building the GPIO mock module failed (exit $grc)"
+	exit 1
+fi
+
+"$here/qemu/build-initramfs.sh" "$work/initramfs.cpio" "$bin" "$kernel_dir" $gpio_mock || {
 	echo "FAIL: building the initramfs failed"
 	exit 1
 }

@@ -1,14 +1,17 @@
 #!/usr/bin/env bash
-# build-initramfs.sh OUT.cpio HEADINGD_BIN KERNEL_DIR: a small initramfs (uncompressed newc
+# build-initramfs.sh OUT.cpio HEADINGD_BIN KERNEL_DIR [GPIO_MOCK_KO]: a small initramfs (uncompressed newc
 # cpio: nothing to decompress under emulation) holding busybox, the headingd binary and
 # every shared library either links (found with ldd, so a sanitizer build brings its
 # runtime along), the kernel modules fetched by fetch-kernel.sh, and the test scripts
-# init + vm-test.sh from this directory.
+# init + vm-test.sh + gpio-test.sh from this directory, and GPIO_MOCK_KO (built by
+# build-gpio-mock.sh) when given; without it, $HEADINGD_QEMU_GPIO_WHY (the reason) goes in
+# /lib/modules/gpio/why for the VM to report the GPIO checks as not run.
 set -euo pipefail
 
 out=${1:?usage: build-initramfs.sh OUT.cpio HEADINGD_BIN KERNEL_DIR}
 headingd_bin=${2:?}
 kernel_dir=${3:?}
+gpio_mock=${4:-}
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 
 busybox=${HEADINGD_QEMU_BUSYBOX:-}
@@ -62,9 +65,16 @@ fi
 
 cp "$kernel_dir"/modules/*.ko "$root/lib/modules/"
 cp "$kernel_dir/load-order" "$root/lib/modules/load-order"
+mkdir -p "$root/lib/modules/gpio"
+if [ -n "$gpio_mock" ]; then
+	cp "$gpio_mock" "$root/lib/modules/gpio/headingd_gpio_mock.ko"
+else
+	echo "${HEADINGD_QEMU_GPIO_WHY:-no GPIO mock module was given to build-initramfs.sh}" >"$root/lib/modules/gpio/why"
+fi
 
 install -m 755 "$here/init" "$root/init"
 install -m 755 "$here/vm-test.sh" "$root/vm-test.sh"
+install -m 644 "$here/gpio-test.sh" "$root/gpio-test.sh"
 
 # Users and groups for the daemon's socket ownership and peer checks (glibc >= 2.34 has
 # the "files" NSS backend built in, so no libnss_files is needed).

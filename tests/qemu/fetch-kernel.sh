@@ -6,6 +6,8 @@
 # The kernel is never committed: it is downloaded at test time into the build tree, and the
 # extracted result is cached per package name (a new Debian kernel ABI is a new name), so a
 # second run costs nothing. The .deb itself is deleted after extraction (70 MB).
+# No GPIO module is taken from the package: Debian builds its amd64 kernels without
+# gpio-mockup and gpio-sim, so build-gpio-mock.sh compiles a test-only chip instead.
 #
 # Exit status: 0 ready; 2 the kernel cannot be obtained (no mirror, no package: the caller
 # skips); 1 anything else (a real failure).

@@ -18,7 +18,8 @@
 # registers, heading level and tilted, register changes followed, stale data-ready, brown-out
 # re-initialisation, wrong WHO_AM_I, adapter removed, accelerometer address missing,
 # recovery time), then LSM303AGR (probe, wrong configured part refused, daemon: control
-# registers incl. offset cancellation, heading, roll, saturation and its hold-off).
+# registers incl. offset cancellation, heading, roll, saturation and its hold-off), then the
+# GPIO lines (gpio-test.sh: disruptor and data-ready lines on a mock gpiolib chip).
 
 FAILS=0
 PASSES=0
@@ -665,6 +666,11 @@ EOF
 else
 	fail "agr: could not load i2c-stub again"
 fi
+
+# ===========================================================================================
+# GPIO: disruptor and data-ready lines through libgpiod against a real gpiolib chip
+# (tests/qemu/gpio-test.sh; same shell, so the helpers above and the counters are shared).
+. /gpio-test.sh
 
 echo "QEMU-TEST SUMMARY: $PASSES passed, $FAILS failed"
 [ $FAILS -eq 0 ]
