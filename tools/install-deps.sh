@@ -17,6 +17,7 @@ packages=(
 	liblapacke-dev liblapack-dev libblas-dev      # eigen/least-squares solves in the fits
 	systemd                                       # systemd-analyze for unit checks
 	iproute2 util-linux                           # private network namespaces for LCM tests
+	clang libclang-rt-14-dev                      # libFuzzer (tools/fuzz.sh)
 	qemu-system-x86 busybox-static cpio mawk      # the real-kernel i2c-stub VM test (tests/qemu)
 	python3-pip python3-venv                     # the Python LCM subscriber test (pip lcm)
 	dpkg-dev file                                 # CPack DEB: dpkg-shlibdeps, file

@@ -2,10 +2,12 @@
 # The whole test suite: installs dependencies, builds the release and the ASan+UBSan trees and
 # runs ctest in both; builds the Debian package and tests it in a throwaway bookworm root;
 # cross-builds for arm64, runs its unit and simulator tests under qemu-user, and tests the arm64
-# package too; builds the GPIO module against libgpiod 2.x (tools/check-gpiod2.sh). This is
+# package too; fuzzes every parser for a bounded time (tools/fuzz.sh); builds the GPIO module
+# against libgpiod 2.x (tools/check-gpiod2.sh). This is
 # README's test command and what .ci/run calls.
 #   HEADINGD_SKIP_PACKAGE=1   leave out the package tests (they need Debian's mirror)
 #   HEADINGD_CROSS_ARCHES="arm64 armhf"   cross architectures to test (default arm64; "" = none)
+#   HEADINGD_FUZZ_SECONDS=N   libFuzzer time per parser (default 15)
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 "$top/tools/install-deps.sh"
@@ -33,6 +35,8 @@ for arch in ${HEADINGD_CROSS_ARCHES-arm64}; do
 		"$top/tools/cross-test.sh" "$arch" || status=1
 	[ "${HEADINGD_SKIP_PACKAGE:-0}" = 1 ] || debs+=("$top/build-$arch"/headingd_*_"$arch".deb)
 done
+step "fuzz: every parser under libFuzzer + ASan/UBSan, bounded"
+"$top/tools/fuzz.sh" --seconds "${HEADINGD_FUZZ_SECONDS:-15}" || status=1
 step "libgpiod 2.x: build and test_gpio_lines against bookworm-backports' libgpiod 2.1.3"
 "$top/tools/check-gpiod2.sh" "$top/build-gpiod2" || status=1
 if [ ${#debs[@]} -gt 0 ]; then
