@@ -36,7 +36,7 @@ write_config() { # motion extra-sim-lines
 	cat >"$dir/headingd.conf" <<CONF
 [sensor]
 bus = sim
-rate_hz = 50
+rate_hz = 100
 accel_odr_hz = 400
 mag_odr_hz = 220
 [sim]
@@ -121,7 +121,7 @@ dip_enabled = false
 gravity_enabled = false
 rate_enabled = false
 CONF
-timeout 30 "$bin" record --socket "$sock" --output "$dir/tumble.csv" --count 750 2>/dev/null
+timeout 30 "$bin" record --socket "$sock" --output "$dir/tumble.csv" --count 1500 2>/dev/null
 "$bin" replay --input "$dir/tumble.csv" --config "$dir/replay.conf" >"$dir/before.jsonl"
 before=$($check replay "$dir/before.jsonl")
 expect 'd["rms_deg"] > 5.0' "$before" "uncalibrated error is large (before)"
@@ -145,7 +145,7 @@ expect 'd["calibration"]["calibrated"] is True and d["calibration"]["residual_pc
 # 6. After, offline: the same tumble recording replayed with the new file.
 "$bin" replay --input "$dir/tumble.csv" --config "$dir/replay.conf" --calibration "$cal" >"$dir/after.jsonl"
 after=$($check replay "$dir/after.jsonl")
-# Tilts to 60 deg while tumbling at 90 deg/s: 1-s windows average 50 noisy samples.
+# Tilts to 60 deg while tumbling at 90 deg/s: 1-s windows average 100 noisy samples.
 expect 'd["rms_deg"] < 0.5 and d["max_deg"] < 1.5' "$after" "calibrated error on the tumble recording"
 
 # 7. After, live: slow spin at 12/-8 deg tilt; systematic error per 1-s window against the

@@ -6,8 +6,10 @@
   heading_check.py request SOCKET JSON         send one command, print the first CALIBRATE/ERROR reply
   heading_check.py start-cancel SOCKET         start a calibration, then cancel it
 
-Error statistics are of the systematic error: the per-sample error averaged over 1-s windows
-(the heading engine's accuracy target), printed as one JSON object:
+Error statistics are of the systematic error: the per-sample error averaged over windows of
+WINDOW consecutive samples (100 = 1 s at the tests' 100 Hz: the heading engine's "1-s mean"
+target; counted in samples, not wall time, so a scheduling stall on a loaded machine cannot
+leave a window with a handful of noisy samples), printed as one JSON object:
 {"samples": n, "valid_share": x, "rms_deg": .., "p95_deg": .., "max_deg": ..}.
 """
 import json
@@ -22,8 +24,15 @@ def angle_diff(a, b):
     return d - 360.0 if d > 180.0 else d
 
 
-def stats(errors_by_window, samples, valid):
-    means = [sum(w) / len(w) for w in errors_by_window if len(w) >= 5]
+WINDOW = 100
+
+
+def windows_of(errors):
+    return [errors[i:i + WINDOW] for i in range(0, len(errors) - WINDOW + 1, WINDOW)]
+
+
+def stats(errors, samples, valid):
+    means = [sum(w) / len(w) for w in windows_of(errors)]
     if not means:
         return {"samples": samples, "valid_share": 0.0, "rms_deg": None, "p95_deg": None, "max_deg": None}
     absmeans = sorted(abs(m) for m in means)
@@ -76,7 +85,7 @@ def live(path, seconds, max_tilt_deg=60.0):
     c = Client(path)
     c.send({"cmd": "watch", "raw": True})
     headings = {}
-    windows, current, window_start = [], [], None
+    errors = []
     samples = valid = 0
     end = time.monotonic() + seconds
     while time.monotonic() < end:
@@ -90,40 +99,27 @@ def live(path, seconds, max_tilt_deg=60.0):
         heading = headings.pop(msg["t"])
         headings.clear()
         samples += 1
-        t = msg["t"]
-        if window_start is None or t - window_start >= 1.0:
-            if current:
-                windows.append(current)
-            current, window_start = [], t
         tilted = abs(msg["true_pitch"]) > max_tilt_deg or abs(msg["true_roll"]) > max_tilt_deg
         if heading.get("valid") and heading.get("heading_mag") is not None and not tilted:
             valid += 1
-            current.append(angle_diff(heading["heading_mag"], msg["true_heading_mag"]))
-    if current:
-        windows.append(current)
-    return stats(windows, samples, valid)
+            errors.append(angle_diff(heading["heading_mag"], msg["true_heading_mag"]))
+    return stats(errors, samples, valid)
 
 
 def replay(path, max_tilt_deg=60.0):
-    windows, current, window_start = [], [], None
+    errors = []
     samples = valid = 0
     with open(path) as f:
         for line in f:
             row = json.loads(line)
             samples += 1
-            if window_start is None or row["t"] - window_start >= 1.0:
-                if current:
-                    windows.append(current)
-                current, window_start = [], row["t"]
             if abs(row["true_pitch"]) > max_tilt_deg or abs(row["true_roll"]) > max_tilt_deg:
                 continue
             if row["heading_mag"] is None or not row["valid"]:
                 continue
             valid += 1
-            current.append(angle_diff(row["heading_mag"], row["true_heading_mag"]))
-    if current:
-        windows.append(current)
-    return stats(windows, samples, valid)
+            errors.append(angle_diff(row["heading_mag"], row["true_heading_mag"]))
+    return stats(errors, samples, valid)
 
 
 def main(argv):
