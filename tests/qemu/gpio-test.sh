@@ -43,19 +43,31 @@ rate_over() {
 		'BEGIN { if (n < 2 || b <= a) print 0; else printf "%.2f", (n - 1) / (b - a) }'
 }
 
-# Messages of /tmp/gpio-watch.log with "t" in [A, B): count_between A B [GREP]
-count_between() {
-	grep '"class":"HEADING"' /tmp/gpio-watch.log | grep -e "${3:-.}" | while read -r line; do
-		jval t "$line"
-	done | awk -v a="$1" -v b="$2" '$1 >= a && $1 < b { n++ } END { print n + 0 }'
+# The HEADING messages of /tmp/gpio-watch.log as "t valid reject" lines (reject as
+# name+name, "-" when empty) in /tmp/gpio-watch.tab: one awk pass, since a process per
+# message and field costs seconds under emulation.
+watch_table() {
+	awk '/"class":"HEADING"/ {
+		t = ""; v = ""; r = "-"
+		if (match($0, /"t":[-+0-9.eE]+/)) t = substr($0, RSTART + 4, RLENGTH - 4)
+		if (match($0, /"valid":(true|false)/)) v = substr($0, RSTART + 8, RLENGTH - 8)
+		if (match($0, /"reject":\[[^]]*\]/)) {
+			r = substr($0, RSTART + 10, RLENGTH - 11); gsub(/"/, "", r); gsub(/,/, "+", r)
+			if (r == "") r = "-"
+		}
+		print t, v, r }' /tmp/gpio-watch.log >/tmp/gpio-watch.tab
 }
 
-# First message at or after time A matching the test in awk on valid ($2) and reject ($3):
-# prints "t valid reject".
+# Messages with "t" in [A, B) (and, given, reject matching the regex R): count_between A B [R]
+count_between() {
+	awk -v a="$1" -v b="$2" -v re="${3:-.}" '$1 >= a && $1 < b && $3 ~ re { n++ } END { print n + 0 }' \
+		/tmp/gpio-watch.tab
+}
+
+# First message at or after time A for which the awk condition on valid ($2) and reject
+# ($3) holds: prints "t valid reject".
 first_after() { # A AWK_CONDITION
-	grep '"class":"HEADING"' /tmp/gpio-watch.log | while read -r line; do
-		echo "$(jval t "$line") $(jval valid "$line") $(jval reject "$line" | tr -d '[]" ' | tr -s ',' '+')"
-	done | awk -v a="$1" "\$1 >= a && ($2) { print; exit }"
+	awk -v a="$1" "\$1 >= a && ($2) { print; exit }" /tmp/gpio-watch.tab
 }
 
 # Drive a watch in the background into /tmp/gpio-watch.log for up to S seconds.
@@ -67,6 +79,7 @@ watch_start() {
 watch_stop() {
 	kill "$WATCH_PID" 2>/dev/null
 	wait "$WATCH_PID" 2>/dev/null
+	watch_table
 }
 
 gpio_tests() {
@@ -157,10 +170,7 @@ EOF
 	after=$(jval disruptor "$(jafter rejected "$ST")")
 
 	# Valid and unflagged right before the edge.
-	pre_bad=$(grep '"class":"HEADING"' /tmp/gpio-watch.log | while read -r line; do
-		t=$(jval t "$line")
-		near "$t" 0 "$t_on" && [ "$(jval valid "$line")" != true ] && echo "$t"
-	done | head -n1)
+	pre_bad=$(awk -v a="$t_on" '$1 < a && $2 != "true" { print $1; exit }' /tmp/gpio-watch.tab)
 	[ -z "$pre_bad" ] && pass "gpio disruptor: headings valid while the line is low" ||
 		fail "gpio disruptor: invalid heading at t=$pre_bad before the line went high"
 
@@ -178,7 +188,7 @@ EOF
 	# Every heading from 0.2 s after the edge until the line goes low carries the flag.
 	t_chk=$(awk -v a="$t_on" 'BEGIN { print a + 0.2 }')
 	n_on=$(count_between "$t_chk" "$t_off")
-	n_on_flag=$(count_between "$t_chk" "$t_off" '"disruptor"')
+	n_on_flag=$(count_between "$t_chk" "$t_off" disruptor)
 	if [ "$n_on" -gt 10 ] && [ "$n_on" -eq "$n_on_flag" ]; then
 		pass "gpio disruptor: all $n_on headings while the line is high are flagged"
 	else
@@ -199,7 +209,7 @@ EOF
 
 	# The status gate counter counts exactly the flagged headings (all of them were seen:
 	# the watch ran from before the edge to after the recovery).
-	seen=$(grep '"class":"HEADING"' /tmp/gpio-watch.log | grep -c '"disruptor"')
+	seen=$(count_between 0 1e12 disruptor)
 	delta=$((after - before))
 	if [ "$delta" -eq "$seen" ] && [ "$seen" -gt 0 ]; then
 		pass "gpio disruptor: status gates.rejected.disruptor $before -> $after (+$delta = flagged headings seen)"
