@@ -264,6 +264,9 @@ static const struct config_key keys[] = {
 	K_DOUBLE("gates", "max_turn_rate_dps", engine.gates.max_turn_rate_dps, 1, 3600),
 	K_DOUBLE("gates", "rate_allowance_deg", engine.gates.rate_allowance_deg, 0, 90),
 	K_DOUBLE("gates", "holdoff_s", engine.gates.holdoff_s, 0, 60),
+	K_BOOL("gates", "tilt_enabled", engine.gates.tilt_enabled),
+	K_DOUBLE("gates", "tilt_tolerance_deg", engine.gates.tilt_tolerance_deg, 0.05, 45),
+	K_DOUBLE("gates", "tilt_time_constant_s", engine.gates.tilt_time_constant_s, 0.1, 600),
 
 	/* [calibration] */
 	K_STRING("calibration", "file", calibration.file, true, "a path"),

@@ -11,6 +11,15 @@
  * of 0.01 steps. */
 #define GATE_TIME_EPS_S 1e-9
 
+/* A gap longer than this restarts the tilt average (as it restarts the accel low-pass in
+ * heading_engine.c): the old attitude says nothing about the one now. */
+#define GATE_TILT_MAX_GAP_S 1.0
+/* While the tilt gate fires, a vertical that holds still (within the tolerance) this long
+ * is a new slope, not an acceleration. Not tied to the time constant: a short average
+ * follows hills, a long settle keeps held accelerations (the peaks of a manoeuvre hold
+ * within 0.8 deg for ~0.5 s at 0.5 Hz) out. */
+#define GATE_TILT_SETTLE_S 2.0
+
 void gate_config_defaults(struct gate_config *cfg)
 {
 	memset(cfg, 0, sizeof(*cfg));
@@ -25,6 +34,15 @@ void gate_config_defaults(struct gate_config *cfg)
 	/* per-sample heading noise at datasheet noise is ~1 deg; 5 deg keeps clean data quiet */
 	cfg->rate_allowance_deg = 5.0;
 	cfg->holdoff_s = 0.5;
+	/* Off by default: a tumbling or hand-held sensor tilts fast on purpose. For a ground
+	 * robot: 2 deg of heading at 66 deg inclination is 2 / tan(66) = 0.9 deg of tilt
+	 * error (E-W); 0.8 deg keeps a margin and is still ~15 sigma of the filtered accel
+	 * noise. 1 s follows hills at up to 0.8 deg/s without firing (lag = rate x tau) and
+	 * still passes a 0.5 Hz manoeuvre at 95 %; longer averages caught more of the
+	 * centripetal acceleration of turns but rejected 2-3x more on slopes (bench_gates). */
+	cfg->tilt_enabled = false;
+	cfg->tilt_tolerance_deg = 0.8;
+	cfg->tilt_time_constant_s = 1.0;
 }
 
 bool gate_field_fires(const struct gate_config *cfg, double field_ut, double expected_ut)
@@ -81,6 +99,13 @@ bool gate_saturation_fires(unsigned saturated_bits)
 	return (saturated_bits & (SAMPLE_SAT_ACCEL_ANY | SAMPLE_SAT_MAG_ANY)) != 0;
 }
 
+bool gate_tilt_fires(const struct gate_config *cfg, double deviation_deg)
+{
+	if (!cfg->tilt_enabled || isnan(deviation_deg))
+		return false;
+	return !(deviation_deg <= cfg->tilt_tolerance_deg);
+}
+
 unsigned gate_evaluate_all(const struct gate_config *cfg, const struct gate_inputs *in)
 {
 	unsigned fired = 0;
@@ -98,6 +123,8 @@ unsigned gate_evaluate_all(const struct gate_config *cfg, const struct gate_inpu
 		fired |= HEADING_REJECT_DISRUPTOR;
 	if (gate_saturation_fires(in->saturated_bits))
 		fired |= HEADING_REJECT_SATURATED;
+	if (gate_tilt_fires(cfg, in->tilt_deviation_deg))
+		fired |= HEADING_REJECT_TILT;
 	return fired;
 }
 
@@ -125,4 +152,109 @@ bool gate_holdoff_update(struct gate_holdoff *h, double holdoff_s, double t_s, u
 		return true;
 	}
 	return false;
+}
+
+void gate_tilt_reset(struct gate_tilt *g)
+{
+	memset(g, 0, sizeof(*g));
+}
+
+int gate_tilt_frame_up(const double accel_mps2[3], const double mag_ut[3], double up[3])
+{
+	double norm = vec3_norm(accel_mps2), h = hypot(mag_ut[0], mag_ut[1]), c, s;
+
+	if (!(norm > 0.0) || !isfinite(norm) || !(h > 0.0) || !isfinite(h))
+		return -1;
+	/* rotate by -azimuth(m_xy): the field's body-xy component then lies on +x */
+	c = mag_ut[0] / h;
+	s = mag_ut[1] / h;
+	up[0] = (c * accel_mps2[0] + s * accel_mps2[1]) / norm;
+	up[1] = (-s * accel_mps2[0] + c * accel_mps2[1]) / norm;
+	up[2] = accel_mps2[2] / norm;
+	return 0;
+}
+
+/* Angle between two unit vectors, radians; atan2 keeps small angles exact. */
+static double unit_angle_rad(const double a[3], const double b[3])
+{
+	double c[3];
+
+	vec3_cross(a, b, c);
+	return atan2(vec3_norm(c), vec3_dot(a, b));
+}
+
+static bool tilt_gap(const struct gate_tilt *g, double t_s)
+{
+	return !(t_s - g->last_t_s <= GATE_TILT_MAX_GAP_S) || t_s < g->last_t_s;
+}
+
+double gate_tilt_deviation_deg(const struct gate_tilt *g, double t_s, const double up[3])
+{
+	if (!g->have_average || tilt_gap(g, t_s))
+		return NAN;
+	return unit_angle_rad(up, g->average) * DEG_PER_RAD;
+}
+
+static void tilt_seed(struct gate_tilt *g, double t_s, const double up[3])
+{
+	gate_tilt_reset(g);
+	g->have_average = true;
+	memcpy(g->average, up, sizeof(g->average));
+	g->last_t_s = t_s;
+}
+
+void gate_tilt_update(struct gate_tilt *g, const struct gate_config *cfg, double t_s, bool has_up,
+		      const double up[3], bool rejected, bool tilt_fired)
+{
+	double dt, tau, alpha, n;
+
+	if (!has_up)
+		return;
+	if (!g->have_average || tilt_gap(g, t_s)) {
+		/* Start-up (or restart): trust the first vertical. Were the robot accelerating
+		 * right then, the gate fires once it stops, and the settle rule below lets the
+		 * true vertical in after half a time constant. */
+		tilt_seed(g, t_s, up);
+		return;
+	}
+	dt = t_s - g->last_t_s;
+	g->last_t_s = t_s;
+	tau = cfg->tilt_time_constant_s > 0.0 ? cfg->tilt_time_constant_s : 0.0;
+
+	if (tilt_fired) {
+		if (!g->have_steady || unit_angle_rad(up, g->steady_up) * DEG_PER_RAD > cfg->tilt_tolerance_deg) {
+			g->have_steady = true;
+			memcpy(g->steady_up, up, sizeof(g->steady_up));
+			g->steady_since_s = t_s;
+		} else if (t_s - g->steady_since_s + GATE_TIME_EPS_S >= GATE_TILT_SETTLE_S) {
+			/* held still: a slope. Jump to it rather than creep (creeping would leave the
+			 * gate firing for another time constant). */
+			memcpy(g->average, up, sizeof(g->average));
+			g->weight_s = tau;
+			g->have_steady = false;
+		}
+		return;
+	}
+	g->have_steady = false;
+	if (rejected)
+		return;  /* another gate: the sample is suspect, it teaches nothing */
+
+	/* Exponential average with time constant tau; during warm-up (less than tau of data)
+	 * a cumulative mean, so that the first seconds are not dominated by the first sample. */
+	if (g->weight_s <= 0.0)
+		g->weight_s = dt;  /* the seed sample counts as one */
+	g->weight_s += dt;
+	if (g->weight_s > tau)
+		g->weight_s = tau;
+	alpha = g->weight_s > 0.0 ? dt / g->weight_s : 1.0;
+	if (alpha > 1.0)
+		alpha = 1.0;
+	for (int i = 0; i < 3; i++)
+		g->average[i] += alpha * (up[i] - g->average[i]);
+	n = vec3_norm(g->average);
+	if (n > 0.0)
+		for (int i = 0; i < 3; i++)
+			g->average[i] /= n;
+	else
+		memcpy(g->average, up, sizeof(g->average));
 }

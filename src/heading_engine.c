@@ -14,13 +14,16 @@
  * state says nothing about the attitude now. */
 #define ENGINE_LOWPASS_MAX_GAP_S 1.0
 
-static const char *const reject_names[HEADING_REJECT_COUNT] = {
-	"field", "dip", "gravity", "rate", "disruptor", "saturated", "holdoff", "sensor", "uncalibrated",
+static const char *const reject_names[] = {
+	"field", "dip", "gravity", "rate", "disruptor", "saturated", "holdoff", "sensor", "uncalibrated", "tilt",
 };
+#define REJECT_NAME_COUNT (sizeof(reject_names) / sizeof(reject_names[0]))
+_Static_assert(HEADING_REJECT_COUNT <= REJECT_NAME_COUNT, "every reject bit needs a name");
+_Static_assert(HEADING_REJECT_TILT == 1u << (REJECT_NAME_COUNT - 1), "the last name is the tilt bit's");
 
 const char *heading_reject_name(unsigned bit_index)
 {
-	return bit_index < HEADING_REJECT_COUNT ? reject_names[bit_index] : "unknown";
+	return bit_index < REJECT_NAME_COUNT ? reject_names[bit_index] : "unknown";
 }
 
 void heading_engine_config_defaults(struct heading_engine_config *cfg)
@@ -61,6 +64,7 @@ void heading_engine_init(struct heading_engine *engine, const struct heading_eng
 	heading_filter_lowpass_reset(&engine->accel_lowpass);
 	heading_filter_smoother_reset(&engine->smoother);
 	gate_holdoff_reset(&engine->holdoff);
+	gate_tilt_reset(&engine->tilt);
 	engine->have_good = false;
 	engine->good_raw_heading_deg = NAN;
 	engine->good_heading_deg = NAN;
@@ -73,8 +77,10 @@ void heading_engine_set_calibration(struct heading_engine *engine, const struct 
 		engine->calibration = *cal;
 	else
 		calibration_identity(&engine->calibration);
-	/* the filtered accel was in the old calibration's units: start it afresh */
+	/* the filtered accel was in the old calibration's units, and the tilt average is
+	 * referenced to the old calibration's field: start both afresh */
 	heading_filter_lowpass_reset(&engine->accel_lowpass);
+	gate_tilt_reset(&engine->tilt);
 }
 
 void heading_engine_set_reference(struct heading_engine *engine, const struct heading_reference *ref)
@@ -191,10 +197,11 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 {
 	const struct heading_engine_config *cfg = &engine->config;
 	double mag_cal[3], accel_cal[3], mag_body[3], accel_body[3], accel_filtered[3];
+	double up[3];
 	struct tilt_solution tilt;
 	struct gate_inputs in;
 	unsigned fired;
-	bool trusted;
+	bool trusted, has_up;
 	int rc;
 
 	if ((!s->has_accel || !s->has_mag) && s->saturated) {
@@ -240,7 +247,12 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 	in.elapsed_s = engine->have_good ? s->t_s - engine->good_t_s : 0.0;
 	in.disruptor_active = disruptor_active;
 	in.saturated_bits = s->saturated;
+	/* the filtered vertical, as the tilt compensation used it */
+	has_up = cfg->gates.tilt_enabled && gate_tilt_frame_up(accel_filtered, mag_body, up) == 0;
+	in.tilt_deviation_deg = has_up ? gate_tilt_deviation_deg(&engine->tilt, s->t_s, up) : NAN;
 	fired = gate_evaluate_all(&cfg->gates, &in);
+	gate_tilt_update(&engine->tilt, &cfg->gates, s->t_s, has_up, up, fired != 0,
+			 (fired & HEADING_REJECT_TILT) != 0);
 
 	if (rc != 0 && !fired) {
 		/* no heading exists for this geometry: hold, but it is no disturbance to wait out */

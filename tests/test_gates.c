@@ -3,6 +3,7 @@
  * disruptor, saturation) while staying quiet on clean noisy data. Ground truth per frames.h. */
 #include <math.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "check.h"
@@ -344,6 +345,242 @@ static void test_expectation_sources(void)
 	CHECK(o.valid);
 }
 
+/* ---- tilt stability (ground robots) ---- */
+
+/* A wheeled robot at heading psi on a plane sloping by slope_deg down towards azimuth 30 deg
+ * (it yaws about the plane's normal, its own z), with a specific force f_ned on top of
+ * gravity: noise-free FLU accel and mag, and the true magnetic heading of body x. */
+static double plane_vectors(double psi_deg, double slope_deg, const double f_ned[3], double acc[3], double mag[3])
+{
+	double a[3][3], b[3][3], bt[3][3], slope[3][3], yaw[3][3], r[3][3], v[3], w[3], x_ned[3];
+	const double x_frd[3] = {1.0, 0.0, 0.0};
+
+	mat3_from_euler_zyx(0.0, slope_deg * RAD_PER_DEG, 30.0 * RAD_PER_DEG, a);
+	mat3_from_euler_zyx(0.0, 0.0, 30.0 * RAD_PER_DEG, b);
+	mat3_transpose(b, bt);
+	mat3_mul(a, bt, slope);
+	mat3_from_euler_zyx(0.0, 0.0, psi_deg * RAD_PER_DEG, yaw);
+	mat3_mul(slope, yaw, r);
+	for (int i = 0; i < 3; i++)
+		v[i] = gravity_ned_mps2[i] + f_ned[i];
+	mat3_mul_vec_transposed(r, v, w);
+	acc[0] = w[0], acc[1] = -w[1], acc[2] = -w[2];
+	mat3_mul_vec_transposed(r, field_ned_ut, w);
+	mag[0] = w[0], mag[1] = -w[1], mag[2] = -w[2];
+	mat3_mul_vec(r, x_frd, x_ned);
+	return angle_wrap_360_deg(atan2(x_ned[1], x_ned[0]) * DEG_PER_RAD);
+}
+
+/* The same with datasheet-level noise keyed by seed (identical noise for equal seeds). */
+static double plane_sample(struct sample *s, uint64_t seed, double t_s, double psi_deg, double slope_deg,
+			   const double f_ned[3])
+{
+	double truth;
+
+	memset(s, 0, sizeof(*s));
+	s->t_s = t_s;
+	s->has_accel = s->has_mag = true;
+	truth = plane_vectors(psi_deg, slope_deg, f_ned, s->accel_mps2, s->mag_ut);
+	rng_state = seed * 0x9E3779B97F4A7C15ull + 1;
+	for (int i = 0; i < 3; i++) {
+		s->accel_mps2[i] += 0.02 * rng_gauss();
+		s->mag_ut[i] += 0.3 * rng_gauss();
+	}
+	return truth;
+}
+
+static void test_tilt_frame(void)
+{
+	struct gate_config cfg;
+	struct gate_tilt g;
+	double up0[3], up[3], acc[3], mag[3];
+	const double zero[3] = {0, 0, 0};
+
+	gate_config_defaults(&cfg);
+	CHECK(!cfg.tilt_enabled);  /* off unless asked for: tumbling users would trip it */
+	CHECK(!gate_tilt_fires(&cfg, 50.0));
+	cfg.tilt_enabled = true;
+	CHECK(!gate_tilt_fires(&cfg, NAN));
+	CHECK(!gate_tilt_fires(&cfg, cfg.tilt_tolerance_deg));
+	CHECK(gate_tilt_fires(&cfg, cfg.tilt_tolerance_deg + 0.01));
+	CHECK(gate_tilt_fires(&cfg, INFINITY));
+
+	/* turning about its z on an 8 deg plane does not move the field-referenced vertical
+	 * (1e-9); the same tilt seen in the body frame moves by up to 16 deg */
+	plane_vectors(0.0, 8.0, zero, acc, mag);
+	CHECK(gate_tilt_frame_up(acc, mag, up0) == 0);
+	for (int k = 1; k < 12; k++) {
+		plane_vectors(30.0 * k, 8.0, zero, acc, mag);
+		CHECK(gate_tilt_frame_up(acc, mag, up) == 0);
+		for (int i = 0; i < 3; i++)
+			CHECK_NEAR(up[i], up0[i], 1e-9);
+	}
+	/* an east-west acceleration of 0.5 m/s^2 on the level: 2.9 deg */
+	plane_vectors(0.0, 0.0, zero, acc, mag);
+	gate_tilt_frame_up(acc, mag, up0);
+	plane_vectors(0.0, 0.0, (double[3]){0.0, 0.5, 0.0}, acc, mag);
+	gate_tilt_frame_up(acc, mag, up);
+	CHECK_NEAR(acos(vec3_dot(up, up0)) * DEG_PER_RAD, atan(0.5 / STANDARD_GRAVITY_MPS2) * DEG_PER_RAD, 1e-6);
+	CHECK(gate_tilt_frame_up(zero, mag, up) == -1);
+	CHECK(gate_tilt_frame_up(acc, (double[3]){0, 0, 45}, up) == -1);
+
+	/* no average yet: NaN (quiet); a gap of over 1 s restarts it */
+	gate_tilt_reset(&g);
+	CHECK(isnan(gate_tilt_deviation_deg(&g, 0.0, up0)));
+	gate_tilt_update(&g, &cfg, 0.0, true, up0, false, false);
+	CHECK_NEAR(gate_tilt_deviation_deg(&g, 0.01, up0), 0.0, 1e-9);
+	CHECK_NEAR(gate_tilt_deviation_deg(&g, 0.01, up), 2.917, 0.01);
+	CHECK(isnan(gate_tilt_deviation_deg(&g, 5.0, up0)));
+}
+
+struct tilt_run {
+	long need, caught, clean, clean_rejected, tilt_bits;
+	double worst_missed_deg;
+};
+
+/* A robot turning at 20 deg/s on the level or a plane, accelerating with f_mps2 along north
+ * or east for 1.5 s from 10 s (shorter than the 2 s a held vertical needs to count as a
+ * slope). A twin engine with every gate off sees the same noise without the acceleration,
+ * a third one with the acceleration: their heading difference is what the acceleration
+ * does. Every sample moved by more than 2 deg must be invalid; the clean run valid. */
+static void tilt_run(double f_mps2, bool east, double slope_deg, bool tilt_enabled, struct tilt_run *r)
+{
+	struct heading_engine_config cfg, open;
+	struct heading_reference ref;
+	struct heading_engine e, e_clean, raw_dist, raw_clean;
+	struct heading_output o, oc, rd, rc;
+	struct sample sd, sc;
+
+	memset(r, 0, sizeof(*r));
+	heading_engine_config_defaults(&cfg);
+	cfg.gates.tilt_enabled = tilt_enabled;
+	open = cfg;
+	open.gates.field_enabled = open.gates.dip_enabled = open.gates.gravity_enabled = false;
+	open.gates.rate_enabled = open.gates.tilt_enabled = false;
+	site_reference(&ref);
+	heading_engine_init(&e, &cfg, NULL, &ref);
+	heading_engine_init(&e_clean, &cfg, NULL, &ref);
+	heading_engine_init(&raw_dist, &open, NULL, &ref);
+	heading_engine_init(&raw_clean, &open, NULL, &ref);
+	for (int i = 0; i < 20 * (int)RATE_HZ; i++) {
+		double t = i * DT_S, f[3] = {0, 0, 0}, effect;
+		const double zero[3] = {0, 0, 0};
+
+		if (t >= 10.0 && t < 11.5)
+			f[east ? 1 : 0] = f_mps2;
+		plane_sample(&sd, (uint64_t)i, t, 20.0 * t, slope_deg, f);
+		plane_sample(&sc, (uint64_t)i, t, 20.0 * t, slope_deg, zero);
+		heading_engine_step(&e, &sd, false, &o);
+		heading_engine_step(&e_clean, &sc, false, &oc);
+		heading_engine_step(&raw_dist, &sd, false, &rd);
+		heading_engine_step(&raw_clean, &sc, false, &rc);
+		r->tilt_bits += (o.reject & HEADING_REJECT_TILT) != 0;
+		r->clean++;
+		r->clean_rejected += !oc.valid;
+		effect = fabs(angle_diff_deg(rd.heading_mag_deg, rc.heading_mag_deg));
+		if (effect > 2.0) {
+			r->need++;
+			if (!o.valid)
+				r->caught++;
+			else if (effect > r->worst_missed_deg)
+				r->worst_missed_deg = effect;
+		}
+	}
+}
+
+static void test_tilt_acceleration(double f_mps2, bool east, double slope_deg)
+{
+	struct tilt_run off, on;
+
+	tilt_run(f_mps2, east, slope_deg, false, &off);
+	tilt_run(f_mps2, east, slope_deg, true, &on);
+	printf("accel %.1f m/s^2 %s, slope %.0f deg: %ld samples moved > 2 deg, caught %ld without the tilt gate, "
+	       "%ld with (worst miss %.2f deg); tilt bit on %ld samples; clean run rejected %ld/%ld\n",
+	       f_mps2, east ? "E-W" : "N-S", slope_deg, on.need, off.caught, on.caught, on.worst_missed_deg,
+	       on.tilt_bits, on.clean_rejected, on.clean);
+	CHECK(on.tilt_bits > 0);        /* the apparent vertical moved: the gate named itself */
+	CHECK(on.tilt_bits <= 250);     /* 1.5 s + the low-pass, no more */
+	CHECK(on.caught == on.need);    /* every sample moved > 2 deg caught */
+	CHECK_INT_EQ(on.clean_rejected, 0);
+	/* E-W at 0.5 m/s^2 moves the heading by ~6.5 deg and no other gate sees it */
+	if (east && f_mps2 < 1.0 && slope_deg == 0.0) {
+		CHECK(on.need > 100);
+		CHECK_INT_EQ(off.caught, 0);
+	}
+}
+
+/* Driving onto a 6 deg ramp in 0.6 s while turning: rejected while the vertical moves, learnt
+ * once it holds for 2 s, then quiet while turning on it, and quiet again back on the level. */
+static void test_tilt_slope_adaptation(void)
+{
+	struct heading_engine_config cfg;
+	struct heading_reference ref;
+	struct heading_engine e;
+	struct heading_output o;
+	struct sample s;
+	const double zero[3] = {0, 0, 0};
+	long rejected_on_ramp = 0, rejected_after = 0, rejected_level = 0;
+	double last_rejected_s = -1.0, truth;
+
+	heading_engine_config_defaults(&cfg);
+	cfg.gates.tilt_enabled = true;
+	site_reference(&ref);
+	heading_engine_init(&e, &cfg, NULL, &ref);
+	for (int i = 0; i < 40 * (int)RATE_HZ; i++) {
+		double t = i * DT_S, slope = t < 5.0 ? 0.0 : t < 5.6 ? 10.0 * (t - 5.0) : 6.0;
+
+		truth = plane_sample(&s, (uint64_t)i + 7, t, 25.0 * t, slope, zero);
+		heading_engine_step(&e, &s, false, &o);
+		if (!o.valid)
+			last_rejected_s = t;
+		if (t < 5.0)
+			rejected_level += !o.valid;
+		else if (t < 9.0)
+			rejected_on_ramp += !o.valid;
+		else
+			rejected_after += !o.valid;
+		if (t > 9.0 && o.valid)
+			CHECK(fabs(angle_diff_deg(o.heading_mag_deg, truth)) < 4.0);
+	}
+	printf("ramp to 6 deg: rejected %ld samples on the level, %ld in 5-9 s, %ld after (last at %.2f s)\n",
+	       rejected_level, rejected_on_ramp, rejected_after, last_rejected_s);
+	CHECK_INT_EQ(rejected_level, 0);
+	CHECK(rejected_on_ramp > 0);            /* the ramp itself looks like acceleration */
+	CHECK(last_rejected_s < 5.6 + 2.0 + 0.5 + 0.3);  /* settle 2 s + hold-off 0.5 s */
+	CHECK_INT_EQ(rejected_after, 0);        /* turning 31 turns on the slope: quiet */
+}
+
+/* An acceleration must not teach the average: held for 1.8 s (under the 2 s settle) the gate
+ * fires throughout, and releases once it is over. */
+static void test_tilt_no_learning_while_gated(void)
+{
+	struct heading_engine_config cfg;
+	struct heading_reference ref;
+	struct heading_engine e;
+	struct heading_output o;
+	struct sample s;
+	long valid_during = 0, valid_after = 0;
+
+	heading_engine_config_defaults(&cfg);
+	cfg.gates.tilt_enabled = true;
+	site_reference(&ref);
+	heading_engine_init(&e, &cfg, NULL, &ref);
+	for (int i = 0; i < 8 * (int)RATE_HZ; i++) {
+		double t = i * DT_S, f[3] = {0, 0, 0};
+
+		if (t >= 3.0 && t < 4.8)
+			f[1] = 1.0;
+		plane_sample(&s, (uint64_t)i, t, 0.0, 0.0, f);
+		heading_engine_step(&e, &s, false, &o);
+		if (t >= 3.1 && t < 4.8)
+			valid_during += o.valid;
+		if (t >= 5.5)
+			valid_after += o.valid;
+	}
+	CHECK_INT_EQ(valid_during, 0);
+	CHECK_INT_EQ(valid_after, 250);
+}
+
 int main(void)
 {
 	test_expectation_sources();
@@ -357,5 +594,10 @@ int main(void)
 	test_injected(D_SAT_ACCEL, HEADING_REJECT_SATURATED);
 	test_rate_jump();
 	test_clean_false_rejects();
+	test_tilt_frame();
+	for (int k = 0; k < 8; k++)
+		test_tilt_acceleration(k & 1 ? 2.0 : 0.5, (k & 2) != 0, k & 4 ? 6.0 : 0.0);
+	test_tilt_slope_adaptation();
+	test_tilt_no_learning_while_gated();
 	return check_exit();
 }

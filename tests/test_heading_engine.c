@@ -57,6 +57,7 @@ static void test_reject_bits_match_lcm(void)
 	CHECK_INT_EQ(HEADING_REJECT_HOLDOFF, HEADINGD_HEADING_T_REJECT_HOLDOFF);
 	CHECK_INT_EQ(HEADING_REJECT_SENSOR, HEADINGD_HEADING_T_REJECT_SENSOR);
 	CHECK_INT_EQ(HEADING_REJECT_UNCALIBRATED, HEADINGD_HEADING_T_REJECT_UNCALIBRATED);
+	CHECK_INT_EQ(HEADING_REJECT_TILT, HEADINGD_HEADING_T_REJECT_TILT);
 	CHECK(strcmp(heading_reject_name(0), "field") == 0);
 	CHECK(strcmp(heading_reject_name(1), "dip") == 0);
 	CHECK(strcmp(heading_reject_name(2), "gravity") == 0);
@@ -66,7 +67,8 @@ static void test_reject_bits_match_lcm(void)
 	CHECK(strcmp(heading_reject_name(6), "holdoff") == 0);
 	CHECK(strcmp(heading_reject_name(7), "sensor") == 0);
 	CHECK(strcmp(heading_reject_name(8), "uncalibrated") == 0);
-	CHECK(strcmp(heading_reject_name(9), "unknown") == 0);
+	CHECK(strcmp(heading_reject_name(9), "tilt") == 0);
+	CHECK(strcmp(heading_reject_name(10), "unknown") == 0);
 }
 
 /* A calibration with hard/soft iron, accel bias/scale and a mag->accel rotation; the raw

@@ -13,6 +13,13 @@
  *              in the time since (max deg/s) plus a noise allowance.
  *   disruptor  a known disruptor (motor, GPIO line) is active.
  *   saturated  an axis clipped: the vector is not a measurement.
+ *   tilt       (ground robots, default off) the apparent vertical has left its slow
+ *              average by more than a tolerance: a linear acceleration, which keeps
+ *              |a| (gravity gate blind) and, east-west, the dip (dip gate blind) but
+ *              tilts the apparent vertical and so moves the heading by up to
+ *              tilt error x tan(inclination). At one instant such an acceleration looks
+ *              like a rotation about the field axis; a robot on a floor cannot pitch or
+ *              roll quickly, so a fast change of the tilt is taken as acceleration.
  * No I/O, no globals. */
 #ifndef HEADINGD_GATES_H
 #define HEADINGD_GATES_H
@@ -30,9 +37,13 @@ struct gate_config {
 	double max_turn_rate_dps;         /* faster heading change than this is not the robot */
 	double rate_allowance_deg;        /* heading noise allowed on top of max rate * elapsed */
 	double holdoff_s;                 /* clean time needed after a gate before trusting again */
+	bool tilt_enabled;                /* ground robots only: fast tilt changes = acceleration */
+	double tilt_tolerance_deg;        /* apparent vertical vs its slow average, degrees */
+	double tilt_time_constant_s;      /* of the slow average (slopes adapt at this pace) */
 };
 
-/* field 15 %, dip 5 deg, gravity 0.6 m/s^2, rate 180 deg/s + 5 deg, hold-off 0.5 s. */
+/* field 15 %, dip 5 deg, gravity 0.6 m/s^2, rate 180 deg/s + 5 deg, hold-off 0.5 s;
+ * tilt off (0.8 deg, 1 s when enabled). */
 void gate_config_defaults(struct gate_config *cfg);
 
 /* expected_ut <= 0 or non-finite means "unknown": the gate cannot judge and stays quiet. */
@@ -44,6 +55,8 @@ bool gate_rate_fires(const struct gate_config *cfg, double heading_deg, bool has
 		     double previous_deg, double elapsed_s);
 bool gate_disruptor_fires(bool disruptor_active);
 bool gate_saturation_fires(unsigned saturated_bits);
+/* deviation_deg: gate_tilt_deviation_deg (NaN = no average yet, or no tilt: quiet). */
+bool gate_tilt_fires(const struct gate_config *cfg, double deviation_deg);
 
 /* Everything the gates look at for one sample. */
 struct gate_inputs {
@@ -59,6 +72,7 @@ struct gate_inputs {
 	double elapsed_s;
 	bool disruptor_active;
 	unsigned saturated_bits;
+	double tilt_deviation_deg;     /* gate_tilt_deviation_deg; NaN: not judged */
 };
 
 /* All enabled gates; returns the HEADING_REJECT_* bits that fired (0 = clean). */
@@ -77,5 +91,50 @@ void gate_holdoff_reset(struct gate_holdoff *h);
 /* Feed one sample's gate bits at t_s. Returns true when the sample can be trusted, false
  * when it is gated or (fired == 0) still inside the hold-off. */
 bool gate_holdoff_update(struct gate_holdoff *h, double holdoff_s, double t_s, unsigned fired);
+
+/* Tilt stability: the slow average of the apparent vertical and its deviation.
+ *
+ * The vertical is compared in a frame that turns with the robot's yaw about its own z
+ * axis: the unit accel is rotated about body z by minus the azimuth of the field's
+ * body-xy component (gate_tilt_frame_up). On a slope the body-frame tilt direction
+ * turns as fast as the robot (5 deg of slope at 30 deg/s moves it 2.6 deg/s), which a
+ * body-frame average several seconds long would call acceleration; referenced to the
+ * field it stays put, because a yaw about body z turns gravity and field alike. A
+ * constant sideways (centripetal) acceleration in a turn turns with the field instead,
+ * and shows.
+ *
+ * Learning: the average learns only from samples no gate rejected (an acceleration must
+ * not teach it). It starts from the first sample (a robot starts at rest; trusted at
+ * once, a cumulative mean until tilt_time_constant_s of data), and after a gap of more
+ * than 1 s it starts afresh. A real new tilt (the robot drove onto a ramp) would gate
+ * forever, so while the tilt gate fires, an apparent vertical that holds within the
+ * tolerance for 2 s is taken as the new slope: the average jumps to
+ * it. (A linear acceleration that holds that long is indistinguishable from a slope
+ * with these two sensors.) */
+struct gate_tilt {
+	bool have_average;
+	double average[3];      /* unit vector, field-referenced frame */
+	double weight_s;        /* data in the average so far (warm-up), capped at tau */
+	double last_t_s;
+	bool have_steady;       /* while gated: the run that may become the new slope */
+	double steady_up[3];
+	double steady_since_s;
+};
+
+void gate_tilt_reset(struct gate_tilt *g);
+
+/* The unit apparent vertical (accel_mps2 normalised) rotated about body z by minus the
+ * azimuth of mag_ut's body-xy component. -1 when either vector is zero/non-finite or
+ * the field has no body-xy component. */
+int gate_tilt_frame_up(const double accel_mps2[3], const double mag_ut[3], double up[3]);
+
+/* Angle between up (gate_tilt_frame_up) and the average, degrees; NaN before the first
+ * sample or after a gap (the average is about to restart: nothing to compare with). */
+double gate_tilt_deviation_deg(const struct gate_tilt *g, double t_s, const double up[3]);
+
+/* Feed the sample after the gates: rejected = any gate fired on it, tilt_fired = the tilt
+ * gate did. has_up false (no vertical this sample) leaves the state alone. */
+void gate_tilt_update(struct gate_tilt *g, const struct gate_config *cfg, double t_s, bool has_up,
+		      const double up[3], bool rejected, bool tilt_fired);
 
 #endif

@@ -30,11 +30,12 @@ enum heading_reject {
 	HEADING_REJECT_HOLDOFF = 1u << 6,
 	HEADING_REJECT_SENSOR = 1u << 7,
 	HEADING_REJECT_UNCALIBRATED = 1u << 8,
+	HEADING_REJECT_TILT = 1u << 9,
 };
 #define HEADING_REJECT_COUNT 9
 
 /* "field", "dip", "gravity", "rate", "disruptor", "saturated", "holdoff", "sensor",
- * "uncalibrated": the names replay and the socket use. bit_index 0..HEADING_REJECT_COUNT-1. */
+ * "uncalibrated", "tilt": the names replay and the socket use. bit_index 0..9. */
 const char *heading_reject_name(unsigned bit_index);
 
 struct heading_engine_config {
@@ -90,6 +91,7 @@ struct heading_engine {
 	struct heading_filter_lowpass accel_lowpass;
 	struct heading_filter_smoother smoother;
 	struct gate_holdoff holdoff;
+	struct gate_tilt tilt;         /* the tilt gate's slow average (gates.h) */
 	bool have_good;
 	double good_raw_heading_deg;   /* last trusted tilt heading (the rate gate's reference) */
 	double good_heading_deg;       /* last trusted output (smoothed) heading */
@@ -97,7 +99,7 @@ struct heading_engine {
 };
 
 /* How a sample is treated (heading_engine.c):
- * - reject bits FIELD..SATURATED are gates: the output holds the last good heading
+ * - reject bits FIELD..SATURATED and TILT are gates: the output holds the last good heading
  *   (NaN before the first), valid = false, and a hold-off of holdoff_s clean samples
  *   (HOLDOFF) follows before the magnetometer is trusted again.
  * - SENSOR: no accel or mag in the sample, or no heading exists (zero vector, field along
@@ -106,9 +108,9 @@ struct heading_engine {
  *   gate: the computed heading is reported, but valid stays false.
  * pitch, roll, field and dip always describe the current sample (NaN when missing). */
 
-/* Sensible defaults: identity mount, all gates on (field 15 %, dip 5 deg, gravity 0.6 m/s^2,
- * rate 180 deg/s + 5 deg, hold-off 0.5 s), accel low-pass 5 Hz, smoothing off, calibration
- * not required. (mount_config_parse_remap is in mount.h.) */
+/* Sensible defaults: identity mount, gates on (field 15 %, dip 5 deg, gravity 0.6 m/s^2,
+ * rate 180 deg/s + 5 deg, hold-off 0.5 s) except tilt (ground robots; off), accel low-pass
+ * 5 Hz, smoothing off, calibration not required. (mount_config_parse_remap is in mount.h.) */
 void heading_engine_config_defaults(struct heading_engine_config *cfg);
 
 /* cal NULL = uncalibrated (calibration_identity); ref NULL = no location. */

@@ -24,6 +24,7 @@ extern "C" {
 #define HEADINGD_HEADING_T_REJECT_HOLDOFF 64
 #define HEADINGD_HEADING_T_REJECT_SENSOR 128
 #define HEADINGD_HEADING_T_REJECT_UNCALIBRATED 256
+#define HEADINGD_HEADING_T_REJECT_TILT 512
 
 typedef struct _headingd_heading_t headingd_heading_t;
 struct _headingd_heading_t

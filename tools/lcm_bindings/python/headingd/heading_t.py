@@ -21,6 +21,7 @@ class heading_t(object):
     REJECT_HOLDOFF = 64
     REJECT_SENSOR = 128
     REJECT_UNCALIBRATED = 256
+    REJECT_TILT = 512
 
     def __init__(self):
         self.utime = 0
