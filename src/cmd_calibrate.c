@@ -304,6 +304,8 @@ static int run_session(const struct calibrate_args *a)
 	}
 	if (!json_is_true(json_object_get(json_object_get(msg, "report"), "accepted"))) {
 		printf("the fit was rejected: the previous calibration stays in force\n");
+		json_decref(msg);
+		msg = NULL;
 		send_action(&c, "cancel", NULL, &msg, 5000, &err);
 		status = 2;
 		goto out;

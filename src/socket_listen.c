@@ -2,6 +2,7 @@
 #include "headingd/socket_listen.h"
 
 #include <errno.h>
+#include <stdio.h>
 #include <string.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
@@ -63,6 +64,8 @@ int socket_listen_open(const char *path, unsigned mode, const char *group, int b
 	struct stat st;
 	gid_t gid = (gid_t)-1;
 	mode_t old_umask;
+	char bind_storage[sizeof(addr.sun_path)];
+	const char *bind_path = path;
 	int fd, rc;
 
 	rc = fill_address(path, &addr, err);
@@ -79,6 +82,21 @@ int socket_listen_open(const char *path, unsigned mode, const char *group, int b
 	fd = socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
 	if (fd < 0)
 		return error_info_set(err, -errno, "socket(): %s", strerror(errno));
+	/* Bind under a temporary name and rename it into place once it listens: a client that
+	 * sees the socket file can then always connect (bind-then-listen leaves a window in
+	 * which connect() is refused). Paths too long for the suffix bind directly. */
+	{
+		struct sockaddr_un tmp_addr = addr;
+		size_t len = strlen(path);
+
+		if (len + 16 < sizeof(tmp_addr.sun_path)) {
+			snprintf(tmp_addr.sun_path + len, sizeof(tmp_addr.sun_path) - len, ".%ld.tmp", (long)getpid());
+			unlink(tmp_addr.sun_path);
+			memcpy(bind_storage, tmp_addr.sun_path, sizeof(bind_storage));
+			bind_path = bind_storage;
+			addr = tmp_addr;
+		}
+	}
 	/* The loop is single-threaded, so changing the process umask for one call is safe. */
 	old_umask = umask((mode_t)(0777 & ~mode));
 	rc = bind(fd, (const struct sockaddr *)&addr, sizeof(addr));
@@ -89,11 +107,11 @@ int socket_listen_open(const char *path, unsigned mode, const char *group, int b
 		return error_info_set(err, rc, "cannot bind %s: %s; check that its directory exists and is "
 				      "writable by the daemon (RuntimeDirectory=headingd)", path, strerror(-rc));
 	}
-	if (gid != (gid_t)-1 && chown(path, (uid_t)-1, gid) < 0) {
+	if (gid != (gid_t)-1 && chown(bind_path, (uid_t)-1, gid) < 0) {
 		rc = -errno;
 		goto fail;
 	}
-	if (chmod(path, (mode_t)(mode & 07777)) < 0 || lstat(path, &st) < 0) {
+	if (chmod(bind_path, (mode_t)(mode & 07777)) < 0 || lstat(bind_path, &st) < 0) {
 		rc = -errno;
 		goto fail;
 	}
@@ -101,13 +119,19 @@ int socket_listen_open(const char *path, unsigned mode, const char *group, int b
 	file->ino = st.st_ino;
 	if (listen(fd, backlog) < 0) {
 		rc = -errno;
-		unlink(path);
+		unlink(bind_path);
 		close(fd);
 		return error_info_set(err, rc, "listen on %s: %s", path, strerror(-rc));
 	}
+	if (bind_path != path && rename(bind_path, path) < 0) {
+		rc = -errno;
+		unlink(bind_path);
+		close(fd);
+		return error_info_set(err, rc, "cannot move the socket into place as %s: %s", path, strerror(-rc));
+	}
 	return fd;
 fail:
-	unlink(path);
+	unlink(bind_path);
 	close(fd);
 	return error_info_set(err, rc, "cannot set owner group \"%s\" / mode %03o on %s: %s; the daemon's user "
 			      "must be a member of that group", group ? group : "", mode, path, strerror(-rc));
