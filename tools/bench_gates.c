@@ -47,6 +47,7 @@ struct scenario {
 	enum slope slope;
 	enum world_accel world_accel;
 	double world_accel_mps2;  /* N/E: amplitude at 0.5 Hz; centripetal: speed, m/s */
+	double mount_tilt_deg;    /* the board sits rolled by this much, uncorrected */
 };
 
 struct result {
@@ -126,6 +127,20 @@ static void world_at(const struct sim_params *p, const struct scenario *sc, bool
 		w->mag_ut[i] += mag_clean[i] - w->mag_clean_ut[i];
 		w->accel_clean_mps2[i] = accel_rest[i];
 		w->mag_clean_ut[i] = mag_clean[i];
+	}
+	if (sc->mount_tilt_deg != 0.0) {
+		/* the sensor rolled against the robot: its z is not the yaw axis */
+		double m[3][3], v[3];
+
+		mat3_from_euler_zyx(sc->mount_tilt_deg * RAD_PER_DEG, 0.0, 0.0, m);
+		mat3_mul_vec_transposed(m, w->accel_mps2, v);
+		memcpy(w->accel_mps2, v, sizeof(v));
+		mat3_mul_vec_transposed(m, w->mag_ut, v);
+		memcpy(w->mag_ut, v, sizeof(v));
+		mat3_mul_vec_transposed(m, w->accel_clean_mps2, v);
+		memcpy(w->accel_clean_mps2, v, sizeof(v));
+		mat3_mul_vec_transposed(m, w->mag_clean_ut, v);
+		memcpy(w->mag_clean_ut, v, sizeof(v));
 	}
 }
 
@@ -274,24 +289,25 @@ static void lowpass_row(const struct scenario *sc, double corner_hz)
 int main(void)
 {
 	static const struct scenario scenarios[] = {
-		{"clean drive, tilt 0.5", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0},
-		{"clean drive, tilt 1", 1.0, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0},
-		{"clean drive, tilt 2", 2.0, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0},
-		{"clean drive, tilt 5 (sim default)", 5.0, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0},
-		{"clean drive 0.5 over ramps and hills", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_RAMPS, WA_NONE, 0},
-		{"disruptor 20 uT pulses, flagged", 0.5, {12.0, -14.0, 8.0}, 5.0, 0.2, true, 0, 0, SLOPE_NONE, WA_NONE, 0},
-		{"disruptor 20 uT pulses, unflagged", 0.5, {12.0, -14.0, 8.0}, 5.0, 0.2, false, 0, 0, SLOPE_NONE, WA_NONE, 0},
-		{"disruptor 5 uT pulses, unflagged", 0.5, {3.0, -3.5, 2.0}, 5.0, 0.2, false, 0, 0, SLOPE_NONE, WA_NONE, 0},
-		{"body accel 0.5 m/s^2 (sim, 0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0.5, 0, SLOPE_NONE, WA_NONE, 0},
-		{"body accel 2 m/s^2 (sim, 0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 2.0, 0, SLOPE_NONE, WA_NONE, 0},
-		{"N-S accel 0.5 m/s^2 (0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NORTH, 0.5},
-		{"E-W accel 0.5 m/s^2 (0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_EAST, 0.5},
-		{"N-S accel 2 m/s^2 (0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NORTH, 2.0},
-		{"E-W accel 2 m/s^2 (0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_EAST, 2.0},
-		{"E-W accel 0.5 m/s^2 on ramps and hills", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_RAMPS, WA_EAST, 0.5},
-		{"centripetal, 1 m/s in the drive's turns", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_CENTRIPETAL, 1.0},
-		{"vibration 2 m/s^2 (25 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 2.0, SLOPE_NONE, WA_NONE, 0},
-		{"mixed: flagged pulses + 2 m/s^2 + vib", 0.5, {12.0, -14.0, 8.0}, 5.0, 0.2, true, 2.0, 1.0, SLOPE_NONE, WA_NONE, 0},
+		{"clean drive, tilt 0.5", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
+		{"clean drive, tilt 1", 1.0, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
+		{"clean drive, tilt 2", 2.0, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
+		{"clean drive, tilt 5 (sim default)", 5.0, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
+		{"clean drive 0.5 over ramps and hills", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_RAMPS, WA_NONE, 0, 0},
+		{"disruptor 20 uT pulses, flagged", 0.5, {12.0, -14.0, 8.0}, 5.0, 0.2, true, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
+		{"disruptor 20 uT pulses, unflagged", 0.5, {12.0, -14.0, 8.0}, 5.0, 0.2, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
+		{"disruptor 5 uT pulses, unflagged", 0.5, {3.0, -3.5, 2.0}, 5.0, 0.2, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
+		{"body accel 0.5 m/s^2 (sim, 0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0.5, 0, SLOPE_NONE, WA_NONE, 0, 0},
+		{"body accel 2 m/s^2 (sim, 0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 2.0, 0, SLOPE_NONE, WA_NONE, 0, 0},
+		{"N-S accel 0.5 m/s^2 (0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NORTH, 0.5, 0},
+		{"E-W accel 0.5 m/s^2 (0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_EAST, 0.5, 0},
+		{"N-S accel 2 m/s^2 (0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NORTH, 2.0, 0},
+		{"E-W accel 2 m/s^2 (0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_EAST, 2.0, 0},
+		{"E-W accel 0.5 m/s^2 on ramps and hills", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_RAMPS, WA_EAST, 0.5, 0},
+		{"centripetal, 1 m/s in the drive's turns", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_CENTRIPETAL, 1.0, 0},
+		{"clean drive 0.5, board rolled 1 deg", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 1.0},
+		{"vibration 2 m/s^2 (25 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 2.0, SLOPE_NONE, WA_NONE, 0, 0},
+		{"mixed: flagged pulses + 2 m/s^2 + vib", 0.5, {12.0, -14.0, 8.0}, 5.0, 0.2, true, 2.0, 1.0, SLOPE_NONE, WA_NONE, 0, 0},
 	};
 	const size_t n_sc = sizeof(scenarios) / sizeof(scenarios[0]);
 	struct heading_engine_config cfgs[5];
@@ -335,7 +351,7 @@ int main(void)
 	printf("%-40s %9s %8s %8s %8s %9s\n", "scenario", "corner", "rms", "p95", "max", ">2deg");
 	{
 		static const double corners[] = { 5.0, 2.0, 1.0, 0.5, 0.2 };
-		static const size_t pick[] = { 0, 3, 4, 9, 11 };
+		static const size_t pick[] = { 0, 3, 4, 9, 11 };  /* rows of scenarios[] */
 
 		for (size_t k = 0; k < sizeof(pick) / sizeof(pick[0]); k++)
 			for (size_t j = 0; j < sizeof(corners) / sizeof(corners[0]); j++)
