@@ -13,17 +13,21 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "headingd/calib_file.h"
 #include "headingd/calib_fit.h"
 #include "headingd/calib_pipeline.h"
 #include "headingd/commands.h"
+#include "headingd/config.h"
+#include "headingd/geomag.h"
+#include "headingd/site_reference.h"
 #include "headingd/raw_csv.h"
 #include "headingd/sphere_coverage.h"
 #include "headingd/vec3.h"
 
 struct fit_args {
-	const char *input, *output, *sensor_part;
+	const char *input, *output, *sensor_part, *config, *date;
 	enum calib_method method;
 	double expected_field_ut, range_ut, max_residual_pct;
 	bool json, accel, align, force;
@@ -34,8 +38,10 @@ static void usage(FILE *out)
 	fprintf(out,
 		"usage: headingd fit --input RAW.csv --output CAL.json [--method auto|ellipsoid|diagonal|sphere|planar|minmax]\n"
 		"                    [--expected-field UT] [--range UT] [--max-residual PCT] [--sensor-part NAME]\n"
-		"                    [--accel] [--no-align] [--force] [--json]\n"
+		"                    [--accel] [--no-align] [--force] [--json] [--config CONF [--date YYYY-MM-DD]]\n"
 		"  --expected-field  WMM total field at the site (see `headingd declination`); 0 = use the fitted radius\n"
+		"  --config          take the site from CONF's [location]: the WMM total field (scale and check) and\n"
+		"                    inclination (expected heading error) at --date (default today)\n"
 		"  --range           sensor full scale in uT (offsets beyond it are rejected)\n"
 		"  --accel           also calibrate the accelerometer (tumble or six-position data)\n"
 		"  --no-align        skip the magnetometer-to-accelerometer alignment\n"
@@ -64,6 +70,7 @@ static int parse_args(int argc, char **argv, struct fit_args *a)
 		{"sensor-part", required_argument, NULL, 'p'}, {"accel", no_argument, NULL, 'a'},
 		{"no-align", no_argument, NULL, 'n'},         {"force", no_argument, NULL, 'f'},
 		{"json", no_argument, NULL, 'j'},             {"help", no_argument, NULL, 'h'},
+		{"config", required_argument, NULL, 'c'},     {"date", required_argument, NULL, 'd'},
 		{NULL, 0, NULL, 0},
 	};
 	int c;
@@ -74,7 +81,7 @@ static int parse_args(int argc, char **argv, struct fit_args *a)
 	a->align = true;
 	a->sensor_part = "";
 	optind = 1;
-	while ((c = getopt_long(argc, argv, "i:o:m:e:r:R:p:anfjh", opts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "i:o:m:e:r:R:p:anfjhc:d:", opts, NULL)) != -1) {
 		switch (c) {
 		case 'i': a->input = optarg; break;
 		case 'o': a->output = optarg; break;
@@ -93,6 +100,8 @@ static int parse_args(int argc, char **argv, struct fit_args *a)
 		case 'n': a->align = false; break;
 		case 'f': a->force = true; break;
 		case 'j': a->json = true; break;
+		case 'c': a->config = optarg; break;
+		case 'd': a->date = optarg; break;
 		case 'h': usage(stdout); return 1;
 		default: usage(stderr); return -EINVAL;
 		}
@@ -141,6 +150,41 @@ static void print_human(const struct calib_pipeline_result *res, const char *wri
 		printf("written: %s\n", written);
 }
 
+/* --config: the site's WMM total field and inclination, unless --expected-field was given. */
+static int site_options(const struct fit_args *a, struct calib_pipeline_options *opt)
+{
+	static struct headingd_config cfg;
+	struct heading_reference ref;
+	struct error_info err;
+	struct geomag *model = NULL;
+	double year = geomag_decimal_year((double)time(NULL));
+	int rc;
+
+	if (config_load_file(a->config, &cfg, &err) < 0) {
+		fprintf(stderr, "headingd fit: %s\n", err.text);
+		return -EINVAL;
+	}
+	if (!cfg.location.has_location) {
+		fprintf(stderr, "headingd fit: %s has no [location]: the fitted radius sets the scale\n", a->config);
+		return 0;
+	}
+	if (a->date && geomag_decimal_year_parse(a->date, &year) < 0) {
+		fprintf(stderr, "headingd fit: --date '%s' is not YYYY-MM-DD\n", a->date);
+		return -EINVAL;
+	}
+	model = site_reference_open_model(&cfg.location, &err);
+	rc = model ? site_reference_compute(model, &cfg.location, year, &ref, &err) : -ENOENT;
+	geomag_close(model);
+	if (rc < 0) {
+		fprintf(stderr, "headingd fit: magnetic model: %s\n", err.text);
+		return rc;
+	}
+	if (opt->expected_field_ut <= 0.0)
+		opt->expected_field_ut = ref.total_field_ut;
+	opt->inclination_deg = ref.inclination_deg;
+	return 0;
+}
+
 int cmd_fit_main(int argc, char **argv)
 {
 	struct fit_args a;
@@ -176,6 +220,8 @@ int cmd_fit_main(int argc, char **argv)
 	opt.accel = a.accel;
 	opt.align = a.align;
 	opt.sensor_part = a.sensor_part;
+	if (a.config && site_options(&a, &opt) < 0)
+		goto out;
 	if (calib_pipeline_run(rec.samples, rec.count, &opt, res, &err) != 0) {
 		fprintf(stderr, "headingd fit: %s: %s\n", a.input, err.text);
 		goto out;

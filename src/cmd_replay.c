@@ -25,6 +25,7 @@
 #include "headingd/commands.h"
 #include "headingd/config.h"
 #include "headingd/geomag.h"
+#include "headingd/site_reference.h"
 #include "headingd/heading_engine.h"
 #include "headingd/raw_csv.h"
 
@@ -101,36 +102,23 @@ static int parse_args(int argc, char **argv, struct replay_options *opts)
 static int reference_compute(const struct config_location *loc, double year, struct heading_reference *ref,
 			     struct error_info *err)
 {
-	struct geomag_field field;
+	struct geomag *model = NULL;
+	int rc;
 
-	memset(ref, 0, sizeof(*ref));
-	ref->declination_deg = NAN;
-	ref->convergence_deg = NAN;
-	ref->inclination_deg = NAN;
-	ref->total_field_ut = NAN;
-	if (!loc->has_location)
-		return 0;
-	struct geomag *model = geomag_open(loc->model, loc->model_dir[0] ? loc->model_dir : NULL, err);
-	if (!model)
-		return err ? err->code : -ENOENT;
-	int rc = geomag_field_at(model, loc->latitude_deg, loc->longitude_deg, loc->height_m, year, &field, err);
-	if (rc == 0)
-		rc = geomag_grid_convergence(loc->latitude_deg, loc->longitude_deg, &ref->convergence_deg, NULL, NULL,
-					     err);
-	if (rc == 0) {
-		ref->has_location = true;
-		ref->declination_deg = field.declination_deg;
-		ref->inclination_deg = field.inclination_deg;
-		ref->total_field_ut = field.total_field_ut;
-		ref->outside_model_validity = !field.in_validity_window;
-		if (ref->outside_model_validity) {
-			double lo, hi;
-			geomag_validity_years(model, &lo, &hi);
-			fprintf(stderr,
-				"headingd replay: warning: magnetic model %s is valid for %.1f-%.1f, not %.2f: "
-				"declination is flagged; install a newer model or pass --date\n",
-				geomag_model_name(model), lo, hi, year);
-		}
+	if (loc->has_location) {
+		model = site_reference_open_model(loc, err);
+		if (!model)
+			return err ? err->code : -ENOENT;
+	}
+	rc = site_reference_compute(model, loc, year, ref, err);
+	if (rc == 0 && ref->outside_model_validity) {
+		double lo, hi;
+
+		geomag_validity_years(model, &lo, &hi);
+		fprintf(stderr,
+			"headingd replay: warning: magnetic model %s is valid for %.1f-%.1f, not %.2f: "
+			"declination is flagged; install a newer model or pass --date\n",
+			geomag_model_name(model), lo, hi, year);
 	}
 	geomag_close(model);
 	return rc;

@@ -21,6 +21,7 @@
 #include "headingd/event_loop.h"
 #include "headingd/geomag.h"
 #include "headingd/log.h"
+#include "headingd/site_reference.h"
 
 static double monotonic_s(void)
 {
@@ -81,49 +82,36 @@ static int load_config(const struct daemon_options *opts, struct headingd_config
 static void update_reference(struct daemon_state *d, double now_s)
 {
 	struct heading_reference ref;
-	struct geomag_field field;
 	struct error_info err;
 	const struct config_location *loc = &d->cfg.location;
 	double year = geomag_decimal_year((double)realtime_us() / 1e6);
 	double lo, hi;
-	int zone;
-	bool northp;
 
-	memset(&ref, 0, sizeof(ref));
 	d->reference_updated_s = now_s;
-	if (!loc->has_location) {
-		heading_engine_set_reference(&d->engine, &ref);
-		return;
-	}
-	if (!d->geomag) {
-		d->geomag = geomag_open(loc->model, loc->model_dir[0] ? loc->model_dir : NULL, &err);
+	if (loc->has_location && !d->geomag) {
+		d->geomag = site_reference_open_model(loc, &err);
 		if (!d->geomag) {
 			log_error("magnetic model: %s; true and grid headings are unavailable", err.text);
 			daemon_state_note_error(d, err.text);
-			heading_engine_set_reference(&d->engine, &ref);
-			return;
 		}
 	}
-	if (geomag_field_at(d->geomag, loc->latitude_deg, loc->longitude_deg, loc->height_m, year, &field, &err) < 0 ||
-	    geomag_grid_convergence(loc->latitude_deg, loc->longitude_deg, &ref.convergence_deg, &zone, &northp,
-				    &err) < 0) {
-		log_error("magnetic model: %s", err.text);
-		daemon_state_note_error(d, err.text);
+	if (site_reference_compute(d->geomag, loc, year, &ref, &err) < 0) {
+		if (d->geomag) {
+			log_error("magnetic model: %s", err.text);
+			daemon_state_note_error(d, err.text);
+		}
 		heading_engine_set_reference(&d->engine, &ref);
 		return;
 	}
-	ref.has_location = true;
-	ref.declination_deg = field.declination_deg;
-	ref.inclination_deg = field.inclination_deg;
-	ref.total_field_ut = field.total_field_ut;
-	ref.outside_model_validity = !field.in_validity_window;
+	heading_engine_set_reference(&d->engine, &ref);
+	if (!ref.has_location)
+		return;
 	if (ref.outside_model_validity) {
 		geomag_validity_years(d->geomag, &lo, &hi);
 		log_warning("magnetic model %s is valid for %.1f-%.1f, not %.1f: declination is flagged; "
 			    "install a newer model (GEOGRAPHICLIB_MAGNETIC_PATH)",
 			    geomag_model_name(d->geomag), lo, hi, year);
 	}
-	heading_engine_set_reference(&d->engine, &ref);
 	log_info("site %.5f, %.5f: declination %.2f deg, inclination %.2f deg, field %.1f uT, convergence %.2f deg",
 		 loc->latitude_deg, loc->longitude_deg, ref.declination_deg, ref.inclination_deg,
 		 ref.total_field_ut, ref.convergence_deg);
@@ -137,7 +125,7 @@ static void sim_field_from_location(struct headingd_config *cfg)
 
 	if (!cfg->sensor.sim || cfg->sim_earth_field_set || !cfg->location.has_location)
 		return;
-	model = geomag_open(cfg->location.model, cfg->location.model_dir[0] ? cfg->location.model_dir : NULL, NULL);
+	model = site_reference_open_model(&cfg->location, NULL);
 	if (!model)
 		return;
 	if (geomag_field_at(model, cfg->location.latitude_deg, cfg->location.longitude_deg, cfg->location.height_m,
