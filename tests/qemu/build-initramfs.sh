@@ -28,7 +28,7 @@ done
 
 root=$(mktemp -d "${TMPDIR:-/tmp}/headingd-initramfs.XXXXXX")
 trap 'rm -rf "$root"' EXIT
-mkdir -p "$root"/{bin,sbin,etc,proc,sys,dev,tmp,run,lib/modules,usr/bin,usr/sbin}
+mkdir -p "$root"/{bin,sbin,etc,proc,sys,dev,tmp,run,lib/modules,usr/bin,usr/sbin,usr/lib}
 
 # A file and, for a dynamic executable, the libraries it needs, at the same paths (the
 # loader's own path included: ldd prints it without "=>").
@@ -41,6 +41,13 @@ copy_with_libs() {
 			[ -e "$root/$lib" ] && continue
 			mkdir -p "$root/$(dirname "$lib")"
 			cp -L "$lib" "$root/$lib"
+			# A library found through a build-tree RUNPATH (e.g. tools/check-gpiod2.sh's
+			# libgpiod 2.x under /tmp/...) would be hidden in the VM by the tmpfs /init
+			# mounts there: put a copy on the loader's default path too.
+			case "$lib" in
+			/lib/* | /lib64/* | /usr/lib/* | /usr/lib64/*) ;;
+			*) cp -L "$lib" "$root/usr/lib/$(basename "$lib")" ;;
+			esac
 		done
 }
 
