@@ -66,7 +66,7 @@ else
 	exit 1
 fi
 
-"$here/qemu/build-initramfs.sh" "$work/initramfs.cpio" "$bin" "$kernel_dir" $gpio_mock || {
+"$here/qemu/build-initramfs.sh" "$work/initramfs.cpio" "$bin" "$kernel_dir" ${gpio_mock:+"$gpio_mock"} || {
 	echo "FAIL: building the initramfs failed"
 	exit 1
 }
