@@ -311,7 +311,7 @@ int geomag_utm_project(double lat_deg, double lon_deg, struct geomag_utm *out,
 int geomag_grid_convergence(double lat_deg, double lon_deg, double *gamma_deg, int *zone,
 			    bool *northp, struct error_info *err)
 {
-	struct geomag_utm utm;
+	struct geomag_utm utm{};
 	int rc = geomag_utm_project(lat_deg, lon_deg, &utm, err);
 	if (rc < 0)
 		return rc;

@@ -34,3 +34,10 @@ ldd "$dir/tests/test_gpio_lines" | grep -q "$prefix/.*libgpiod.so.3" ||
 	{ echo "check-gpiod2: test_gpio_lines is not linked against $prefix's libgpiod.so.3" >&2; exit 1; }
 echo "== libgpiod $version: test_gpio_lines"
 "$dir/tests/test_gpio_lines"
+# Line requests and edge events need a GPIO chip: the VM test has one (tests/qemu/gpio-mock).
+echo "== libgpiod $version: real-kernel VM test (disruptor and data-ready lines on a mock chip)"
+# The release tree's kernel download is reused when it is there (tools/test.sh ran it first).
+cache="$top/build/qemu-i2c-stub/kernel-cache"
+[ -d "$cache" ] || cache="$dir/qemu-i2c-stub/kernel-cache"
+HEADINGD_BIN="$dir/headingd" HEADINGD_BINARY_DIR="$dir" HEADINGD_SOURCE_DIR="$top" HEADINGD_QEMU_CACHE="$cache" \
+	bash "$top/tests/test_qemu_i2c_stub.sh"

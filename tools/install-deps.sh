@@ -19,6 +19,7 @@ packages=(
 	iproute2 util-linux                           # private network namespaces for LCM tests
 	clang libclang-rt-14-dev                      # libFuzzer (tools/fuzz.sh)
 	qemu-system-x86 busybox-static cpio mawk      # the real-kernel i2c-stub VM test (tests/qemu)
+	make gcc-12                                   # its mock GPIO chip module, built against the VM kernel
 	python3-pip python3-venv                     # the Python LCM subscriber test (pip lcm)
 	dpkg-dev file                                 # CPack DEB: dpkg-shlibdeps, file
 	debootstrap                                   # throwaway bookworm root for the package test
