@@ -72,6 +72,33 @@ void daemon_state_update_status(struct daemon_state *d)
 
 /* --- socket callbacks --- */
 
+/* {"gpio": {"sampling": "timer"|"drdy", "drdy": spec|null, "disruptors": [...]}}: how the
+ * sensor is read and the state of each disruptor line, for `headingd status`. The object
+ * lives until the next status request (socket_status.extra is borrowed). */
+static const json_t *gpio_status(struct daemon_state *d)
+{
+	char spec[GPIO_LINE_SPEC_TEXT_MAX];
+	json_t *gpio, *lines = json_array();
+
+	json_decref(d->status_extra);
+	for (size_t i = 0; i < d->cfg.disruptor_count; i++) {
+		gpio_line_spec_format(&d->cfg.disruptors[i].line.spec, spec, sizeof(spec));
+		json_array_append_new(lines, json_pack("{s:s,s:s,s:o,s:I}", "name", d->cfg.disruptors[i].name, "line",
+						       spec, "active",
+						       d->disruptors ? json_boolean(gpio_line_set_active(d->disruptors, i))
+								     : json_null(),
+						       "edges",
+						       (json_int_t)(d->disruptors ? gpio_line_set_edges(d->disruptors, i) : 0)));
+	}
+	if (d->cfg.sensor.drdy.configured)
+		gpio_line_spec_format(&d->cfg.sensor.drdy.spec, spec, sizeof(spec));
+	gpio = json_pack("{s:s,s:o,s:o,s:b}", "sampling", d->drdy ? "drdy" : "timer", "drdy",
+			 d->cfg.sensor.drdy.configured ? json_string(spec) : json_null(), "disruptors", lines,
+			 "disruptor_active", daemon_state_disruptor_active(d));
+	d->status_extra = json_pack("{s:o}", "gpio", gpio);
+	return d->status_extra;
+}
+
 static void on_status(void *user, struct socket_status *st)
 {
 	struct daemon_state *d = user;
@@ -103,6 +130,7 @@ static void on_status(void *user, struct socket_status *st)
 	st->lcm_errors = d->lcm.counters.publish_errors + d->lcm.counters.connect_failures;
 	st->last_error = d->last_error[0] ? d->last_error
 					  : (d->sensor.last_error.text[0] ? d->sensor.last_error.text : NULL);
+	st->extra = gpio_status(d);
 }
 
 static json_t *on_control(void *user, const struct socket_command *cmd, const struct socket_peer *peer)
@@ -226,6 +254,8 @@ int daemon_state_open(struct daemon_state *d, struct error_info *err)
 
 void daemon_state_close(struct daemon_state *d)
 {
+	json_decref(d->status_extra);
+	d->status_extra = NULL;
 	daemon_calibration_free(d);
 	disruptors_close(d);
 	if (d->server)

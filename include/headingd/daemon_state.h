@@ -4,6 +4,7 @@
 #ifndef HEADINGD_DAEMON_STATE_H
 #define HEADINGD_DAEMON_STATE_H
 
+#include <jansson.h>
 #include <stdbool.h>
 #include <stdint.h>
 
@@ -76,6 +77,7 @@ struct daemon_state {
 	bool have_last;
 	int64_t last_utime_us;
 	char status_line[256];
+	json_t *status_extra;                /* keys added to STATUS (gpio), rebuilt per request */
 	char last_error[ERROR_INFO_TEXT_MAX];
 	unsigned long reloads, reloads_refused;
 };
