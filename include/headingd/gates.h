@@ -101,7 +101,10 @@ bool gate_holdoff_update(struct gate_holdoff *h, double holdoff_s, double t_s, u
  * body-frame average several seconds long would call acceleration; referenced to the
  * field it stays put, because a yaw about body z turns gravity and field alike. A
  * constant sideways (centripetal) acceleration in a turn turns with the field instead,
- * and shows.
+ * and shows. This needs body z to be the robot's yaw axis: a board rolled 1 deg against
+ * the robot, uncorrected by [mount] boresight, rejected 6.5 % of a clean drive
+ * (bench_gates). Learning the axis as the long-run vertical fixed that but, on slopes,
+ * drifted towards the slope's vertical and rejected 53 % instead of 18 %: not done.
  *
  * Learning: the average learns only from samples no gate rejected (an acceleration must
  * not teach it). It starts from the first sample (a robot starts at rest; trusted at
