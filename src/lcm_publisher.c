@@ -28,7 +28,8 @@ _Static_assert(HEADING_REJECT_HOLDOFF == HEADINGD_HEADING_T_REJECT_HOLDOFF, "rej
 _Static_assert(HEADING_REJECT_SENSOR == HEADINGD_HEADING_T_REJECT_SENSOR, "reject bit sensor");
 _Static_assert(HEADING_REJECT_UNCALIBRATED == HEADINGD_HEADING_T_REJECT_UNCALIBRATED,
 	       "reject bit uncalibrated");
-_Static_assert(HEADING_REJECT_COUNT == 9, "a new reject bit needs a REJECT_* constant in heading_t.lcm");
+_Static_assert(HEADING_REJECT_TILT == HEADINGD_HEADING_T_REJECT_TILT, "reject bit tilt");
+_Static_assert(HEADING_REJECT_COUNT == 10, "a new reject bit needs a REJECT_* constant in heading_t.lcm");
 
 #define LCM_UDPM_DEFAULT_GROUP "239.255.76.67"
 #define LCM_UDPM_DEFAULT_PORT 7667

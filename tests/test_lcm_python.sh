@@ -91,7 +91,7 @@ cat "$work/pub.out"
 python3 - "$work/c.jsonl" "$work/py.jsonl" <<'PY'
 import json, math, sys
 BASE = 1700000000000000
-NAMES = ["field", "dip", "gravity", "rate", "disruptor", "saturated", "holdoff", "sensor", "uncalibrated"]
+NAMES = ["field", "dip", "gravity", "rate", "disruptor", "saturated", "holdoff", "sensor", "uncalibrated", "tilt"]
 
 def expected(i):
     located = i % 2 == 0

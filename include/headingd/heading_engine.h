@@ -32,7 +32,7 @@ enum heading_reject {
 	HEADING_REJECT_UNCALIBRATED = 1u << 8,
 	HEADING_REJECT_TILT = 1u << 9,
 };
-#define HEADING_REJECT_COUNT 9
+#define HEADING_REJECT_COUNT 10
 
 /* "field", "dip", "gravity", "rate", "disruptor", "saturated", "holdoff", "sensor",
  * "uncalibrated", "tilt": the names replay and the socket use. bit_index 0..9. */
