@@ -128,6 +128,13 @@ struct calib_refine_report {
 	size_t outliers;            /* rows with zero final weight */
 	double condition_number;
 };
+/* Free parameters of a model (ellipsoid 9, diagonal 6, sphere 4, planar ...), 0 for minmax. */
+int calib_fit_parameter_count(enum calib_method model);
+/* Geometric residual |W (x - b)| - 1 of one normalised row (calib_refine.c). */
+double calib_fit_residual(enum calib_method model, const double b[3], const double w[3][3], const double x[3]);
+/* Robust scale of n absolute residuals: 1.4826 x their median, floored; NAN when out of memory. */
+double calib_fit_robust_sigma(const double *abs_residuals, size_t n);
+
 int calib_fit_refine(const double (*x)[3], size_t n, enum calib_method model,
 		     const struct calib_fit_options *opt, double b[3], double w[3][3],
 		     double *weights_out, struct calib_refine_report *rep);
