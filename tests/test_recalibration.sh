@@ -24,7 +24,7 @@ pass() { echo "PASS: $*"; passes=$((passes + 1)); }
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 expect() { # expect "description" python-condition json
 	if python3 -c "import json,sys; d=json.loads(sys.argv[2]); sys.exit(0 if ($1) else 1)" "$1" "$2"; then
-		pass "$3: $1"
+		pass "$3: $1 (measured $2)"
 	else
 		fail "$3: $1 (got $2)"
 	fi
