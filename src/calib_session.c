@@ -12,8 +12,8 @@
 
 void calib_session_config_defaults(struct calib_session_config *cfg)
 {
-	cfg->min_spacing_deg = 4.0;
-	cfg->coverage_goal = 0.85;
+	cfg->min_spacing_deg = 2.5;
+	cfg->coverage_goal = 0.9;
 	cfg->max_samples = 4000;
 	cfg->cells = SPHERE_COVERAGE_DEFAULT_CELLS;
 	cfg->planar = false;

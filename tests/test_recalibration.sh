@@ -148,12 +148,12 @@ after=$($check replay "$dir/after.jsonl")
 # Tilts to 60 deg while tumbling at 90 deg/s: 1-s windows average 100 noisy samples.
 expect 'd["rms_deg"] < 0.5 and d["max_deg"] < 1.5' "$after" "calibrated error on the tumble recording"
 
-# 7. After, live: slow spin at 12/-8 deg tilt; systematic error per 1-s window against the
+# 7. After, live: slow spin at 12/-8 deg tilt, two turns (36 poses of 1 s); systematic error per 1-s window against the
 #    heading-engine targets (p95 <= 0.3 deg, max <= 0.5 deg).
 write_config spin
 kill -HUP "$daemon"
 sleep 1.5
-live=$($check live "$sock" 18)
+live=$($check live "$sock" 36)
 expect 'd["valid_share"] > 0.95 and d["p95_deg"] <= 0.3 and d["max_deg"] <= 0.5' "$live" "live error after calibration"
 
 # 8. Rollback: calibrate again (the first file becomes the backup), then roll back to it.

@@ -18,8 +18,8 @@
 #include "headingd/sphere_coverage.h"
 
 struct calib_session_config {
-	double min_spacing_deg;    /* default 4 */
-	double coverage_goal;      /* share of cells, 0..1, default 0.85 */
+	double min_spacing_deg;    /* default 2.5 */
+	double coverage_goal;      /* share of cells, 0..1, default 0.9 */
 	size_t max_samples;        /* default 4000 */
 	double field_radius_ut;    /* expected |m| for the spacing chord; default 50 */
 	unsigned cells;            /* default SPHERE_COVERAGE_DEFAULT_CELLS */
