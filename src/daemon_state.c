@@ -316,7 +316,7 @@ int daemon_state_reload(struct daemon_state *d)
 	disruptors_close(d);
 	d->cfg = fresh;
 	log_set_level(d->cfg.log_level);
-	d->engine.config = d->cfg.engine;
+	heading_engine_set_config(&d->engine, &d->cfg.engine);
 	daemon_state_timer_reset(d);
 	daemon_calibration_load(d);
 	daemon_state_reference_refresh(d);

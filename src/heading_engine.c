@@ -83,6 +83,12 @@ void heading_engine_set_calibration(struct heading_engine *engine, const struct 
 	gate_tilt_reset(&engine->tilt);
 }
 
+void heading_engine_set_config(struct heading_engine *engine, const struct heading_engine_config *cfg)
+{
+	/* Filters and the last good heading carry over; the new tolerances apply from the next sample. */
+	engine->config = *cfg;
+}
+
 void heading_engine_set_reference(struct heading_engine *engine, const struct heading_reference *ref)
 {
 	if (ref)

@@ -119,6 +119,8 @@ void heading_engine_init(struct heading_engine *engine, const struct heading_eng
 /* Live changes without losing the last good heading. */
 void heading_engine_set_calibration(struct heading_engine *engine, const struct calibration *cal);
 void heading_engine_set_reference(struct heading_engine *engine, const struct heading_reference *ref);
+/* A reloaded configuration (gates, filters, mount). */
+void heading_engine_set_config(struct heading_engine *engine, const struct heading_engine_config *cfg);
 
 /* Process one sample. disruptor_active comes from the GPIO lines (daemon) or false. */
 void heading_engine_step(struct heading_engine *engine, const struct sample *s, bool disruptor_active,
