@@ -190,9 +190,10 @@ int sensor_link_poll(struct sensor_link *link, double now_s, struct sample *out,
 	if (link->sim) {
 		struct sim_world_state state;
 
-		/* The heading is the magnetometer's: score it against the truth latched with the mag
-		 * outputs (the accel latches at its own rate, up to one ODR period apart). */
-		sim_lsm303_truth_of(link->sim, 0x1E, &state);
+		/* The heading is the magnetometer's: score it against the truth of the mag outputs
+		 * the driver read (the accel latches at its own rate, and reading it may already
+		 * have latched a newer mag sample in the simulator). */
+		sim_lsm303_truth_read(link->sim, 0x1E, &state);
 		truth->heading_mag_deg = state.heading_deg;
 		truth->pitch_deg = state.pitch_deg;
 		truth->roll_deg = state.roll_deg;

@@ -30,6 +30,10 @@ struct sim_dev {
 
 	bool have_sample;
 	struct sim_world_state truth; /* world at the latched sample */
+	/* The truth of the outputs last read over the bus: a later access may latch a newer
+	 * sample before the caller asks, and the caller wants the truth of what it read. */
+	bool have_read;
+	struct sim_world_state truth_read;
 	unsigned read_mask;           /* output bytes read since the latch (bit per byte) */
 };
 
@@ -286,6 +290,10 @@ static void dev_note_output_read(struct sim_lsm303 *sim, struct sim_dev *d, int 
 {
 	uint8_t status_reg;
 
+	if (d->have_sample) {
+		d->truth_read = d->truth;
+		d->have_read = true;
+	}
 	d->read_mask |= 1u << idx;
 	if (d->is_mag && part_of(sim) == SIM_PART_LSM303DLHC) {
 		if (d->read_mask == 0x3F)
@@ -483,6 +491,16 @@ void sim_lsm303_truth_of(const struct sim_lsm303 *sim, uint8_t addr, struct sim_
 		*out = d->truth;
 	else
 		sim_world_at(&sim->p, now_s(sim), out);
+}
+
+void sim_lsm303_truth_read(const struct sim_lsm303 *sim, uint8_t addr, struct sim_world_state *out)
+{
+	const struct sim_dev *d = addr == ADDR_ACCEL ? &sim->accel : addr == ADDR_MAG ? &sim->mag : NULL;
+
+	if (d && d->have_read)
+		*out = d->truth_read;
+	else
+		sim_lsm303_truth_of(sim, addr, out);
 }
 
 void sim_lsm303_truth(const struct sim_lsm303 *sim, struct sim_world_state *out)

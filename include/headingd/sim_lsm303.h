@@ -75,6 +75,11 @@ void sim_lsm303_truth(const struct sim_lsm303 *sim, struct sim_world_state *out)
  * 0x1E); the world now if that device has not sampled yet. */
 void sim_lsm303_truth_of(const struct sim_lsm303 *sim, uint8_t addr, struct sim_world_state *out);
 
+/* The world state of the outputs of one device as they were last read over the bus (what a
+ * driver that just read them holds), even if a later access latched a newer sample; as
+ * sim_lsm303_truth_of before any read. */
+void sim_lsm303_truth_read(const struct sim_lsm303 *sim, uint8_t addr, struct sim_world_state *out);
+
 /* Test access: read a register without side effects (no status clearing).
  * addr is 0x19 (accel) or 0x1E (mag). */
 uint8_t sim_lsm303_peek(const struct sim_lsm303 *sim, uint8_t addr, uint8_t reg);
