@@ -327,12 +327,13 @@ static int netns_loopback_multicast(void)
 	if (rc == 0) {
 		struct rtentry rt;
 		memset(&rt, 0, sizeof(rt));
-		struct sockaddr_in *dst = (struct sockaddr_in *)&rt.rt_dst;
-		struct sockaddr_in *mask = (struct sockaddr_in *)&rt.rt_genmask;
-		dst->sin_family = AF_INET;
-		dst->sin_addr.s_addr = htonl(0xE0000000u);  /* 224.0.0.0 */
-		mask->sin_family = AF_INET;
-		mask->sin_addr.s_addr = htonl(0xF0000000u); /* /4 */
+		/* Copied in rather than cast: struct sockaddr is less aligned than sockaddr_in on
+		 * 32-bit ARM (-Wcast-align). */
+		struct sockaddr_in dst = { .sin_family = AF_INET }, mask = { .sin_family = AF_INET };
+		dst.sin_addr.s_addr = htonl(0xE0000000u);  /* 224.0.0.0 */
+		mask.sin_addr.s_addr = htonl(0xF0000000u); /* /4 */
+		memcpy(&rt.rt_dst, &dst, sizeof(dst));
+		memcpy(&rt.rt_genmask, &mask, sizeof(mask));
 		rt.rt_flags = RTF_UP;
 		char dev[] = "lo";
 		rt.rt_dev = dev;
