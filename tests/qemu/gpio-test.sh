@@ -74,7 +74,12 @@ first_after() { # A AWK_CONDITION
 watch_start() {
 	timeout "$1" "$HEADINGD" watch --socket "$SOCK" --json >/tmp/gpio-watch.log 2>&1 &
 	WATCH_PID=$!
-	sleep 0.3
+	# Until the client streams (an ASan binary under TCG takes a while to start): checks that
+	# count every flagged heading need it subscribed before the first edge.
+	for _ in $(seq 100); do
+		grep -q HEADING /tmp/gpio-watch.log 2>/dev/null && return 0
+		sleep 0.05
+	done
 }
 watch_stop() {
 	kill "$WATCH_PID" 2>/dev/null
