@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "lsm303_sim_read.h"
 #include "headingd/lsm303.h"
 #include "headingd/sim_lsm303.h"
 #include "headingd/sim_world.h"
@@ -22,25 +23,6 @@ static void params_clean(struct sim_params *p)
 	p->motion = SIM_MOTION_STATIC;
 	p->mag_noise_ut = 0.0;
 	p->accel_noise_mps2 = 0.0;
-}
-
-/* Advance virtual time until both sensors delivered a reading after t_from. */
-static int read_both(struct lsm303 *dev, struct sim_lsm303 *sim, double *t, struct sample *s)
-{
-	unsigned got = 0;
-
-	for (int i = 0; i < 2000 && got != (LSM303_FRESH_ACCEL | LSM303_FRESH_MAG); i++) {
-		int rc;
-
-		*t += 0.001;
-		sim_lsm303_set_time(sim, *t);
-		rc = lsm303_sample_read(dev, s, NULL);
-		if (rc == 0)
-			got |= dev->fresh;
-		else if (rc != -EAGAIN)
-			return rc;
-	}
-	return got == (LSM303_FRESH_ACCEL | LSM303_FRESH_MAG) ? 0 : -ETIMEDOUT;
 }
 
 static void check_against_truth(const struct sample *s, const struct sim_lsm303 *sim, double accel_lsb,

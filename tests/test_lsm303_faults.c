@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "lsm303_sim_read.h"
 #include "headingd/lsm303.h"
 #include "headingd/sim_lsm303.h"
 #include "headingd/sim_world.h"
@@ -21,24 +22,6 @@ static void params_clean(struct sim_params *p, enum sim_part part)
 	p->roll_deg = -8;
 	p->mag_noise_ut = 0.0;
 	p->accel_noise_mps2 = 0.0;
-}
-
-static int read_both(struct lsm303 *dev, struct sim_lsm303 *sim, double *t, struct sample *s)
-{
-	unsigned got = 0;
-
-	for (int i = 0; i < 2000 && got != (LSM303_FRESH_ACCEL | LSM303_FRESH_MAG); i++) {
-		int rc;
-
-		*t += 0.001;
-		sim_lsm303_set_time(sim, *t);
-		rc = lsm303_sample_read(dev, s, NULL);
-		if (rc == 0)
-			got |= dev->fresh;
-		else if (rc != -EAGAIN)
-			return rc;
-	}
-	return got == (LSM303_FRESH_ACCEL | LSM303_FRESH_MAG) ? 0 : -ETIMEDOUT;
 }
 
 /* 1 LSB in SI of the default configuration for each part. */
