@@ -38,7 +38,7 @@ grep -q "$conf:4" "$E2E_WORK/daemon.log" || fail "the refusal does not name $con
 grep "reload refused" "$E2E_WORK/daemon.log"
 rate=$(e2e_status_field rate_configured_hz)
 [ "$rate" = 20.0 ] || fail "after a refused reload status shows rate $rate, want the old 20"
-e2e_status_field last_error | grep -q "$conf:4" || fail "status last_error does not name $conf:4"
+grep -q "$conf:4" <<<"$(e2e_status_field last_error)" || fail "status last_error does not name $conf:4"
 timeout 10 "$HEADINGD_BIN" watch --json --count 50 --socket "$E2E_SOCK" >"$E2E_WORK/wbad.jsonl" ||
 	fail "no headings after the refused reload"
 python3 "$E2E_CHECK" stream --rate-hz 20 "$E2E_WORK/wbad.jsonl" || fail "the stream changed after a refused reload"

@@ -17,7 +17,7 @@ set -uo pipefail
 
 BIN=${HEADINGD_BIN:?HEADINGD_BIN must point at the headingd binary}
 SRC=${HEADINGD_SOURCE_DIR:-$(cd "$(dirname "$0")/.." && pwd)}
-if ldd "$BIN" 2>/dev/null | grep -q libasan; then
+if ldd "$BIN" 2>/dev/null | grep libasan >/dev/null; then
 	ITER=${HEADINGD_KILL_ITERATIONS:-5}
 else
 	ITER=${HEADINGD_KILL_ITERATIONS:-10}

@@ -23,7 +23,7 @@ BIN=${HEADINGD_BIN:?HEADINGD_BIN must point at the headingd binary}
 SRC=${HEADINGD_SOURCE_DIR:-$(cd "$(dirname "$0")/.." && pwd)}
 WATCH="$SRC/tests/soak/fault_watch.py"
 SANITIZED=0
-if ldd "$BIN" 2>/dev/null | grep -q libasan; then
+if ldd "$BIN" 2>/dev/null | grep libasan >/dev/null; then
 	SANITIZED=1
 	CYCLES_S=${HEADINGD_FAULT_CYCLES_SECONDS:-18}
 else

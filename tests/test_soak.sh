@@ -17,7 +17,7 @@ set -euo pipefail
 BIN=${HEADINGD_BIN:?HEADINGD_BIN must point at the headingd binary}
 SRC=${HEADINGD_SOURCE_DIR:-$(cd "$(dirname "$0")/.." && pwd)}
 SANITIZED=0
-if ldd "$BIN" 2>/dev/null | grep -q libasan; then
+if ldd "$BIN" 2>/dev/null | grep libasan >/dev/null; then
 	SANITIZED=1
 	DEFAULT_SECONDS=20
 else

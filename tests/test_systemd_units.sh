@@ -51,7 +51,7 @@ fi
 # self-check: the same run on a unit with an unknown key must complain
 sed 's/^\[Service\]$/[Service]\nNoSuchDirectiveForTest=1/' "$tmp/unit/headingd.service" >"$tmp/bogus/headingd.service"
 bogus_out="$(cd "$tmp/bogus" && systemd-analyze verify ./headingd.service 2>&1)" || true
-if printf '%s\n' "$bogus_out" | grep -q "NoSuchDirectiveForTest"; then
+if grep -q "NoSuchDirectiveForTest" <<<"$bogus_out"; then
 	echo "ok: verify self-check (an unknown key is reported)"
 else
 	fail "verify self-check: an unknown key went unreported, so step 1 proves nothing here"

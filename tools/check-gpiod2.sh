@@ -30,8 +30,12 @@ PKG_CONFIG_PATH="$pcdir" cmake -S "$top" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=R
 grep -q 'HEADINGD_GPIOD_API_MAJOR=2' "$dir/build.ninja" ||
 	{ echo "check-gpiod2: the build did not pick libgpiod 2 (HEADINGD_GPIOD_API_MAJOR)" >&2; exit 1; }
 cmake --build "$dir" -j "$(nproc)" --target test_gpio_lines headingd
-ldd "$dir/tests/test_gpio_lines" | grep -q "$prefix/.*libgpiod.so.3" ||
-	{ echo "check-gpiod2: test_gpio_lines is not linked against $prefix's libgpiod.so.3" >&2; exit 1; }
+# ldd's output is captured first: `ldd | grep -q` under pipefail fails at random when grep exits
+# on the first match and ldd dies of SIGPIPE writing the rest (it failed a CI run that way).
+linked=$(ldd "$dir/tests/test_gpio_lines")
+grep "$prefix/.*libgpiod.so.3" >/dev/null <<<"$linked" ||
+	{ echo "check-gpiod2: test_gpio_lines is not linked against $prefix's libgpiod.so.3; ldd says:" >&2
+	  echo "$linked" >&2; exit 1; }
 echo "== libgpiod $version: test_gpio_lines"
 "$dir/tests/test_gpio_lines"
 # Line requests and edge events need a GPIO chip: the VM test has one (tests/qemu/gpio-mock).

@@ -47,7 +47,7 @@ if [ "${HEADINGD_DEPS_EXTRA:-}" != "" ]; then
 	packages+=("${extra[@]}")
 fi
 
-if [ -n "$cross_arch" ] && ! { dpkg --print-architecture; dpkg --print-foreign-architectures; } | grep -qx "$cross_arch"; then
+if [ -n "$cross_arch" ] && ! { dpkg --print-architecture; dpkg --print-foreign-architectures; } | grep -x "$cross_arch" >/dev/null; then
 	[ "$(id -u)" -eq 0 ] || { echo "install-deps: run as root to add architecture $cross_arch" >&2; exit 1; }
 	dpkg --add-architecture "$cross_arch"
 	apt-get update -qq
@@ -55,7 +55,7 @@ fi
 
 missing=()
 for p in "${packages[@]}"; do
-	dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+	dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep "install ok installed" >/dev/null || missing+=("$p")
 done
 if [ ${#missing[@]} -eq 0 ]; then
 	echo "install-deps: all ${#packages[@]} packages present"
