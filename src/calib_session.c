@@ -12,9 +12,14 @@
 
 void calib_session_config_defaults(struct calib_session_config *cfg)
 {
-	cfg->min_spacing_deg = 2.5;
+	/* 0.7 deg: about the sensor noise (0.3 uT on a 50 uT sphere is 0.34 deg), so a pose held
+	 * still fills its noise cloud with a few dozen samples and then adds nothing, while a
+	 * tumble keeps nearly every new direction. tools/bench_recalibration measured the live
+	 * error after a 60 deg/s tumble: p95 0.31 deg from the ~1250 samples of 2.5 deg spacing,
+	 * 0.21 deg from the ~5400 of 0.7 deg, in the same 84 s. */
+	cfg->min_spacing_deg = 0.7;
 	cfg->coverage_goal = 0.9;
-	cfg->max_samples = 4000;
+	cfg->max_samples = 8000;
 	cfg->cells = SPHERE_COVERAGE_DEFAULT_CELLS;
 	cfg->planar = false;
 	cfg->field_radius_ut = 50.0;

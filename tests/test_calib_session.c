@@ -3,6 +3,8 @@
 #include "check.h"
 
 #include <math.h>
+#include <stdint.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "headingd/calib_session.h"
@@ -17,6 +19,46 @@ static struct sample field_sample(const double dir[3], const double offset[3], d
 	for (int i = 0; i < 3; i++)
 		s.mag_ut[i] = offset[i] + radius * dir[i];
 	return s;
+}
+
+/* 200 s of one pose at 100 Hz with the simulator's sensor noise (0.3 uT per axis, Box-Muller
+ * from a fixed LCG): the noise cloud fills in the first seconds (14 samples at 0.7 deg, a
+ * 0.63 uT chord in a 0.3 uT cloud) and afterwards only its rare Gaussian tails add any (12
+ * more in 190 s, against ~60 per second while tumbling): lingering cannot weigh on the fit. */
+static void lingering_with_noise(void)
+{
+	struct calib_session_config cfg;
+	struct calib_session session;
+	const double pose[3] = { 20.0, -5.0, 47.0 };
+	uint64_t state = 12345;
+	size_t after_10s = 0;
+
+	calib_session_config_defaults(&cfg);
+	cfg.field_radius_ut = 51.6;
+	CHECK_INT_EQ(calib_session_init(&session, &cfg), 0);
+	for (int i = 0; i < 20000; i++) {
+		struct sample s;
+
+		memset(&s, 0, sizeof(s));
+		s.has_mag = true;
+		for (int a = 0; a < 3; a++) {
+			double u1, u2;
+
+			state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+			u1 = ((double)(state >> 11) + 1.0) / 9007199254740993.0;
+			state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+			u2 = (double)(state >> 11) / 9007199254740992.0;
+			s.mag_ut[a] = pose[a] + 0.3 * sqrt(-2.0 * log(u1)) * cos(2.0 * M_PI * u2);
+		}
+		calib_session_offer(&session, &s);
+		if (i == 999)
+			after_10s = session.count;
+	}
+	fprintf(stderr, "lingering: %zu kept after 10 s, %zu after 200 s\n", after_10s, session.count);
+	CHECK_MSG(session.count <= 40, "lingering kept %zu samples", session.count);
+	CHECK_MSG(session.count - after_10s <= 15, "lingering kept %zu samples after the first 10 s",
+		  session.count - after_10s);
+	calib_session_free(&session);
 }
 
 int main(void)
@@ -40,6 +82,7 @@ int main(void)
 		calib_session_offer(&session, &s);
 	}
 	CHECK_INT_EQ(session.count, 1);
+	lingering_with_noise();
 	calib_session_refresh(&session);
 	CHECK(!calib_session_goal_reached(&session));
 	calib_session_guidance(&session, guidance, sizeof(guidance));

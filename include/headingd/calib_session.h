@@ -2,7 +2,7 @@
  *
  * Pure state over samples: a sample is kept only when it is at least min_spacing_deg (as a
  * chord on a sphere of field_radius_ut) away from every kept sample, so lingering in one pose
- * adds nothing and the fit sees the sphere evenly. Distances between raw vectors do not depend
+ * adds nothing once its noise cloud is filled and the fit sees the sphere evenly. Distances between raw vectors do not depend
  * on the unknown hard-iron offset; directions for coverage do, so they are taken about a
  * least-squares sphere centre of the kept samples (robust even for a hemisphere), refreshed on
  * each progress query. Progress is the share of the equal-area cells of sphere_coverage that
@@ -18,9 +18,9 @@
 #include "headingd/sphere_coverage.h"
 
 struct calib_session_config {
-	double min_spacing_deg;    /* default 2.5 */
+	double min_spacing_deg;    /* default 0.7 */
 	double coverage_goal;      /* share of cells, 0..1, default 0.9 */
-	size_t max_samples;        /* default 4000 */
+	size_t max_samples;        /* default 8000 */
 	double field_radius_ut;    /* expected |m| for the spacing chord; default 50 */
 	unsigned cells;            /* default SPHERE_COVERAGE_DEFAULT_CELLS */
 	bool planar;               /* ground robot: only yaw; goal is a full circle of azimuths */
