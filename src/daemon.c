@@ -190,7 +190,8 @@ static void process_sample(struct daemon_state *d)
 	heading_engine_step(&d->engine, &s, daemon_state_disruptor_active(d), &out);
 	publish(d, &out, &s, &truth, has_truth);
 	daemon_calibration_offer(d, &s);
-	daemon_state_update_status(d);
+	/* The STATUS line of a working sensor is refreshed by the watchdog tick (4 Hz), not
+	 * formatted 100 times a second; failures above update it at once. */
 }
 
 static void on_sample_timer(void *ctx, int fd, uint32_t events)
@@ -285,6 +286,7 @@ static void on_watchdog(void *ctx, int fd, uint32_t events)
 	(void)events;
 	if (read(fd, &expirations, sizeof(expirations)) < 0)
 		return;
+	daemon_state_update_status(d);
 	notify_watchdog(&d->notify, healthy, (uint64_t)(now * 1e6));
 	if (d->opts.run_seconds > 0.0 && now - d->start_s >= d->opts.run_seconds)
 		event_loop_request_stop(&d->loop);

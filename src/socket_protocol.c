@@ -4,6 +4,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -213,11 +214,45 @@ json_t *socket_protocol_build_version(void)
 	return finish(obj, f);
 }
 
+/* The HEADING members between "utime" and "valid", in wire order (the LCM message's names). */
+static const struct {
+	const char *key;
+	size_t offset;
+} heading_reals[] = {
+	{ "heading_mag", offsetof(struct heading_output, heading_mag_deg) },
+	{ "heading_true", offsetof(struct heading_output, heading_true_deg) },
+	{ "heading_grid", offsetof(struct heading_output, heading_grid_deg) },
+	{ "declination", offsetof(struct heading_output, declination_deg) },
+	{ "convergence", offsetof(struct heading_output, convergence_deg) },
+	{ "pitch", offsetof(struct heading_output, pitch_deg) },
+	{ "roll", offsetof(struct heading_output, roll_deg) },
+	{ "field", offsetof(struct heading_output, field_ut) },
+	{ "dip", offsetof(struct heading_output, dip_deg) },
+};
+
+static double heading_real(const struct heading_output *h, size_t i)
+{
+	double v;
+
+	memcpy(&v, (const char *)h + heading_reals[i].offset, sizeof(v));
+	return v;
+}
+
+/* The gate names of mask, in bit order. */
+static int reject_array_fill(json_t *reject, unsigned mask)
+{
+	int f = json_array_clear(reject);
+
+	for (unsigned bit = 0; bit < HEADING_REJECT_COUNT; bit++)
+		if (mask & (1u << bit))
+			f |= json_array_append_new(reject, json_string(heading_reject_name(bit)));
+	return f;
+}
+
 json_t *socket_protocol_build_heading(const struct heading_output *h, int64_t utime_us)
 {
 	json_t *obj = json_object();
 	json_t *reject;
-	unsigned bit;
 	int f = 0;
 
 	if (!obj)
@@ -227,22 +262,13 @@ json_t *socket_protocol_build_heading(const struct heading_output *h, int64_t ut
 		json_decref(obj);
 		return NULL;
 	}
-	for (bit = 0; bit < HEADING_REJECT_COUNT; bit++)
-		if (h->reject & (1u << bit))
-			f |= json_array_append_new(reject, json_string(heading_reject_name(bit)));
+	f |= reject_array_fill(reject, h->reject);
 	f |= json_object_set_new(obj, "class", json_string("HEADING"));
 	f |= set_real(obj, "t", h->t_s);
 	if (utime_us != 0)
 		f |= json_object_set_new(obj, "utime", json_integer((json_int_t)utime_us));
-	f |= set_real(obj, "heading_mag", h->heading_mag_deg);
-	f |= set_real(obj, "heading_true", h->heading_true_deg);
-	f |= set_real(obj, "heading_grid", h->heading_grid_deg);
-	f |= set_real(obj, "declination", h->declination_deg);
-	f |= set_real(obj, "convergence", h->convergence_deg);
-	f |= set_real(obj, "pitch", h->pitch_deg);
-	f |= set_real(obj, "roll", h->roll_deg);
-	f |= set_real(obj, "field", h->field_ut);
-	f |= set_real(obj, "dip", h->dip_deg);
+	for (size_t i = 0; i < sizeof(heading_reals) / sizeof(heading_reals[0]); i++)
+		f |= set_real(obj, heading_reals[i].key, heading_real(h, i));
 	f |= json_object_set_new(obj, "valid", json_boolean(h->valid));
 	f |= json_object_set_new(obj, "reject", reject);
 	f |= json_object_set_new(obj, "reject_mask", json_integer((json_int_t)h->reject));
@@ -413,6 +439,86 @@ char *socket_protocol_serialize(const json_t *obj, size_t *len)
 	line[n + 1] = '\0';
 	*len = n + 1;
 	return line;
+}
+
+/* Set a real member in place (no allocation) unless it changes between number and null. */
+static int update_real(json_t *obj, const char *key, double v)
+{
+	json_t *cur = json_object_get(obj, key);
+
+	if (isfinite(v) && json_is_real(cur))
+		return json_real_set(cur, v);
+	return set_real(obj, key, v);
+}
+
+/* Members in the order socket_protocol_build_heading inserts them: replacing a value keeps
+ * its place, so the text matches a freshly built object. */
+static int heading_update(struct socket_heading_line *line, const struct heading_output *h, int64_t utime_us)
+{
+	json_t *obj = line->obj;
+	int f = 0;
+
+	f |= update_real(obj, "t", h->t_s);
+	if (utime_us != 0)
+		f |= json_integer_set(json_object_get(obj, "utime"), (json_int_t)utime_us);
+	for (size_t i = 0; i < sizeof(heading_reals) / sizeof(heading_reals[0]); i++)
+		f |= update_real(obj, heading_reals[i].key, heading_real(h, i));
+	f |= json_object_set_new(obj, "valid", json_boolean(h->valid));
+	if (h->reject != line->reject_mask) {
+		f |= reject_array_fill(json_object_get(obj, "reject"), h->reject);
+		f |= json_integer_set(json_object_get(obj, "reject_mask"), (json_int_t)h->reject);
+		line->reject_mask = h->reject;
+	}
+	f |= update_real(obj, "age", h->age_s);
+	f |= json_object_set_new(obj, "declination_flagged", json_boolean(h->declination_flagged));
+	return f;
+}
+
+int socket_heading_line_format(struct socket_heading_line *line, const struct heading_output *h,
+			       int64_t utime_us)
+{
+	size_t need;
+
+	/* "utime" coming or going would move members: build afresh (it does not, in a run). */
+	if (line->obj && line->has_utime == (utime_us != 0)) {
+		if (heading_update(line, h, utime_us) != 0) {
+			json_decref(line->obj);
+			line->obj = NULL;
+		}
+	} else {
+		json_decref(line->obj);
+		line->obj = NULL;
+	}
+	if (!line->obj) {
+		line->obj = socket_protocol_build_heading(h, utime_us);
+		if (!line->obj)
+			return -ENOMEM;
+		line->has_utime = utime_us != 0;
+		line->reject_mask = h->reject;
+	}
+	need = json_dumpb(line->obj, line->text, line->cap, JSON_COMPACT | JSON_REAL_PRECISION(SOCKET_REAL_DIGITS));
+	if (need == 0)
+		return -ENOMEM;
+	if (need + 2 > line->cap) {
+		char *bigger = realloc(line->text, need + 64);
+
+		if (!bigger)
+			return -ENOMEM;
+		line->text = bigger;
+		line->cap = need + 64;
+		need = json_dumpb(line->obj, line->text, line->cap, JSON_COMPACT | JSON_REAL_PRECISION(SOCKET_REAL_DIGITS));
+	}
+	line->text[need] = '\n';
+	line->text[need + 1] = '\0';
+	line->len = need + 1;
+	return 0;
+}
+
+void socket_heading_line_free(struct socket_heading_line *line)
+{
+	json_decref(line->obj);
+	free(line->text);
+	memset(line, 0, sizeof(*line));
 }
 
 /* --- client side --- */

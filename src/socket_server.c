@@ -52,25 +52,21 @@ struct socket_server {
 	uint64_t next_client_id;
 	char *version_line;
 	size_t version_len;
-	char *latest_heading;   /* serialised, for poll; NULL until needed */
-	size_t latest_heading_len;
+	struct socket_heading_line heading_line; /* the latest heading serialised, reused */
+	bool latest_serialised; /* heading_line holds latest */
 	bool have_latest;       /* the latest heading, kept as a struct so that nobody watching */
 	struct heading_output latest; /* costs no JSON formatting (most of the per-sample CPU) */
 	int64_t latest_utime_us;
 	struct socket_server_stats stats;
 };
 
-/* Build the poll/watch line for the latest heading. */
-static void serialise_latest(struct socket_server *srv)
+/* Build the poll/watch line for the latest heading; false when out of memory. */
+static bool serialise_latest(struct socket_server *srv)
 {
-	json_t *obj = socket_protocol_build_heading(&srv->latest, srv->latest_utime_us);
-	size_t len = 0;
-	char *line = obj ? socket_protocol_serialize(obj, &len) : NULL;
-
-	json_decref(obj);
-	free(srv->latest_heading);
-	srv->latest_heading = line;
-	srv->latest_heading_len = line ? len : 0;
+	if (!srv->latest_serialised)
+		srv->latest_serialised =
+			socket_heading_line_format(&srv->heading_line, &srv->latest, srv->latest_utime_us) == 0;
+	return srv->latest_serialised;
 }
 
 void socket_server_config_defaults(struct socket_server_config *cfg)
@@ -294,10 +290,8 @@ static void handle_line(struct socket_server *srv, struct client *c, const char 
 		client_send_json(srv, c, socket_protocol_build_watch(c->peer.watching, c->peer.raw));
 		break;
 	case SOCKET_CMD_POLL:
-		if (srv->have_latest && !srv->latest_heading)
-			serialise_latest(srv);
-		if (srv->latest_heading)
-			client_send(srv, c, srv->latest_heading, srv->latest_heading_len);
+		if (srv->have_latest && serialise_latest(srv))
+			client_send(srv, c, srv->heading_line.text, srv->heading_line.len);
 		else
 			client_send_error(srv, c, "poll", "no heading yet: the sensor has not delivered a sample; "
 					  "see {\"cmd\":\"status\"} for why");
@@ -511,13 +505,11 @@ void socket_server_broadcast_heading(struct socket_server *srv, const struct hea
 	srv->latest = *h;
 	srv->latest_utime_us = utime_us;
 	srv->have_latest = true;
-	free(srv->latest_heading);
-	srv->latest_heading = NULL;
+	srv->latest_serialised = false;
 	if (srv->stats.watchers == 0)
 		return; /* serialised on demand if someone polls */
-	serialise_latest(srv);
-	if (srv->latest_heading)
-		broadcast(srv, srv->latest_heading, srv->latest_heading_len, false);
+	if (serialise_latest(srv))
+		broadcast(srv, srv->heading_line.text, srv->heading_line.len, false);
 }
 
 void socket_server_broadcast_raw(struct socket_server *srv, const struct sample *s, const struct raw_truth *truth)
@@ -716,6 +708,6 @@ void socket_server_close(struct socket_server *srv)
 	free(srv->group);
 	free(srv->admin_group);
 	free(srv->version_line);
-	free(srv->latest_heading);
+	socket_heading_line_free(&srv->heading_line);
 	free(srv);
 }

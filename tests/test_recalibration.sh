@@ -149,17 +149,18 @@ after=$($check replay "$dir/after.jsonl")
 expect 'd["rms_deg"] < 0.5 and d["max_deg"] < 1.5' "$after" "calibrated error on the tumble recording"
 
 # 7. After, live: slow spin at 12/-8 deg tilt, two turns (36 poses of 1 s); the systematic
-#    error per 1-s window. The heading-engine targets (p95 <= 0.3 deg, max <= 0.5 deg) are met
-#    by the offline benchmark (tools/bench_calibration: 0.26/0.43 from 10k samples); a live
-#    calibration from ~1100 samples collected while the machine is loaded measured RMS
-#    0.12-0.20, p95 0.22-0.35, max 0.24-0.44 deg over seven runs, so the bounds here are
-#    p95 <= 0.45 and max <= 0.6 deg (against > 5 deg RMS before): a broken fit, alignment or
-#    apply path fails them by far, run-to-run sampling does not.
+#    error per 1-s window. The heading-engine targets (p95 <= 0.3 deg, max <= 0.5 deg) are
+#    asserted for this path, deterministically, by test_recalibration_accuracy.sh (the same
+#    driver, session, fit and engine on the simulator's virtual clock: p95 0.16-0.25, max
+#    0.19-0.30 over 6 seeds). Live, with the daemon's real timing on a loaded machine, three
+#    runs measured RMS 0.08-0.14, p95 0.17-0.28, max 0.19-0.33 deg from ~5300 samples; the
+#    bounds here leave room for that spread (against > 5 deg RMS before): a broken fit,
+#    alignment or apply path fails them by far.
 write_config spin
 kill -HUP "$daemon"
 sleep 1.5
 live=$($check live "$sock" 36)
-expect 'd["valid_share"] > 0.95 and d["rms_deg"] <= 0.3 and d["p95_deg"] <= 0.45 and d["max_deg"] <= 0.6' "$live" "live error after calibration"
+expect 'd["valid_share"] > 0.95 and d["rms_deg"] <= 0.25 and d["p95_deg"] <= 0.4 and d["max_deg"] <= 0.5' "$live" "live error after calibration"
 
 # 8. Rollback: calibrate again (the first file becomes the backup), then roll back to it.
 cp "$cal" "$dir/first.json"

@@ -376,12 +376,61 @@ static void test_raw(void)
 	json_decref(obj);
 }
 
+/* The reused HEADING line against the reference path (build a new object, serialise it):
+ * byte for byte over 2000 samples whose angles, gate bits, NaN/number changes and utime
+ * presence vary, and the buffer growing from empty. */
+static void test_heading_line(void)
+{
+	struct socket_heading_line line = { 0 };
+	unsigned mismatches = 0;
+	uint64_t state = 99;
+
+	for (int i = 0; i < 2000; i++) {
+		struct heading_output h;
+		double *angles[] = { &h.heading_mag_deg, &h.heading_true_deg, &h.heading_grid_deg,
+				     &h.declination_deg, &h.convergence_deg, &h.pitch_deg, &h.roll_deg,
+				     &h.field_ut, &h.dip_deg, &h.age_s };
+		int64_t utime = (i / 700) % 2 ? 0 : 1700000000000000LL + i * 10000LL;
+		char *reference;
+		size_t len;
+
+		memset(&h, 0, sizeof(h));
+		h.t_s = 1234.5 + i * 0.01;
+		for (size_t k = 0; k < sizeof(angles) / sizeof(angles[0]); k++) {
+			state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+			*angles[k] = (state >> 40) % 17 == 0 ? NAN : (double)(state >> 11) / 9007199254740992.0 * 360.0;
+		}
+		state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+		h.reject = (state >> 33) % 5 == 0 ? (unsigned)(state >> 20) & ((1u << HEADING_REJECT_COUNT) - 1) : 0;
+		h.valid = h.reject == 0;
+		h.declination_flagged = i % 3 == 0;
+		CHECK_INT_EQ(socket_heading_line_format(&line, &h, utime), 0);
+		{
+			json_t *obj = socket_protocol_build_heading(&h, utime);
+
+			reference = socket_protocol_serialize(obj, &len);
+			json_decref(obj);
+		}
+		if (!reference || len != line.len || memcmp(reference, line.text, len) != 0 ||
+		    line.text[line.len] != '\0') {
+			if (mismatches++ == 0)
+				printf("heading line %d differs:\n  %s  %s", i, reference ? reference : "(null)\n",
+				       line.text);
+		}
+		free(reference);
+	}
+	CHECK_INT_EQ(mismatches, 0);
+	socket_heading_line_free(&line);
+	CHECK(line.obj == NULL && line.text == NULL);
+}
+
 int main(void)
 {
 	test_valid_commands();
 	test_malformed_commands();
 	test_fuzz();
 	test_heading();
+	test_heading_line();
 	test_version_error_watch();
 	test_status();
 	test_raw();

@@ -5,8 +5,11 @@
 # the default URL: lo with multicast, 224.0.0.0/4 via lo; nothing leaves the namespace), with
 # 4 socket clients watching (tools/bench_daemon_client: sensor read -> client latency from the
 # HEADING's "t", the sample's CLOCK_MONOTONIC read time) and an LCM subscriber. Over the
-# window it reads /proc/PID/stat utime+stime (CPU per sample, % of one core) and
-# /proc/PID/status VmRSS/VmHWM. Targets: <= 1 % of one core, p99 <= 2 ms, RSS <= 10 MB.
+# window it reads /proc/PID/stat utime+stime and /proc/PID/schedstat (CPU per sample, % of
+# one core) and /proc/PID/status VmRSS/VmHWM; before and after, tools/bench_timer_floor
+# measures what a bare 100 Hz timer loop costs on this machine right now (the floor every
+# 100 Hz daemon pays, large and drifting on a virtual machine).
+# Targets: <= 1 % of one core, p99 <= 2 ms, RSS <= 10 MB.
 set -euo pipefail
 build=$(cd "${1:-build}" && pwd)
 secs=${2:-20}
@@ -35,6 +38,7 @@ motion = drive
 level = warning
 CONF
 sock="$work/headingd.sock"
+floor_before=$("$build/tools/bench_timer_floor" 5)
 "$build/headingd" run --config "$work/bench.conf" --socket "$sock" --state-dir "$work" --seconds $((secs + 5)) \
 	2>"$work/daemon.log" &
 dpid=$!
@@ -50,18 +54,23 @@ done
 pids+=($!)
 sleep 1 # clients connected, steady state
 cpu_ticks() { awk '{print $14 + $15}' "/proc/$dpid/stat"; }
+cpu_ns() { awk '{print $1}' "/proc/$dpid/schedstat"; } # time on CPU, ns (sched accounting)
 user_ticks() { awk '{print $14}' "/proc/$dpid/stat"; }
 samples() { "$build/headingd" status --json --socket "$sock" | python3 -c 'import json,sys; print(json.load(sys.stdin)["gates"]["samples"])'; }
-t0=$(date +%s.%N); c0=$(cpu_ticks); u0=$(user_ticks); s0=$(samples)
+t0=$(date +%s.%N); c0=$(cpu_ticks); u0=$(user_ticks); n0=$(cpu_ns); s0=$(samples)
 sleep "$secs"
-t1=$(date +%s.%N); c1=$(cpu_ticks); u1=$(user_ticks); s1=$(samples)
+t1=$(date +%s.%N); c1=$(cpu_ticks); u1=$(user_ticks); n1=$(cpu_ns); s1=$(samples)
 status=$("$build/headingd" status --json --socket "$sock")
 rss=$(awk '/VmRSS/ {print $2}' "/proc/$dpid/status")
 hwm=$(awk '/VmHWM/ {print $2}' "/proc/$dpid/status")
 wait "${pids[1]}" "${pids[2]}" "${pids[3]}" "${pids[4]}" || true
-python3 - "$t0" "$t1" "$c0" "$c1" "$s0" "$s1" "$hz" "$rss" "$hwm" "$u0" "$u1" "$work"/client*.out <<PY
+wait "$dpid" || true
+floor_after=$("$build/tools/bench_timer_floor" 5)
+python3 - "$t0" "$t1" "$c0" "$c1" "$s0" "$s1" "$hz" "$rss" "$hwm" "$u0" "$u1" "$n0" "$n1" \
+	"$floor_before" "$floor_after" "$work"/client*.out <<PY
 import json, sys
-t0, t1, c0, c1, s0, s1, hz, rss, hwm, u0, u1 = map(float, sys.argv[1:12])
+t0, t1, c0, c1, s0, s1, hz, rss, hwm, u0, u1, n0, n1 = map(float, sys.argv[1:14])
+floors = [float(f.split()[1]) for f in sys.argv[14:16]]
 st = json.loads('''$status''')
 wall = t1 - t0
 cpu_s = (c1 - c0) / hz
@@ -73,7 +82,13 @@ print(f"CPU: {cpu_s * 1000:.0f} ms over the window = {100 * cpu_s / wall:.3f} % 
 user_s = (u1 - u0) / hz
 print(f"  of which user space {100 * user_s / wall:.3f} % and kernel {100 * (cpu_s - user_s) / wall:.3f} % "
       f"as /proc accounts it (a virtual machine may book all of it as user time)")
+sched_s = (n1 - n0) / 1e9
+print(f"CPU (scheduler's ns count, /proc/PID/schedstat): {100 * sched_s / wall:.3f} % of one core, "
+      f"{1e6 * sched_s / n:.1f} us per sample")
+floor = sum(floors) / len(floors)
+print(f"  this machine's floor for any 100 Hz loop (tools/bench_timer_floor, before and after): "
+      f"{floors[0]:.3f} % and {floors[1]:.3f} %; the daemon above it: {100 * sched_s / wall - floor:.3f} %")
 print(f"RSS: VmRSS {rss / 1024:.2f} MB, VmHWM {hwm / 1024:.2f} MB (target <= 10 MB)")
-for p in sys.argv[12:]:
+for p in sys.argv[16:]:
     print(f"latency sensor read -> socket client ({p.rsplit('/', 1)[1]}): {open(p).read().strip()} (target p99 <= 2000)")
 PY

@@ -14,7 +14,10 @@
  * Each row is one session configuration (angular spacing between kept samples, the most
  * samples kept) over several simulator seeds: time to reach the goal, samples kept, the
  * estimated against the true misalignment, and the live error. Targets (issue 3, after
- * ellipsoid calibration): systematic p95 <= 0.3 deg and max <= 0.5 deg. */
+ * ellipsoid calibration): systematic p95 <= 0.3 deg and max <= 0.5 deg.
+ * usage: bench_recalibration            the table
+ *        bench_recalibration --check    the defaults only, each seed against the targets
+ *                                       (exit 1 on a miss; tests/test_recalibration_accuracy.sh) */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -32,6 +35,8 @@ enum { WINDOWS = 36, RATE_HZ = 100, SEEDS = 6 };
 
 #define POLL_PERIOD_S (1.0 / RATE_HZ)
 #define COLLECT_TIMEOUT_S 120.0
+#define TARGET_P95_DEG 0.3
+#define TARGET_MAX_DEG 0.5
 
 struct session_variant {
 	const char *name;
@@ -224,7 +229,32 @@ static struct run_result run_one(const struct session_variant *v, uint64_t seed)
 	return res;
 }
 
-int main(void)
+/* --check: the session defaults, every seed against the targets; exit 1 when one misses. */
+static int check_defaults(void)
+{
+	struct calib_session_config defaults;
+	struct session_variant v = { "defaults", 0.0, 0 };
+	struct sim_params p;
+	int failed = 0;
+
+	calib_session_config_defaults(&defaults);
+	v.min_spacing_deg = defaults.min_spacing_deg;
+	v.max_samples = defaults.max_samples;
+	sensor_params(&p, 1);
+	for (uint64_t seed = 1; seed <= SEEDS; seed++) {
+		struct run_result r = run_one(&v, seed);
+		bool ok = r.ok && r.p95_deg <= TARGET_P95_DEG && r.max_deg <= TARGET_MAX_DEG;
+
+		printf("%s: seed %llu: %zu samples in %.1f s, alignment %.3f deg (true %.3f), live error "
+		       "rms %.3f p95 %.3f max %.3f deg (targets p95 <= %.1f, max <= %.1f)\n",
+		       ok ? "PASS" : "FAIL", (unsigned long long)seed, r.samples, r.collect_s, r.align_deg,
+		       true_misalignment_deg(&p), r.rms_deg, r.p95_deg, r.max_deg, TARGET_P95_DEG, TARGET_MAX_DEG);
+		failed += !ok;
+	}
+	return failed ? 1 : 0;
+}
+
+int main(int argc, char **argv)
 {
 	static const struct session_variant variants[] = {
 		{ "2.5 deg, 4000 (before)", 2.5, 4000 },
@@ -233,6 +263,9 @@ int main(void)
 		{ "0.5 deg, 8000", 0.5, 8000 },
 	};
 	struct sim_params p;
+
+	if (argc > 1 && strcmp(argv[1], "--check") == 0)
+		return check_defaults();
 
 	sensor_params(&p, 1);
 	printf("bench_recalibration: DLHC tumbling at 60 deg/s, polled at %d Hz (ODR 400/220), "

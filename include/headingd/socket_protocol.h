@@ -132,6 +132,23 @@ json_t *socket_protocol_build_status(const struct socket_status *st);
  * and its length in *len, or NULL when out of memory. */
 char *socket_protocol_serialize(const json_t *obj, size_t *len);
 
+/* The HEADING line the daemon sends every sample, kept between samples: the first call
+ * builds the object (socket_protocol_build_heading), later ones set its members in place and
+ * serialise into the same buffer, so a sample costs no allocation. The text is byte for byte
+ * what socket_protocol_serialize(socket_protocol_build_heading(h, utime_us)) gives. */
+struct socket_heading_line {
+	json_t *obj;             /* NULL until the first format */
+	bool has_utime;          /* whether obj holds "utime" */
+	unsigned reject_mask;    /* what obj's "reject" array lists */
+	char *text;              /* the line with its '\n', NUL-terminated */
+	size_t len, cap;
+};
+
+/* Zero-initialised is ready. Returns 0 with line->text/len set, or -ENOMEM. */
+int socket_heading_line_format(struct socket_heading_line *line, const struct heading_output *h,
+			       int64_t utime_us);
+void socket_heading_line_free(struct socket_heading_line *line);
+
 /* --- the client side (`headingd watch`, `record`, tests) --- */
 /* "HEADING", "ERROR", ... or NULL when obj is not an object with a string "class". */
 const char *socket_protocol_message_class(const json_t *obj);
