@@ -19,6 +19,11 @@
  * follows hills, a long settle keeps held accelerations (the peaks of a manoeuvre hold
  * within 0.8 deg for ~0.5 s at 0.5 Hz) out. */
 #define GATE_TILT_SETTLE_S 2.0
+/* The local averages judge after this much trusted data; they start afresh after the local
+ * gates have fired this long without a break; one sample adds at most this much time. */
+#define GATE_LOCAL_WARMUP_S 3.0
+#define GATE_LOCAL_RELEARN_S 10.0
+#define GATE_LOCAL_MAX_STEP_S 0.1
 
 void gate_config_defaults(struct gate_config *cfg)
 {
@@ -34,6 +39,15 @@ void gate_config_defaults(struct gate_config *cfg)
 	/* per-sample heading noise at datasheet noise is ~1 deg; 5 deg keeps clean data quiet */
 	cfg->rate_allowance_deg = 5.0;
 	cfg->holdoff_s = 0.5;
+	/* Against the local averages, datasheet noise (0.3 uT, 0.35 deg of dip per sample) leaves
+	 * 4 % and 2 deg at about 7 and 6 sigma; a 5 uT disturbance is 10 % at most, and across
+	 * the field it turns the dip by ~0.6 deg only where it also turns the heading little
+	 * (bench_gates: 61 % -> 99 % of its samples moved > 2 deg caught, none rejected clean).
+	 * 20 s follows a robot driving through a building's slowly changing field. */
+	cfg->local_enabled = true;
+	cfg->local_field_tolerance_pct = 4.0;
+	cfg->local_dip_tolerance_deg = 2.0;
+	cfg->local_time_constant_s = 20.0;
 	/* Off by default: a tumbling or hand-held sensor tilts fast on purpose. For a ground
 	 * robot: 2 deg of heading at 66 deg inclination is 2 / tan(66) = 0.9 deg of tilt
 	 * error (E-W); 0.8 deg keeps a margin and is still ~15 sigma of the filtered accel
@@ -61,6 +75,24 @@ bool gate_dip_fires(const struct gate_config *cfg, double dip_deg, bool has_expe
 	if (!isfinite(dip_deg))
 		return true;
 	return fabs(dip_deg - expected_deg) > cfg->dip_tolerance_deg;
+}
+
+bool gate_local_field_fires(const struct gate_config *cfg, double field_ut, bool has_local, double local_ut)
+{
+	if (!cfg->field_enabled || !cfg->local_enabled || !has_local || !(local_ut > 0.0))
+		return false;
+	if (!isfinite(field_ut))
+		return true;
+	return fabs(field_ut - local_ut) > local_ut * cfg->local_field_tolerance_pct / 100.0;
+}
+
+bool gate_local_dip_fires(const struct gate_config *cfg, double dip_deg, bool has_local, double local_deg)
+{
+	if (!cfg->dip_enabled || !cfg->local_enabled || !has_local || !isfinite(local_deg))
+		return false;
+	if (!isfinite(dip_deg))
+		return true;
+	return fabs(dip_deg - local_deg) > cfg->local_dip_tolerance_deg;
 }
 
 bool gate_gravity_fires(const struct gate_config *cfg, double gravity_mps2)
@@ -110,9 +142,11 @@ unsigned gate_evaluate_all(const struct gate_config *cfg, const struct gate_inpu
 {
 	unsigned fired = 0;
 
-	if (gate_field_fires(cfg, in->field_ut, in->expected_field_ut))
+	if (gate_field_fires(cfg, in->field_ut, in->expected_field_ut) ||
+	    gate_local_field_fires(cfg, in->field_ut, in->has_local, in->local_field_ut))
 		fired |= HEADING_REJECT_FIELD;
-	if (gate_dip_fires(cfg, in->dip_deg, in->has_expected_dip, in->expected_dip_deg))
+	if (gate_dip_fires(cfg, in->dip_deg, in->has_expected_dip, in->expected_dip_deg) ||
+	    gate_local_dip_fires(cfg, in->dip_deg, in->has_local, in->local_dip_deg))
 		fired |= HEADING_REJECT_DIP;
 	if (gate_gravity_fires(cfg, in->gravity_mps2))
 		fired |= HEADING_REJECT_GRAVITY;
@@ -152,6 +186,63 @@ bool gate_holdoff_update(struct gate_holdoff *h, double holdoff_s, double t_s, u
 		return true;
 	}
 	return false;
+}
+
+void gate_local_reset(struct gate_local *g)
+{
+	memset(g, 0, sizeof(*g));
+}
+
+bool gate_local_judging(const struct gate_local *g, double *field_ut, double *dip_deg)
+{
+	if (!g->have || g->weight_s + GATE_TIME_EPS_S < GATE_LOCAL_WARMUP_S)
+		return false;
+	*field_ut = g->field_ut;
+	*dip_deg = g->dip_deg;
+	return true;
+}
+
+void gate_local_update(struct gate_local *g, const struct gate_config *cfg, double t_s, double field_ut,
+		       double dip_deg, bool trusted, bool local_fired)
+{
+	double dt, alpha;
+
+	if (!cfg->local_enabled || !isfinite(field_ut) || !isfinite(dip_deg))
+		return;
+	if (local_fired) {
+		if (!g->firing) {
+			g->firing = true;
+			g->firing_since_s = t_s;
+		} else if (t_s - g->firing_since_s + GATE_TIME_EPS_S >= GATE_LOCAL_RELEARN_S) {
+			gate_local_reset(g);
+		}
+		return;
+	}
+	g->firing = false;
+	if (!trusted)
+		return;  /* suspect: it teaches nothing */
+	if (!g->have) {
+		g->have = true;
+		g->field_ut = field_ut;
+		g->dip_deg = dip_deg;
+		g->weight_s = 0.0;
+		g->last_t_s = t_s;
+		return;
+	}
+	/* Time since the last trusted sample, but a gap counts as one sample period: the
+	 * average is of the place, and a long gap must not let one sample replace it. */
+	dt = t_s - g->last_t_s;
+	g->last_t_s = t_s;
+	if (!(dt > 0.0) || dt > GATE_LOCAL_MAX_STEP_S)
+		dt = GATE_LOCAL_MAX_STEP_S;
+	g->weight_s += dt;
+	if (g->weight_s > cfg->local_time_constant_s)
+		g->weight_s = cfg->local_time_constant_s;
+	alpha = g->weight_s > 0.0 ? dt / g->weight_s : 1.0;
+	if (alpha > 1.0)
+		alpha = 1.0;
+	g->field_ut += alpha * (field_ut - g->field_ut);
+	g->dip_deg += alpha * (dip_deg - g->dip_deg);
 }
 
 void gate_tilt_reset(struct gate_tilt *g)

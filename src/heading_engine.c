@@ -65,6 +65,7 @@ void heading_engine_init(struct heading_engine *engine, const struct heading_eng
 	heading_filter_smoother_reset(&engine->smoother);
 	gate_holdoff_reset(&engine->holdoff);
 	gate_tilt_reset(&engine->tilt);
+	gate_local_reset(&engine->local);
 	engine->have_good = false;
 	engine->good_raw_heading_deg = NAN;
 	engine->good_heading_deg = NAN;
@@ -77,10 +78,11 @@ void heading_engine_set_calibration(struct heading_engine *engine, const struct 
 		engine->calibration = *cal;
 	else
 		calibration_identity(&engine->calibration);
-	/* the filtered accel was in the old calibration's units, and the tilt average is
-	 * referenced to the old calibration's field: start both afresh */
+	/* the filtered accel was in the old calibration's units, and the tilt and local
+	 * averages are referenced to the old calibration's field: start them afresh */
 	heading_filter_lowpass_reset(&engine->accel_lowpass);
 	gate_tilt_reset(&engine->tilt);
+	gate_local_reset(&engine->local);
 }
 
 void heading_engine_set_config(struct heading_engine *engine, const struct heading_engine_config *cfg)
@@ -245,6 +247,7 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 	in.expected_field_ut = expected_field_ut(engine);
 	in.dip_deg = tilt.dip_deg;
 	in.has_expected_dip = expected_dip_deg(engine, &in.expected_dip_deg);
+	in.has_local = gate_local_judging(&engine->local, &in.local_field_ut, &in.local_dip_deg);
 	/* the filtered vector is the one the tilt used, so its norm is what matters */
 	in.gravity_mps2 = tilt.gravity_mps2;
 	in.heading_deg = tilt.heading_deg;
@@ -266,6 +269,9 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 		out->reject = HEADING_REJECT_SENSOR;
 	} else {
 		trusted = gate_holdoff_update(&engine->holdoff, cfg->gates.holdoff_s, s->t_s, fired);
+		gate_local_update(&engine->local, &cfg->gates, s->t_s, tilt.field_ut, tilt.dip_deg, trusted && rc == 0,
+				  gate_local_field_fires(&cfg->gates, in.field_ut, in.has_local, in.local_field_ut) ||
+					  gate_local_dip_fires(&cfg->gates, in.dip_deg, in.has_local, in.local_dip_deg));
 		if (rc != 0)
 			fired |= HEADING_REJECT_SENSOR;
 		if (trusted) {

@@ -9,6 +9,7 @@
 #include "check.h"
 #include "headingd/gates.h"
 #include "headingd/heading_engine.h"
+#include "headingd/tilt.h"
 #include "headingd/vec3.h"
 
 #define RATE_HZ 100.0
@@ -581,6 +582,141 @@ static void test_tilt_no_learning_while_gated(void)
 	CHECK_INT_EQ(valid_after, 250);
 }
 
+/* The local field gates on their own: tolerance, no average yet, switched off with their
+ * site gate or by local_enabled. */
+static void test_local_gate_functions(void)
+{
+	struct gate_config cfg;
+
+	gate_config_defaults(&cfg);
+	CHECK(cfg.local_enabled);
+	CHECK(!gate_local_field_fires(&cfg, 50.0 * 1.039, true, 50.0));
+	CHECK(gate_local_field_fires(&cfg, 50.0 * 1.041, true, 50.0));
+	CHECK(gate_local_field_fires(&cfg, 50.0 * 0.959, true, 50.0));
+	CHECK(gate_local_field_fires(&cfg, NAN, true, 50.0));
+	CHECK(!gate_local_field_fires(&cfg, 80.0, false, 50.0));
+	CHECK(!gate_local_dip_fires(&cfg, 66.0 + 1.99, true, 66.0));
+	CHECK(gate_local_dip_fires(&cfg, 66.0 - 2.01, true, 66.0));
+	CHECK(!gate_local_dip_fires(&cfg, 80.0, false, 66.0));
+	cfg.field_enabled = false;
+	CHECK(!gate_local_field_fires(&cfg, 80.0, true, 50.0));
+	cfg.field_enabled = true;
+	cfg.dip_enabled = false;
+	CHECK(!gate_local_dip_fires(&cfg, 80.0, true, 66.0));
+	cfg.dip_enabled = true;
+	cfg.local_enabled = false;
+	CHECK(!gate_local_field_fires(&cfg, 80.0, true, 50.0));
+	CHECK(!gate_local_dip_fires(&cfg, 80.0, true, 66.0));
+}
+
+/* The local averages: quiet for the first 3 s, the mean of trusted samples only, kept over
+ * a gap, started afresh after 10 s of firing without a break. */
+static void test_local_averages(void)
+{
+	struct gate_config cfg;
+	struct gate_local g;
+	double field, dip, t = 0.0;
+
+	gate_config_defaults(&cfg);
+	gate_local_reset(&g);
+	for (int i = 0; i < 299; i++, t += DT_S)
+		gate_local_update(&g, &cfg, t, i % 2 ? 49.0 : 51.0, i % 2 ? 65.0 : 67.0, true, false);
+	CHECK(!gate_local_judging(&g, &field, &dip));  /* 2.98 s of data */
+	for (int i = 0; i < 2; i++, t += DT_S)
+		gate_local_update(&g, &cfg, t, i % 2 ? 51.0 : 49.0, i % 2 ? 67.0 : 65.0, true, false);
+	CHECK(gate_local_judging(&g, &field, &dip));
+	CHECK_NEAR(field, 50.0, 0.05);
+	CHECK_NEAR(dip, 66.0, 0.05);
+	/* untrusted samples (another gate, the hold-off) teach nothing */
+	for (int i = 0; i < 500; i++, t += DT_S)
+		gate_local_update(&g, &cfg, t, 70.0, 80.0, false, false);
+	CHECK(gate_local_judging(&g, &field, &dip));
+	CHECK_NEAR(field, 50.0, 0.05);
+	/* a 60 s gap: one sample after it moves the average by at most one sample period's share */
+	t += 60.0;
+	gate_local_update(&g, &cfg, t, 60.0, 66.0, true, false);
+	CHECK(gate_local_judging(&g, &field, &dip));
+	CHECK_MSG(field < 50.5, "one sample after a gap moved the average to %.2f", field);
+	/* firing for 9.9 s keeps the average; at 10 s it starts afresh */
+	for (int i = 0; i < 990; i++, t += DT_S)
+		gate_local_update(&g, &cfg, t, 60.0, 66.0, false, true);
+	CHECK(gate_local_judging(&g, &field, &dip));
+	for (int i = 0; i < 20; i++, t += DT_S)
+		gate_local_update(&g, &cfg, t, 60.0, 66.0, false, true);
+	CHECK(!gate_local_judging(&g, &field, &dip));
+	for (int i = 0; i < 400; i++, t += DT_S)
+		gate_local_update(&g, &cfg, t, 60.0, 66.0, true, false);
+	CHECK(gate_local_judging(&g, &field, &dip));
+	CHECK_NEAR(field, 60.0, 1e-9);
+}
+
+/* In the engine, with the site gates at their defaults: a robot turning at 10 deg/s and
+ * rocking by a few degrees meets 1-s pulses of 5 uT fixed in its body (a motor nobody
+ * flagged), which move the heading by up to ~14 deg but |m| and the dip too little for the
+ * site gates. Truth: the heading the same sample gives without the pulse. */
+static void local_pulse_run(const double pulse_ut[3], bool local_enabled, bool pulses, long *moved, long *caught,
+			    long *rejected)
+{
+	struct heading_engine_config cfg;
+	struct heading_reference ref;
+	struct heading_engine e;
+	struct heading_output o;
+
+	heading_engine_config_defaults(&cfg);
+	cfg.gates.local_enabled = local_enabled;
+	site_reference(&ref);
+	heading_engine_init(&e, &cfg, NULL, &ref);
+	*moved = *caught = *rejected = 0;
+	rng_state = 0x9E3779B97F4A7C15ull;
+	for (int i = 0; i < 6000; i++) {
+		double t = i * DT_S, h = 10.0 * t, p = 5.0 * sin(0.2 * t), r = 3.0 * cos(0.3 * t);
+		bool on = pulses && t >= 5.0 && fmod(t, 5.0) < 1.0;
+		struct tilt_solution clean, disturbed;
+		struct sample s;
+
+		make_sample(&s, t, h, p, r, field_ned_ut, gravity_ned_mps2, 0.3, 0.02);
+		tilt_compensate(s.mag_ut, s.accel_mps2, &clean);
+		if (on)
+			for (int k = 0; k < 3; k++)
+				s.mag_ut[k] += pulse_ut[k];
+		tilt_compensate(s.mag_ut, s.accel_mps2, &disturbed);
+		heading_engine_step(&e, &s, false, &o);
+		*rejected += !o.valid && t >= 5.0;
+		if (on && fabs(angle_diff_deg(disturbed.heading_deg, clean.heading_deg)) > 2.0) {
+			(*moved)++;
+			*caught += !o.valid;
+		}
+	}
+}
+
+static void test_local_small_disturbance(void)
+{
+	/* as bench_gates' unflagged motor; and the worst geometry, horizontal along body y, which
+	 * facing north is across the field: 14 deg of heading for 0.5 % of |m| and 0.6 deg of dip */
+	const double motor_ut[3] = { 3.0, -3.5, 2.0 }, across_ut[3] = { 0.0, 5.0, 0.0 };
+	long moved, caught, rejected, moved_site, caught_site;
+
+	local_pulse_run(motor_ut, true, true, &moved, &caught, &rejected);
+	local_pulse_run(motor_ut, false, true, &moved_site, &caught_site, &rejected);
+	printf("5 uT motor pulses: %ld samples moved > 2 deg; caught %.1f %% with the local gates, %.1f %% by "
+	       "the site gates alone\n", moved, 100.0 * caught / moved, 100.0 * caught_site / moved_site);
+	CHECK(moved > 500);
+	CHECK_MSG(caught >= moved * 99 / 100, "local gates caught %ld of %ld", caught, moved);
+	CHECK_MSG(caught_site < moved_site * 90 / 100, "site gates alone caught %ld of %ld", caught_site, moved_site);
+
+	/* Across the field the change is inside the noise of one sample: the local gates add
+	 * what they can see (measured 91 % against 71 %), the rest is for a flagged line. */
+	local_pulse_run(across_ut, true, true, &moved, &caught, &rejected);
+	local_pulse_run(across_ut, false, true, &moved_site, &caught_site, &rejected);
+	printf("5 uT across the field: %ld samples moved > 2 deg; caught %.1f %% with the local gates, %.1f %% "
+	       "by the site gates alone\n", moved, 100.0 * caught / moved, 100.0 * caught_site / moved_site);
+	CHECK_MSG(caught >= moved * 85 / 100 && caught >= caught_site + moved / 10,
+		  "across the field: local %ld, site alone %ld of %ld", caught, caught_site, moved);
+
+	local_pulse_run(motor_ut, true, false, &moved, &caught, &rejected);
+	CHECK_MSG(rejected == 0, "the local gates rejected %ld clean samples", rejected);
+}
+
 int main(void)
 {
 	test_expectation_sources();
@@ -594,6 +730,9 @@ int main(void)
 	test_injected(D_SAT_ACCEL, HEADING_REJECT_SATURATED);
 	test_rate_jump();
 	test_clean_false_rejects();
+	test_local_gate_functions();
+	test_local_averages();
+	test_local_small_disturbance();
 	test_tilt_frame();
 	for (int k = 0; k < 8; k++)
 		test_tilt_acceleration(k & 1 ? 2.0 : 0.5, (k & 2) != 0, k & 4 ? 6.0 : 0.0);

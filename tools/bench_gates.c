@@ -328,7 +328,8 @@ int main(void)
 
 	printf("bench_gates: simulated drive, %.0f s at %.0f Hz, noise 0.3 uT / 0.02 m/s^2, threshold %.1f deg\n",
 	       BENCH_DURATION_S, BENCH_RATE_HZ, BENCH_THRESHOLD_DEG);
-	printf("default = field 15 %%, dip 5 deg, gravity 0.6 m/s^2; tight = field 5 %%, dip 2 deg, gravity 0.1 m/s^2\n");
+	printf("default = field 15 %%, dip 5 deg, gravity 0.6 m/s^2, local field 4 %% and dip 2 deg (20 s averages); "
+	       "tight = field 5 %%, dip 2 deg, gravity 0.1 m/s^2\n");
 	printf("+tilt = tilt gate on (%.1f deg, %.0f s); 1Hz = accel low-pass 1 Hz instead of 5 Hz\n",
 	       cfgs[1].gates.tilt_tolerance_deg, cfgs[1].gates.tilt_time_constant_s);
 	printf("tilt N = the drive's own pitch/roll amplitude, degrees (0.5 unless named)\n");

@@ -13,6 +13,13 @@
  *              in the time since (max deg/s) plus a noise allowance.
  *   disruptor  a known disruptor (motor, GPIO line) is active.
  *   saturated  an axis clipped: the vector is not a measurement.
+ *   local      (part of field and dip, named by them) |m| and dip also against their own
+ *              slow averages over trusted samples, with tighter tolerances: the WMM says
+ *              what the field should be anywhere at the site, its recent value what it
+ *              is here and now. A 5 uT disturbance turned across the field moves the
+ *              heading by up to 14 deg but |m| by 0.5 % and the dip by 0.6 deg, far inside
+ *              the site tolerances that indoor fields need (15 %, 5 deg); against the
+ *              local average it shows (bench_gates).
  *   tilt       (ground robots, default off) the apparent vertical has left its slow
  *              average by more than a tolerance: a linear acceleration, which keeps
  *              |a| (gravity gate blind) and, east-west, the dip (dip gate blind) but
@@ -37,18 +44,26 @@ struct gate_config {
 	double max_turn_rate_dps;         /* faster heading change than this is not the robot */
 	double rate_allowance_deg;        /* heading noise allowed on top of max rate * elapsed */
 	double holdoff_s;                 /* clean time needed after a gate before trusting again */
+	bool local_enabled;               /* field and dip also against their slow local averages */
+	double local_field_tolerance_pct; /* |m| vs its local average, +- percent */
+	double local_dip_tolerance_deg;   /* dip vs its local average, +- degrees */
+	double local_time_constant_s;     /* of the local averages */
 	bool tilt_enabled;                /* ground robots only: fast tilt changes = acceleration */
 	double tilt_tolerance_deg;        /* apparent vertical vs its slow average, degrees */
 	double tilt_time_constant_s;      /* of the slow average (slopes adapt at this pace) */
 };
 
 /* field 15 %, dip 5 deg, gravity 0.6 m/s^2, rate 180 deg/s + 5 deg, hold-off 0.5 s;
- * tilt off (0.8 deg, 1 s when enabled). */
+ * local on (4 %, 2 deg, 20 s); tilt off (0.8 deg, 1 s when enabled). */
 void gate_config_defaults(struct gate_config *cfg);
 
 /* expected_ut <= 0 or non-finite means "unknown": the gate cannot judge and stays quiet. */
 bool gate_field_fires(const struct gate_config *cfg, double field_ut, double expected_ut);
 bool gate_dip_fires(const struct gate_config *cfg, double dip_deg, bool has_expected, double expected_deg);
+/* Part of the field and dip gates: quiet when that gate or local_enabled is off, or with
+ * has_local false (no local average yet). */
+bool gate_local_field_fires(const struct gate_config *cfg, double field_ut, bool has_local, double local_ut);
+bool gate_local_dip_fires(const struct gate_config *cfg, double dip_deg, bool has_local, double local_deg);
 bool gate_gravity_fires(const struct gate_config *cfg, double gravity_mps2);
 /* previous_deg: the last trusted heading, elapsed_s: time since it. */
 bool gate_rate_fires(const struct gate_config *cfg, double heading_deg, bool has_previous,
@@ -65,6 +80,9 @@ struct gate_inputs {
 	double dip_deg;
 	bool has_expected_dip;
 	double expected_dip_deg;
+	bool has_local;                /* gate_local_judging */
+	double local_field_ut;
+	double local_dip_deg;
 	double gravity_mps2;
 	double heading_deg;
 	bool has_previous_heading;
@@ -91,6 +109,30 @@ void gate_holdoff_reset(struct gate_holdoff *h);
 /* Feed one sample's gate bits at t_s. Returns true when the sample can be trusted, false
  * when it is gated or (fired == 0) still inside the hold-off. */
 bool gate_holdoff_update(struct gate_holdoff *h, double holdoff_s, double t_s, unsigned fired);
+
+/* The local field: slow averages of |m| and of the dip over trusted samples (no gate fired,
+ * hold-off over), a cumulative mean until local_time_constant_s of data. They judge only
+ * after GATE_LOCAL_WARMUP_S of data; until then the site gates alone do. A gap in the data
+ * keeps them (the field belongs to the place, not to the time). When the local gates have
+ * fired without a break for GATE_LOCAL_RELEARN_S the averages start afresh: the robot is
+ * somewhere else now, or a disturbance has come to stay, which these two sensors cannot
+ * tell apart (the site gates still stand). */
+struct gate_local {
+	bool have;
+	double field_ut, dip_deg;
+	double weight_s;
+	double last_t_s;
+	bool firing;
+	double firing_since_s;
+};
+
+void gate_local_reset(struct gate_local *g);
+/* Whether the averages judge yet; *field_ut and *dip_deg get them. */
+bool gate_local_judging(const struct gate_local *g, double *field_ut, double *dip_deg);
+/* Feed the sample after the gates and the hold-off: trusted = it is published as good;
+ * local_fired = a local gate fired on it. Non-finite values leave the state alone. */
+void gate_local_update(struct gate_local *g, const struct gate_config *cfg, double t_s, double field_ut,
+		       double dip_deg, bool trusted, bool local_fired);
 
 /* Tilt stability: the slow average of the apparent vertical and its deviation.
  *

@@ -92,6 +92,7 @@ struct heading_engine {
 	struct heading_filter_smoother smoother;
 	struct gate_holdoff holdoff;
 	struct gate_tilt tilt;         /* the tilt gate's slow average (gates.h) */
+	struct gate_local local;       /* the local field and dip averages (gates.h) */
 	bool have_good;
 	double good_raw_heading_deg;   /* last trusted tilt heading (the rate gate's reference) */
 	double good_heading_deg;       /* last trusted output (smoothed) heading */
