@@ -309,8 +309,10 @@ write_config() { # FILE, extra [sensor] lines on stdin
 		echo "stuck_readings = 0"
 		echo "[gates]"
 		# Register steps are not rotations: the turn-rate gate would rightly call a jump of
-		# 100 degrees between two samples implausible.
+		# 100 degrees between two samples implausible, and the local field gates a step of
+		# |m| and dip that no rotation makes (those gates have their own tests, test_gates).
 		echo "rate_enabled = false"
+		echo "local_enabled = false"
 		echo "[calibration]"
 		echo "file = /tmp/state/calibration.json"
 		echo "[lcm]"
