@@ -21,7 +21,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/wait.h>
-#include <time.h>
 #include <unistd.h>
 
 #include "headingd/calib_file.h"
@@ -29,6 +28,7 @@
 #include "headingd/commands.h"
 #include "headingd/daemon.h"
 #include "headingd/socket_client.h"
+#include "headingd/clock.h"
 
 struct calibrate_args {
 	const char *socket_path, *method, *report, *config;
@@ -45,14 +45,6 @@ static void usage(FILE *out)
 		"       headingd calibrate --standalone --config FILE [options]\n"
 		"Tumble the robot slowly through every orientation (a ground robot: turn it on the spot with\n"
 		"--method planar) until coverage reaches the goal, or press Enter to fit what there is.\n");
-}
-
-static double monotonic_s(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }
 
 static const char *class_of(json_t *msg)
@@ -89,11 +81,11 @@ static void show_progress(json_t *msg, bool tty, double *last_print_s)
 	if (tty) {
 		printf("\r\033[K[%s] %3.0f%% of goal, %ld samples  %.70s", bar, 100.0 * share, samples, guidance);
 		fflush(stdout);
-	} else if (monotonic_s() - *last_print_s >= 2.0) {
+	} else if (clock_monotonic_s() - *last_print_s >= 2.0) {
 		printf("coverage %.0f%% of goal (%.0f%% of the sphere), %ld samples; %s\n", 100.0 * share,
 		       100.0 * coverage, samples, guidance);
 		fflush(stdout);
-		*last_print_s = monotonic_s();
+		*last_print_s = clock_monotonic_s();
 	}
 }
 
@@ -231,7 +223,7 @@ static int run_session(const struct calibrate_args *a)
 	struct error_info err;
 	json_t *msg = NULL, *extra;
 	bool tty = isatty(STDOUT_FILENO), stdin_open = true;
-	double start_s = monotonic_s(), last_print_s = 0.0;
+	double start_s = clock_monotonic_s(), last_print_s = 0.0;
 	int status = 1, rc;
 
 	if (socket_client_connect(&c, a->socket_path, &err) < 0) {
@@ -267,7 +259,7 @@ static int run_session(const struct calibrate_args *a)
 		}
 		if (enter_pressed(&stdin_open))
 			break;
-		if (a->timeout_s > 0.0 && monotonic_s() - start_s > a->timeout_s + 2.0)
+		if (a->timeout_s > 0.0 && clock_monotonic_s() - start_s > a->timeout_s + 2.0)
 			break;
 		json_decref(msg);
 		msg = NULL;

@@ -18,6 +18,7 @@
 #include "headingd/sim_lsm303.h"
 #include "headingd/sim_world.h"
 #include "headingd/vec3.h"
+#include "headingd/clock.h"
 
 /* Longer than any configured ODR period (slowest offered default is 10 Hz) plus a re-init. */
 #define PROBE_TIMEOUT_S 2.0
@@ -39,14 +40,6 @@ static void probe_usage(FILE *out)
 		"                      [--mag-range GAUSS] [--mag-offset-cancellation]\n"
 		"Detect the LSM303 on the bus, configure it and print one sample (SI units and raw\n"
 		"counts). --bus sim uses the built-in simulator (--sim-part picks the simulated part).\n");
-}
-
-static double monotonic_s(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }
 
 static int parse_number(const char *opt, const char *text, double *out)
@@ -151,7 +144,7 @@ static int parse_options(int argc, char **argv, struct probe_options *o)
  * attempted after a bus error, as the daemon would. */
 static int probe_sample(struct lsm303 *dev, struct sample *s, struct error_info *err)
 {
-	double deadline = monotonic_s() + PROBE_TIMEOUT_S;
+	double deadline = clock_monotonic_s() + PROBE_TIMEOUT_S;
 	const struct timespec pause = { 0, PROBE_POLL_NS };
 	bool reinit_tried = false;
 	int rc;
@@ -167,7 +160,7 @@ static int probe_sample(struct lsm303 *dev, struct sample *s, struct error_info 
 			if (lsm303_reinit(dev, err) < 0)
 				return err->code;
 		}
-		if (monotonic_s() > deadline)
+		if (clock_monotonic_s() > deadline)
 			return error_info_set(err, -ETIMEDOUT,
 					      "the %s is configured but delivered no %s%s%s within %.0f s: "
 					      "its data-ready status never came; power-cycle the board",

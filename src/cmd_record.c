@@ -7,20 +7,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "headingd/commands.h"
 #include "headingd/raw_csv.h"
 #include "headingd/socket_client.h"
 #include "headingd/socket_protocol.h"
-
-static double monotonic_s(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + (double)ts.tv_nsec / 1e9;
-}
+#include "headingd/clock.h"
 
 int cmd_record_main(int argc, char **argv)
 {
@@ -80,9 +72,9 @@ int cmd_record_main(int argc, char **argv)
 
 	rc = socket_client_send(&client, cmd, &err);
 	json_decref(cmd);
-	start_s = monotonic_s();
+	start_s = clock_monotonic_s();
 	while (rc == 0 && (count < 0 || written < count) &&
-	       (duration_s < 0 || monotonic_s() - start_s < duration_s)) {
+	       (duration_s < 0 || clock_monotonic_s() - start_s < duration_s)) {
 		json_t *msg = NULL;
 		struct sample s;
 		struct raw_truth truth;

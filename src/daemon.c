@@ -22,22 +22,7 @@
 #include "headingd/geomag.h"
 #include "headingd/log.h"
 #include "headingd/site_reference.h"
-
-static double monotonic_s(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
-}
-
-static int64_t realtime_us(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_REALTIME, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
+#include "headingd/clock.h"
 
 static int timer_set_period(int fd, double period_s)
 {
@@ -84,7 +69,7 @@ static void update_reference(struct daemon_state *d, double now_s)
 	struct heading_reference ref;
 	struct error_info err;
 	const struct config_location *loc = &d->cfg.location;
-	double year = geomag_decimal_year((double)realtime_us() / 1e6);
+	double year = geomag_decimal_year((double)clock_realtime_us() / 1e6);
 	double lo, hi;
 
 	d->reference_updated_s = now_s;
@@ -129,7 +114,7 @@ static void sim_field_from_location(struct headingd_config *cfg)
 	if (!model)
 		return;
 	if (geomag_field_at(model, cfg->location.latitude_deg, cfg->location.longitude_deg, cfg->location.height_m,
-			    geomag_decimal_year((double)realtime_us() / 1e6), &field, NULL) == 0) {
+			    geomag_decimal_year((double)clock_realtime_us() / 1e6), &field, NULL) == 0) {
 		cfg->sim.earth_field_ned_ut[0] = field.north_ut;
 		cfg->sim.earth_field_ned_ut[1] = field.east_ut;
 		cfg->sim.earth_field_ned_ut[2] = field.down_ut;
@@ -140,7 +125,7 @@ static void sim_field_from_location(struct headingd_config *cfg)
 static void publish(struct daemon_state *d, const struct heading_output *out, const struct sample *s,
 		    const struct raw_truth *truth, bool has_truth)
 {
-	int64_t utime = realtime_us();
+	int64_t utime = clock_realtime_us();
 
 	d->last = *out;
 	d->have_last = true;
@@ -162,7 +147,7 @@ static void process_sample(struct daemon_state *d)
 	struct raw_truth truth;
 	struct sample s;
 	bool has_truth;
-	double now = monotonic_s();
+	double now = clock_monotonic_s();
 	int rc;
 
 	d->last_tick_s = now;
@@ -278,7 +263,7 @@ static void on_watchdog(void *ctx, int fd, uint32_t events)
 {
 	struct daemon_state *d = ctx;
 	uint64_t expirations;
-	double now = monotonic_s();
+	double now = clock_monotonic_s();
 	/* Healthy = the sample timer is being served. A missing sensor does not make the
 	 * daemon unhealthy: a restart would not fix the wiring, and the status says why. */
 	bool healthy = now - d->last_tick_s < 1.0 + 2.0 / d->cfg.sensor.rate_hz;
@@ -360,7 +345,7 @@ void daemon_state_reference_refresh(struct daemon_state *d)
 		geomag_close(d->geomag);
 		d->geomag = NULL;
 	}
-	update_reference(d, monotonic_s());
+	update_reference(d, clock_monotonic_s());
 }
 
 int daemon_run(const struct daemon_options *opts)
@@ -374,7 +359,7 @@ int daemon_run(const struct daemon_options *opts)
 	if (!d.opts.config_path)
 		d.opts.config_path = DAEMON_DEFAULT_CONFIG;
 	d.signal_fd = d.timer_fd = d.watchdog_fd = -1;
-	d.start_s = monotonic_s();
+	d.start_s = clock_monotonic_s();
 	d.last_tick_s = d.start_s;
 	notify_init(&d.notify);
 

@@ -19,24 +19,16 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "headingd/atomic_file.h"
 #include "headingd/calib_file.h"
 #include "headingd/calib_pipeline.h"
 #include "headingd/daemon_state.h"
 #include "headingd/log.h"
+#include "headingd/clock.h"
 
 #define PROGRESS_INTERVAL_S 0.5
 #define CALIBRATION_FILE_MAX_BYTES (1u << 20)
-
-static double now_s(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
-}
 
 static void info_from_meta(struct daemon_calibration_info *info, const struct calibration *cal,
 			   const struct calib_file_meta *meta, double inclination_deg)
@@ -109,7 +101,7 @@ static json_t *progress_object(const struct daemon_state *d, const char *action,
 			 "state", state, "coverage",
 			 calib_session_coverage(&r->session), "goal", r->session.config.coverage_goal, "samples",
 			 (json_int_t)r->session.count, "offered", (json_int_t)r->session.seen, "guidance", guidance,
-			 "elapsed", now_s() - r->started_s, "timeout", r->timeout_s);
+			 "elapsed", clock_monotonic_s() - r->started_s, "timeout", r->timeout_s);
 }
 
 static json_t *reply(const char *action, const char *state, const char *key, json_t *value)
@@ -131,7 +123,7 @@ static const char *recal_state(const struct daemon_state *d)
 		return "fitted";
 	if (calib_session_goal_reached(&r->session))
 		return "ready";
-	if (r->timeout_s > 0.0 && now_s() - r->started_s >= r->timeout_s)
+	if (r->timeout_s > 0.0 && clock_monotonic_s() - r->started_s >= r->timeout_s)
 		return "timeout";
 	return "collecting";
 }
@@ -139,7 +131,7 @@ static const char *recal_state(const struct daemon_state *d)
 void daemon_calibration_offer(struct daemon_state *d, const struct sample *s)
 {
 	struct daemon_recalibration *r = &d->recal;
-	double t = now_s();
+	double t = clock_monotonic_s();
 	const char *state;
 	json_t *msg;
 
@@ -186,7 +178,7 @@ static json_t *action_start(struct daemon_state *d, const struct socket_command 
 	r->client_id = peer->client_id;
 	r->accel = json_is_true(json_object_get(cmd->args, "accel"));
 	snprintf(r->method, sizeof(r->method), "%s", method);
-	r->started_s = now_s();
+	r->started_s = clock_monotonic_s();
 	r->timeout_s = json_is_number(timeout) ? json_number_value(timeout) : 0.0;
 	log_info("calibration: started by uid %u (method %s%s)", (unsigned)peer->uid, method,
 		 r->accel ? ", with accelerometer" : "");

@@ -6,19 +6,11 @@
 #include <stdio.h>
 #include <string.h>
 #include <sys/epoll.h>
-#include <time.h>
 
 #include "headingd/daemon_calibration.h"
 #include "headingd/geomag.h"
 #include "headingd/log.h"
-
-static double monotonic_now_s(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
-}
+#include "headingd/clock.h"
 
 void daemon_state_note_error(struct daemon_state *d, const char *text)
 {
@@ -117,9 +109,9 @@ static void on_status(void *user, struct socket_status *st)
 	st->calibration_expected_error_deg = d->calibration.loaded ? d->calibration.expected_error_deg : NAN;
 	st->calibration_has_accel = d->calibration.has_accel;
 	st->counters = d->engine.counters;
-	st->uptime_s = monotonic_now_s() - d->start_s;
+	st->uptime_s = clock_monotonic_s() - d->start_s;
 	st->has_heading = d->engine.have_good;
-	st->last_heading_age_s = d->engine.have_good ? monotonic_now_s() - d->engine.good_t_s : NAN;
+	st->last_heading_age_s = d->engine.have_good ? clock_monotonic_s() - d->engine.good_t_s : NAN;
 	st->sensor_errors = d->sensor.failures;
 	st->sensor_recoveries = d->sensor.recoveries;
 	if (lcm_publisher_connected(&d->lcm))
@@ -215,7 +207,7 @@ static int lcm_open(struct daemon_state *d)
 	struct error_info err;
 
 	lcm_config_from(&d->cfg, &lc);
-	if (lcm_publisher_init(&d->lcm, &lc, monotonic_now_s(), &err) < 0) {
+	if (lcm_publisher_init(&d->lcm, &lc, clock_monotonic_s(), &err) < 0) {
 		log_warning("LCM: %s (will retry)", err.text);
 		daemon_state_note_error(d, err.text);
 	}

@@ -6,7 +6,8 @@
 #include <errno.h>
 #include <stdio.h>
 #include <string.h>
-#include <time.h>
+
+#include "headingd/clock.h"
 
 /* Status + three 16-bit words. */
 #define LSM303_BURST_MAX 7
@@ -443,7 +444,6 @@ static int temperature_read(struct lsm303 *dev, struct error_info *err)
 
 int lsm303_sample_read(struct lsm303 *dev, struct sample *out, struct error_info *err)
 {
-	struct timespec ts;
 	int rc;
 
 	dev->counters.reads++;
@@ -474,8 +474,7 @@ int lsm303_sample_read(struct lsm303 *dev, struct sample *out, struct error_info
 				      dev->part->display_name);
 	}
 
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	dev->last.t_s = (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+	dev->last.t_s = clock_monotonic_s();
 	dev->last.saturated = dev->last_saturated;
 	dev->last.has_accel = dev->have[LSM303_SENSOR_ACCEL] &&
 			      !(dev->last_saturated & SAMPLE_SAT_ACCEL_ANY);

@@ -8,16 +8,9 @@
 #include <string.h>
 #include <sys/socket.h>
 #include <sys/un.h>
-#include <time.h>
 #include <unistd.h>
 
-static double monotonic_ms(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
-}
+#include "headingd/clock.h"
 
 int socket_client_connect(struct socket_client *client, const char *path, struct error_info *err)
 {
@@ -113,7 +106,7 @@ static int take_line(struct socket_client *client, json_t **out, struct error_in
 
 int socket_client_receive(struct socket_client *client, int timeout_ms, json_t **out, struct error_info *err)
 {
-	double deadline = monotonic_ms() + timeout_ms;
+	double deadline = 1e3 * clock_monotonic_s() + timeout_ms;
 
 	for (;;) {
 		struct pollfd pfd = { .fd = client->fd, .events = POLLIN };
@@ -127,7 +120,7 @@ int socket_client_receive(struct socket_client *client, int timeout_ms, json_t *
 			return error_info_set(err, -EMSGSIZE, "headingd sent a line longer than %zu bytes",
 					      sizeof(client->buf));
 		if (timeout_ms >= 0) {
-			wait_ms = (int)(deadline - monotonic_ms());
+			wait_ms = (int)(deadline - 1e3 * clock_monotonic_s());
 			if (wait_ms <= 0)
 				return error_info_set(err, -ETIMEDOUT, "no answer from headingd in %d ms", timeout_ms);
 		}
@@ -164,13 +157,13 @@ static int class_wanted(const char *cls, const char *wanted)
 int socket_client_request(struct socket_client *client, json_t *command, const char *wanted_classes,
 			  int timeout_ms, json_t **reply, struct error_info *err)
 {
-	double deadline = monotonic_ms() + timeout_ms;
+	double deadline = 1e3 * clock_monotonic_s() + timeout_ms;
 	int rc = socket_client_send(client, command, err);
 
 	while (rc == 0) {
 		json_t *msg = NULL;
 		const char *cls;
-		int left = timeout_ms < 0 ? -1 : (int)(deadline - monotonic_ms());
+		int left = timeout_ms < 0 ? -1 : (int)(deadline - 1e3 * clock_monotonic_s());
 
 		if (timeout_ms >= 0 && left <= 0)
 			return error_info_set(err, -ETIMEDOUT, "no answer from headingd in %d ms", timeout_ms);

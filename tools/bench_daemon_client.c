@@ -5,24 +5,19 @@
  * one line: messages, p50, p99 and max in microseconds.
  * usage: bench_daemon_client SOCKET SECONDS */
 #include <errno.h>
+
+#include "headingd/clock.h"
 #include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
 #include <sys/un.h>
-#include <time.h>
 #include <unistd.h>
 
+#include "headingd/clock.h"
+
 #define MAX_SAMPLES 200000
-
-static double monotonic_s(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
-}
 
 static int compare_double(const void *a, const void *b)
 {
@@ -63,8 +58,8 @@ int main(int argc, char **argv)
 		fprintf(stderr, "bench_daemon_client: cannot send watch: %s\n", strerror(errno));
 		return 1;
 	}
-	end_s = monotonic_s() + strtod(argv[2], NULL);
-	while (monotonic_s() < end_s && n < MAX_SAMPLES) {
+	end_s = clock_monotonic_s() + strtod(argv[2], NULL);
+	while (clock_monotonic_s() < end_s && n < MAX_SAMPLES) {
 		struct pollfd pfd = { .fd = fd, .events = POLLIN };
 		ssize_t got;
 		char *line, *nl;
@@ -76,7 +71,7 @@ int main(int argc, char **argv)
 			break;
 		used += (size_t)got;
 		buf[used] = '\0';
-		double now_s = monotonic_s();
+		double now_s = clock_monotonic_s();
 
 		line = buf;
 		while ((nl = strchr(line, '\n')) != NULL) {
