@@ -1,5 +1,7 @@
 /* socket_server: non-blocking Unix-socket server for an epoll loop (see
- * include/headingd/socket_server.h). */
+ * include/headingd/socket_server.h): the listening socket, the connections (accept, read
+ * into lines, bounded writes, close) and broadcasts. What a request line does is
+ * socket_requests.c's. */
 #include "headingd/socket_server.h"
 #include "headingd/log.h"
 
@@ -16,6 +18,7 @@
 #include "headingd/line_buffer.h"
 #include "headingd/peer_auth.h"
 #include "headingd/socket_listen.h"
+#include "socket_server_internal.h"
 
 /* Work done per dispatch is bounded so that one busy client cannot starve the loop: epoll is
  * level-triggered, so whatever is left is picked up on the next call. */
@@ -26,42 +29,8 @@
 #define SERVER_LISTEN_BACKLOG 16
 #define SERVER_LISTEN_TAG 0
 
-struct client {
-	int fd;                 /* -1: free slot */
-	uint32_t generation;    /* bumped on every close so stale epoll events are ignored */
-	struct socket_peer peer;
-	bool read_closed;       /* peer shut down its writing side */
-	bool out_armed;         /* EPOLLOUT registered */
-	struct line_buffer in;  /* bounded at max_line_bytes */
-	struct byte_queue out;  /* bounded at max_output_bytes */
-	struct socket_server *srv;
-};
-
-struct socket_server {
-	struct socket_server_config cfg;
-	char *path;
-	char *group;
-	char *admin_group;
-	struct socket_server_callbacks cb;
-	struct peer_auth_policy policy;
-	int epoll_fd;
-	int listen_fd;
-	int spare_fd;           /* reserve for turning clients away when out of descriptors */
-	struct socket_listen_file file;
-	struct client *clients; /* max_clients slots */
-	uint64_t next_client_id;
-	char *version_line;
-	size_t version_len;
-	struct socket_heading_line heading_line; /* the latest heading serialised, reused */
-	bool latest_serialised; /* heading_line holds latest */
-	bool have_latest;       /* the latest heading, kept as a struct so that nobody watching */
-	struct heading_output latest; /* costs no JSON formatting (most of the per-sample CPU) */
-	int64_t latest_utime_us;
-	struct socket_server_stats stats;
-};
-
-/* Build the poll/watch line for the latest heading; false when out of memory. */
-static bool serialise_latest(struct socket_server *srv)
+/* Serialise the latest heading once per sample, whoever asks first (watchers or a poll). */
+bool socket_server_latest_line(struct socket_server *srv)
 {
 	if (!srv->latest_serialised)
 		srv->latest_serialised =
@@ -79,12 +48,12 @@ void socket_server_config_defaults(struct socket_server_config *cfg)
 	cfg->max_output_bytes = 65536;
 }
 
-static uint64_t event_tag(const struct socket_server *srv, const struct client *c)
+static uint64_t event_tag(const struct socket_server *srv, const struct socket_server_client *c)
 {
 	return ((uint64_t)c->generation << 32) | (uint64_t)(c - srv->clients + 1);
 }
 
-static int client_update_events(struct socket_server *srv, struct client *c)
+static int client_update_events(struct socket_server *srv, struct socket_server_client *c)
 {
 	struct epoll_event ev = { 0 };
 
@@ -93,7 +62,7 @@ static int client_update_events(struct socket_server *srv, struct client *c)
 	return epoll_ctl(srv->epoll_fd, EPOLL_CTL_MOD, c->fd, &ev);
 }
 
-static void client_close(struct socket_server *srv, struct client *c, bool notify)
+static void client_close(struct socket_server *srv, struct socket_server_client *c, bool notify)
 {
 	uint64_t id = c->peer.client_id;
 
@@ -116,14 +85,14 @@ static void client_close(struct socket_server *srv, struct client *c, bool notif
 		srv->cb.disconnected(srv->cb.user, id);
 }
 
-static bool client_alive(const struct client *c, uint32_t generation)
+bool socket_server_client_alive(const struct socket_server_client *c, uint32_t generation)
 {
 	return c->fd >= 0 && c->generation == generation;
 }
 
 /* Queue (or write straight away when nothing is pending, which keeps latency at one
  * syscall). Returns false when the client was dropped. */
-static bool client_send(struct socket_server *srv, struct client *c, const char *data, size_t len)
+bool socket_server_client_send(struct socket_server *srv, struct socket_server_client *c, const char *data, size_t len)
 {
 	if (byte_queue_size(&c->out) == 0) {
 		ssize_t n = send(c->fd, data, len, MSG_NOSIGNAL | MSG_DONTWAIT);
@@ -159,7 +128,7 @@ static bool client_send(struct socket_server *srv, struct client *c, const char 
 	return true;
 }
 
-static bool client_send_json(struct socket_server *srv, struct client *c, json_t *obj)
+bool socket_server_client_send_json(struct socket_server *srv, struct socket_server_client *c, json_t *obj)
 {
 	size_t len;
 	char *line = obj ? socket_protocol_serialize(obj, &len) : NULL;
@@ -169,19 +138,19 @@ static bool client_send_json(struct socket_server *srv, struct client *c, json_t
 	if (!line) {
 		static const char oom[] = "{\"class\":\"ERROR\",\"message\":\"out of memory in the daemon\"}\n";
 
-		return client_send(srv, c, oom, sizeof(oom) - 1);
+		return socket_server_client_send(srv, c, oom, sizeof(oom) - 1);
 	}
-	ok = client_send(srv, c, line, len);
+	ok = socket_server_client_send(srv, c, line, len);
 	free(line);
 	return ok;
 }
 
-static bool client_send_error(struct socket_server *srv, struct client *c, const char *cmd, const char *message)
+bool socket_server_client_send_error(struct socket_server *srv, struct socket_server_client *c, const char *cmd, const char *message)
 {
-	return client_send_json(srv, c, socket_protocol_build_error(cmd, message));
+	return socket_server_client_send_json(srv, c, socket_protocol_build_error(cmd, message));
 }
 
-static void client_flush(struct socket_server *srv, struct client *c)
+static void client_flush(struct socket_server *srv, struct socket_server_client *c)
 {
 	while (byte_queue_size(&c->out) > 0) {
 		size_t pending;
@@ -206,140 +175,29 @@ static void client_flush(struct socket_server *srv, struct client *c)
 		client_close(srv, c, true);
 }
 
-static void set_watch(struct socket_server *srv, struct client *c, bool enable, bool raw)
-{
-	bool was_raw = c->peer.watching && c->peer.raw;
-
-	if (enable != c->peer.watching) {
-		if (enable)
-			srv->stats.watchers++;
-		else
-			srv->stats.watchers--;
-	}
-	c->peer.watching = enable;
-	c->peer.raw = enable && raw;
-	if (was_raw != c->peer.raw) {
-		if (c->peer.raw)
-			srv->stats.raw_watchers++;
-		else
-			srv->stats.raw_watchers--;
-	}
-}
-
-static bool authorise(struct socket_server *srv, const struct client *c, char *message, size_t size)
-{
-	struct peer_identity id;
-
-	memset(&id, 0, sizeof(id));
-	id.pid = c->peer.pid;
-	id.uid = c->peer.uid;
-	id.gid = c->peer.gid;
-	/* Only needed (and only looked up) when the quick checks do not decide. */
-	if (id.uid != 0 && id.uid != srv->policy.daemon_uid && srv->policy.has_admin_group)
-		peer_auth_lookup_groups(&id, NULL);
-	return peer_auth_decide(&srv->policy, &id, message, size);
-}
-
-static void handle_control(struct socket_server *srv, struct client *c, const struct socket_command *cmd)
-{
-	uint32_t generation = c->generation;
-	struct socket_peer peer = c->peer;
-	json_t *reply;
-
-	if (cmd->requires_auth) {
-		char message[ERROR_INFO_TEXT_MAX];
-
-		if (!authorise(srv, c, message, sizeof(message))) {
-			srv->stats.denied++;
-			client_send_error(srv, c, cmd->name, message);
-			return;
-		}
-	}
-	if (!srv->cb.control) {
-		client_send_error(srv, c, cmd->name, "this server does not take control commands");
-		return;
-	}
-	reply = srv->cb.control(srv->cb.user, cmd, &peer);
-	if (!client_alive(c, generation)) {
-		json_decref(reply);
-		return;
-	}
-	if (!reply) {
-		client_send_error(srv, c, cmd->name, "the daemon failed to handle the command; see its log");
-		return;
-	}
-	client_send_json(srv, c, reply);
-}
-
-static void handle_line(struct socket_server *srv, struct client *c, const char *line, size_t len)
-{
-	struct socket_command cmd;
-	struct error_info err;
-	struct socket_status st;
-
-	if (socket_protocol_parse_command(line, len, &cmd, &err) < 0) {
-		srv->stats.malformed++;
-		client_send_error(srv, c, cmd.name, err.text);
-		return;
-	}
-	switch (cmd.kind) {
-	case SOCKET_CMD_NONE:
-		break;
-	case SOCKET_CMD_WATCH:
-		set_watch(srv, c, cmd.watch_enable, cmd.watch_raw);
-		client_send_json(srv, c, socket_protocol_build_watch(c->peer.watching, c->peer.raw));
-		break;
-	case SOCKET_CMD_POLL:
-		if (srv->have_latest && serialise_latest(srv))
-			client_send(srv, c, srv->heading_line.text, srv->heading_line.len);
-		else
-			client_send_error(srv, c, "poll", "no heading yet: the sensor has not delivered a sample; "
-					  "see {\"cmd\":\"status\"} for why");
-		break;
-	case SOCKET_CMD_STATUS:
-		socket_status_init(&st);
-		if (srv->cb.status)
-			srv->cb.status(srv->cb.user, &st);
-		st.clients = srv->stats.clients;
-		st.watchers = srv->stats.watchers;
-		st.clients_dropped = srv->stats.dropped_slow;
-		st.clients_refused = srv->stats.refused_full;
-		client_send_json(srv, c, socket_protocol_build_status(&st));
-		break;
-	case SOCKET_CMD_VERSION:
-		client_send(srv, c, srv->version_line, srv->version_len);
-		break;
-	case SOCKET_CMD_RELOAD:
-	case SOCKET_CMD_CALIBRATE:
-		handle_control(srv, c, &cmd);
-		break;
-	}
-	socket_command_release(&cmd);
-}
-
 /* line_buffer sink: the client is alive while these return true. */
 static bool client_on_line(void *user, const char *line, size_t len)
 {
-	struct client *c = user;
+	struct socket_server_client *c = user;
 	uint32_t generation = c->generation;
 
-	handle_line(c->srv, c, line, len);
-	return client_alive(c, generation);
+	socket_requests_handle_line(c->srv, c, line, len);
+	return socket_server_client_alive(c, generation);
 }
 
 /* An over-long line gets one ERROR and is skipped up to its newline; the connection stays. */
 static bool client_on_overflow(void *user)
 {
-	struct client *c = user;
+	struct socket_server_client *c = user;
 	char message[160];
 
 	c->srv->stats.malformed++;
 	snprintf(message, sizeof(message), "line longer than %zu bytes: ignored; send one short JSON object per line",
 		 c->srv->cfg.max_line_bytes);
-	return client_send_error(c->srv, c, NULL, message);
+	return socket_server_client_send_error(c->srv, c, NULL, message);
 }
 
-static void client_read(struct socket_server *srv, struct client *c)
+static void client_read(struct socket_server *srv, struct socket_server_client *c)
 {
 	const struct line_buffer_sink sink = { client_on_line, client_on_overflow, c };
 	char buf[SERVER_READ_CHUNK];
@@ -392,7 +250,7 @@ static void accept_clients(struct socket_server *srv)
 		struct epoll_event ev = { 0 };
 		struct ucred cred;
 		socklen_t cred_len = sizeof(cred);
-		struct client *c = NULL;
+		struct socket_server_client *c = NULL;
 		unsigned i;
 		int fd = accept4(srv->listen_fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
 
@@ -448,7 +306,7 @@ static void accept_clients(struct socket_server *srv)
 		}
 		srv->stats.clients++;
 		srv->stats.accepted++;
-		client_send(srv, c, srv->version_line, srv->version_len);
+		socket_server_client_send(srv, c, srv->version_line, srv->version_len);
 	}
 }
 
@@ -464,7 +322,7 @@ int socket_server_dispatch(struct socket_server *srv)
 		uint64_t tag = events[i].data.u64;
 		uint32_t slot = (uint32_t)(tag & 0xffffffffu);
 		uint32_t generation = (uint32_t)(tag >> 32);
-		struct client *c;
+		struct socket_server_client *c;
 
 		if (tag == SERVER_LISTEN_TAG) {
 			accept_clients(srv);
@@ -474,7 +332,7 @@ int socket_server_dispatch(struct socket_server *srv)
 			continue;
 		c = &srv->clients[slot - 1];
 		/* Closed earlier in this batch (maybe reused): the event belongs to the old one. */
-		if (!client_alive(c, generation))
+		if (!socket_server_client_alive(c, generation))
 			continue;
 		if (events[i].events & (EPOLLERR | EPOLLHUP)) {
 			client_close(srv, c, true);
@@ -482,7 +340,7 @@ int socket_server_dispatch(struct socket_server *srv)
 		}
 		if (events[i].events & EPOLLIN)
 			client_read(srv, c);
-		if (client_alive(c, generation) && (events[i].events & EPOLLOUT))
+		if (socket_server_client_alive(c, generation) && (events[i].events & EPOLLOUT))
 			client_flush(srv, c);
 	}
 	return n;
@@ -493,10 +351,10 @@ static void broadcast(struct socket_server *srv, const char *line, size_t len, b
 	unsigned i;
 
 	for (i = 0; i < srv->cfg.max_clients; i++) {
-		struct client *c = &srv->clients[i];
+		struct socket_server_client *c = &srv->clients[i];
 
 		if (c->fd >= 0 && c->peer.watching && (!raw_only || c->peer.raw))
-			client_send(srv, c, line, len);
+			socket_server_client_send(srv, c, line, len);
 	}
 }
 
@@ -508,7 +366,7 @@ void socket_server_broadcast_heading(struct socket_server *srv, const struct hea
 	srv->latest_serialised = false;
 	if (srv->stats.watchers == 0)
 		return; /* serialised on demand if someone polls */
-	if (serialise_latest(srv))
+	if (socket_server_latest_line(srv))
 		broadcast(srv, srv->heading_line.text, srv->heading_line.len, false);
 }
 
@@ -539,7 +397,7 @@ int socket_server_send(struct socket_server *srv, uint64_t client_id, const json
 	unsigned i;
 
 	for (i = 0; i < srv->cfg.max_clients; i++) {
-		struct client *c = &srv->clients[i];
+		struct socket_server_client *c = &srv->clients[i];
 
 		if (c->fd >= 0 && c->peer.client_id == client_id) {
 			size_t len;
@@ -548,7 +406,7 @@ int socket_server_send(struct socket_server *srv, uint64_t client_id, const json
 
 			if (!line)
 				return -ENOMEM;
-			ok = client_send(srv, c, line, len);
+			ok = socket_server_client_send(srv, c, line, len);
 			free(line);
 			return ok ? 0 : -ENOENT;
 		}
