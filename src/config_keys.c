@@ -269,7 +269,7 @@ static const struct config_key keys[] = {
 	K_DOUBLE("gates", "local_dip_tolerance_deg", engine.gates.local_dip_tolerance_deg, 0.1, 90),
 	K_DOUBLE("gates", "local_time_constant_s", engine.gates.local_time_constant_s, 1, 3600),
 	K_BOOL("gates", "tilt_enabled", engine.gates.tilt_enabled),
-	K_DOUBLE("gates", "tilt_tolerance_deg", engine.gates.tilt_tolerance_deg, 0.05, 45),
+	K_DOUBLE("gates", "tilt_heading_tolerance_deg", engine.gates.tilt_heading_tolerance_deg, 0.1, 90),
 	K_DOUBLE("gates", "tilt_time_constant_s", engine.gates.tilt_time_constant_s, 0.1, 600),
 
 	/* [calibration] */

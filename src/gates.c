@@ -1,5 +1,6 @@
 /* gates: per-sample trust checks and the hold-off after them (gates.h). */
 #include "headingd/gates.h"
+#include "headingd/tilt.h"
 
 #include <math.h>
 #include <string.h>
@@ -14,11 +15,13 @@
 /* A gap longer than this restarts the tilt average (as it restarts the accel low-pass in
  * heading_engine.c): the old attitude says nothing about the one now. */
 #define GATE_TILT_MAX_GAP_S 1.0
-/* While the tilt gate fires, a vertical that holds still (within the tolerance) this long
- * is a new slope, not an acceleration. Not tied to the time constant: a short average
+/* While the tilt gate fires, a vertical that holds still (within GATE_TILT_STEADY_DEG) this
+ * long is a new slope, not an acceleration. Not tied to the time constant: a short average
  * follows hills, a long settle keeps held accelerations (the peaks of a manoeuvre hold
- * within 0.8 deg for ~0.5 s at 0.5 Hz) out. */
+ * within 0.8 deg for ~0.5 s at 0.5 Hz) out. 0.8 deg is ~15 sigma of the filtered accel
+ * noise, and ~2 deg of heading at 66 deg inclination were the tilt about the north axis. */
 #define GATE_TILT_SETTLE_S 2.0
+#define GATE_TILT_STEADY_DEG 0.8
 /* The local averages judge after this much trusted data; they start afresh after the local
  * gates have fired this long without a break; one sample adds at most this much time. */
 #define GATE_LOCAL_WARMUP_S 3.0
@@ -49,13 +52,17 @@ void gate_config_defaults(struct gate_config *cfg)
 	cfg->local_dip_tolerance_deg = 2.0;
 	cfg->local_time_constant_s = 20.0;
 	/* Off by default: a tumbling or hand-held sensor tilts fast on purpose. For a ground
-	 * robot: 2 deg of heading at 66 deg inclination is 2 / tan(66) = 0.9 deg of tilt
-	 * error (E-W); 0.8 deg keeps a margin and is still ~15 sigma of the filtered accel
-	 * noise. 1 s follows hills at up to 0.8 deg/s without firing (lag = rate x tau) and
-	 * still passes a 0.5 Hz manoeuvre at 95 %; longer averages caught more of the
-	 * centripetal acceleration of turns but rejected 2-3x more on slopes (bench_gates). */
+	 * robot the gate judges what a fast tilt does to the heading, not the tilt itself: a
+	 * tilt about the east axis (an acceleration along the meridian, pitching while heading
+	 * north) moves no heading, one about the north axis moves it tan(inclination) times.
+	 * 2 deg is the heading error the gates are there to catch. Against a limit of 0.8 deg
+	 * on the tilt angle itself (bench_gates): clean drive rocking 1 deg rejected 42 -> 5 %,
+	 * ramps 18 -> 12 %, board rolled 1 deg 6.5 -> 0.4 %, while E-W accelerations are still
+	 * caught at 99.95 % (fore-aft 0.5 m/s^2: 99.8 -> 98.4 %). 1 s follows hills at up to
+	 * 0.8 deg/s without firing (lag = rate x tau); longer averages caught more of the
+	 * centripetal acceleration of turns but rejected 2-3x more on slopes. */
 	cfg->tilt_enabled = false;
-	cfg->tilt_tolerance_deg = 0.8;
+	cfg->tilt_heading_tolerance_deg = 2.0;
 	cfg->tilt_time_constant_s = 1.0;
 }
 
@@ -131,11 +138,11 @@ bool gate_saturation_fires(unsigned saturated_bits)
 	return (saturated_bits & (SAMPLE_SAT_ACCEL_ANY | SAMPLE_SAT_MAG_ANY)) != 0;
 }
 
-bool gate_tilt_fires(const struct gate_config *cfg, double deviation_deg)
+bool gate_tilt_fires(const struct gate_config *cfg, double shift_deg)
 {
-	if (!cfg->tilt_enabled || isnan(deviation_deg))
+	if (!cfg->tilt_enabled || isnan(shift_deg))
 		return false;
-	return !(deviation_deg <= cfg->tilt_tolerance_deg);
+	return !(shift_deg <= cfg->tilt_heading_tolerance_deg);
 }
 
 unsigned gate_evaluate_all(const struct gate_config *cfg, const struct gate_inputs *in)
@@ -157,7 +164,7 @@ unsigned gate_evaluate_all(const struct gate_config *cfg, const struct gate_inpu
 		fired |= HEADING_REJECT_DISRUPTOR;
 	if (gate_saturation_fires(in->saturated_bits))
 		fired |= HEADING_REJECT_SATURATED;
-	if (gate_tilt_fires(cfg, in->tilt_deviation_deg))
+	if (gate_tilt_fires(cfg, in->tilt_heading_shift_deg))
 		fired |= HEADING_REJECT_TILT;
 	return fired;
 }
@@ -286,6 +293,29 @@ double gate_tilt_deviation_deg(const struct gate_tilt *g, double t_s, const doub
 	return unit_angle_rad(up, g->average) * DEG_PER_RAD;
 }
 
+double gate_tilt_heading_shift_deg(const struct gate_tilt *g, double t_s, const double mag_ut[3],
+				   const double up[3])
+{
+	double h = hypot(mag_ut[0], mag_ut[1]), c, s, now_body[3], avg_body[3], d;
+	struct tilt_solution now, avg;
+
+	if (!g->have_average || tilt_gap(g, t_s) || !(h > 0.0))
+		return NAN;
+	c = mag_ut[0] / h;
+	s = mag_ut[1] / h;
+	/* back from the field-referenced frame (gate_tilt_frame_up) to the body's */
+	now_body[0] = c * up[0] - s * up[1];
+	now_body[1] = s * up[0] + c * up[1];
+	now_body[2] = up[2];
+	avg_body[0] = c * g->average[0] - s * g->average[1];
+	avg_body[1] = s * g->average[0] + c * g->average[1];
+	avg_body[2] = g->average[2];
+	if (tilt_compensate(mag_ut, now_body, &now) != 0 || tilt_compensate(mag_ut, avg_body, &avg) != 0)
+		return NAN;
+	d = fmod(now.heading_deg - avg.heading_deg + 540.0, 360.0) - 180.0;
+	return fabs(d);
+}
+
 static void tilt_seed(struct gate_tilt *g, double t_s, const double up[3])
 {
 	gate_tilt_reset(g);
@@ -313,7 +343,7 @@ void gate_tilt_update(struct gate_tilt *g, const struct gate_config *cfg, double
 	tau = cfg->tilt_time_constant_s > 0.0 ? cfg->tilt_time_constant_s : 0.0;
 
 	if (tilt_fired) {
-		if (!g->have_steady || unit_angle_rad(up, g->steady_up) * DEG_PER_RAD > cfg->tilt_tolerance_deg) {
+		if (!g->have_steady || unit_angle_rad(up, g->steady_up) * DEG_PER_RAD > GATE_TILT_STEADY_DEG) {
 			g->have_steady = true;
 			memcpy(g->steady_up, up, sizeof(g->steady_up));
 			g->steady_since_s = t_s;

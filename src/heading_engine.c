@@ -258,7 +258,7 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 	in.saturated_bits = s->saturated;
 	/* the filtered vertical, as the tilt compensation used it */
 	has_up = cfg->gates.tilt_enabled && gate_tilt_frame_up(accel_filtered, mag_body, up) == 0;
-	in.tilt_deviation_deg = has_up ? gate_tilt_deviation_deg(&engine->tilt, s->t_s, up) : NAN;
+	in.tilt_heading_shift_deg = has_up ? gate_tilt_heading_shift_deg(&engine->tilt, s->t_s, mag_body, up) : NAN;
 	fired = gate_evaluate_all(&cfg->gates, &in);
 	gate_tilt_update(&engine->tilt, &cfg->gates, s->t_s, has_up, up, fired != 0,
 			 (fired & HEADING_REJECT_TILT) != 0);

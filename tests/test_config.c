@@ -80,7 +80,7 @@ static const struct {
 	{ "gates", "local_dip_tolerance_deg", "1.5" },
 	{ "gates", "local_time_constant_s", "60" },
 	{ "gates", "tilt_enabled", "true" },
-	{ "gates", "tilt_tolerance_deg", "1.5" },
+	{ "gates", "tilt_heading_tolerance_deg", "1.5" },
 	{ "gates", "tilt_time_constant_s", "3" },
 	{ "calibration", "file", "/tmp/cal.json" },
 	{ "calibration", "max_residual_pct", "1.5" },

@@ -402,8 +402,8 @@ static void test_tilt_frame(void)
 	CHECK(!gate_tilt_fires(&cfg, 50.0));
 	cfg.tilt_enabled = true;
 	CHECK(!gate_tilt_fires(&cfg, NAN));
-	CHECK(!gate_tilt_fires(&cfg, cfg.tilt_tolerance_deg));
-	CHECK(gate_tilt_fires(&cfg, cfg.tilt_tolerance_deg + 0.01));
+	CHECK(!gate_tilt_fires(&cfg, cfg.tilt_heading_tolerance_deg));
+	CHECK(gate_tilt_fires(&cfg, cfg.tilt_heading_tolerance_deg + 0.01));
 	CHECK(gate_tilt_fires(&cfg, INFINITY));
 
 	/* turning about its z on an 8 deg plane does not move the field-referenced vertical
@@ -432,6 +432,40 @@ static void test_tilt_frame(void)
 	CHECK_NEAR(gate_tilt_deviation_deg(&g, 0.01, up0), 0.0, 1e-9);
 	CHECK_NEAR(gate_tilt_deviation_deg(&g, 0.01, up), 2.917, 0.01);
 	CHECK(isnan(gate_tilt_deviation_deg(&g, 5.0, up0)));
+
+	/* What the departure does to the heading. Tilting the vertical by d about the north
+	 * axis turns the computed east by atan(tan(I) tan(d)) (I the inclination): an east
+	 * acceleration of 0.5 m/s^2 moves the heading ~7 deg at this site, at every heading
+	 * the robot faces. A north one tilts the vertical as much about the east axis and
+	 * moves no heading: the gate lets it pass. */
+	{
+		const double incl_rad = atan2(field_ned_ut[2], hypot(field_ned_ut[0], field_ned_ut[1]));
+		const double tilt_rad = atan(0.5 / STANDARD_GRAVITY_MPS2);
+		const double expect_deg = atan(tan(incl_rad) * tan(tilt_rad)) * DEG_PER_RAD;
+
+		CHECK(expect_deg > 6.0 && expect_deg < 8.0);
+		for (int k = 0; k < 12; k++) {
+			double psi = 30.0 * k;
+
+			plane_vectors(psi, 0.0, zero, acc, mag);
+			gate_tilt_frame_up(acc, mag, up0);
+			gate_tilt_reset(&g);
+			gate_tilt_update(&g, &cfg, 0.0, true, up0, false, false);
+			CHECK(isnan(gate_tilt_heading_shift_deg(&g, 5.0, mag, up0)));
+			CHECK_NEAR(gate_tilt_heading_shift_deg(&g, 0.01, mag, up0), 0.0, 1e-9);
+			plane_vectors(psi, 0.0, (double[3]){0.0, 0.5, 0.0}, acc, mag);
+			gate_tilt_frame_up(acc, mag, up);
+			/* first order in the tilt: exact facing north or south, within 0.05 deg elsewhere */
+			CHECK_NEAR(gate_tilt_heading_shift_deg(&g, 0.01, mag, up), expect_deg, 0.05);
+			CHECK(gate_tilt_fires(&cfg, gate_tilt_heading_shift_deg(&g, 0.01, mag, up)));
+			plane_vectors(psi, 0.0, (double[3]){0.5, 0.0, 0.0}, acc, mag);
+			gate_tilt_frame_up(acc, mag, up);
+			CHECK_NEAR(acos(fmin(1.0, vec3_dot(up, up0))) * DEG_PER_RAD, tilt_rad * DEG_PER_RAD, 1e-6);
+			CHECK_NEAR(gate_tilt_heading_shift_deg(&g, 0.01, mag, up), 0.0, 0.05);
+			CHECK(!gate_tilt_fires(&cfg, gate_tilt_heading_shift_deg(&g, 0.01, mag, up)));
+		}
+		CHECK(isnan(gate_tilt_heading_shift_deg(&g, 0.01, (double[3]){0, 0, 45}, up)));
+	}
 }
 
 struct tilt_run {
@@ -499,7 +533,12 @@ static void test_tilt_acceleration(double f_mps2, bool east, double slope_deg)
 	       "%ld with (worst miss %.2f deg); tilt bit on %ld samples; clean run rejected %ld/%ld\n",
 	       f_mps2, east ? "E-W" : "N-S", slope_deg, on.need, off.caught, on.caught, on.worst_missed_deg,
 	       on.tilt_bits, on.clean_rejected, on.clean);
-	CHECK(on.tilt_bits > 0);        /* the apparent vertical moved: the gate named itself */
+	/* the apparent vertical moved about the north axis: the gate named itself; about the
+	 * east axis it moved as much, but no heading, so the tilt gate stays quiet */
+	if (east)
+		CHECK(on.tilt_bits > 0);
+	else
+		CHECK(on.tilt_bits <= 20);
 	CHECK(on.tilt_bits <= 250);     /* 1.5 s + the low-pass, no more */
 	CHECK(on.caught == on.need);    /* every sample moved > 2 deg caught */
 	CHECK_INT_EQ(on.clean_rejected, 0);

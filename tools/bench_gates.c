@@ -330,8 +330,8 @@ int main(void)
 	       BENCH_DURATION_S, BENCH_RATE_HZ, BENCH_THRESHOLD_DEG);
 	printf("default = field 15 %%, dip 5 deg, gravity 0.6 m/s^2, local field 4 %% and dip 2 deg (20 s averages); "
 	       "tight = field 5 %%, dip 2 deg, gravity 0.1 m/s^2\n");
-	printf("+tilt = tilt gate on (%.1f deg, %.0f s); 1Hz = accel low-pass 1 Hz instead of 5 Hz\n",
-	       cfgs[1].gates.tilt_tolerance_deg, cfgs[1].gates.tilt_time_constant_s);
+	printf("+tilt = tilt gate on (%.1f deg of heading, %.0f s); 1Hz = accel low-pass 1 Hz instead of 5 Hz\n",
+	       cfgs[1].gates.tilt_heading_tolerance_deg, cfgs[1].gates.tilt_time_constant_s);
 	printf("tilt N = the drive's own pitch/roll amplitude, degrees (0.5 unless named)\n");
 	printf("targets: caught >= 99 %% of samples moved > 2 deg, false rejections (clean twin run) <= 1 %%\n\n");
 	printf("%-12s %-40s %7s %8s %10s %10s %11s\n", "config", "scenario", ">2deg", "caught", "worst miss",

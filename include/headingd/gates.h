@@ -49,12 +49,13 @@ struct gate_config {
 	double local_dip_tolerance_deg;   /* dip vs its local average, +- degrees */
 	double local_time_constant_s;     /* of the local averages */
 	bool tilt_enabled;                /* ground robots only: fast tilt changes = acceleration */
-	double tilt_tolerance_deg;        /* apparent vertical vs its slow average, degrees */
+	double tilt_heading_tolerance_deg; /* heading from the apparent vertical vs from its slow
+	                                    * average, degrees (gate_tilt_heading_shift_deg) */
 	double tilt_time_constant_s;      /* of the slow average (slopes adapt at this pace) */
 };
 
 /* field 15 %, dip 5 deg, gravity 0.6 m/s^2, rate 180 deg/s + 5 deg, hold-off 0.5 s;
- * local on (4 %, 2 deg, 20 s); tilt off (0.8 deg, 1 s when enabled). */
+ * local on (4 %, 2 deg, 20 s); tilt off (2 deg of heading, 1 s when enabled). */
 void gate_config_defaults(struct gate_config *cfg);
 
 /* expected_ut <= 0 or non-finite means "unknown": the gate cannot judge and stays quiet. */
@@ -70,8 +71,8 @@ bool gate_rate_fires(const struct gate_config *cfg, double heading_deg, bool has
 		     double previous_deg, double elapsed_s);
 bool gate_disruptor_fires(bool disruptor_active);
 bool gate_saturation_fires(unsigned saturated_bits);
-/* deviation_deg: gate_tilt_deviation_deg (NaN = no average yet, or no tilt: quiet). */
-bool gate_tilt_fires(const struct gate_config *cfg, double deviation_deg);
+/* shift_deg: gate_tilt_heading_shift_deg (NaN = no average yet, or no tilt: quiet). */
+bool gate_tilt_fires(const struct gate_config *cfg, double shift_deg);
 
 /* Everything the gates look at for one sample. */
 struct gate_inputs {
@@ -90,7 +91,7 @@ struct gate_inputs {
 	double elapsed_s;
 	bool disruptor_active;
 	unsigned saturated_bits;
-	double tilt_deviation_deg;     /* gate_tilt_deviation_deg; NaN: not judged */
+	double tilt_heading_shift_deg; /* gate_tilt_heading_shift_deg; NaN: not judged */
 };
 
 /* All enabled gates; returns the HEADING_REJECT_* bits that fired (0 = clean). */
@@ -176,6 +177,14 @@ int gate_tilt_frame_up(const double accel_mps2[3], const double mag_ut[3], doubl
 /* Angle between up (gate_tilt_frame_up) and the average, degrees; NaN before the first
  * sample or after a gap (the average is about to restart: nothing to compare with). */
 double gate_tilt_deviation_deg(const struct gate_tilt *g, double t_s, const double up[3]);
+/* What that departure does to the heading: |heading(mag_ut, up) - heading(mag_ut, average)|,
+ * degrees in [0, 180], both verticals taken back to the body frame of mag_ut (the body
+ * field, the one gate_tilt_frame_up was given). Only a tilt about the north axis moves the
+ * heading (by about tan(inclination) times itself); one about the east axis, such as an
+ * acceleration along the magnetic meridian, hardly does. NaN where
+ * gate_tilt_deviation_deg is, or where no heading exists. */
+double gate_tilt_heading_shift_deg(const struct gate_tilt *g, double t_s, const double mag_ut[3],
+				   const double up[3]);
 
 /* Feed the sample after the gates: rejected = any gate fired on it, tilt_fired = the tilt
  * gate did. has_up false (no vertical this sample) leaves the state alone. */
