@@ -34,6 +34,8 @@ void heading_engine_config_defaults(struct heading_engine_config *cfg)
 	cfg->accel_lowpass_hz = 5.0;
 	cfg->heading_smoothing_s = 0.0;
 	cfg->require_calibration = false;
+	/* odometry at 10 Hz or more: two reports may be lost before it stops counting */
+	cfg->motion_max_age_s = 0.25;
 }
 
 static void reference_none(struct heading_reference *ref)
@@ -66,6 +68,7 @@ void heading_engine_init(struct heading_engine *engine, const struct heading_eng
 	gate_holdoff_reset(&engine->holdoff);
 	gate_tilt_reset(&engine->tilt);
 	gate_local_reset(&engine->local);
+	motion_state_reset(&engine->motion);
 	engine->have_good = false;
 	engine->good_raw_heading_deg = NAN;
 	engine->good_heading_deg = NAN;
@@ -200,12 +203,17 @@ static void finish_output(struct heading_engine *engine, struct heading_output *
 	counters_account(engine, out);
 }
 
+int heading_engine_set_motion(struct heading_engine *engine, const struct motion_input *in)
+{
+	return motion_state_update(&engine->motion, in);
+}
+
 void heading_engine_step(struct heading_engine *engine, const struct sample *s, bool disruptor_active,
 			 struct heading_output *out)
 {
 	const struct heading_engine_config *cfg = &engine->config;
 	double mag_cal[3], accel_cal[3], mag_body[3], accel_body[3], accel_filtered[3];
-	double up[3];
+	double up[3], motion_mps2[3];
 	struct tilt_solution tilt;
 	struct gate_inputs in;
 	unsigned fired;
@@ -233,6 +241,13 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 	calibration_apply_accel(&engine->calibration, s->accel_mps2, accel_cal);
 	mount_apply(&cfg->mount, mag_cal, mag_body);
 	mount_apply(&cfg->mount, accel_cal, accel_body);
+	/* the robot's own acceleration is no part of gravity: out before the low-pass, so that
+	 * both pass through the same filter */
+	if (motion_state_body_accel(&engine->motion, s->t_s, cfg->motion_max_age_s, motion_mps2) == 0) {
+		for (int i = 0; i < 3; i++)
+			accel_body[i] -= motion_mps2[i];
+		engine->counters.motion_corrected++;
+	}
 	heading_filter_lowpass_step(&engine->accel_lowpass, cfg->accel_lowpass_hz, ENGINE_LOWPASS_MAX_GAP_S,
 				    s->t_s, accel_body, accel_filtered);
 

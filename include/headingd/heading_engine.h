@@ -15,6 +15,7 @@
 
 #include "headingd/calib_model.h"
 #include "headingd/gates.h"
+#include "headingd/motion.h"
 #include "headingd/heading_filter.h"
 #include "headingd/mount.h"
 #include "headingd/sample.h"
@@ -44,6 +45,7 @@ struct heading_engine_config {
 	double accel_lowpass_hz;          /* first-order low-pass corner on accel; 0 = off */
 	double heading_smoothing_s;       /* output smoother time constant; 0 = off */
 	bool require_calibration;         /* flag headings invalid (UNCALIBRATED) without one */
+	double motion_max_age_s;          /* odometry older than this corrects nothing (motion.h) */
 };
 
 /* The geomagnetic reference at the configured site, from geomag (shell) or absent. */
@@ -79,6 +81,7 @@ struct heading_output {
 struct heading_engine_counters {
 	unsigned long samples, valid;
 	unsigned long rejected[HEADING_REJECT_COUNT];
+	unsigned long motion_corrected;   /* samples whose accel had the odometry's taken out */
 };
 
 /* Engine state: owned by the caller, only touched by the functions below. */
@@ -93,6 +96,7 @@ struct heading_engine {
 	struct gate_holdoff holdoff;
 	struct gate_tilt tilt;         /* the tilt gate's slow average (gates.h) */
 	struct gate_local local;       /* the local field and dip averages (gates.h) */
+	struct motion_state motion;    /* the robot's odometry, when it sends any (motion.h) */
 	bool have_good;
 	double good_raw_heading_deg;   /* last trusted tilt heading (the rate gate's reference) */
 	double good_heading_deg;       /* last trusted output (smoothed) heading */
@@ -122,6 +126,12 @@ void heading_engine_set_calibration(struct heading_engine *engine, const struct 
 void heading_engine_set_reference(struct heading_engine *engine, const struct heading_reference *ref);
 /* A reloaded configuration (gates, filters, mount). */
 void heading_engine_set_config(struct heading_engine *engine, const struct heading_engine_config *cfg);
+
+/* The robot's odometry (motion.h), whenever a report arrives, on the samples' clock. Until
+ * the report is motion_max_age_s old, every sample's accelerometer reading has the robot's
+ * linear acceleration taken out before the low-pass and the tilt compensation. Returns 0,
+ * or -1 for a report motion_state_update refuses. */
+int heading_engine_set_motion(struct heading_engine *engine, const struct motion_input *in);
 
 /* Process one sample. disruptor_active comes from the GPIO lines (daemon) or false. */
 void heading_engine_step(struct heading_engine *engine, const struct sample *s, bool disruptor_active,
