@@ -122,7 +122,7 @@ install(DIRECTORY tools/lcm_bindings/python/ DESTINATION ${CMAKE_INSTALL_DATADIR
 install(DIRECTORY tools/lcm_bindings/c/ DESTINATION ${CMAKE_INSTALL_DATADIR}/headingd/lcm/c)
 install(FILES tools/subscribe_heading_tool.c tools/publish_heading_tool.c
   DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
-install(PROGRAMS tools/subscribe_heading.py DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
+install(PROGRAMS tools/subscribe_heading.py tools/publish_motion.py DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
 install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR} RENAME copyright)
 

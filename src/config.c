@@ -68,6 +68,9 @@ void config_defaults(struct headingd_config *cfg)
 	snprintf(cfg->lcm.channel, sizeof(cfg->lcm.channel), "HEADING");
 	/* Raw samples are for logging: off unless asked for (each costs a second message). */
 	cfg->lcm.raw_channel[0] = '\0';
+	/* Odometry is the robot's to send: nothing is subscribed unless a channel is named. */
+	cfg->motion.channel[0] = '\0';
+	cfg->motion.url[0] = '\0';
 
 	snprintf(cfg->socket.path, sizeof(cfg->socket.path), "/run/headingd/headingd.sock");
 	cfg->socket.mode = 0660;

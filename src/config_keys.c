@@ -282,6 +282,11 @@ static const struct config_key keys[] = {
 	K_STRING("lcm", "channel", lcm.channel, true, "a channel name"),
 	K_STRING("lcm", "raw_channel", lcm.raw_channel, false, "a channel name, or empty for none"),
 
+	/* [motion] */
+	K_STRING("motion", "channel", motion.channel, false, "a channel name, or empty for none"),
+	K_STRING("motion", "url", motion.url, false, "an LCM provider URL, or empty for [lcm] url"),
+	K_DOUBLE("motion", "max_age_s", engine.motion_max_age_s, 0.01, 5),
+
 	/* [socket] */
 	K_STRING("socket", "path", socket.path, true, "an absolute path"),
 	K_STRING("socket", "group", socket.group, false, "a group name, or empty"),
@@ -297,7 +302,7 @@ static const struct config_key keys[] = {
 
 /* [disruptors] has no fixed keys: config.c handles it. */
 static const char *const section_names[] = {
-	"sensor", "sim", "location", "mount", "filter", "gates", "calibration", "lcm", "socket",
+	"sensor", "sim", "location", "mount", "filter", "gates", "calibration", "lcm", "motion", "socket",
 	"disruptors", "log", NULL,
 };
 

@@ -17,6 +17,7 @@
 
 #include "headingd/config.h"
 #include "headingd/daemon_calibration.h"
+#include "headingd/daemon_motion.h"
 #include "headingd/daemon_state.h"
 #include "headingd/event_loop.h"
 #include "headingd/geomag.h"
@@ -155,6 +156,7 @@ static void process_sample(struct daemon_state *d)
 	if (now - d->reference_updated_s > 86400.0)
 		update_reference(d, now);
 	lcm_publisher_tick(&d->lcm, now);
+	daemon_motion_tick(d, now);
 	rc = sensor_link_poll(&d->sensor, now, &s, &truth, &has_truth);
 	if (rc == -EAGAIN) {
 		/* No new data yet; after a full second without any, say so on the outputs. */

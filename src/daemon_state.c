@@ -8,6 +8,7 @@
 #include <sys/epoll.h>
 
 #include "headingd/daemon_calibration.h"
+#include "headingd/daemon_motion.h"
 #include "headingd/geomag.h"
 #include "headingd/log.h"
 #include "headingd/clock.h"
@@ -87,7 +88,7 @@ static const json_t *gpio_status(struct daemon_state *d)
 	gpio = json_pack("{s:s,s:o,s:o,s:b}", "sampling", d->drdy ? "drdy" : "timer", "drdy",
 			 d->cfg.sensor.drdy.configured ? json_string(spec) : json_null(), "disruptors", lines,
 			 "disruptor_active", daemon_state_disruptor_active(d));
-	d->status_extra = json_pack("{s:o}", "gpio", gpio);
+	d->status_extra = json_pack("{s:o,s:o}", "gpio", gpio, "motion", daemon_motion_status(d));
 	return d->status_extra;
 }
 
@@ -240,6 +241,7 @@ int daemon_state_open(struct daemon_state *d, struct error_info *err)
 	if (!d->server)
 		return err ? err->code : -EIO;
 	lcm_open(d);
+	daemon_motion_open(d);
 	disruptors_open(d);
 	return 0;
 }
@@ -253,6 +255,7 @@ void daemon_state_close(struct daemon_state *d)
 	if (d->server)
 		socket_server_close(d->server);
 	d->server = NULL;
+	daemon_motion_close(d);
 	lcm_publisher_close(&d->lcm);
 	if (d->sensor_ready)
 		sensor_link_close(&d->sensor);
@@ -268,6 +271,7 @@ int daemon_state_reload(struct daemon_state *d)
 {
 	static struct headingd_config fresh; /* large; reload is not re-entrant */
 	struct error_info err;
+	bool motion_changed;
 	int rc;
 
 	notify_reloading(&d->notify, "reloading configuration");
@@ -299,11 +303,21 @@ int daemon_state_reload(struct daemon_state *d)
 			log_info("reload: sensor settings changed; reopening %s", fresh.sensor.bus);
 		}
 	}
+	/* the odometry listens on [lcm] url unless [motion] names its own */
+	motion_changed = strcmp(fresh.motion.channel, d->cfg.motion.channel) ||
+			 strcmp(fresh.motion.url, d->cfg.motion.url) ||
+			 (!fresh.motion.url[0] && strcmp(fresh.lcm.url, d->cfg.lcm.url));
 	if (strcmp(fresh.lcm.url, d->cfg.lcm.url) || strcmp(fresh.lcm.channel, d->cfg.lcm.channel) ||
 	    strcmp(fresh.lcm.raw_channel, d->cfg.lcm.raw_channel)) {
 		lcm_publisher_close(&d->lcm);
 		d->cfg.lcm = fresh.lcm;
 		lcm_open(d);
+	}
+	if (motion_changed) {
+		daemon_motion_close(d);
+		d->cfg.motion = fresh.motion;
+		d->cfg.lcm = fresh.lcm;
+		daemon_motion_open(d);
 	}
 	disruptors_close(d);
 	d->cfg = fresh;

@@ -15,22 +15,7 @@
 set -euo pipefail
 # shellcheck source=e2e/lib.sh
 . "$(dirname "$0")/e2e/lib.sh"
-if [ -z "${E2E_IN_NETNS:-}" ]; then
-	# PyPI is only reachable out here; the namespace has nothing but lo.
-	E2E_PY=$(e2e_lcm_python) || { echo "SKIP: no Python lcm (pip install lcm==1.5.3 failed)"; exit 0; }
-	export E2E_PY
-	for ns in "unshare -n" "unshare -r -n"; do
-		if $ns true 2>/dev/null; then
-			status=0
-			timeout --signal=KILL 120 $ns env E2E_IN_NETNS=1 bash "$0" "$@" || status=$?
-			exit $status
-		fi
-	done
-	echo "SKIP: unshare -n not permitted here: LCM udpm end-to-end not tested"
-	exit 0
-fi
-ip link set lo up multicast on
-ip route add 224.0.0.0/4 dev lo
+e2e_lcm_netns "LCM udpm end-to-end" "$0" "$@"
 py=$E2E_PY
 
 csub="$E2E_BIN/tools/subscribe_heading_tool"

@@ -87,6 +87,12 @@ struct config_lcm {
 	char raw_channel[CONFIG_NAME_MAX];   /* "" = raw samples not published */
 };
 
+struct config_motion {
+	char channel[CONFIG_NAME_MAX];       /* "" = no odometry taken */
+	char url[CONFIG_URL_MAX];            /* "" = [lcm] url */
+	/* max_age_s lands in engine.motion_max_age_s */
+};
+
 struct config_socket {
 	char path[108];               /* sun_path size */
 	char group[CONFIG_NAME_MAX];  /* "" = the daemon's primary group */
@@ -105,6 +111,7 @@ struct headingd_config {
 	struct heading_engine_config engine;   /* [mount], [filter], [gates], [calibration] require */
 	struct config_calibration calibration;
 	struct config_lcm lcm;
+	struct config_motion motion;
 	struct config_socket socket;
 	size_t disruptor_count;
 	struct config_disruptor disruptors[CONFIG_DISRUPTORS_MAX];

@@ -14,6 +14,7 @@
 #include "headingd/event_loop.h"
 #include "headingd/gpio_lines.h"
 #include "headingd/heading_engine.h"
+#include "headingd/lcm_motion.h"
 #include "headingd/lcm_publisher.h"
 #include "headingd/notify.h"
 #include "headingd/sensor_link.h"
@@ -58,6 +59,8 @@ struct daemon_state {
 	struct heading_engine engine;
 	struct socket_server *server;
 	struct lcm_publisher lcm;
+	struct lcm_motion motion;            /* odometry in; active when motion_open */
+	bool motion_open;
 	struct gpio_line_set *disruptors;
 	struct gpio_line_set *drdy;          /* data-ready line, NULL = timer polling */
 	struct geomag *geomag;

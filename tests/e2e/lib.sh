@@ -130,3 +130,27 @@ e2e_lcm_python() {
 	) 9>"$E2E_BIN/lcm-venv-e2e.lock" || return 1
 	echo "$v/bin/python"
 }
+
+# e2e_lcm_netns WHAT SCRIPT [ARGS]: the LCM udpm tests' start. Outside, find PyPI's lcm (E2E_PY;
+# PyPI is only reachable out here) and run SCRIPT again inside a private network namespace,
+# exiting with its status; inside, bring lo up with multicast and route 224.0.0.0/4 to it, so
+# nothing leaves. Skips (exit 0 with SKIP, naming WHAT) when either is unavailable.
+e2e_lcm_netns() {
+	local what=$1 ns status
+	shift
+	if [ -z "${E2E_IN_NETNS:-}" ]; then
+		E2E_PY=$(e2e_lcm_python) || { echo "SKIP: no Python lcm (pip install lcm==1.5.3 failed)"; exit 0; }
+		export E2E_PY
+		for ns in "unshare -n" "unshare -r -n"; do
+			if $ns true 2>/dev/null; then
+				status=0
+				timeout --signal=KILL 120 $ns env E2E_IN_NETNS=1 bash "$@" || status=$?
+				exit $status
+			fi
+		done
+		echo "SKIP: unshare -n not permitted here: $what not tested"
+		exit 0
+	fi
+	ip link set lo up multicast on
+	ip route add 224.0.0.0/4 dev lo
+}

@@ -4,4 +4,5 @@ DO NOT MODIFY BY HAND!!!!
 """
 
 from .heading_t import heading_t
+from .motion_t import motion_t
 from .raw_sample_t import raw_sample_t
