@@ -34,7 +34,7 @@
 #define BENCH_SAMPLES 12000L  /* BENCH_DURATION_S * BENCH_RATE_HZ */
 
 enum slope { SLOPE_NONE, SLOPE_RAMPS };
-enum world_accel { WA_NONE, WA_NORTH, WA_EAST, WA_CENTRIPETAL };
+enum world_accel { WA_NONE, WA_NORTH, WA_EAST, WA_CENTRIPETAL, WA_DRIVE };
 
 struct scenario {
 	const char *name;
@@ -46,12 +46,14 @@ struct scenario {
 	double vibration_mps2;
 	enum slope slope;
 	enum world_accel world_accel;
-	double world_accel_mps2;  /* N/E: amplitude at 0.5 Hz; centripetal: speed, m/s */
+	double world_accel_mps2;  /* N/E: amplitude at 0.5 Hz; centripetal: speed, m/s;
+	                           * drive: fore-aft amplitude at 0.5 Hz about 1 m/s, + centripetal */
 	double mount_tilt_deg;    /* the board sits rolled by this much, uncorrected */
 };
 
 struct result {
 	long samples, need, caught, clean_rejected, clean_total, over_rejected, undisturbed;
+	long published_bad;       /* disturbed run: valid, yet > 2 deg from the clean twin */
 	double worst_missed_deg;
 };
 
@@ -89,6 +91,32 @@ static void to_body(const double r_sim[3][3], const double slope[3][3], const do
 }
 
 /* The simulator's world, then the slope and the world-fixed accelerations. */
+/* The robot's yaw rate, counterclockwise seen from above (motion.h), deg/s: the simulated
+ * drive's heading is clockwise. */
+static double yaw_rate_ccw_dps(const struct sim_params *p, double t_s)
+{
+	struct sim_world_state w0, w1;
+
+	sim_world_at(p, t_s - 0.005, &w0);
+	sim_world_at(p, t_s + 0.005, &w1);
+	return -angle_diff_deg(w1.heading_deg, w0.heading_deg) / 0.01;
+}
+
+/* Speed along body x: the clean twin turns on the spot; the centripetal scenario drives at
+ * world_accel_mps2 m/s; the driving one at 1 m/s + the integral of A sin(w t). */
+static double drive_speed_mps(const struct scenario *sc, bool disturbed, double t_s)
+{
+	double w = 2.0 * M_PI * BENCH_WORLD_ACCEL_HZ;
+
+	if (!disturbed)
+		return 0.0;
+	if (sc->world_accel == WA_CENTRIPETAL)
+		return sc->world_accel_mps2;
+	if (sc->world_accel == WA_DRIVE)
+		return 1.0 + sc->world_accel_mps2 / w * (1.0 - cos(w * t_s));
+	return 0.0;
+}
+
 static void world_at(const struct sim_params *p, const struct scenario *sc, bool disturbed, double t_s,
 		     struct sim_world_state *w)
 {
@@ -113,14 +141,12 @@ static void world_at(const struct sim_params *p, const struct scenario *sc, bool
 	to_body(r_sim, slope, rest_ned, accel_rest);
 	to_body(r_sim, slope, p->earth_field_ned_ut, mag_clean);
 	to_body(r_sim, slope, f_ned, extra);
-	if (disturbed && sc->world_accel == WA_CENTRIPETAL) {
-		/* v * yaw rate toward the inside of the turn (body right for a right turn) */
-		struct sim_world_state w0, w1;
-
-		sim_world_at(p, t_s - 0.005, &w0);
-		sim_world_at(p, t_s + 0.005, &w1);
-		extra[1] -= sc->world_accel_mps2 * angle_diff_deg(w1.heading_deg, w0.heading_deg) / 0.01 *
-			    RAD_PER_DEG;
+	if (disturbed && (sc->world_accel == WA_CENTRIPETAL || sc->world_accel == WA_DRIVE)) {
+		/* v * yaw rate toward the inside of the turn (body right for a right turn), and
+		 * driving, the change of speed along body x */
+		extra[1] += drive_speed_mps(sc, true, t_s) * yaw_rate_ccw_dps(p, t_s) * RAD_PER_DEG;
+		if (sc->world_accel == WA_DRIVE)
+			extra[0] += sc->world_accel_mps2 * sin(2.0 * M_PI * BENCH_WORLD_ACCEL_HZ * t_s);
 	}
 	for (int i = 0; i < 3; i++) {
 		w->accel_mps2[i] += accel_rest[i] - w->accel_clean_mps2[i] + extra[i];
@@ -177,8 +203,12 @@ static void reference_for(const struct sim_params *p, struct heading_reference *
 								    p->earth_field_ned_ut[1])) * DEG_PER_RAD;
 }
 
-static void run(const struct scenario *sc, const struct heading_engine_config *cfg, struct result *r)
+/* odometry_hz > 0: the robot reports its speed and yaw rate that often (motion.h), in both
+ * runs (the clean twin's speed is 0: it turns on the spot). */
+static void run(const struct scenario *sc, const struct heading_engine_config *cfg, double odometry_hz,
+		struct result *r)
 {
+	double next_report_s = 0.0;
 	struct sim_params dist, clean;
 	struct heading_reference ref;
 	struct heading_engine e_dist, e_clean;
@@ -204,6 +234,13 @@ static void run(const struct scenario *sc, const struct heading_engine_config *c
 
 		world_at(&dist, sc, true, t, &wd);
 		world_at(&clean, sc, false, t, &wc);
+		if (odometry_hz > 0.0 && t + 1e-9 >= next_report_s) {
+			double yaw = yaw_rate_ccw_dps(&dist, t);
+
+			heading_engine_set_motion(&e_dist, &(struct motion_input){ t, drive_speed_mps(sc, true, t), yaw });
+			heading_engine_set_motion(&e_clean, &(struct motion_input){ t, drive_speed_mps(sc, false, t), yaw });
+			next_report_s += 1.0 / odometry_hz;
+		}
 		sample_from_world(&wd, &sd);
 		sample_from_world(&wc, &scl);
 		heading_engine_step(&e_dist, &sd, sc->flag_disruptor && wd.disruptor_on, &od);
@@ -217,6 +254,7 @@ static void run(const struct scenario *sc, const struct heading_engine_config *c
 		effect = fabs(angle_diff_deg(td.heading_deg, tc.heading_deg));
 
 		r->samples++;
+		r->published_bad += od.valid && fabs(angle_diff_deg(od.heading_mag_deg, tc.heading_deg)) > BENCH_THRESHOLD_DEG;
 		r->clean_total++;
 		r->clean_rejected += !oc.valid;
 		if (effect > BENCH_THRESHOLD_DEG) {
@@ -240,9 +278,10 @@ static void print_row(const char *config, const struct scenario *sc, const struc
 		snprintf(caught, sizeof(caught), "%6.2f %%", 100.0 * (double)r->caught / (double)r->need);
 	else
 		snprintf(caught, sizeof(caught), "%8s", "-");
-	printf("%-12s %-40s %7ld %s %10.1f %8.2f %% %9.2f %%\n", config, sc->name, r->need, caught,
+	printf("%-12s %-40s %7ld %s %10.1f %8.2f %% %9.2f %% %8.2f %%\n", config, sc->name, r->need, caught,
 	       r->worst_missed_deg, 100.0 * (double)r->clean_rejected / (double)r->clean_total,
-	       r->undisturbed ? 100.0 * (double)r->over_rejected / (double)r->undisturbed : 0.0);
+	       r->undisturbed ? 100.0 * (double)r->over_rejected / (double)r->undisturbed : 0.0,
+	       100.0 * (double)r->published_bad / (double)r->samples);
 }
 
 static int compare_double(const void *a, const void *b)
@@ -305,13 +344,18 @@ int main(void)
 		{"E-W accel 2 m/s^2 (0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_EAST, 2.0, 0},
 		{"E-W accel 0.5 m/s^2 on ramps and hills", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_RAMPS, WA_EAST, 0.5, 0},
 		{"centripetal, 1 m/s in the drive's turns", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_CENTRIPETAL, 1.0, 0},
+		{"driving: 1 m/s +- 0.5 m/s^2 (0.5 Hz), turns", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_DRIVE, 0.5, 0},
+		{"driving as above, on ramps and hills", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_RAMPS, WA_DRIVE, 0.5, 0},
 		{"clean drive 0.5, board rolled 1 deg", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 1.0},
 		{"vibration 2 m/s^2 (25 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 2.0, SLOPE_NONE, WA_NONE, 0, 0},
 		{"mixed: flagged pulses + 2 m/s^2 + vib", 0.5, {12.0, -14.0, 8.0}, 5.0, 0.2, true, 2.0, 1.0, SLOPE_NONE, WA_NONE, 0, 0},
 	};
 	const size_t n_sc = sizeof(scenarios) / sizeof(scenarios[0]);
-	struct heading_engine_config cfgs[5];
-	const char *names[5] = { "default", "default+tilt", "tight", "tight+tilt", "tight+t 1Hz" };
+	struct heading_engine_config cfgs[7];
+	const char *names[7] = { "default", "default+tilt", "tight", "tight+tilt", "tight+t 1Hz", "default+odo",
+				 "def+tilt+odo" };
+	/* odometry: the robot's speed and yaw rate at 50 Hz ([motion] channel) */
+	const double odometry_hz[7] = { 0, 0, 0, 0, 0, 50.0, 50.0 };
 
 	heading_engine_config_defaults(&cfgs[0]);
 	cfgs[1] = cfgs[0];
@@ -325,6 +369,8 @@ int main(void)
 	cfgs[3].gates.tilt_enabled = true;
 	cfgs[4] = cfgs[3];
 	cfgs[4].accel_lowpass_hz = 1.0;
+	cfgs[5] = cfgs[0];
+	cfgs[6] = cfgs[1];
 
 	printf("bench_gates: simulated drive, %.0f s at %.0f Hz, noise 0.3 uT / 0.02 m/s^2, threshold %.1f deg\n",
 	       BENCH_DURATION_S, BENCH_RATE_HZ, BENCH_THRESHOLD_DEG);
@@ -332,21 +378,24 @@ int main(void)
 	       "tight = field 5 %%, dip 2 deg, gravity 0.1 m/s^2\n");
 	printf("+tilt = tilt gate on (%.1f deg of heading, %.0f s); 1Hz = accel low-pass 1 Hz instead of 5 Hz\n",
 	       cfgs[1].gates.tilt_heading_tolerance_deg, cfgs[1].gates.tilt_time_constant_s);
+	printf("+odo = the robot's odometry (speed, yaw rate) at 50 Hz taken out of the accelerometer ([motion])\n");
 	printf("tilt N = the drive's own pitch/roll amplitude, degrees (0.5 unless named)\n");
 	printf("targets: caught >= 99 %% of samples moved > 2 deg, false rejections (clean twin run) <= 1 %%\n\n");
-	printf("%-12s %-40s %7s %8s %10s %10s %11s\n", "config", "scenario", ">2deg", "caught", "worst miss",
-	       "false rej", "over-rej");
-	for (int c = 0; c < 5; c++) {
+	printf("%-12s %-40s %7s %8s %10s %10s %11s %10s\n", "config", "scenario", ">2deg", "caught", "worst miss",
+	       "false rej", "over-rej", "bad out");
+	for (int c = 0; c < 7; c++) {
 		for (size_t i = 0; i < n_sc; i++) {
 			struct result r;
 
-			run(&scenarios[i], &cfgs[c], &r);
+			run(&scenarios[i], &cfgs[c], odometry_hz[c], &r);
 			print_row(names[c], &scenarios[i], &r);
 		}
 		printf("\n");
 	}
 	printf("over-rej: disturbed-run samples rejected although the disturbance moved them <= 2 deg "
-	       "(includes the hold-off after each event).\n\n");
+	       "(includes the hold-off after each event).\n");
+	printf("bad out: disturbed-run samples published valid yet > 2 deg from the clean twin: what a user "
+	       "would get wrong (with odometry the moved samples are corrected, not caught).\n\n");
 
 	printf("accel low-pass alone (no gates): heading error vs truth, deg, from 5 s on\n");
 	printf("%-40s %9s %8s %8s %8s %9s\n", "scenario", "corner", "rms", "p95", "max", ">2deg");
