@@ -235,6 +235,9 @@ int cmd_replay_main(int argc, char **argv)
 	for (size_t i = 0; i < rec.count; i++) {
 		const struct sample *s = &rec.samples[i];
 		struct heading_output out;
+		if (rec.has_motion && isfinite(rec.motion[i].speed_mps))
+			heading_engine_set_motion(&engine, &(struct motion_input){ s->t_s, rec.motion[i].speed_mps,
+										   rec.motion[i].yaw_rate_dps });
 		if (!s->has_accel || !s->has_mag)
 			continue;
 		heading_engine_step(&engine, s, false, &out);

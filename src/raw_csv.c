@@ -19,12 +19,14 @@ enum raw_column {
 	COL_AX, COL_AY, COL_AZ,
 	COL_MX, COL_MY, COL_MZ,
 	COL_TRUE_HEADING, COL_TRUE_PITCH, COL_TRUE_ROLL,
+	COL_SPEED, COL_YAW_RATE,
 	COL_KNOWN_COUNT,
 	COL_IGNORED = -1,
 };
 
 static const char *const column_names[COL_KNOWN_COUNT] = {
 	"t", "ax", "ay", "az", "mx", "my", "mz", "true_heading_mag", "true_pitch", "true_roll",
+	"speed_mps", "yaw_rate_dps",
 };
 
 /* Columns in a header beyond this are refused: no real recording is that wide, and it
@@ -159,11 +161,12 @@ static int parse_header(const char *s, size_t n, const char *name, unsigned long
 	out->has_mag = mag == 3;
 	out->has_truth = h->present[COL_TRUE_HEADING] || h->present[COL_TRUE_PITCH] ||
 			 h->present[COL_TRUE_ROLL];
+	out->has_motion = h->present[COL_SPEED];
 	return 0;
 }
 
-/* Parse one numeric field. Ground-truth columns may be empty or "nan" (unknown truth); sensor
- * columns and t must be finite numbers. */
+/* Parse one numeric field. Ground-truth and odometry columns may be empty or "nan" (unknown
+ * truth, no report on this row); sensor columns and t must be finite numbers. */
 static int parse_number(const char *field, size_t flen, int col, const char *name, unsigned long lineno,
 			double *value, struct error_info *err)
 {
@@ -216,6 +219,12 @@ static int grow(struct raw_recording *out, size_t *capacity, struct error_info *
 		if (!t)
 			return error_info_set(err, -ENOMEM, "%s: out of memory after %zu rows", name, out->count);
 		out->truth = t;
+	}
+	if (out->has_motion) {
+		struct raw_motion *m = realloc(out->motion, cap * sizeof(*m));
+		if (!m)
+			return error_info_set(err, -ENOMEM, "%s: out of memory after %zu rows", name, out->count);
+		out->motion = m;
 	}
 	*capacity = cap;
 	return 0;
@@ -315,6 +324,12 @@ int raw_csv_parse(const char *text, size_t len, const char *name, struct raw_rec
 				.roll_deg = values[COL_TRUE_ROLL],
 			};
 		}
+		if (out->has_motion) {
+			out->motion[out->count] = (struct raw_motion){
+				.speed_mps = values[COL_SPEED],
+				.yaw_rate_dps = values[COL_YAW_RATE],
+			};
+		}
 		out->count++;
 	}
 	if (!have_header) {
@@ -388,6 +403,7 @@ void raw_recording_free(struct raw_recording *rec)
 		return;
 	free(rec->samples);
 	free(rec->truth);
+	free(rec->motion);
 	memset(rec, 0, sizeof(*rec));
 }
 

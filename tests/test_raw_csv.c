@@ -288,11 +288,44 @@ static void test_shared_recordings(void)
 	}
 }
 
+/* Odometry columns: optional like the truth; empty or nan = no report on that row. */
+static void test_odometry_columns(void)
+{
+	struct raw_recording rec;
+	struct error_info err;
+	const char *text = "t,ax,ay,az,mx,my,mz,speed_mps,yaw_rate_dps\n"
+			   "0,0,0,9.8,20,0,-45,1.5,-12\n"
+			   "0.01,0,0,9.8,20,0,-45,,\n"
+			   "0.02,0,0,9.8,20,0,-45,nan,nan\n"
+			   "0.03,0,0,9.8,20,0,-45,2,nan\n";
+
+	CHECK_INT_EQ(parse(text, &rec, &err), 0);
+	CHECK(rec.has_motion && rec.motion != NULL && !rec.has_truth);
+	CHECK_INT_EQ(rec.count, 4);
+	if (rec.count == 4 && rec.motion) {
+		CHECK_NEAR(rec.motion[0].speed_mps, 1.5, 0);
+		CHECK_NEAR(rec.motion[0].yaw_rate_dps, -12, 0);
+		CHECK(isnan(rec.motion[1].speed_mps) && isnan(rec.motion[1].yaw_rate_dps));
+		CHECK(isnan(rec.motion[2].speed_mps));
+		CHECK_NEAR(rec.motion[3].speed_mps, 2, 0);
+		CHECK(isnan(rec.motion[3].yaw_rate_dps));
+	}
+	raw_recording_free(&rec);
+	/* a speed that is not a number is an error naming the column */
+	CHECK_INT_EQ(parse("t,ax,ay,az,mx,my,mz,speed_mps\n0,0,0,9.8,20,0,-45,fast\n", &rec, &err), -EINVAL);
+	CHECK(strstr(err.text, "x.csv:2: column speed_mps: 'fast' is not a number") != NULL);
+	/* without the columns: no motion */
+	CHECK_INT_EQ(parse("t,ax,ay,az,mx,my,mz\n0,0,0,9.8,20,0,-45\n", &rec, &err), 0);
+	CHECK(!rec.has_motion && rec.motion == NULL);
+	raw_recording_free(&rec);
+}
+
 int main(void)
 {
 	test_full_header();
 	test_mag_only_crlf_unknown_columns();
 	test_truth_columns();
+	test_odometry_columns();
 	test_errors();
 	test_not_nul_terminated();
 	test_many_rows();

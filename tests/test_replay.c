@@ -392,6 +392,59 @@ static void test_errors(const char *dir)
 	run_free(&r);
 }
 
+/* Odometry columns: a level robot facing east speeds up at 1 m/s^2 (the accelerometer reads
+ * (1, 0, g)); its speed_mps column says so. With the column the engine takes the
+ * acceleration out (pitch 0, heading 90, the truth); without it the same samples read
+ * pitch asin(1 / |a|) = 5.82 deg and a heading several degrees off (tilt about the north
+ * axis, times tan(66 deg)). Rows where speed_mps is empty carry no report. */
+static void test_odometry_columns(const char *dir)
+{
+	const double g = 9.80665, want_pitch = asin(1.0 / hypot(1.0, g)) * DEG_PER_RAD;
+	char with[512], without[512], args[1024];
+	struct run r;
+
+	snprintf(with, sizeof(with), "%s/odometry.csv", dir);
+	snprintf(without, sizeof(without), "%s/no_odometry.csv", dir);
+	FILE *fw = fopen(with, "w"), *fo = fopen(without, "w");
+	CHECK(fw && fo);
+	if (!fw || !fo)
+		return;
+	fprintf(fw, "t,ax,ay,az,mx,my,mz,speed_mps,yaw_rate_dps\n");
+	fprintf(fo, "t,ax,ay,az,mx,my,mz\n");
+	for (int i = 0; i < 200; i++) {
+		double t = i * 0.01;
+
+		fprintf(fo, "%.2f,1,0,%.5f,0,20,-45\n", t, g);
+		if (i % 2 == 0)
+			fprintf(fw, "%.2f,1,0,%.5f,0,20,-45,%.4f,nan\n", t, g, 0.5 + t);
+		else
+			fprintf(fw, "%.2f,1,0,%.5f,0,20,-45,,\n", t, g);
+	}
+	fclose(fw);
+	fclose(fo);
+
+	snprintf(args, sizeof(args), "--input '%s'", with);
+	run_replay(args, &r);
+	CHECK_MSG(r.status == 0, "status %d: %s", r.status, r.err);
+	CHECK_INT_EQ(r.lines, 200);
+	for (size_t i = 50; i < r.lines && i < 200; i++) {
+		CHECK_NEAR(num(r.objs[i], "pitch"), 0.0, 0.01);
+		CHECK_NEAR(num(r.objs[i], "roll"), 0.0, 0.01);
+		CHECK(angle_err(num(r.objs[i], "heading_mag"), 90.0) <= 0.05);
+	}
+	run_free(&r);
+
+	snprintf(args, sizeof(args), "--input '%s'", without);
+	run_replay(args, &r);
+	CHECK_MSG(r.status == 0, "status %d: %s", r.status, r.err);
+	CHECK_INT_EQ(r.lines, 200);
+	if (r.lines == 200) {
+		CHECK_NEAR(num(r.objs[199], "pitch"), want_pitch, 0.01);
+		CHECK(angle_err(num(r.objs[199], "heading_mag"), 90.0) > 5.0);
+	}
+	run_free(&r);
+}
+
 int main(void)
 {
 	char dir[] = "/tmp/test_replay_XXXXXX";
@@ -404,6 +457,7 @@ int main(void)
 	test_location(dir);
 	test_calibration(dir);
 	test_errors(dir);
+	test_odometry_columns(dir);
 
 	char cmd[600];
 	snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);

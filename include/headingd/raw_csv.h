@@ -2,11 +2,13 @@
  *
  * `#` lines are comments; the first other line is a header naming columns. Known columns:
  * t (s), ax, ay, az (m/s^2, specific force), mx, my, mz (uT); optional ground truth from the
- * simulator: true_heading_mag, true_pitch, true_roll (deg). Unknown columns are ignored.
+ * simulator: true_heading_mag, true_pitch, true_roll (deg); optional odometry (motion.h):
+ * speed_mps, yaw_rate_dps (a report on the rows where speed_mps is a number; `replay` hands
+ * it to the engine before that row's sample). Unknown columns are ignored.
  * Any of the column groups may be absent (mag-only files have just mx,my,mz), but a group is
  * all three columns or none, and a file needs accel or mag. Blank lines are skipped, CRLF line
- * ends are accepted, fields may be padded with spaces. Ground-truth fields may be empty or
- * "nan" (unknown); every other known field must be a finite number. A bad line is an error
+ * ends are accepted, fields may be padded with spaces. Ground-truth and odometry fields may be
+ * empty or "nan" (unknown); every other known field must be a finite number. A bad line is an error
  * "FILE:LINE: what is wrong" (e.g. "run.csv:7: column mx: 'abc' is not a number").
  * Pure parsing over a string is available for fuzzing; the file reader is a thin shell over it.
  * Memory grows geometrically and is bounded by the limits below. */
@@ -28,12 +30,18 @@ struct raw_truth {
 	double heading_mag_deg, pitch_deg, roll_deg;
 };
 
+struct raw_motion {
+	double speed_mps, yaw_rate_dps;  /* NaN speed: no report on this row */
+};
+
 struct raw_recording {
 	struct sample *samples;     /* count entries; has_accel/has_mag per the columns present */
 	size_t count;
 	bool has_time, has_accel, has_mag;
 	bool has_truth;
 	struct raw_truth *truth;    /* count entries when has_truth, else NULL */
+	bool has_motion;            /* a speed_mps column */
+	struct raw_motion *motion;  /* count entries when has_motion, else NULL */
 };
 
 /* Parse a whole CSV text (len bytes, need not be NUL-terminated). name is used in messages.
