@@ -1,7 +1,9 @@
 /* atomic_file: crash-safe replacement of small state files (see atomic_file.h). */
 #include "headingd/atomic_file.h"
 
+#include <dirent.h>
 #include <errno.h>
+#include <signal.h>
 #include <fcntl.h>
 #include <libgen.h>
 #include <limits.h>
@@ -154,4 +156,61 @@ int atomic_file_read(const char *path, size_t max_len, char **data, size_t *len,
 	*data = buf;
 	*len = n;
 	return 0;
+}
+
+/* "<base>.tmp.<digits>" or "<base>.bak.tmp.<digits>": the pid, or 0 when name is neither. */
+static long stale_pid(const char *name, const char *base)
+{
+	size_t blen = strlen(base);
+	const char *rest, *p;
+	long pid = 0;
+
+	if (strncmp(name, base, blen) != 0)
+		return 0;
+	rest = name + blen;
+	if (strncmp(rest, ".bak", 4) == 0)
+		rest += 4;
+	if (strncmp(rest, ".tmp.", 5) != 0)
+		return 0;
+	p = rest + 5;
+	if (*p == '\0')
+		return 0;
+	for (; *p; p++) {
+		if (*p < '0' || *p > '9' || pid > 4194304L) /* above Linux's pid_max: not ours */
+			return 0;
+		pid = pid * 10 + (*p - '0');
+	}
+	return pid;
+}
+
+int atomic_file_clean_stale(const char *path)
+{
+	char dir_buf[PATH_MAX], base_buf[PATH_MAX], victim[PATH_MAX * 2 + 2];
+	const char *dir, *base;
+	struct dirent *ent;
+	DIR *d;
+	int removed = 0;
+
+	if (strlen(path) >= sizeof(dir_buf))
+		return -ENAMETOOLONG;
+	snprintf(dir_buf, sizeof(dir_buf), "%s", path);
+	snprintf(base_buf, sizeof(base_buf), "%s", path);
+	dir = dirname(dir_buf);
+	base = basename(base_buf);
+	d = opendir(dir);
+	if (!d)
+		return -errno;
+	while ((ent = readdir(d)) != NULL) {
+		long pid = stale_pid(ent->d_name, base);
+
+		if (pid <= 0 || pid == (long)getpid())
+			continue;
+		if (kill((pid_t)pid, 0) == 0 || errno != ESRCH)
+			continue; /* alive (or not ours to ask about): it may still be writing */
+		snprintf(victim, sizeof(victim), "%s/%s", dir, ent->d_name);
+		if (unlink(victim) == 0)
+			removed++;
+	}
+	closedir(d);
+	return removed;
 }

@@ -172,6 +172,11 @@ static void process_sample(struct daemon_state *d)
 		daemon_state_update_status(d);
 		return;
 	}
+	if (d->sensor.recoveries != d->sensor_recoveries_seen) {
+		/* re-initialised: its earlier readings teach the engine nothing about these */
+		d->sensor_recoveries_seen = d->sensor.recoveries;
+		heading_engine_sensor_restarted(&d->engine);
+	}
 	d->samples++;
 	daemon_state_rate_add(d, now);
 	heading_engine_step(&d->engine, &s, daemon_state_disruptor_active(d), &out);

@@ -61,6 +61,9 @@ void daemon_calibration_load(struct daemon_state *d)
 
 	calibration_identity(&cal);
 	memset(&d->calibration, 0, sizeof(d->calibration));
+	rc = atomic_file_clean_stale(path);
+	if (rc > 0)
+		log_info("removed %d temporary file(s) a save interrupted by a crash left beside %s", rc, path);
 	rc = calib_file_read_path(path, &cal, &meta, &err);
 	if (rc == -ENOENT) {
 		log_warning("no calibration at %s: headings are uncalibrated; run `headingd calibrate`", path);

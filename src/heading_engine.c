@@ -203,6 +203,13 @@ static void finish_output(struct heading_engine *engine, struct heading_output *
 	counters_account(engine, out);
 }
 
+void heading_engine_sensor_restarted(struct heading_engine *engine)
+{
+	heading_filter_lowpass_reset(&engine->accel_lowpass);
+	gate_tilt_reset(&engine->tilt);
+	gate_local_reset(&engine->local);
+}
+
 int heading_engine_set_motion(struct heading_engine *engine, const struct motion_input *in)
 {
 	return motion_state_update(&engine->motion, in);

@@ -2,7 +2,9 @@
  * points during replace never leaves a torn or missing file. */
 #include "check.h"
 
+#include <dirent.h>
 #include <errno.h>
+#include <stdio.h>
 #include <signal.h>
 #include <stdlib.h>
 #include <string.h>
@@ -25,6 +27,31 @@ static int file_equals(const char *path, const char *expect)
 	same = len == strlen(expect) && !memcmp(data, expect, len);
 	free(data);
 	return same;
+}
+
+/* Entries of dir named <base>.tmp.<digits> or <base>.bak.tmp.<digits>. */
+static int count_stale(const char *dir, const char *base)
+{
+	DIR *d = opendir(dir);
+	struct dirent *ent;
+	int n = 0;
+	size_t blen = strlen(base);
+
+	if (!d)
+		return -1;
+	while ((ent = readdir(d)) != NULL) {
+		const char *rest = ent->d_name + blen;
+
+		if (strncmp(ent->d_name, base, blen) != 0)
+			continue;
+		if (strncmp(rest, ".bak", 4) == 0)
+			rest += 4;
+		if (strncmp(rest, ".tmp.", 5) != 0 || rest[5] == '\0' || strspn(rest + 5, "0123456789") != strlen(rest + 5))
+			continue;
+		n++;
+	}
+	closedir(d);
+	return n;
 }
 
 int main(void)
@@ -73,5 +100,34 @@ int main(void)
 			torn++;
 	}
 	CHECK_INT_EQ(torn, 0);
+
+	/* What the killed writers left: <path>.tmp.<pid> / <path>.bak.tmp.<pid> of dead pids.
+	 * Plant one more of a dead pid (a reaped child) and one of a live one (ourselves'
+	 * parent, still running), and one that only looks similar. */
+	{
+		char name[512], live[512], other[512];
+		pid_t dead = fork();
+
+		if (dead == 0)
+			_exit(0);
+		waitpid(dead, NULL, 0);
+		snprintf(name, sizeof(name), "%s.tmp.%ld", path, (long)dead);
+		snprintf(live, sizeof(live), "%s.tmp.%ld", path, (long)getppid());
+		snprintf(other, sizeof(other), "%s.tmp.notapid", path);
+		CHECK(fclose(fopen(name, "w")) == 0);
+		CHECK(fclose(fopen(live, "w")) == 0);
+		CHECK(fclose(fopen(other, "w")) == 0);
+		int stale = count_stale(dir, "calibration.json");
+		CHECK(stale >= 2); /* the planted dead one and the live one, at least */
+		int removed = atomic_file_clean_stale(path);
+		CHECK_INT_EQ(removed, stale - 1);
+		CHECK_INT_EQ(count_stale(dir, "calibration.json"), 1);
+		CHECK(access(live, F_OK) == 0 && access(other, F_OK) == 0 && access(name, F_OK) != 0);
+		CHECK(file_equals(path, big_a) || file_equals(path, big_b));
+		CHECK(access(bak, F_OK) == 0);
+		unlink(live);
+		unlink(other);
+		CHECK_INT_EQ(atomic_file_clean_stale("/nonexistent-dir/calibration.json"), -ENOENT);
+	}
 	return check_exit();
 }

@@ -756,6 +756,48 @@ static void test_local_small_disturbance(void)
 	CHECK_MSG(rejected == 0, "the local gates rejected %ld clean samples", rejected);
 }
 
+/* After a sensor re-initialisation the local averages start again: 20 s at one scale, then
+ * the readings 6 % larger (the re-initialised part's gain differs from before the brown-out,
+ * within the site tolerance). Without the restart the local field gate holds them until it
+ * relearns (10 s); with heading_engine_sensor_restarted it judges afresh after its warm-up. */
+static long restart_rejected(bool restarted)
+{
+	struct heading_engine_config cfg;
+	struct heading_reference ref;
+	struct heading_engine e;
+	struct heading_output o;
+	long rejected = 0;
+
+	heading_engine_config_defaults(&cfg);
+	site_reference(&ref);
+	heading_engine_init(&e, &cfg, NULL, &ref);
+	rng_state = 0x9E3779B97F4A7C15ull;
+	for (int i = 0; i < 3000; i++) {
+		double t = i * DT_S, h = 10.0 * t;
+		struct sample s;
+
+		make_sample(&s, t, h, 0.0, 0.0, field_ned_ut, gravity_ned_mps2, 0.3, 0.02);
+		if (t >= 20.0)
+			for (int k = 0; k < 3; k++)
+				s.mag_ut[k] *= 1.06;
+		if (restarted && i == 2000)
+			heading_engine_sensor_restarted(&e);
+		heading_engine_step(&e, &s, false, &o);
+		rejected += t >= 20.0 && !o.valid;
+	}
+	return rejected;
+}
+
+static void test_sensor_restart(void)
+{
+	long kept = restart_rejected(false), fresh = restart_rejected(true);
+
+	printf("6 %% gain change at a sensor restart: %ld of 1000 samples rejected without the restart reset, "
+	       "%ld with it\n", kept, fresh);
+	CHECK(kept >= 900);
+	CHECK_INT_EQ(fresh, 0);
+}
+
 int main(void)
 {
 	test_expectation_sources();
@@ -772,6 +814,7 @@ int main(void)
 	test_local_gate_functions();
 	test_local_averages();
 	test_local_small_disturbance();
+	test_sensor_restart();
 	test_tilt_frame();
 	for (int k = 0; k < 8; k++)
 		test_tilt_acceleration(k & 1 ? 2.0 : 0.5, (k & 2) != 0, k & 4 ? 6.0 : 0.0);

@@ -21,6 +21,12 @@ int atomic_file_replace(const char *path, const void *data, size_t len, mode_t m
  * -ENOENT when there is no backup. */
 int atomic_file_restore_backup(const char *path, struct error_info *err);
 
+/* Remove what a writer killed mid-replace (SIGKILL, power loss) left behind: <path>.tmp.<pid>
+ * and <path>.bak.tmp.<pid> whose process no longer exists (a live pid, even an unrelated
+ * one that reused the number, is left alone). Returns how many were removed, or a negative
+ * errno when the directory cannot be read. */
+int atomic_file_clean_stale(const char *path);
+
 /* Read a whole file (at most max_len bytes) into a NUL-terminated malloc'd buffer. */
 int atomic_file_read(const char *path, size_t max_len, char **data, size_t *len, struct error_info *err);
 

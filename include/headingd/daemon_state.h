@@ -56,6 +56,7 @@ struct daemon_state {
 	struct notify notify;
 	struct sensor_link sensor;
 	bool sensor_ready;
+	unsigned long sensor_recoveries_seen; /* sensor.recoveries the engine was told of */
 	struct heading_engine engine;
 	struct socket_server *server;
 	struct lcm_publisher lcm;

@@ -127,6 +127,12 @@ void heading_engine_set_reference(struct heading_engine *engine, const struct he
 /* A reloaded configuration (gates, filters, mount). */
 void heading_engine_set_config(struct heading_engine *engine, const struct heading_engine_config *cfg);
 
+/* The sensor was re-initialised (it came back after a brown-out or a register reset): what
+ * the engine learnt from its readings (the accel low-pass, the tilt and the local field and
+ * dip averages) starts afresh from the readings after it. The last good heading, the
+ * calibration and the odometry stay. */
+void heading_engine_sensor_restarted(struct heading_engine *engine);
+
 /* The robot's odometry (motion.h), whenever a report arrives, on the samples' clock. Until
  * the report is motion_max_age_s old, every sample's accelerometer reading has the robot's
  * linear acceleration taken out before the low-pass and the tilt compensation. Returns 0,
