@@ -4,6 +4,7 @@
 #include <errno.h>
 #include <lcm/lcm.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -17,20 +18,28 @@ void lcm_motion_config_defaults(struct lcm_motion_config *cfg)
 	cfg->retry_max_s = 30.0;
 }
 
-static void on_motion(const lcm_recv_buf_t *rbuf, const char *channel, const headingd_motion_t *msg, void *user)
+/* Raw subscription, decoded here, so that a message of another type on the channel (its
+ * fingerprint differs) or a truncated one is counted, not only printed by LCM. */
+static void on_message(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
 	struct lcm_motion *m = user;
 	struct motion_input in;
+	headingd_motion_t msg;
 
-	(void)rbuf;
 	(void)channel;
-	if (!isfinite(msg->speed_mps) || isinf(msg->yaw_rate_dps)) {
+	if (rbuf->data_size > INT32_MAX ||
+	    headingd_motion_t_decode(rbuf->data, 0, (int)rbuf->data_size, &msg) < 0) {
 		m->counters.bad++;
 		return;
 	}
 	in.t_s = m->now_s;
-	in.speed_mps = msg->speed_mps;
-	in.yaw_rate_dps = msg->yaw_rate_dps;
+	in.speed_mps = msg.speed_mps;
+	in.yaw_rate_dps = msg.yaw_rate_dps;
+	headingd_motion_t_decode_cleanup(&msg);
+	if (!isfinite(in.speed_mps) || isinf(in.yaw_rate_dps)) {
+		m->counters.bad++;
+		return;
+	}
 	m->counters.received++;
 	m->last_report_s = m->now_s;
 	if (m->report)
@@ -51,19 +60,16 @@ static int motion_connect(struct lcm_motion *m, double now_s)
 	lcm_t *lcm = lcm_create(m->config.url);
 
 	if (lcm) {
-		/* the generated decoder checks the type's fingerprint: another type sent on the
-		 * channel fails to decode and is dropped inside LCM (it prints to stderr) */
-		if (headingd_motion_t_subscribe(lcm, m->config.channel, on_motion, m)) {
+		int fd = lcm_subscribe(lcm, m->config.channel, on_message, m) ? lcm_get_fileno(lcm) : -1;
+
+		if (fd >= 0) {
 			m->lcm = lcm;
-			m->fd = lcm_get_fileno(lcm);
-			if (m->fd >= 0) {
-				backoff_succeeded(&m->retry);
-				m->reason[0] = '\0';
-				return 0;
-			}
+			m->fd = fd;
+			backoff_succeeded(&m->retry);
+			m->reason[0] = '\0';
+			return 0;
 		}
-		m->lcm = lcm;
-		motion_disconnect(m);
+		lcm_destroy(lcm);
 		error_info_set(&info, -EIO, "LCM: cannot subscribe to %s on %s", m->config.channel, m->config.url);
 	} else {
 		error_info_clear(&info);

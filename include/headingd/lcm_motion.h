@@ -9,8 +9,9 @@
  * follows its own [motion] url and a reconnect of either side leaves the other alone.
  *
  * A report is handed to the callback with the caller's monotonic arrival time (the
- * message's utime comes from another clock); a message that does not decode, or whose
- * speed is not finite, is counted and dropped. */
+ * message's utime comes from another clock); a message that does not decode as
+ * headingd.motion_t (another type on the channel, a truncated one), or whose speed is not
+ * finite, is counted in `bad` and dropped. */
 #ifndef HEADINGD_LCM_MOTION_H
 #define HEADINGD_LCM_MOTION_H
 
