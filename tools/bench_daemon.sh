@@ -13,11 +13,19 @@
 # Targets: <= 1 % of one core, p99 <= 2 ms, RSS <= 10 MB.
 # For a breakdown of where the time goes, vary the load (defaults are the target's setup):
 #   BENCH_CLIENTS=N (socket watchers, default 4), BENCH_LCM_URL=URL (default LCM's udpm with
-#   ttl=0; memq:// keeps LCM in-process), BENCH_LCM_SUBSCRIBER=0 (no LCM subscriber process).
+#   ttl=0; memq:// keeps LCM in-process), BENCH_LCM_SUBSCRIBER=0 (no LCM subscriber process),
+#   BENCH_MOTION_URL=URL (listen for odometry, [motion] channel MOTION, on URL; "lcm" = the
+#   same URL as the publisher, so the daemon also receives its own HEADING messages).
 set -euo pipefail
 clients=${BENCH_CLIENTS:-4}
 lcm_url=${BENCH_LCM_URL:-udpm://239.255.76.67:7667?ttl=0}
 lcm_subscriber=${BENCH_LCM_SUBSCRIBER:-1}
+motion_url=${BENCH_MOTION_URL:-}
+motion_conf=""
+if [ -n "$motion_url" ]; then
+	[ "$motion_url" = lcm ] && motion_url=""
+	motion_conf=$'[motion]\nchannel = MOTION\nurl = '"$motion_url"
+fi
 build=$(cd "${1:-build}" && pwd)
 secs=${2:-20}
 src=$(cd "$(dirname "$0")/.." && pwd)
@@ -43,6 +51,7 @@ rate_hz = 100
 motion = drive
 [lcm]
 url = $lcm_url
+$motion_conf
 [log]
 level = warning
 CONF
@@ -88,7 +97,7 @@ for p in "${pids[@]:1:$clients}"; do wait "$p" || true; done
 wait "$dpid" || true
 floor_after=$("$build/tools/bench_timer_floor" 5)
 floor_send_after=$("$build/tools/bench_timer_floor" 5 "$clients")
-echo "load: $clients socket watchers, LCM $lcm_url, LCM subscriber $([ "$lcm_subscriber" = 1 ] && echo yes || echo no)"
+echo "load: $clients socket watchers, LCM $lcm_url, LCM subscriber $([ "$lcm_subscriber" = 1 ] && echo yes || echo no), odometry listener ${BENCH_MOTION_URL:-none}"
 python3 - "$t0" "$t1" "$c0" "$c1" "$s0" "$s1" "$hz" "$rss" "$hwm" "$u0" "$u1" "$n0" "$n1" \
 	"$floor_before" "$floor_after" "$floor_send_before" "$floor_send_after" $(ls "$work"/client*.out 2>/dev/null) <<PY
 import json, sys
