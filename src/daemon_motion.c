@@ -21,8 +21,9 @@ static void on_readable(void *ctx, int fd, uint32_t events)
 	struct daemon_state *d = ctx;
 
 	(void)events;
-	/* remove first: a failing instance is destroyed inside, and its fd with it */
 	if (lcm_motion_handle(&d->motion, clock_monotonic_s()) < 0) {
+		/* the failed instance is destroyed, its fd closed with it: the loop's slot goes
+		 * too (the kernel already dropped the closed fd from epoll) */
 		event_loop_remove(&d->loop, fd);
 		log_warning("odometry: %s", d->motion.reason);
 		daemon_state_note_error(d, d->motion.reason);
