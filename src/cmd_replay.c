@@ -237,7 +237,7 @@ int cmd_replay_main(int argc, char **argv)
 		struct heading_output out;
 		if (rec.has_motion && isfinite(rec.motion[i].speed_mps))
 			heading_engine_set_motion(&engine, &(struct motion_input){ s->t_s, rec.motion[i].speed_mps,
-										   rec.motion[i].yaw_rate_dps });
+										   rec.motion[i].yaw_rate_dps, s->t_s });
 		if (!s->has_accel || !s->has_mag)
 			continue;
 		heading_engine_step(&engine, s, false, &out);

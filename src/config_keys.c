@@ -286,6 +286,7 @@ static const struct config_key keys[] = {
 	K_STRING("motion", "channel", motion.channel, false, "a channel name, or empty for none"),
 	K_STRING("motion", "url", motion.url, false, "an LCM provider URL, or empty for [lcm] url"),
 	K_DOUBLE("motion", "max_age_s", engine.motion_max_age_s, 0.01, 5),
+	K_DOUBLE("motion", "accel_window_s", engine.motion_accel_window_s, 0, 1),
 
 	/* [socket] */
 	K_STRING("socket", "path", socket.path, true, "an absolute path"),

@@ -300,6 +300,9 @@ int daemon_state_reload(struct daemon_state *d)
 		if (sensor_link_init(&replacement, &fresh.sensor, &fresh.sim) == 0) {
 			sensor_link_close(&d->sensor);
 			d->sensor = replacement;
+			/* a new link counts its recoveries from 0; the readings start afresh too */
+			d->sensor_recoveries_seen = 0;
+			heading_engine_sensor_restarted(&d->engine);
 			log_info("reload: sensor settings changed; reopening %s", fresh.sensor.bus);
 		}
 	}

@@ -36,6 +36,9 @@ void heading_engine_config_defaults(struct heading_engine_config *cfg)
 	cfg->require_calibration = false;
 	/* odometry at 10 Hz or more: two reports may be lost before it stops counting */
 	cfg->motion_max_age_s = 0.25;
+	/* 50 ms: with 3 mm/s of encoder noise at 50 Hz the best of 0-0.2 s (test_motion's table:
+	 * RMS 0.43 deg against 0.60 for a plain difference and 3.5 without odometry) */
+	cfg->motion_accel_window_s = 0.05;
 }
 
 static void reference_none(struct heading_reference *ref)
@@ -212,6 +215,7 @@ void heading_engine_sensor_restarted(struct heading_engine *engine)
 
 int heading_engine_set_motion(struct heading_engine *engine, const struct motion_input *in)
 {
+	engine->motion.accel_window_s = engine->config.motion_accel_window_s;
 	return motion_state_update(&engine->motion, in);
 }
 

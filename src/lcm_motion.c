@@ -35,6 +35,8 @@ static void on_message(const lcm_recv_buf_t *rbuf, const char *channel, void *us
 	in.t_s = m->now_s;
 	in.speed_mps = msg.speed_mps;
 	in.yaw_rate_dps = msg.yaw_rate_dps;
+	/* the robot's clock, for the differences (utime 0 or less: not set) */
+	in.sent_s = msg.utime > 0 ? (double)msg.utime * 1e-6 : NAN;
 	headingd_motion_t_decode_cleanup(&msg);
 	if (!isfinite(in.speed_mps) || isinf(in.yaw_rate_dps)) {
 		m->counters.bad++;

@@ -91,6 +91,7 @@ static const struct {
 	{ "motion", "channel", "MOTION" },
 	{ "motion", "url", "udpm://239.255.76.67:7668?ttl=0" },
 	{ "motion", "max_age_s", "0.5" },
+	{ "motion", "accel_window_s", "0.2" },
 	{ "socket", "path", "/tmp/h.sock" },
 	{ "socket", "group", "robot" },
 	{ "socket", "mode", "0640" },

@@ -23,7 +23,7 @@ static void test_state(void)
 	CHECK(a[0] == 0.0 && a[1] == 0.0 && a[2] == 0.0);
 
 	/* one report: no forward acceleration yet, the centripetal one already */
-	CHECK(motion_state_update(&m, &(struct motion_input){ 1.0, 2.0, 30.0 }) == 0);
+	CHECK(motion_state_update(&m, &(struct motion_input){ 1.0, 2.0, 30.0, NAN }) == 0);
 	CHECK(motion_state_body_accel(&m, 1.05, 0.25, a) == 0);
 	CHECK_NEAR(a[0], 0.0, 1e-12);
 	/* a left turn (counterclockwise) at 2 m/s and 30 deg/s: 1.047 m/s^2 toward +y (left) */
@@ -31,7 +31,7 @@ static void test_state(void)
 	CHECK_NEAR(a[2], 0.0, 1e-12);
 
 	/* 2.0 -> 2.5 m/s in 0.1 s: 5 m/s^2 forward; a right turn accelerates toward -y */
-	CHECK(motion_state_update(&m, &(struct motion_input){ 1.1, 2.5, -10.0 }) == 0);
+	CHECK(motion_state_update(&m, &(struct motion_input){ 1.1, 2.5, -10.0, NAN }) == 0);
 	CHECK(motion_state_body_accel(&m, 1.1, 0.25, a) == 0);
 	CHECK_NEAR(a[0], 5.0, 1e-9);
 	CHECK_NEAR(a[1], -2.5 * 10.0 * M_PI / 180.0, 1e-12);
@@ -42,28 +42,66 @@ static void test_state(void)
 	CHECK(motion_state_body_accel(&m, 1.0, 0.25, a) == -1);
 
 	/* refused: time backwards, non-finite speed; the state stays */
-	CHECK(motion_state_update(&m, &(struct motion_input){ 1.05, 3.0, 0.0 }) == -1);
-	CHECK(motion_state_update(&m, &(struct motion_input){ 1.2, NAN, 0.0 }) == -1);
-	CHECK(motion_state_update(&m, &(struct motion_input){ 1.2, 1.0, INFINITY }) == -1);
+	CHECK(motion_state_update(&m, &(struct motion_input){ 1.05, 3.0, 0.0, NAN }) == -1);
+	CHECK(motion_state_update(&m, &(struct motion_input){ 1.2, NAN, 0.0, NAN }) == -1);
+	CHECK(motion_state_update(&m, &(struct motion_input){ 1.2, 1.0, INFINITY, NAN }) == -1);
 	CHECK_INT_EQ(m.refused, 3);
 	CHECK_INT_EQ(m.reports, 2);
 	CHECK(motion_state_body_accel(&m, 1.15, 0.25, a) == 0);
 	CHECK_NEAR(a[0], 5.0, 1e-9);
 
 	/* unknown yaw rate: forward acceleration only */
-	CHECK(motion_state_update(&m, &(struct motion_input){ 1.2, 2.6, NAN }) == 0);
+	CHECK(motion_state_update(&m, &(struct motion_input){ 1.2, 2.6, NAN, NAN }) == 0);
 	CHECK(motion_state_body_accel(&m, 1.2, 0.25, a) == 0);
 	CHECK_NEAR(a[0], 1.0, 1e-9);
 	CHECK_NEAR(a[1], 0.0, 1e-12);
 
-	/* a burst 1 ms apart is not differenced (it would divide noise by 0.001)... */
-	CHECK(motion_state_update(&m, &(struct motion_input){ 1.201, 2.7, NAN }) == 0);
+	/* a report 1 ms after the last is not differenced with it alone (that would divide noise
+	 * by 0.001): the fit keeps the one before, so the three span 0.101 s; least squares
+	 * over (1.1, 2.5), (1.2, 2.6), (1.201, 2.7) */
+	CHECK(motion_state_update(&m, &(struct motion_input){ 1.201, 2.7, NAN, NAN }) == 0);
 	CHECK(motion_state_body_accel(&m, 1.201, 0.25, a) == 0);
-	CHECK_NEAR(a[0], 1.0, 1e-9);
+	{
+		const double t[3] = { 1.1, 1.2, 1.201 }, v[3] = { 2.5, 2.6, 2.7 };
+		double mt = (t[0] + t[1] + t[2]) / 3.0, mv = (v[0] + v[1] + v[2]) / 3.0, stt = 0.0, stv = 0.0;
+
+		for (int i = 0; i < 3; i++) {
+			stt += (t[i] - mt) * (t[i] - mt);
+			stv += (t[i] - mt) * (v[i] - mv);
+		}
+		CHECK_NEAR(a[0], stv / stt, 1e-9);
+	}
 	/* ...and a gap of over 0.5 s is not either: the robot may have done anything */
-	CHECK(motion_state_update(&m, &(struct motion_input){ 2.0, 0.0, NAN }) == 0);
+	CHECK(motion_state_update(&m, &(struct motion_input){ 2.0, 0.0, NAN, NAN }) == 0);
 	CHECK(motion_state_body_accel(&m, 2.0, 0.25, a) == 0);
 	CHECK_NEAR(a[0], 0.0, 1e-12);
+}
+
+/* Delivery jitter: the robot measured every 20 ms, the reports arrived 5-35 ms apart. With
+ * its timestamps dv/dt is exact; by arrival times alone it would be off by up to 4x. The
+ * age still runs from the arrival. */
+static void test_sender_clock(void)
+{
+	static const double arrive[] = { 0.000, 0.035, 0.040, 0.075, 0.080 };
+	struct motion_state m;
+	double a[3];
+
+	motion_state_reset(&m);
+	for (int i = 0; i < 5; i++) {
+		/* 1 m/s^2: speed 0.02 m/s higher each 20 ms; sender clock 1000 s ahead of ours */
+		CHECK(motion_state_update(&m, &(struct motion_input){ arrive[i], 1.0 + 0.02 * i, NAN,
+								       1000.0 + 0.02 * i }) == 0);
+		if (i > 0) {
+			CHECK(motion_state_body_accel(&m, arrive[i], 0.25, a) == 0);
+			CHECK_NEAR(a[0], 1.0, 1e-9);
+		}
+	}
+	CHECK(motion_state_body_accel(&m, 0.080 + 0.25, 0.25, a) == 0);
+	CHECK(motion_state_body_accel(&m, 0.080 + 0.26, 0.25, a) == -1);
+	/* a report whose sender time repeats (a duplicate) is not differenced by 0 */
+	CHECK(motion_state_update(&m, &(struct motion_input){ 0.1, 5.0, NAN, 1000.08 }) == 0);
+	CHECK(motion_state_body_accel(&m, 0.1, 0.25, a) == 0);
+	CHECK_NEAR(a[0], 1.0, 1e-9);
 }
 
 /* A level robot at Nashua-like inclination (66 deg), speed 1 m/s +- 0.5 m/s^2 at 0.5 Hz,
@@ -106,22 +144,37 @@ struct drive_result {
 	unsigned long corrected;
 };
 
-/* report_hz 0: no odometry. Errors scored from 2 s on (the low-pass settles). */
-static void drive_run(double report_hz, struct drive_result *r)
+/* Encoder quantisation as uniform noise of this standard deviation on every reported speed
+ * (deterministic: xorshift). */
+static double speed_noise(double sigma_mps)
 {
+	static unsigned long long state = 88172645463325252ull;
+
+	state ^= state << 13;
+	state ^= state >> 7;
+	state ^= state << 17;
+	return sigma_mps * sqrt(12.0) * ((double)(state >> 11) / 9007199254740992.0 - 0.5);
+}
+
+/* report_hz 0: no odometry. Errors scored from 2 s on (the low-pass settles). */
+static void drive_run_noisy(double report_hz, double window_s, double noise_mps, struct drive_result *r)
+{
+	struct heading_engine_config cfg;
 	struct heading_engine e;
 	struct heading_output o;
 	struct sample s;
 	double sum2 = 0.0, next_report_s = 0.0;
 
 	memset(r, 0, sizeof(*r));
-	heading_engine_init(&e, NULL, NULL, NULL);
+	heading_engine_config_defaults(&cfg);
+	cfg.motion_accel_window_s = window_s;
+	heading_engine_init(&e, &cfg, NULL, NULL);
 	for (int i = 0; i < 20 * (int)RATE_HZ; i++) {
 		double t = i * DT_S, truth = drive_sample(t, &s), err;
 
 		if (report_hz > 0.0 && t + 1e-9 >= next_report_s) {
-			CHECK(heading_engine_set_motion(&e, &(struct motion_input){ t, drive_speed_mps(t),
-										    DRIVE_YAW_RATE_DPS }) == 0);
+			CHECK(heading_engine_set_motion(&e, &(struct motion_input){ t, drive_speed_mps(t) + speed_noise(noise_mps),
+										    DRIVE_YAW_RATE_DPS, t }) == 0);
 			next_report_s += 1.0 / report_hz;
 		}
 		heading_engine_step(&e, &s, false, &o);
@@ -137,6 +190,11 @@ static void drive_run(double report_hz, struct drive_result *r)
 	}
 	r->rms_deg = r->valid ? sqrt(sum2 / (double)r->valid) : NAN;
 	r->corrected = e.counters.motion_corrected;
+}
+
+static void drive_run(double report_hz, struct drive_result *r)
+{
+	drive_run_noisy(report_hz, 0.0, 0.0, r);
 }
 
 static void test_engine_drive(void)
@@ -177,7 +235,7 @@ static void test_engine_stale(void)
 
 	heading_engine_init(&e, NULL, NULL, NULL);
 	CHECK_NEAR(e.config.motion_max_age_s, 0.25, 1e-12);
-	CHECK(heading_engine_set_motion(&e, &(struct motion_input){ 0.0, 1.0, 0.0 }) == 0);
+	CHECK(heading_engine_set_motion(&e, &(struct motion_input){ 0.0, 1.0, 0.0, NAN }) == 0);
 	for (int i = 0; i <= 100; i++) {
 		drive_sample(i * DT_S, &s);
 		heading_engine_step(&e, &s, false, &o);
@@ -185,10 +243,43 @@ static void test_engine_stale(void)
 	CHECK_INT_EQ(e.counters.motion_corrected, 26); /* t = 0.00 .. 0.25 */
 }
 
+/* Encoder noise on 50 Hz reports (3 mm/s: a 0.2 mm count read every 20 ms; 10 mm/s: a
+ * coarse one), for windows 0-0.2 s; the table is printed. A plain difference (window 0)
+ * turns 10 mm/s of noise into more heading error than no odometry at all; the default
+ * window keeps every case well under it. */
+static void test_window_noise(void)
+{
+	static const double windows[] = { 0.0, 0.05, 0.1, 0.2 }, noises[] = { 0.0, 0.003, 0.01 };
+	struct heading_engine_config defaults;
+	struct drive_result r, none;
+
+	heading_engine_config_defaults(&defaults);
+	CHECK_NEAR(defaults.motion_accel_window_s, 0.05, 1e-12);
+	drive_run(0.0, &none);
+	for (unsigned w = 0; w < 4; w++)
+		for (unsigned k = 0; k < 3; k++) {
+			drive_run_noisy(50.0, windows[w], noises[k], &r);
+			printf("window %.2f s, speed noise %.3f m/s: heading error RMS %.3f max %.3f deg\n", windows[w],
+			       noises[k], r.rms_deg, r.max_deg);
+			if (windows[w] == 0.05 && noises[k] <= 0.003)
+				CHECK(r.valid == r.total);
+			if (windows[w] == 0.0 && noises[k] == 0.01)
+				CHECK(r.max_deg > none.max_deg);
+			if (windows[w] == 0.05) {
+				CHECK(r.rms_deg < none.rms_deg / 3.0);
+				CHECK(r.max_deg < 0.7 * none.max_deg);
+			}
+			if (windows[w] == 0.05 && noises[k] == 0.003)
+				CHECK(r.rms_deg < 0.5 && r.max_deg < 2.0);
+		}
+}
+
 int main(void)
 {
 	test_state();
+	test_sender_clock();
 	test_engine_drive();
+	test_window_noise();
 	test_engine_stale();
 	return check_exit();
 }

@@ -237,8 +237,8 @@ static void run(const struct scenario *sc, const struct heading_engine_config *c
 		if (odometry_hz > 0.0 && t + 1e-9 >= next_report_s) {
 			double yaw = yaw_rate_ccw_dps(&dist, t);
 
-			heading_engine_set_motion(&e_dist, &(struct motion_input){ t, drive_speed_mps(sc, true, t), yaw });
-			heading_engine_set_motion(&e_clean, &(struct motion_input){ t, drive_speed_mps(sc, false, t), yaw });
+			heading_engine_set_motion(&e_dist, &(struct motion_input){ t, drive_speed_mps(sc, true, t), yaw, t });
+			heading_engine_set_motion(&e_clean, &(struct motion_input){ t, drive_speed_mps(sc, false, t), yaw, t });
 			next_report_s += 1.0 / odometry_hz;
 		}
 		sample_from_world(&wd, &sd);

@@ -46,6 +46,7 @@ struct heading_engine_config {
 	double heading_smoothing_s;       /* output smoother time constant; 0 = off */
 	bool require_calibration;         /* flag headings invalid (UNCALIBRATED) without one */
 	double motion_max_age_s;          /* odometry older than this corrects nothing (motion.h) */
+	double motion_accel_window_s;     /* dv/dt: least-squares slope over this much odometry */
 };
 
 /* The geomagnetic reference at the configured site, from geomag (shell) or absent. */

@@ -66,8 +66,8 @@ int lcm_motion_tick(struct lcm_motion *m, double now_s);
 int lcm_motion_fd(const struct lcm_motion *m);
 
 /* The descriptor is readable: handle what is queued, without blocking. A failure of the
- * instance disconnects it (the fd goes away: the caller removes it first) and schedules a
- * retry; returns -1 then, 0 otherwise. */
+ * instance disconnects it (its fd is closed: the caller then drops it from its loop) and
+ * schedules a retry; returns -1 then, 0 otherwise. */
 int lcm_motion_handle(struct lcm_motion *m, double now_s);
 
 bool lcm_motion_connected(const struct lcm_motion *m);

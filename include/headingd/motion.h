@@ -9,39 +9,58 @@
  *
  * Body frame FLU (frames.h): acceleration = (dv/dt, v * yaw_rate, 0), yaw rate
  * counterclockwise seen from above positive, so a left turn accelerates toward +y (left).
- * dv/dt is the difference of consecutive speeds over their arrival times. Pure: the state
- * lives in the caller's struct; times are the caller's monotonic seconds. */
+ * dv/dt is the least-squares slope of the speeds reported over the last accel_window_s (on
+ * the robot's clock when it stamps them): wheel encoders quantise speed, and a plain
+ * difference of two reports 20 ms apart turns 3 mm/s of that noise into ~0.2 m/s^2, more
+ * tilt error than it removes (test_motion). The window trades that noise for lag (half the
+ * window). Pure: the state lives in the caller's struct; times are the caller's monotonic
+ * seconds. */
 #ifndef HEADINGD_MOTION_H
 #define HEADINGD_MOTION_H
 
 #include <stdbool.h>
 
-/* One odometry report. yaw_rate_dps NaN: unknown (no centripetal correction). */
+/* One odometry report. t_s: when it arrived, on the samples' clock (its age is judged by
+ * it). sent_s: when the robot measured it, on the robot's own clock (any epoch), for the
+ * differences between reports, so that delivery jitter does not enter dv/dt; NaN when
+ * unknown (the arrival times are differenced instead). yaw_rate_dps NaN: unknown (no
+ * centripetal correction). */
 struct motion_input {
 	double t_s;
 	double speed_mps;
 	double yaw_rate_dps;
+	double sent_s;
 };
 
+#define MOTION_HISTORY 64
+
 struct motion_state {
+	double accel_window_s;     /* set by the caller before motion_state_update; 0 = the two
+	                            * newest reports at least MOTION_DIFF_MIN_GAP_S apart */
 	bool have;                 /* at least one report */
-	struct motion_input last;
-	bool have_accel;           /* two reports close enough to difference */
-	double forward_accel_mps2; /* dv/dt between the last two reports */
+	struct motion_input last;  /* the newest accepted report */
+	double last_arrival_s;     /* of the newest accepted report: the age runs from it */
+	bool have_accel;           /* a slope exists */
+	double forward_accel_mps2; /* dv/dt over the window */
+	/* the reports in the window: (time on the robot's clock, or arrival, speed) */
+	unsigned history_count;
+	double history_t_s[MOTION_HISTORY];
+	double history_speed_mps[MOTION_HISTORY];
+	bool history_sender_clock; /* the times above are sent_s */
 	unsigned long reports;     /* accepted reports */
 	unsigned long refused;     /* non-finite speed or time going backwards */
 };
 
 /* Two reports further apart than this are not differenced (the robot may have done anything
- * in between); closer than the minimum, the later one replaces the earlier one's speed only
- * after the minimum has passed, so that a burst does not divide noise by a tiny dt. */
+ * in between): the window starts again. A slope needs its reports to span at least the
+ * minimum, so that a burst does not divide encoder noise by a tiny dt. */
 #define MOTION_DIFF_MAX_GAP_S 0.5
 #define MOTION_DIFF_MIN_GAP_S 0.005
 
 void motion_state_reset(struct motion_state *m);
 
 /* Take one report. Returns 0, or -1 (counted in refused, state unchanged) for a non-finite
- * speed or time, or a time before the last report's. */
+ * speed or time, or an arrival before the last report's. */
 int motion_state_update(struct motion_state *m, const struct motion_input *in);
 
 /* The body-frame (FLU) linear acceleration at t_s, m/s^2, from the last report if it is no
