@@ -80,6 +80,13 @@ static int udpm_parse_target(const char *network, struct sockaddr_in *addr)
 	return 0;
 }
 
+int lcm_publisher_udpm_target(const char *url, struct sockaddr_in *addr)
+{
+	if (strncmp(url, "udpm://", 7) != 0)
+		return -EINVAL;
+	return udpm_parse_target(url + 7, addr);
+}
+
 /* Why did lcm_create fail? LCM 1.3.1 only returns NULL (and prints to stderr), so ask the
  * kernel the same question its udpm self-test depends on: is there a route to the group?
  * connect() on a UDP socket sends nothing; it only resolves the route. */

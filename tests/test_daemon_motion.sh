@@ -8,6 +8,7 @@
 #  1. speed 0.5 + 1.0 t m/s, yaw rate unknown: a = (1, 0, 0): pitch -5.82 deg, roll 0
 #  2. 1 m/s turning left at 30 deg/s: a = (0, 0.524, 0): pitch 0, roll -3.06 deg
 #  3. reports stop: back to level within [motion] max_age_s (0.25 s)
+#  4. multicast not looped back: reported in status, the loop never blocked (see below)
 # Means over each window (from 0.3 s after it starts to 0.1 s before it ends) within 0.2 deg
 # (the static noise is ~0.1 deg per sample); status counts the reports and the corrected
 # samples. Inside a private network namespace (lo, 224.0.0.0/4 via lo). Skipped (exit 0 with
@@ -83,4 +84,41 @@ if not (250 <= mo["corrected"] <= 340):
 sys.exit(1 if bad else 0)
 PY
 	fail "odometry was not taken out as expected"
-echo "PASS: odometry over LCM is taken out of the accelerometer (pitch and roll as predicted, and back after)"
+kill -TERM "$daemon_pid"
+e2e_wait_exit 5 || fail "daemon did not stop on SIGTERM"
+
+# 4. A multicast route but no loopback (a firewall dropping the group, imitated by
+# tests/e2e/drop_multicast.c): LCM's own udpm self-test would block the loop ~10 s per try
+# when the subscription starts; the receiver's 50 ms probe says why and retries, and the
+# daemon keeps answering and sampling. Not under a sanitizer build (the shim would have to
+# come before its runtime).
+ldd "$HEADINGD_BIN" >"$E2E_WORK/ldd.txt" 2>&1 || true
+if grep -q 'libasan\|libubsan' "$E2E_WORK/ldd.txt" || ! command -v cc >/dev/null; then
+	echo "(no-loopback case skipped: sanitizer build or no C compiler)"
+else
+	cc -shared -fPIC -o "$E2E_WORK/drop_multicast.so" "$E2E_SRC/tests/e2e/drop_multicast.c" -ldl ||
+		fail "cannot build the drop_multicast shim"
+	export LD_PRELOAD="$E2E_WORK/drop_multicast.so"
+	e2e_start "$E2E_WORK/motion.conf" 10
+	unset LD_PRELOAD
+	sleep 2
+	for i in 1 2 3 4 5; do
+		t0=$(date +%s%N)
+		e2e_status >"$E2E_WORK/nl$i.json" || fail "status did not answer with multicast not looped back"
+		ms=$((($(date +%s%N) - t0) / 1000000))
+		[ "$ms" -lt 1500 ] || fail "status took $ms ms: the loop was blocked"
+		sleep 0.7
+	done
+	python3 - "$E2E_WORK/nl1.json" "$E2E_WORK/nl5.json" <<'PY' || fail "no-loopback state not as expected"
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+state = b["motion"]["state"]
+print(f"no loopback: motion.state = {state[:110]}...; samples {a['gates']['samples']} -> {b['gates']['samples']}")
+ok = state.startswith("retrying:") and "not looped back" in state
+# 50 Hz for the ~2.8 s between the two: a blocked loop would add none for 10 s
+ok = ok and b["gates"]["samples"] - a["gates"]["samples"] >= 100
+sys.exit(0 if ok else 1)
+PY
+	grep -q "LCM self test failed" "$E2E_WORK/daemon.log" && fail "LCM's blocking self-test ran"
+fi
+echo "PASS: odometry over LCM is taken out of the accelerometer (pitch and roll as predicted, and back after); no loopback is reported without blocking"

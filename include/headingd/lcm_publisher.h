@@ -111,4 +111,9 @@ void lcm_publisher_raw_fill(struct _headingd_raw_sample_t *msg, const struct sam
  * of the URL (see lcm_publisher.c). Exposed for tests. Returns the negative errno chosen. */
 int lcm_publisher_diagnose(const char *url, struct error_info *err);
 
+/* For a udpm:// URL, the multicast group and port it names (LCM's defaults fill gaps):
+ * 0, or -EINVAL for another provider or a malformed address. */
+struct sockaddr_in;
+int lcm_publisher_udpm_target(const char *url, struct sockaddr_in *addr);
+
 #endif
