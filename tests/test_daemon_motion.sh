@@ -114,7 +114,8 @@ import json, sys
 a, b = (json.load(open(p)) for p in sys.argv[1:3])
 state = b["motion"]["state"]
 print(f"no loopback: motion.state = {state[:110]}...; samples {a['gates']['samples']} -> {b['gates']['samples']}")
-ok = state.startswith("retrying:") and "not looped back" in state
+ok = state.startswith("retrying:") and "not looped back" in state and "[motion] url" in state
+ok = ok and "memq" not in state  # the publisher's fallback is no help to a listener
 # 50 Hz for the ~2.8 s between the two: a blocked loop would add none for 10 s
 ok = ok and b["gates"]["samples"] - a["gates"]["samples"] >= 100
 sys.exit(0 if ok else 1)
