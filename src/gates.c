@@ -294,26 +294,22 @@ double gate_tilt_deviation_deg(const struct gate_tilt *g, double t_s, const doub
 }
 
 double gate_tilt_heading_shift_deg(const struct gate_tilt *g, double t_s, const double mag_ut[3],
-				   const double up[3])
+				   double heading_deg)
 {
-	double h = hypot(mag_ut[0], mag_ut[1]), c, s, now_body[3], avg_body[3], d;
-	struct tilt_solution now, avg;
+	double h = hypot(mag_ut[0], mag_ut[1]), c, s, avg_body[3];
+	struct tilt_solution avg;
 
-	if (!g->have_average || tilt_gap(g, t_s) || !(h > 0.0))
+	if (!g->have_average || tilt_gap(g, t_s) || !(h > 0.0) || !isfinite(heading_deg))
 		return NAN;
 	c = mag_ut[0] / h;
 	s = mag_ut[1] / h;
-	/* back from the field-referenced frame (gate_tilt_frame_up) to the body's */
-	now_body[0] = c * up[0] - s * up[1];
-	now_body[1] = s * up[0] + c * up[1];
-	now_body[2] = up[2];
+	/* the average back from the field-referenced frame (gate_tilt_frame_up) to the body's */
 	avg_body[0] = c * g->average[0] - s * g->average[1];
 	avg_body[1] = s * g->average[0] + c * g->average[1];
 	avg_body[2] = g->average[2];
-	if (tilt_compensate(mag_ut, now_body, &now) != 0 || tilt_compensate(mag_ut, avg_body, &avg) != 0)
+	if (tilt_compensate(mag_ut, avg_body, &avg) != 0)
 		return NAN;
-	d = fmod(now.heading_deg - avg.heading_deg + 540.0, 360.0) - 180.0;
-	return fabs(d);
+	return fabs(angle_diff_deg(heading_deg, avg.heading_deg));
 }
 
 static void tilt_seed(struct gate_tilt *g, double t_s, const double up[3])

@@ -215,8 +215,7 @@ void heading_engine_sensor_restarted(struct heading_engine *engine)
 
 int heading_engine_set_motion(struct heading_engine *engine, const struct motion_input *in)
 {
-	engine->motion.accel_window_s = engine->config.motion_accel_window_s;
-	return motion_state_update(&engine->motion, in);
+	return motion_state_update(&engine->motion, in, engine->config.motion_accel_window_s);
 }
 
 void heading_engine_step(struct heading_engine *engine, const struct sample *s, bool disruptor_active,
@@ -284,7 +283,8 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 	in.saturated_bits = s->saturated;
 	/* the filtered vertical, as the tilt compensation used it */
 	has_up = cfg->gates.tilt_enabled && gate_tilt_frame_up(accel_filtered, mag_body, up) == 0;
-	in.tilt_heading_shift_deg = has_up ? gate_tilt_heading_shift_deg(&engine->tilt, s->t_s, mag_body, up) : NAN;
+	in.tilt_heading_shift_deg =
+		has_up ? gate_tilt_heading_shift_deg(&engine->tilt, s->t_s, mag_body, tilt.heading_deg) : NAN;
 	fired = gate_evaluate_all(&cfg->gates, &in);
 	gate_tilt_update(&engine->tilt, &cfg->gates, s->t_s, has_up, up, fired != 0,
 			 (fired & HEADING_REJECT_TILT) != 0);

@@ -148,17 +148,12 @@ static int motion_connect(struct lcm_motion *m, double now_s)
 		lcm_destroy(lcm);
 		error_info_set(&info, -EIO, "LCM: cannot subscribe to %s on %s", m->config.channel, m->config.url);
 	} else {
-		char *publisher_advice;
-
 		error_info_clear(&info);
-		lcm_publisher_diagnose(m->config.url, &info);
-		/* the diagnosis ends with the publisher's fallback (memq://), which no robot
-		 * process can send odometry into: say what helps a listener instead */
-		publisher_advice = strstr(info.text, ", or set [lcm] url = memq://");
-		if (publisher_advice)
-			snprintf(publisher_advice, sizeof(info.text) - (size_t)(publisher_advice - info.text),
-				 ", or point [motion] url at a group that works here (headings go on without "
-				 "odometry meanwhile)");
+		/* not the publisher's memq:// fallback: no robot process can send into that */
+		lcm_publisher_diagnose(m->config.url,
+				       "point [motion] url at a group that works here (headings go on without "
+				       "odometry meanwhile)",
+				       &info);
 	}
 	m->counters.connect_failures++;
 	backoff_failed(&m->retry, now_s);

@@ -90,7 +90,7 @@ int lcm_publisher_udpm_target(const char *url, struct sockaddr_in *addr)
 /* Why did lcm_create fail? LCM 1.3.1 only returns NULL (and prints to stderr), so ask the
  * kernel the same question its udpm self-test depends on: is there a route to the group?
  * connect() on a UDP socket sends nothing; it only resolves the route. */
-int lcm_publisher_diagnose(const char *url, struct error_info *err)
+int lcm_publisher_diagnose(const char *url, const char *fallback, struct error_info *err)
 {
 	const char *sep = strstr(url, "://");
 	if (!sep)
@@ -133,17 +133,19 @@ int lcm_publisher_diagnose(const char *url, struct error_info *err)
 	if (rc < 0 && (saved == ENETUNREACH || saved == EHOSTUNREACH))
 		return error_info_set(err, -ENETUNREACH,
 				      "no multicast route to %s: bring up a network interface or add "
-				      "`ip route add 224.0.0.0/4 dev lo`, or set [lcm] url = memq:// for "
-				      "local-only (in-process: no other program receives it; the Unix socket "
-				      "still serves clients)", group);
+				      "`ip route add 224.0.0.0/4 dev lo`, or %s", group,
+				      fallback ? fallback
+					       : "set [lcm] url = memq:// for local-only (in-process: no other "
+						 "program receives it; the Unix socket still serves clients)");
 	if (rc < 0)
 		return error_info_set(err, -saved, "LCM: cannot reach multicast group %s: %s", group,
 				      strerror(saved));
 	return error_info_set(err, -EHOSTUNREACH,
 			      "LCM udpm self-test failed on %s: multicast packets to %s:%u are not looped "
 			      "back: check that the interface has MULTICAST (`ip link`) and no firewall "
-			      "drops UDP port %u, or set [lcm] url = memq:// for local-only",
-			      url, group, (unsigned)ntohs(target.sin_port), (unsigned)ntohs(target.sin_port));
+			      "drops UDP port %u, or %s",
+			      url, group, (unsigned)ntohs(target.sin_port), (unsigned)ntohs(target.sin_port),
+			      fallback ? fallback : "set [lcm] url = memq:// for local-only");
 }
 
 static int publisher_connect(struct lcm_publisher *pub, double now_s)
@@ -159,7 +161,7 @@ static int publisher_connect(struct lcm_publisher *pub, double now_s)
 	}
 	struct error_info info;
 	error_info_clear(&info);
-	int code = lcm_publisher_diagnose(publisher_url(pub), &info);
+	int code = lcm_publisher_diagnose(publisher_url(pub), NULL, &info);
 	pub->counters.connect_failures++;
 	pub->last_error = code;
 	double delay = pub->retry_delay_s > 0.0 ? pub->retry_delay_s : pub->config.retry_initial_s;

@@ -53,10 +53,10 @@ static bool history_slope(const struct motion_state *m, double *slope)
 	return true;
 }
 
-int motion_state_update(struct motion_state *m, const struct motion_input *in)
+int motion_state_update(struct motion_state *m, const struct motion_input *in, double window_s)
 {
 	bool sender = isfinite(in->sent_s);
-	double t = sender ? in->sent_s : in->t_s, keep = fmax(m->accel_window_s, MOTION_DIFF_MIN_GAP_S);
+	double t = sender ? in->sent_s : in->t_s, keep = fmax(window_s, MOTION_DIFF_MIN_GAP_S);
 	double slope;
 
 	if (!isfinite(in->t_s) || !isfinite(in->speed_mps) || isinf(in->yaw_rate_dps) ||

@@ -372,6 +372,14 @@ static double plane_vectors(double psi_deg, double slope_deg, const double f_ned
 	return angle_wrap_360_deg(atan2(x_ned[1], x_ned[0]) * DEG_PER_RAD);
 }
 
+/* The heading the engine would compute from these two vectors (NaN when none exists). */
+static double heading_of(const double mag[3], const double acc[3])
+{
+	struct tilt_solution t;
+
+	return tilt_compensate(mag, acc, &t) == 0 ? t.heading_deg : NAN;
+}
+
 /* The same with datasheet-level noise keyed by seed (identical noise for equal seeds). */
 static double plane_sample(struct sample *s, uint64_t seed, double t_s, double psi_deg, double slope_deg,
 			   const double f_ned[3])
@@ -451,20 +459,20 @@ static void test_tilt_frame(void)
 			gate_tilt_frame_up(acc, mag, up0);
 			gate_tilt_reset(&g);
 			gate_tilt_update(&g, &cfg, 0.0, true, up0, false, false);
-			CHECK(isnan(gate_tilt_heading_shift_deg(&g, 5.0, mag, up0)));
-			CHECK_NEAR(gate_tilt_heading_shift_deg(&g, 0.01, mag, up0), 0.0, 1e-9);
+			CHECK(isnan(gate_tilt_heading_shift_deg(&g, 5.0, mag, heading_of(mag, acc))));
+			CHECK_NEAR(gate_tilt_heading_shift_deg(&g, 0.01, mag, heading_of(mag, acc)), 0.0, 1e-9);
 			plane_vectors(psi, 0.0, (double[3]){0.0, 0.5, 0.0}, acc, mag);
 			gate_tilt_frame_up(acc, mag, up);
 			/* first order in the tilt: exact facing north or south, within 0.05 deg elsewhere */
-			CHECK_NEAR(gate_tilt_heading_shift_deg(&g, 0.01, mag, up), expect_deg, 0.05);
-			CHECK(gate_tilt_fires(&cfg, gate_tilt_heading_shift_deg(&g, 0.01, mag, up)));
+			CHECK_NEAR(gate_tilt_heading_shift_deg(&g, 0.01, mag, heading_of(mag, acc)), expect_deg, 0.05);
+			CHECK(gate_tilt_fires(&cfg, gate_tilt_heading_shift_deg(&g, 0.01, mag, heading_of(mag, acc))));
 			plane_vectors(psi, 0.0, (double[3]){0.5, 0.0, 0.0}, acc, mag);
 			gate_tilt_frame_up(acc, mag, up);
 			CHECK_NEAR(acos(fmin(1.0, vec3_dot(up, up0))) * DEG_PER_RAD, tilt_rad * DEG_PER_RAD, 1e-6);
-			CHECK_NEAR(gate_tilt_heading_shift_deg(&g, 0.01, mag, up), 0.0, 0.05);
-			CHECK(!gate_tilt_fires(&cfg, gate_tilt_heading_shift_deg(&g, 0.01, mag, up)));
+			CHECK_NEAR(gate_tilt_heading_shift_deg(&g, 0.01, mag, heading_of(mag, acc)), 0.0, 0.05);
+			CHECK(!gate_tilt_fires(&cfg, gate_tilt_heading_shift_deg(&g, 0.01, mag, heading_of(mag, acc))));
 		}
-		CHECK(isnan(gate_tilt_heading_shift_deg(&g, 0.01, (double[3]){0, 0, 45}, up)));
+		CHECK(isnan(gate_tilt_heading_shift_deg(&g, 0.01, (double[3]){0, 0, 45}, heading_of((double[3]){0, 0, 45}, acc))));
 	}
 }
 

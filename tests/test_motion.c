@@ -23,7 +23,7 @@ static void test_state(void)
 	CHECK(a[0] == 0.0 && a[1] == 0.0 && a[2] == 0.0);
 
 	/* one report: no forward acceleration yet, the centripetal one already */
-	CHECK(motion_state_update(&m, &(struct motion_input){ 1.0, 2.0, 30.0, NAN }) == 0);
+	CHECK(motion_state_update(&m, &(struct motion_input){ 1.0, 2.0, 30.0, NAN }, 0.0) == 0);
 	CHECK(motion_state_body_accel(&m, 1.05, 0.25, a) == 0);
 	CHECK_NEAR(a[0], 0.0, 1e-12);
 	/* a left turn (counterclockwise) at 2 m/s and 30 deg/s: 1.047 m/s^2 toward +y (left) */
@@ -31,7 +31,7 @@ static void test_state(void)
 	CHECK_NEAR(a[2], 0.0, 1e-12);
 
 	/* 2.0 -> 2.5 m/s in 0.1 s: 5 m/s^2 forward; a right turn accelerates toward -y */
-	CHECK(motion_state_update(&m, &(struct motion_input){ 1.1, 2.5, -10.0, NAN }) == 0);
+	CHECK(motion_state_update(&m, &(struct motion_input){ 1.1, 2.5, -10.0, NAN }, 0.0) == 0);
 	CHECK(motion_state_body_accel(&m, 1.1, 0.25, a) == 0);
 	CHECK_NEAR(a[0], 5.0, 1e-9);
 	CHECK_NEAR(a[1], -2.5 * 10.0 * M_PI / 180.0, 1e-12);
@@ -42,16 +42,16 @@ static void test_state(void)
 	CHECK(motion_state_body_accel(&m, 1.0, 0.25, a) == -1);
 
 	/* refused: time backwards, non-finite speed; the state stays */
-	CHECK(motion_state_update(&m, &(struct motion_input){ 1.05, 3.0, 0.0, NAN }) == -1);
-	CHECK(motion_state_update(&m, &(struct motion_input){ 1.2, NAN, 0.0, NAN }) == -1);
-	CHECK(motion_state_update(&m, &(struct motion_input){ 1.2, 1.0, INFINITY, NAN }) == -1);
+	CHECK(motion_state_update(&m, &(struct motion_input){ 1.05, 3.0, 0.0, NAN }, 0.0) == -1);
+	CHECK(motion_state_update(&m, &(struct motion_input){ 1.2, NAN, 0.0, NAN }, 0.0) == -1);
+	CHECK(motion_state_update(&m, &(struct motion_input){ 1.2, 1.0, INFINITY, NAN }, 0.0) == -1);
 	CHECK_INT_EQ(m.refused, 3);
 	CHECK_INT_EQ(m.reports, 2);
 	CHECK(motion_state_body_accel(&m, 1.15, 0.25, a) == 0);
 	CHECK_NEAR(a[0], 5.0, 1e-9);
 
 	/* unknown yaw rate: forward acceleration only */
-	CHECK(motion_state_update(&m, &(struct motion_input){ 1.2, 2.6, NAN, NAN }) == 0);
+	CHECK(motion_state_update(&m, &(struct motion_input){ 1.2, 2.6, NAN, NAN }, 0.0) == 0);
 	CHECK(motion_state_body_accel(&m, 1.2, 0.25, a) == 0);
 	CHECK_NEAR(a[0], 1.0, 1e-9);
 	CHECK_NEAR(a[1], 0.0, 1e-12);
@@ -59,7 +59,7 @@ static void test_state(void)
 	/* a report 1 ms after the last is not differenced with it alone (that would divide noise
 	 * by 0.001): the fit keeps the one before, so the three span 0.101 s; least squares
 	 * over (1.1, 2.5), (1.2, 2.6), (1.201, 2.7) */
-	CHECK(motion_state_update(&m, &(struct motion_input){ 1.201, 2.7, NAN, NAN }) == 0);
+	CHECK(motion_state_update(&m, &(struct motion_input){ 1.201, 2.7, NAN, NAN }, 0.0) == 0);
 	CHECK(motion_state_body_accel(&m, 1.201, 0.25, a) == 0);
 	{
 		const double t[3] = { 1.1, 1.2, 1.201 }, v[3] = { 2.5, 2.6, 2.7 };
@@ -72,7 +72,7 @@ static void test_state(void)
 		CHECK_NEAR(a[0], stv / stt, 1e-9);
 	}
 	/* ...and a gap of over 0.5 s is not either: the robot may have done anything */
-	CHECK(motion_state_update(&m, &(struct motion_input){ 2.0, 0.0, NAN, NAN }) == 0);
+	CHECK(motion_state_update(&m, &(struct motion_input){ 2.0, 0.0, NAN, NAN }, 0.0) == 0);
 	CHECK(motion_state_body_accel(&m, 2.0, 0.25, a) == 0);
 	CHECK_NEAR(a[0], 0.0, 1e-12);
 }
@@ -90,7 +90,7 @@ static void test_sender_clock(void)
 	for (int i = 0; i < 5; i++) {
 		/* 1 m/s^2: speed 0.02 m/s higher each 20 ms; sender clock 1000 s ahead of ours */
 		CHECK(motion_state_update(&m, &(struct motion_input){ arrive[i], 1.0 + 0.02 * i, NAN,
-								       1000.0 + 0.02 * i }) == 0);
+								       1000.0 + 0.02 * i }, 0.0) == 0);
 		if (i > 0) {
 			CHECK(motion_state_body_accel(&m, arrive[i], 0.25, a) == 0);
 			CHECK_NEAR(a[0], 1.0, 1e-9);
@@ -99,7 +99,7 @@ static void test_sender_clock(void)
 	CHECK(motion_state_body_accel(&m, 0.080 + 0.25, 0.25, a) == 0);
 	CHECK(motion_state_body_accel(&m, 0.080 + 0.26, 0.25, a) == -1);
 	/* a report whose sender time repeats (a duplicate) is not differenced by 0 */
-	CHECK(motion_state_update(&m, &(struct motion_input){ 0.1, 5.0, NAN, 1000.08 }) == 0);
+	CHECK(motion_state_update(&m, &(struct motion_input){ 0.1, 5.0, NAN, 1000.08 }, 0.0) == 0);
 	CHECK(motion_state_body_accel(&m, 0.1, 0.25, a) == 0);
 	CHECK_NEAR(a[0], 1.0, 1e-9);
 }

@@ -177,14 +177,15 @@ int gate_tilt_frame_up(const double accel_mps2[3], const double mag_ut[3], doubl
 /* Angle between up (gate_tilt_frame_up) and the average, degrees; NaN before the first
  * sample or after a gap (the average is about to restart: nothing to compare with). */
 double gate_tilt_deviation_deg(const struct gate_tilt *g, double t_s, const double up[3]);
-/* What that departure does to the heading: |heading(mag_ut, up) - heading(mag_ut, average)|,
- * degrees in [0, 180], both verticals taken back to the body frame of mag_ut (the body
- * field, the one gate_tilt_frame_up was given). Only a tilt about the north axis moves the
- * heading (by about tan(inclination) times itself); one about the east axis, such as an
- * acceleration along the magnetic meridian, hardly does. NaN where
- * gate_tilt_deviation_deg is, or where no heading exists. */
+/* What that departure does to the heading: |heading_deg - heading(mag_ut, average)|, degrees
+ * in [0, 180], the average taken back to the body frame of mag_ut (the body field, the one
+ * gate_tilt_frame_up was given). heading_deg is what the sample's own vertical gives
+ * (tilt_compensate of mag_ut and it: the engine has it already). Only a tilt about the north
+ * axis moves the heading (by about tan(inclination) times itself); one about the east axis,
+ * such as an acceleration along the magnetic meridian, hardly does. NaN where
+ * gate_tilt_deviation_deg is, for a NaN heading_deg, or where no heading exists. */
 double gate_tilt_heading_shift_deg(const struct gate_tilt *g, double t_s, const double mag_ut[3],
-				   const double up[3]);
+				   double heading_deg);
 
 /* Feed the sample after the gates: rejected = any gate fired on it, tilt_fired = the tilt
  * gate did. has_up false (no vertical this sample) leaves the state alone. */

@@ -108,8 +108,10 @@ void lcm_publisher_raw_fill(struct _headingd_raw_sample_t *msg, const struct sam
 			    int64_t utime_us);
 
 /* Pure: the human-readable reason for a failed lcm_create(url), given errno-style diagnosis
- * of the URL (see lcm_publisher.c). Exposed for tests. Returns the negative errno chosen. */
-int lcm_publisher_diagnose(const char *url, struct error_info *err);
+ * of the URL (see lcm_publisher.c). Exposed for tests. Returns the negative errno chosen.
+ * fallback: what else the user can do when the network is at fault, appended as ", or ...";
+ * NULL = the publisher's (set [lcm] url = memq://). */
+int lcm_publisher_diagnose(const char *url, const char *fallback, struct error_info *err);
 
 /* For a udpm:// URL, the multicast group and port it names (LCM's defaults fill gaps):
  * 0, or -EINVAL for another provider or a malformed address. */

@@ -9,7 +9,7 @@
  *
  * Body frame FLU (frames.h): acceleration = (dv/dt, v * yaw_rate, 0), yaw rate
  * counterclockwise seen from above positive, so a left turn accelerates toward +y (left).
- * dv/dt is the least-squares slope of the speeds reported over the last accel_window_s (on
+ * dv/dt is the least-squares slope of the speeds reported over the last window_s (on
  * the robot's clock when it stamps them): wheel encoders quantise speed, and a plain
  * difference of two reports 20 ms apart turns 3 mm/s of that noise into ~0.2 m/s^2, more
  * tilt error than it removes (test_motion). The window trades that noise for lag (half the
@@ -35,8 +35,6 @@ struct motion_input {
 #define MOTION_HISTORY 64
 
 struct motion_state {
-	double accel_window_s;     /* set by the caller before motion_state_update; 0 = the two
-	                            * newest reports at least MOTION_DIFF_MIN_GAP_S apart */
 	bool have;                 /* at least one report */
 	struct motion_input last;  /* the newest accepted report */
 	double last_arrival_s;     /* of the newest accepted report: the age runs from it */
@@ -59,9 +57,10 @@ struct motion_state {
 
 void motion_state_reset(struct motion_state *m);
 
-/* Take one report. Returns 0, or -1 (counted in refused, state unchanged) for a non-finite
- * speed or time, or an arrival before the last report's. */
-int motion_state_update(struct motion_state *m, const struct motion_input *in);
+/* Take one report; window_s: of the dv/dt fit (0 = the two newest reports at least
+ * MOTION_DIFF_MIN_GAP_S apart). Returns 0, or -1 (counted in refused, state unchanged) for a
+ * non-finite speed or time, or an arrival before the last report's. */
+int motion_state_update(struct motion_state *m, const struct motion_input *in, double window_s);
 
 /* The body-frame (FLU) linear acceleration at t_s, m/s^2, from the last report if it is no
  * older than max_age_s (and not from the future). Returns 0, or -1 with accel zeroed when
