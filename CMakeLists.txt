@@ -48,45 +48,16 @@ find_program(LCM_GEN lcm-gen REQUIRED)
 # <dir>/magnetic/wmm2025.wmm). GEOGRAPHICLIB_MAGNETIC_PATH / GEOGRAPHICLIB_DATA still win at run time.
 set(HEADINGD_DATADIR "${CMAKE_INSTALL_FULL_DATADIR}/headingd")
 
-# One library holds every module; the CLI, tests, fuzzers and benchmarks link it.
-# New modules are picked up by the glob: one concept per file, named for it.
-file(GLOB HEADINGD_C_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.c)
-file(GLOB HEADINGD_CXX_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
-list(REMOVE_ITEM HEADINGD_C_SOURCES ${CMAKE_SOURCE_DIR}/src/main.c)
+# One static library per layer (src/<layer>/, headers in include/headingd/<layer>/), each
+# linking only the layers its rule allows (src/CMakeLists.txt; tests/unit/test_layers.py
+# checks every #include and every symbol against the same rules). headingd_core is all of
+# them together, for the CLI, tests, fuzzers and benchmarks.
 # For a private build while a neighbour's module is half-written:
 # -DHEADINGD_EXCLUDE_REGEX="sim_lsm303|test_sim" drops matching sources and tests.
 set(HEADINGD_EXCLUDE_REGEX "" CACHE STRING "regex of src/ and tests/ files to leave out (development only)")
-if(HEADINGD_EXCLUDE_REGEX)
-  list(FILTER HEADINGD_C_SOURCES EXCLUDE REGEX "${HEADINGD_EXCLUDE_REGEX}")
-  list(FILTER HEADINGD_CXX_SOURCES EXCLUDE REGEX "${HEADINGD_EXCLUDE_REGEX}")
-endif()
 
-add_subdirectory(src/lcm)
-
-add_library(headingd_core STATIC ${HEADINGD_C_SOURCES} ${HEADINGD_CXX_SOURCES})
-target_include_directories(headingd_core PUBLIC ${CMAKE_SOURCE_DIR}/include)
-target_compile_options(headingd_core PRIVATE ${HEADINGD_WARNINGS}
-  $<$<COMPILE_LANGUAGE:C>:${HEADINGD_C_WARNINGS}>)
-# libgpiod 1.6 (Debian bookworm, Raspberry Pi OS) and 2.x differ in API: gpio_lines.c picks.
-string(REGEX MATCH "^[0-9]+" HEADINGD_GPIOD_API_MAJOR "${GPIOD_VERSION}")
-target_compile_definitions(headingd_core PRIVATE
-  HEADINGD_GPIOD_API_MAJOR=${HEADINGD_GPIOD_API_MAJOR}
-  _GNU_SOURCE
-  HEADINGD_VERSION="${PROJECT_VERSION}"
-  HEADINGD_DATADIR="${HEADINGD_DATADIR}"
-  HEADINGD_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-  HEADINGD_BUILD_DATADIR="${CMAKE_BINARY_DIR}/data")
-target_link_libraries(headingd_core PUBLIC
-  headingd_lcmtypes
-  PkgConfig::LCM PkgConfig::GPIOD PkgConfig::INIH PkgConfig::JANSSON
-  PkgConfig::SYSTEMD PkgConfig::LAPACKE PkgConfig::GEOGRAPHICLIB m)
-
-add_executable(headingd src/main.c)
-target_compile_options(headingd PRIVATE ${HEADINGD_WARNINGS} ${HEADINGD_C_WARNINGS})
-target_compile_definitions(headingd PRIVATE _GNU_SOURCE HEADINGD_VERSION="${PROJECT_VERSION}")
-target_link_libraries(headingd PRIVATE headingd_core)
-# The core has a C++ part (GeographicLib wrapper): link with the C++ driver.
-set_target_properties(headingd PROPERTIES LINKER_LANGUAGE CXX)
+add_subdirectory(tools/bindings/lcm)
+add_subdirectory(src)
 
 add_subdirectory(tools)
 
@@ -116,13 +87,13 @@ install(FILES systemd/headingd.sysusers DESTINATION ${HEADINGD_SYSUSERSDIR} RENA
 # The config is a conffile in the package (tools/packaging/conffiles): dpkg keeps local edits.
 install(FILES config/headingd.conf DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/headingd)
 install(FILES config/sim.conf DESTINATION ${CMAKE_INSTALL_DATADIR}/headingd)
-# (The magnetic model: tools/CMakeLists.txt; the .lcm type files: src/lcm/CMakeLists.txt.)
-install(DIRECTORY tools/lcm_bindings/python/ DESTINATION ${CMAKE_INSTALL_DATADIR}/headingd/lcm/python
+# (The magnetic model: tools/CMakeLists.txt; the .lcm type files: tools/bindings/lcm/CMakeLists.txt.)
+install(DIRECTORY tools/bindings/lcm/python/ DESTINATION ${CMAKE_INSTALL_DATADIR}/headingd/lcm/python
   PATTERN __pycache__ EXCLUDE)
-install(DIRECTORY tools/lcm_bindings/c/ DESTINATION ${CMAKE_INSTALL_DATADIR}/headingd/lcm/c)
-install(FILES tools/subscribe_heading_tool.c tools/publish_heading_tool.c
+install(DIRECTORY tools/bindings/lcm/c/ DESTINATION ${CMAKE_INSTALL_DATADIR}/headingd/lcm/c)
+install(FILES tools/examples/subscribe_heading_tool.c tools/examples/publish_heading_tool.c
   DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
-install(PROGRAMS tools/subscribe_heading.py tools/publish_motion.py DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
+install(PROGRAMS tools/examples/subscribe_heading.py tools/examples/publish_motion.py DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
 install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR} RENAME copyright)
 

@@ -1,7 +1,11 @@
-# Every tests/test_*.c is one ctest executable linked against the core library.
+# Tests by tier: unit/ (one C program per module), accuracy/ (against real recordings and the
+# simulator's truth at scale), e2e/ (the shell tests that run the daemon and the CLI, with
+# their helpers), soak/, fuzz/ (the seed corpus replayed), vm/ (the real kernel under qemu).
+# Every test_*.c is one ctest executable linked against the core library.
 # Test data: ../shared/data (real recordings, WMM) is passed in by path.
 get_filename_component(HEADINGD_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared ABSOLUTE)
-file(GLOB HEADINGD_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
+file(GLOB HEADINGD_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/accuracy/test_*.c)
 if(HEADINGD_EXCLUDE_REGEX)
   list(FILTER HEADINGD_TEST_SOURCES EXCLUDE REGEX "${HEADINGD_EXCLUDE_REGEX}")
 endif()
@@ -14,6 +18,8 @@ foreach(test_source ${HEADINGD_TEST_SOURCES})
     HEADINGD_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     HEADINGD_BINARY_DIR="${CMAKE_BINARY_DIR}"
     HEADINGD_VERSION="${PROJECT_VERSION}")
+  # check.h and the shared test helpers are in unit/.
+  target_include_directories(${test_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)
   target_link_libraries(${test_name} PRIVATE headingd_core)
   set_target_properties(${test_name} PROPERTIES LINKER_LANGUAGE CXX)
   # Tests may run the CLI and read the build-tree magnetic model.
@@ -23,11 +29,18 @@ foreach(test_source ${HEADINGD_TEST_SOURCES})
     ENVIRONMENT "HEADINGD_BIN=$<TARGET_FILE:headingd>")
 endforeach()
 
-# Shell-driven tests (tests/*.sh) run the installed-layout binary end to end.
-file(GLOB HEADINGD_SHELL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.sh)
+# Shell-driven tests (test_*.sh in every tier) run the installed-layout binary end to end.
+file(GLOB HEADINGD_SHELL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.sh)
 foreach(test_script ${HEADINGD_SHELL_TESTS})
   get_filename_component(test_name ${test_script} NAME_WE)
   add_test(NAME ${test_name} COMMAND bash ${test_script})
   set_tests_properties(${test_name} PROPERTIES TIMEOUT 600
     ENVIRONMENT "HEADINGD_BIN=$<TARGET_FILE:headingd>;HEADINGD_SOURCE_DIR=${CMAKE_SOURCE_DIR};HEADINGD_BINARY_DIR=${CMAKE_BINARY_DIR};HEADINGD_SHARED_DIR=${HEADINGD_SHARED_DIR}")
 endforeach()
+
+# The layer rules (src/CMakeLists.txt): every #include and every call between the layers'
+# libraries, with a self-test on planted violations.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME test_layers COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_layers.py
+  --self-test --source ${CMAKE_SOURCE_DIR} --build ${CMAKE_BINARY_DIR})
+set_tests_properties(test_layers PROPERTIES TIMEOUT 120)

@@ -1,6 +1,6 @@
-# Tools built with the project: benchmarks and converters (each tools/*_tool.c or bench_*.c).
-file(GLOB HEADINGD_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.c ${CMAKE_CURRENT_SOURCE_DIR}/*_tool.c)
-foreach(tool_source ${HEADINGD_TOOL_SOURCES})
+# Tools built with the project: benchmarks (bench/bench_*.c), the shipped examples
+# (examples/*_tool.c) and the magnetic model's converter (data/wmm/wmm_convert_tool.c).
+function(headingd_tool tool_source)
   get_filename_component(tool_name ${tool_source} NAME_WE)
   add_executable(${tool_name} ${tool_source})
   target_compile_options(${tool_name} PRIVATE ${HEADINGD_WARNINGS})
@@ -8,13 +8,18 @@ foreach(tool_source ${HEADINGD_TOOL_SOURCES})
     HEADINGD_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared" HEADINGD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   target_link_libraries(${tool_name} PRIVATE headingd_core)
   set_target_properties(${tool_name} PROPERTIES LINKER_LANGUAGE CXX)
+endfunction()
+file(GLOB HEADINGD_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_*.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/examples/*_tool.c ${CMAKE_CURRENT_SOURCE_DIR}/data/wmm/*_tool.c)
+foreach(tool_source ${HEADINGD_TOOL_SOURCES})
+  headingd_tool(${tool_source})
 endforeach()
 
 # The World Magnetic Model the project ships: NOAA's public-domain WMM2025.COF is committed
-# under tools/wmm/ (a clean clone has no ../shared) and converted at build time into
+# under tools/data/wmm/ (a clean clone has no ../shared) and converted at build time into
 # GeographicLib's format, in the build tree's data dir (where geomag_open looks when run
 # from the build tree) and installed next to the daemon's other data.
-set(HEADINGD_WMM_COF ${CMAKE_CURRENT_SOURCE_DIR}/wmm/WMM2025.COF)
+set(HEADINGD_WMM_COF ${CMAKE_CURRENT_SOURCE_DIR}/data/wmm/WMM2025.COF)
 set(HEADINGD_WMM_COF_SHA256 06791cd95faba7bdf4a709808f2715a53fe689b29c23b9886bc2196fa9b3eb13)
 set(HEADINGD_MAGNETIC_DIR ${CMAKE_BINARY_DIR}/data/magnetic)
 # Checked at configure time; CMAKE_CONFIGURE_DEPENDS re-runs the check if the file changes.

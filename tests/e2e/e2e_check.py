@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Checks for the daemon end-to-end tests (tests/test_daemon_*.sh): each subcommand reads
+"""Checks for the daemon end-to-end tests (tests/e2e/test_daemon_*.sh): each subcommand reads
 what the clients captured, compares it with the simulator's ground truth or the configured
 rate, prints the numbers it judged and exits 1 (with FAIL lines) when a bound is exceeded.
 

@@ -1,4 +1,4 @@
-# lib.sh: shared by tests/test_daemon_*.sh (sourced). Starts headingd run on the simulator in
+# lib.sh: shared by tests/e2e/test_daemon_*.sh (sourced). Starts headingd run on the simulator in
 # a private work directory, waits for its socket, and always stops it (trap on EXIT).
 # Every command is bounded by `timeout`; E2E_SLOW scales waits for sanitizer builds.
 set -euo pipefail

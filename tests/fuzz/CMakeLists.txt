@@ -2,10 +2,10 @@
 #
 # Two ways to link each:
 #   replay_<target>  any compiler, every build: replay_main.c feeds files to the target once.
-#                    tests/test_fuzz_corpus.sh replays corpus/<target>/ with it, so the normal
+#                    tests/fuzz/test_fuzz_corpus.sh replays corpus/<target>/ with it, so the normal
 #                    ctest run (and its ASan+UBSan tree) keeps the seed corpus passing.
 #   fuzz_<target>    only with -DHEADINGD_FUZZ=ON and clang: the libFuzzer binary that
-#                    tools/fuzz.sh runs (configure with CC=clang CXX=clang++
+#                    tools/scripts/fuzz.sh runs (configure with CC=clang CXX=clang++
 #                    -DHEADINGD_FUZZ=ON -DHEADINGD_SANITIZE=ON).
 file(GLOB HEADINGD_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.c)
 set(HEADINGD_FUZZ_TARGET_NAMES "")
@@ -32,7 +32,7 @@ foreach(fuzz_source ${HEADINGD_FUZZ_SOURCES})
   endif()
 endforeach()
 
-# The target names, for tools/fuzz.sh and tests/test_fuzz_corpus.sh to check against.
+# The target names, for tools/scripts/fuzz.sh and tests/fuzz/test_fuzz_corpus.sh to check against.
 string(REPLACE ";" "\n" headingd_fuzz_target_lines "${HEADINGD_FUZZ_TARGET_NAMES}")
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/targets.txt "${headingd_fuzz_target_lines}\n")
 

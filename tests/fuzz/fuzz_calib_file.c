@@ -15,7 +15,7 @@
 #include <jansson.h>
 
 #include "fuzz_check.h"
-#include "headingd/calib_file.h"
+#include "headingd/calib/calib_file.h"
 
 static bool same_bits(const double *a, const double *b, size_t n)
 {

@@ -10,7 +10,7 @@
 #include <string.h>
 
 #include "fuzz_check.h"
-#include "headingd/config.h"
+#include "headingd/config/config.h"
 
 static bool number_allowed(const struct config_key *key, double v)
 {

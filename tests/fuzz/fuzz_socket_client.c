@@ -18,7 +18,7 @@
 #include <string.h>
 
 #include "fuzz_check.h"
-#include "headingd/socket_protocol.h"
+#include "headingd/publish/socket/socket_protocol.h"
 
 struct byte_reader {
 	const uint8_t *p;

@@ -16,8 +16,8 @@
 #include <string.h>
 
 #include "fuzz_check.h"
-#include "headingd/line_buffer.h"
-#include "headingd/socket_protocol.h"
+#include "headingd/base/line_buffer.h"
+#include "headingd/publish/socket/socket_protocol.h"
 
 #define EVENTS_MAX 4096
 

@@ -1,5 +1,5 @@
 # Cross toolchain for 64-bit Raspberry Pi OS / Debian arm64 (Pi 3, 4, 5).
-#   tools/install-deps.sh --cross arm64 BUILD_DIR
+#   tools/scripts/install-deps.sh --cross arm64 BUILD_DIR
 #   cmake -S . -B BUILD_DIR -G Ninja -DCMAKE_TOOLCHAIN_FILE=tools/cmake/aarch64-linux-gnu.cmake
 # See cross-common.cmake for how libraries and build-time tools are found.
 set(CMAKE_SYSTEM_PROCESSOR aarch64)

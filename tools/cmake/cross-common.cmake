@@ -3,10 +3,10 @@
 # CMAKE_SYSTEM_PROCESSOR first.
 #
 # Libraries: Debian multiarch. The :ARCH -dev packages that are Multi-Arch: same install next to
-# the native ones (tools/install-deps.sh --cross ARCH does it) and live in /usr/lib/<triplet>.
+# the native ones (tools/scripts/install-deps.sh --cross ARCH does it) and live in /usr/lib/<triplet>.
 # liblcm1, liblcm-dev and libgeographiclib-dev are NOT Multi-Arch: same in bookworm, so they
 # cannot be installed for a second architecture (liblcm-bin, which gives the native lcm-gen,
-# needs the native liblcm1); tools/install-deps.sh extracts them into a private prefix,
+# needs the native liblcm1); tools/scripts/install-deps.sh extracts them into a private prefix,
 # HEADINGD_CROSS_EXTRA (default: <build dir>/cross-extra), whose pkg-config files it rewrites.
 #
 # Build-time tools: lcm-gen is the host's (find_program never looks at the target).

@@ -58,7 +58,7 @@ if(CMAKE_CROSSCOMPILING)
   configure_file(${CMAKE_CURRENT_LIST_DIR}/cpack-project.cmake.in
     ${CMAKE_BINARY_DIR}/packaging/cpack-project.cmake @ONLY)
   set(CPACK_PROJECT_CONFIG_FILE ${CMAKE_BINARY_DIR}/packaging/cpack-project.cmake)
-  # ... and liblcm1 is unpacked in a private prefix (tools/install-deps.sh --cross: it is not
+  # ... and liblcm1 is unpacked in a private prefix (tools/scripts/install-deps.sh --cross: it is not
   # Multi-Arch: same): dpkg-shlibdeps finds the library there but no package owns it, so the
   # dependency is taken from liblcm1's own shlibs file ("liblcm 1 liblcm1").
   if(HEADINGD_CROSS_EXTRA AND EXISTS ${HEADINGD_CROSS_EXTRA}/liblcm1.shlibs)

@@ -1,0 +1,235 @@
+/* calib_fit: hard/soft-iron (and accelerometer) calibration fits over arrays of samples.
+ *
+ * Model (calib_model.h): corrected = W * (raw - b), W symmetric. Every fit returns b, W,
+ * the fitted radius and the field the output is scaled to: the expected field when one is
+ * given (WMM total field for the magnetometer, 9.80665 m/s^2 for the accelerometer), or the
+ * fitted radius when it is 0 (unknown).
+ *
+ * Methods, from most to fewest parameters:
+ *   ellipsoid  9: offset + full symmetric W (rotated soft iron). Algebraic least-squares
+ *                 quadric fit (LAPACKE dgels, dsyev), then Levenberg-Marquardt on the
+ *                 geometric residual |W (m - b)| - R with robust (Huber, then Tukey) weights.
+ *   diagonal   6: offset + per-axis scale (axis-aligned soft iron).
+ *   sphere     4: offset + one scale (hard iron only).
+ *   planar     5: samples near one plane (a ground robot that only yaws): in-plane offset and
+ *                 2x2 scale; the out-of-plane offset is not identifiable and is left at 0,
+ *                 the out-of-plane axis unscaled.
+ *   minmax     6: the classic baseline: offsets (max+min)/2, gains from (max-min).
+ *   auto         the ladder (calib_ladder.c): decide from the sample distribution what can be
+ *                 identified, try the richest model and step down, saying which and why.
+ *
+ * Pure functions: no I/O, no globals. Inputs are plain double[n][3] rows. */
+#ifndef HEADINGD_CALIB_FIT_H
+#define HEADINGD_CALIB_FIT_H
+
+#include <stdbool.h>
+#include <stddef.h>
+
+#include "headingd/engine/calib_model.h"
+#include "headingd/base/error_info.h"
+#include "headingd/base/sample.h"
+
+enum calib_method {
+	CALIB_METHOD_AUTO,
+	CALIB_METHOD_ELLIPSOID,
+	CALIB_METHOD_DIAGONAL,
+	CALIB_METHOD_SPHERE,
+	CALIB_METHOD_PLANAR,
+	CALIB_METHOD_MINMAX,
+};
+
+/* "auto", "ellipsoid", "diagonal", "sphere", "planar", "minmax"; parse returns 0 or -EINVAL. */
+const char *calib_method_name(enum calib_method method);
+int calib_method_parse(const char *name, enum calib_method *out);
+
+enum calib_robust {
+	CALIB_ROBUST_NONE,   /* plain least squares */
+	CALIB_ROBUST_HUBER,  /* Huber weights (k = 1.345 sigma) throughout */
+	CALIB_ROBUST_TUKEY,  /* Huber to converge, then Tukey biweight (c = 4.685 sigma): spikes get weight 0 */
+};
+
+struct calib_fit_options {
+	double expected_field;   /* output |corrected| (uT or m/s^2); 0 = use the fitted radius */
+	enum calib_robust robust;
+	int max_iterations;      /* LM iterations per robust phase */
+	size_t max_samples;      /* LM works on at most this many rows (evenly strided); 0 = all */
+};
+
+/* expected_field 0, Tukey, 30 iterations, max_samples 0. */
+void calib_fit_options_defaults(struct calib_fit_options *opt);
+
+struct calib_fit_result {
+	enum calib_method method;      /* the method actually used (never AUTO) */
+	struct calib_model model;      /* b in input units, W scaled to field_reference */
+	double radius;                 /* fitted radius in input units: geometric mean of the
+	                                  semi-axes (planar: of the in-plane semi-axes) */
+	double field_reference;        /* the |corrected| the model aims at */
+	double residual_rms;           /* RMS of |corrected| - field_reference over inliers
+	                                  (planar: of the in-plane magnitude vs its radius) */
+	double residual_rms_pct;       /* residual_rms as % of field_reference (planar: radius) */
+	size_t sample_count;           /* rows given */
+	size_t outlier_count;          /* rows given zero weight by the robust fit */
+	int iterations;                /* LM iterations used (0 for minmax) */
+	bool converged;
+	double condition_number;       /* of the LM normal matrix at the solution (normalised
+	                                  units); large = poorly identified. 0 for minmax */
+	bool has_plane;                /* planar: plane_normal holds the unscaled axis */
+	double plane_normal[3];
+	char reason[384];              /* which method and why (the ladder fills it) */
+};
+
+/* The individual fits. Each returns 0 or a negative errno (-EINVAL too few rows or
+ * non-finite values, -EDOM the data do not determine the model, e.g. the algebraic
+ * quadric is not an ellipsoid) with err saying why and what to do. */
+int calib_fit_minmax(const double (*raw)[3], size_t n, const struct calib_fit_options *opt,
+		     struct calib_fit_result *res, struct error_info *err);
+int calib_fit_ellipsoid(const double (*raw)[3], size_t n, const struct calib_fit_options *opt,
+			struct calib_fit_result *res, struct error_info *err);
+int calib_fit_diagonal(const double (*raw)[3], size_t n, const struct calib_fit_options *opt,
+		       struct calib_fit_result *res, struct error_info *err);
+int calib_fit_sphere(const double (*raw)[3], size_t n, const struct calib_fit_options *opt,
+		     struct calib_fit_result *res, struct error_info *err);
+int calib_fit_planar(const double (*raw)[3], size_t n, const struct calib_fit_options *opt,
+		     struct calib_fit_result *res, struct error_info *err);
+
+/* How well the sample distribution identifies each model (calib_ladder.c). */
+struct calib_identifiability {
+	double spread_ratio;        /* sqrt(smallest / largest eigenvalue) of the raw covariance:
+	                               ~0 when the samples lie in a plane */
+	double plane_normal[3];     /* eigenvector of the smallest raw-covariance eigenvalue */
+	double direction_eig[3];    /* eigenvalues (ascending) of the covariance of the unit
+	                               directions from the sphere-fit centre: 1/3 each for a full
+	                               sphere, ~0 for the smallest when planar */
+	double coverage;            /* share of equal-area cells holding a direction, 0..1 */
+	double largest_gap_deg;
+	enum calib_method richest;  /* the richest model these numbers support */
+	char reason[256];
+};
+void calib_fit_identifiability(const double (*raw)[3], size_t n, struct calib_identifiability *id);
+
+/* method AUTO runs the ladder: the richest identifiable model, stepping down
+ * (ellipsoid -> diagonal -> sphere -> planar) when a fit fails or is implausible, with the
+ * reason in res->reason. Other methods run that fit only. */
+int calib_fit_run(enum calib_method method, const double (*raw)[3], size_t n,
+		  const struct calib_fit_options *opt, struct calib_fit_result *res,
+		  struct error_info *err);
+int calib_fit_auto(const double (*raw)[3], size_t n, const struct calib_fit_options *opt,
+		   struct calib_fit_result *res, struct error_info *err);
+
+/* Geometric refinement building block (calib_ellipsoid.c), in normalised units: fits
+ * |W (x_i - b)| = 1 for the given model (ELLIPSOID 9, DIAGONAL 6, SPHERE 4 free parameters;
+ * PLANAR: x_i[2] must be 0, frees b[0..1], W00, W11, W01). b and W hold the start on entry
+ * and the solution on return. weights_out (n entries, may be NULL) receives the final robust
+ * weights. Returns 0 or -EDOM (singular normal matrix, non-finite step). */
+struct calib_refine_report {
+	int iterations;
+	bool converged;
+	double rms;                 /* RMS residual over rows with non-zero weight */
+	size_t outliers;            /* rows with zero final weight */
+	double condition_number;
+};
+/* Free parameters of a model (ellipsoid 9, diagonal 6, sphere 4, planar ...), 0 for minmax. */
+int calib_fit_parameter_count(enum calib_method model);
+/* Geometric residual |W (x - b)| - 1 of one normalised row (calib_refine.c). */
+double calib_fit_residual(enum calib_method model, const double b[3], const double w[3][3], const double x[3]);
+/* Robust scale of n absolute residuals: 1.4826 x their median, floored; NAN when out of memory. */
+double calib_fit_robust_sigma(const double *abs_residuals, size_t n);
+
+int calib_fit_refine(const double (*x)[3], size_t n, enum calib_method model,
+		     const struct calib_fit_options *opt, double b[3], double w[3][3],
+		     double *weights_out, struct calib_refine_report *rep);
+
+/* Copy the mag (or accel) columns of samples into rows; returns how many were copied
+ * (samples without that sensor, or with it saturated, are skipped). */
+size_t calib_fit_rows_mag(const struct sample *samples, size_t n, double (*rows)[3]);
+size_t calib_fit_rows_accel(const struct sample *samples, size_t n, double (*rows)[3]);
+
+/* Accelerometer calibration (calib_accel.c): the same model with output radius
+ * 9.80665 m/s^2, from a tumble or six-position data (few distinct orientations give an
+ * offset + per-axis scale, a tumble the ladder's richest model). */
+int calib_accel_fit(const double (*raw_mps2)[3], size_t n, const struct calib_fit_options *opt,
+		    struct calib_fit_result *res, struct error_info *err);
+
+/* ---- quality report (calib_quality.c) ---- */
+
+enum calib_reject {
+	CALIB_REJECT_FIELD = 1u << 0,       /* fitted field outside [field_min, field_max] */
+	CALIB_REJECT_EXPECTED = 1u << 1,    /* fitted field too far from the expected (WMM) field */
+	CALIB_REJECT_OFFSET = 1u << 2,      /* an offset beyond the sensor's range */
+	CALIB_REJECT_MATRIX = 1u << 3,      /* an eigenvalue of W outside [w_eig_min, w_eig_max] */
+	CALIB_REJECT_RESIDUAL = 1u << 4,    /* residual RMS above the bound */
+	CALIB_REJECT_COVERAGE = 1u << 5,    /* coverage below min_coverage (when set) */
+	CALIB_REJECT_CONDITION = 1u << 6,   /* normal matrix too ill-conditioned */
+};
+
+struct calib_quality_limits {
+	double expected_field;       /* WMM total field (uT) or 0 = unknown */
+	double max_field_error_pct;  /* |fitted - expected| / expected, default 25 */
+	double field_min, field_max; /* default 10, 90 (uT); both 0 = no absolute check */
+	double range;                /* sensor full scale (uT); |offset| must stay below; 0 = unchecked */
+	double w_eig_min, w_eig_max; /* default 0.2, 5 */
+	double max_residual_pct;     /* default 5 */
+	double min_coverage;         /* 0..1, default 0 (reported, not enforced) */
+	double min_turn_coverage;    /* planar fits: share of a full turn (36 sectors of 10 deg
+	                                about the plane normal) the samples must cover, default 0.75 */
+	double max_condition;        /* default 1e9 */
+};
+/* Magnetometer defaults (field 10-90 uT, W eigenvalues 0.2-5, residual 5 %, range unchecked). */
+void calib_quality_limits_defaults(struct calib_quality_limits *lim);
+
+struct calib_quality {
+	enum calib_method method;
+	size_t sample_count, outlier_count;
+	double residual_rms_pct;       /* of |corrected| vs field_reference, % */
+	double coverage;               /* share of equal-area cells with a corrected direction, 0..1 */
+	double turn_coverage;          /* planar: share of 10-degree sectors of a turn, 0..1 */
+	double largest_gap_deg;
+	double condition_number;
+	double fitted_field;           /* fit radius, input units */
+	double expected_field;         /* 0 = unknown */
+	double field_error_pct;        /* (fitted - expected)/expected*100, 0 when unknown */
+	double w_eigenvalues[3];       /* ascending */
+	double max_abs_offset;
+	bool has_alignment;
+	double alignment_deg;          /* mag-to-accel rotation angle (calib_align) */
+	double dip_std_before_deg, dip_std_after_deg;
+	bool accepted;
+	unsigned reject;               /* enum calib_reject bits */
+	char reasons[512];             /* "accepted" or each failed check with its numbers */
+};
+
+/* Evaluate a fit on its samples against the limits. Pure. */
+void calib_quality_evaluate(const double (*raw)[3], size_t n, const struct calib_fit_result *fit,
+			    const struct calib_quality_limits *lim, struct calib_quality *q);
+
+/* ---- magnetometer-to-accelerometer alignment (calib_align.c) ---- */
+
+struct calib_align_options {
+	double gravity_tolerance_mps2; /* use rows with | |a| - 9.80665 | below this; default 0.5 */
+	double max_angle_deg;          /* larger estimates are refused (-EDOM); default 10 */
+	int max_iterations;            /* Gauss-Newton iterations, default 10 */
+};
+void calib_align_options_defaults(struct calib_align_options *opt);
+
+struct calib_alignment {
+	double matrix[3][3];           /* A: rotation applied after W (mag frame -> accel frame) */
+	double rotation_vector_rad[3]; /* axis * angle of A */
+	double angle_deg;
+	double dip_reference_deg;      /* mean dip of A m vs the plane normal to a, down positive */
+	double dip_std_before_deg, dip_std_after_deg;
+	size_t used;                   /* rows that passed the gravity test */
+	int iterations;
+};
+
+/* m_corr: calibrated magnetometer rows (W (m - b)); a: accelerometer rows (specific force,
+ * up positive), sampled together. Finds the small rotation A that makes the dip angle
+ * between A m and a most constant over the tumble. Returns 0, -EINVAL (too few rows near
+ * 1 g) or -EDOM (no stable solution / larger than max_angle_deg). */
+int calib_align_estimate(const double (*m_corr)[3], const double (*a)[3], size_t n,
+			 const struct calib_align_options *opt, struct calib_alignment *out,
+			 struct error_info *err);
+
+/* Dip (deg, down positive) of m relative to the plane normal to the specific force a. */
+double calib_dip_deg(const double m[3], const double a[3]);
+
+#endif

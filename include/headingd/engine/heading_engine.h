@@ -1,0 +1,97 @@
+/* heading_engine: one sample in, one heading out. The pure per-sample pipeline that
+ * `replay`, the daemon and the tests all drive:
+ *
+ *   calibration (A*W*(m-b), accel model) -> mounting (axis remap + boresight)
+ *   -> accelerometer low-pass -> tilt compensation (East = m x a, North = a x East)
+ *   -> gates (field, dip, gravity, rate, disruptor, saturation, hold-off)
+ *   -> output smoother (correct across 0/360) -> true and grid north.
+ *
+ * No I/O and no globals: the shell computes the geomagnetic reference (geomag) and passes it
+ * in, and the engine's state lives in the caller's struct. */
+#ifndef HEADINGD_HEADING_ENGINE_H
+#define HEADINGD_HEADING_ENGINE_H
+
+#include <stdbool.h>
+
+#include "headingd/engine/calib_model.h"
+#include "headingd/engine/heading.h"
+#include "headingd/engine/gates.h"
+#include "headingd/engine/motion.h"
+#include "headingd/engine/heading_filter.h"
+#include "headingd/engine/mount.h"
+#include "headingd/base/sample.h"
+
+struct heading_engine_config {
+	struct mount_config mount;        /* mount.h */
+	struct gate_config gates;         /* gates.h */
+	double accel_lowpass_hz;          /* first-order low-pass corner on accel; 0 = off */
+	double heading_smoothing_s;       /* output smoother time constant; 0 = off */
+	bool require_calibration;         /* flag headings invalid (UNCALIBRATED) without one */
+	double motion_max_age_s;          /* odometry older than this corrects nothing (motion.h) */
+	double motion_accel_window_s;     /* dv/dt: least-squares slope over this much odometry */
+};
+
+/* Engine state: owned by the caller, only touched by the functions below. */
+struct heading_engine {
+	struct heading_engine_config config;
+	struct calibration calibration;
+	struct heading_reference reference;
+	struct heading_engine_counters counters;
+
+	struct heading_filter_lowpass accel_lowpass;
+	struct heading_filter_smoother smoother;
+	struct gate_holdoff holdoff;
+	struct gate_tilt tilt;         /* the tilt gate's slow average (gates.h) */
+	struct gate_local local;       /* the local field and dip averages (gates.h) */
+	struct motion_state motion;    /* the robot's odometry, when it sends any (motion.h) */
+	bool have_good;
+	double good_raw_heading_deg;   /* last trusted tilt heading (the rate gate's reference) */
+	double good_heading_deg;       /* last trusted output (smoothed) heading */
+	double good_t_s;
+};
+
+/* How a sample is treated (heading_engine.c):
+ * - reject bits FIELD..SATURATED and TILT are gates: the output holds the last good heading
+ *   (NaN before the first), valid = false, and a hold-off of holdoff_s clean samples
+ *   (HOLDOFF) follows before the magnetometer is trusted again.
+ * - SENSOR: no accel or mag in the sample, or no heading exists (zero vector, field along
+ *   gravity, x axis vertical): held like a gate, but no hold-off of its own.
+ * - UNCALIBRATED (require_calibration and no magnetometer calibration) is a flag, not a
+ *   gate: the computed heading is reported, but valid stays false.
+ * pitch, roll, field and dip always describe the current sample (NaN when missing). */
+
+/* Sensible defaults: identity mount, gates on (field 15 %, dip 5 deg, gravity 0.6 m/s^2,
+ * rate 180 deg/s + 5 deg, hold-off 0.5 s) except tilt (ground robots; off), accel low-pass
+ * 5 Hz, smoothing off, calibration not required. (mount_config_parse_remap is in mount.h.) */
+void heading_engine_config_defaults(struct heading_engine_config *cfg);
+
+/* cal NULL = uncalibrated (calibration_identity); ref NULL = no location. */
+void heading_engine_init(struct heading_engine *engine, const struct heading_engine_config *cfg,
+			 const struct calibration *cal, const struct heading_reference *ref);
+/* Live changes without losing the last good heading. */
+void heading_engine_set_calibration(struct heading_engine *engine, const struct calibration *cal);
+void heading_engine_set_reference(struct heading_engine *engine, const struct heading_reference *ref);
+/* A reloaded configuration (gates, filters, mount). */
+void heading_engine_set_config(struct heading_engine *engine, const struct heading_engine_config *cfg);
+
+/* The sensor was re-initialised (it came back after a brown-out or a register reset): what
+ * the engine learnt from its readings (the accel low-pass, the tilt and the local field and
+ * dip averages) starts afresh from the readings after it. The last good heading, the
+ * calibration and the odometry stay. */
+void heading_engine_sensor_restarted(struct heading_engine *engine);
+
+/* The robot's odometry (motion.h), whenever a report arrives, on the samples' clock. Until
+ * the report is motion_max_age_s old, every sample's accelerometer reading has the robot's
+ * linear acceleration taken out before the low-pass and the tilt compensation. Returns 0,
+ * or -1 for a report motion_state_update refuses. */
+int heading_engine_set_motion(struct heading_engine *engine, const struct motion_input *in);
+
+/* Process one sample. disruptor_active comes from the GPIO lines (daemon) or false. */
+void heading_engine_step(struct heading_engine *engine, const struct sample *s, bool disruptor_active,
+			 struct heading_output *out);
+
+/* No fresh sample at t_s (bus error, sensor absent): an invalid output holding the last good
+ * heading with REJECT_SENSOR. */
+void heading_engine_step_missing(struct heading_engine *engine, double t_s, struct heading_output *out);
+
+#endif

@@ -1,0 +1,57 @@
+/* raw_csv: the raw-sample recording format shared by `record`, `fit` and `replay`.
+ *
+ * `#` lines are comments; the first other line is a header naming columns. Known columns:
+ * t (s), ax, ay, az (m/s^2, specific force), mx, my, mz (uT); optional ground truth from the
+ * simulator: true_heading_mag, true_pitch, true_roll (deg); optional odometry (motion.h):
+ * speed_mps, yaw_rate_dps (a report on the rows where speed_mps is a number; `replay` hands
+ * it to the engine before that row's sample). Unknown columns are ignored.
+ * Any of the column groups may be absent (mag-only files have just mx,my,mz), but a group is
+ * all three columns or none, and a file needs accel or mag. Blank lines are skipped, CRLF line
+ * ends are accepted, fields may be padded with spaces. Ground-truth and odometry fields may be
+ * empty or "nan" (unknown); every other known field must be a finite number. A bad line is an error
+ * "FILE:LINE: what is wrong" (e.g. "run.csv:7: column mx: 'abc' is not a number").
+ * Pure parsing over a string is available for fuzzing; the file reader is a thin shell over it.
+ * Memory grows geometrically and is bounded by the limits below. */
+#ifndef HEADINGD_RAW_CSV_H
+#define HEADINGD_RAW_CSV_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdio.h>
+
+#include "headingd/base/error_info.h"
+#include "headingd/base/sample.h"
+
+/* Bounds: at 100 Hz, 10 million rows are ~28 hours of recording (~1 GB of samples). */
+#define RAW_CSV_MAX_ROWS 10000000
+#define RAW_CSV_MAX_FILE_BYTES (1024ul * 1024ul * 1024ul)
+
+struct raw_motion {
+	double speed_mps, yaw_rate_dps;  /* NaN speed: no report on this row */
+};
+
+struct raw_recording {
+	struct sample *samples;     /* count entries; has_accel/has_mag per the columns present */
+	size_t count;
+	bool has_time, has_accel, has_mag;
+	bool has_truth;
+	struct raw_truth *truth;    /* count entries when has_truth, else NULL */
+	bool has_motion;            /* a speed_mps column */
+	struct raw_motion *motion;  /* count entries when has_motion, else NULL */
+};
+
+/* Parse a whole CSV text (len bytes, need not be NUL-terminated). name is used in messages.
+ * Returns 0 or -EINVAL with err naming name:line and what was wrong. Rows without a t column
+ * get t = row index / 100 (and has_time false). */
+int raw_csv_parse(const char *text, size_t len, const char *name, struct raw_recording *out,
+		  struct error_info *err);
+int raw_csv_read_file(const char *path, struct raw_recording *out, struct error_info *err);
+void raw_recording_free(struct raw_recording *rec);
+
+/* Writer: header line (t,ax,ay,az,mx,my,mz plus the truth columns when with_truth), then one
+ * row per sample (all seven values; pass truth non-NULL exactly when the header had truth).
+ * Return 0 or -EIO. */
+int raw_csv_write_header(FILE *out, bool with_truth);
+int raw_csv_write_row(FILE *out, const struct sample *s, const struct raw_truth *truth);
+
+#endif

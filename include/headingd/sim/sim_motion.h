@@ -1,0 +1,33 @@
+/* sim_motion: body orientation trajectories of the simulated sensor, as pure functions
+ * of time (conventions: frames.h; the rotation is body FRD -> NED).
+ *
+ * STATIC  heading/pitch/roll fixed at the configured pose.
+ * SPIN    heading = heading_deg + spin_rate_dps * t; pitch and roll fixed.
+ * TUMBLE  R = Rz(heading_deg + k_h w t) * Ry(k_c w t) * Rz(w t), w = tumble_rate_dps:
+ *         a fast roll about the body z axis, a slow roll of that axis about y and a
+ *         slow yaw, at incommensurate rates (k_c, k_h irrational). The direction of
+ *         gravity in the body frame spirals pole to pole, covering the whole sphere in
+ *         sim_motion_tumble_period_s (60 s at the default 90 deg/s), while heading
+ *         sweeps all of [0, 360). It never exactly repeats.
+ * DRIVE   a ground robot: heading wanders (a sum of slow incommensurate turns, up to
+ *         ~30 deg/s), pitch and roll are sums of sinusoids bounded by drive_tilt_deg
+ *         (the configured pitch_deg/roll_deg are ignored). */
+#ifndef HEADINGD_SIM_MOTION_H
+#define HEADINGD_SIM_MOTION_H
+
+#include "headingd/sim/sim_world.h"
+
+struct sim_pose {
+	double r_ned_from_frd[3][3];
+	/* ZYX Euler angles of r_ned_from_frd, radians: heading of the body x axis from the
+	 * world's (geographic) north in (-pi, pi], pitch in [-pi/2, pi/2], roll in (-pi, pi]. */
+	double heading_rad, pitch_rad, roll_rad;
+};
+
+void sim_motion_pose_at(const struct sim_params *p, double t_s, struct sim_pose *out);
+
+/* Time in which TUMBLE visits the whole sphere of gravity directions (infinity when the
+ * rate is 0). */
+double sim_motion_tumble_period_s(const struct sim_params *p);
+
+#endif

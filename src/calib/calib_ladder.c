@@ -1,0 +1,395 @@
+/* calib_ladder: choosing how many calibration parameters the samples can identify, the
+ * planar fit at the bottom of the ladder, and method dispatch (see calib_fit.h).
+ *
+ * Why a ladder: a ground robot that only yaws sweeps a ring, not a sphere. A full 9-parameter
+ * ellipsoid through a ring is unconstrained across the ring's plane, and least squares
+ * happily returns a huge or indefinite W that fits the noise. Flight-controller calibrators
+ * step down instead; so do we, and we say which model was used and why. */
+#include "headingd/calib/calib_fit.h"
+
+#include <errno.h>
+#include <lapacke.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "headingd/calib/sphere_coverage.h"
+#include "headingd/base/vec3.h"
+
+/* Thresholds on the sample distribution. A full sphere of directions has covariance
+ * eigenvalues 1/3 each; a hemisphere 1/12 for its axis; a ring 0. The numbers below keep
+ * the 9-parameter fit for caps of about 60 deg half-angle and more, and drop to planar when
+ * the thinnest extent of the raw cloud is under a fifth of its widest. */
+#define PLANAR_SPREAD_RATIO 0.2
+#define ELLIPSOID_MIN_DIR_EIG 0.03
+#define ELLIPSOID_MIN_COVERAGE 0.15
+#define DIAGONAL_MIN_DIR_EIG 0.015
+#define SPHERE_MIN_DIR_EIG 0.005
+/* Soft iron beyond a 3:1 axis ratio is not a host's iron, it is an unidentified axis. */
+#define MAX_AXIS_RATIO 3.0
+#define MAX_CONDITION 1e9
+
+size_t calib_fit_rows_mag(const struct sample *samples, size_t n, double (*rows)[3])
+{
+	size_t k = 0;
+
+	for (size_t i = 0; i < n; i++) {
+		if (!samples[i].has_mag || (samples[i].saturated & SAMPLE_SAT_MAG_ANY))
+			continue;
+		memcpy(rows[k++], samples[i].mag_ut, sizeof(rows[0]));
+	}
+	return k;
+}
+
+size_t calib_fit_rows_accel(const struct sample *samples, size_t n, double (*rows)[3])
+{
+	size_t k = 0;
+
+	for (size_t i = 0; i < n; i++) {
+		if (!samples[i].has_accel || (samples[i].saturated & SAMPLE_SAT_ACCEL_ANY))
+			continue;
+		memcpy(rows[k++], samples[i].accel_mps2, sizeof(rows[0]));
+	}
+	return k;
+}
+
+/* Mean and covariance eigen decomposition (ascending; vectors in columns, row-major). */
+static int covariance_eigen(const double (*v)[3], size_t n, const double centre[3], bool unit,
+			    double mean[3], double eig[3], double vec[9])
+{
+	double c[9] = {0};
+
+	memset(mean, 0, 3 * sizeof(double));
+	for (size_t i = 0; i < n; i++) {
+		double d[3];
+
+		vec3_sub(v[i], centre, d);
+		if (unit && vec3_normalize(d, d) <= 0.0)
+			continue;
+		for (int a = 0; a < 3; a++)
+			mean[a] += d[a] / (double)n;
+	}
+	for (size_t i = 0; i < n; i++) {
+		double d[3];
+
+		vec3_sub(v[i], centre, d);
+		if (unit && vec3_normalize(d, d) <= 0.0)
+			continue;
+		vec3_sub(d, mean, d);
+		for (int a = 0; a < 3; a++)
+			for (int b = 0; b < 3; b++)
+				c[a * 3 + b] += d[a] * d[b] / (double)n;
+	}
+	memcpy(vec, c, sizeof(c));
+	return LAPACKE_dsyev(LAPACK_ROW_MAJOR, 'V', 'U', 3, vec, 3, eig) == 0 ? 0 : -EDOM;
+}
+
+void calib_fit_identifiability(const double (*raw)[3], size_t n, struct calib_identifiability *id)
+{
+	static const double origin[3] = {0, 0, 0};
+	struct calib_fit_options opt;
+	struct calib_fit_result sphere;
+	struct sphere_coverage cov;
+	double mean[3], eig[3], vec[9];
+
+	memset(id, 0, sizeof(*id));
+	id->richest = CALIB_METHOD_PLANAR;
+	if (n < 10 || covariance_eigen(raw, n, origin, false, mean, eig, vec) != 0) {
+		snprintf(id->reason, sizeof(id->reason), "only %zu usable samples", n);
+		return;
+	}
+	id->spread_ratio = eig[2] > 0.0 ? sqrt(fmax(0.0, eig[0]) / eig[2]) : 0.0;
+	for (int a = 0; a < 3; a++)
+		id->plane_normal[a] = vec[a * 3 + 0];
+
+	calib_fit_options_defaults(&opt);
+	opt.robust = CALIB_ROBUST_HUBER;
+	opt.max_iterations = 15;
+	opt.max_samples = 2000;
+	if (calib_fit_sphere(raw, n, &opt, &sphere, NULL) != 0) {
+		snprintf(id->reason, sizeof(id->reason), "not even a sphere fits the samples");
+		return;
+	}
+	if (covariance_eigen(raw, n, sphere.model.offset, true, mean, id->direction_eig, vec) != 0)
+		return;
+	sphere_coverage_init(&cov, SPHERE_COVERAGE_DEFAULT_CELLS);
+	sphere_coverage_add_all(&cov, raw, n, sphere.model.offset);
+	id->coverage = sphere_coverage_fraction(&cov, 1);
+	id->largest_gap_deg = sphere_coverage_largest_gap_deg(&cov);
+
+	if (id->spread_ratio < PLANAR_SPREAD_RATIO) {
+		id->richest = CALIB_METHOD_PLANAR;
+		snprintf(id->reason, sizeof(id->reason),
+			 "samples lie near a plane (thinnest/widest extent %.3f < %.2f): only in-plane "
+			 "offset and scale are identifiable", id->spread_ratio, PLANAR_SPREAD_RATIO);
+	} else if (id->direction_eig[0] >= ELLIPSOID_MIN_DIR_EIG && id->coverage >= ELLIPSOID_MIN_COVERAGE) {
+		id->richest = CALIB_METHOD_ELLIPSOID;
+		snprintf(id->reason, sizeof(id->reason),
+			 "directions span the sphere (smallest direction eigenvalue %.3f >= %.3f, coverage %.0f %%)",
+			 id->direction_eig[0], ELLIPSOID_MIN_DIR_EIG, 100.0 * id->coverage);
+	} else if (id->direction_eig[0] >= DIAGONAL_MIN_DIR_EIG) {
+		id->richest = CALIB_METHOD_DIAGONAL;
+		snprintf(id->reason, sizeof(id->reason),
+			 "partial sphere (smallest direction eigenvalue %.3f, coverage %.0f %%): "
+			 "off-diagonal soft iron not identifiable", id->direction_eig[0], 100.0 * id->coverage);
+	} else if (id->direction_eig[0] >= SPHERE_MIN_DIR_EIG) {
+		id->richest = CALIB_METHOD_SPHERE;
+		snprintf(id->reason, sizeof(id->reason),
+			 "small cap of directions (smallest direction eigenvalue %.3f): offset and radius only",
+			 id->direction_eig[0]);
+	} else {
+		id->richest = CALIB_METHOD_PLANAR;
+		snprintf(id->reason, sizeof(id->reason),
+			 "directions nearly in one plane (smallest direction eigenvalue %.4f < %.3f)",
+			 id->direction_eig[0], SPHERE_MIN_DIR_EIG);
+	}
+}
+
+/* Ratio of the largest to smallest eigenvalue of a symmetric 3x3 (INFINITY if not PD). */
+static double axis_ratio(const double m[3][3])
+{
+	double copy[9], eig[3];
+
+	memcpy(copy, m, sizeof(copy));
+	if (LAPACKE_dsyev(LAPACK_ROW_MAJOR, 'N', 'U', 3, copy, 3, eig) != 0 || !(eig[0] > 0.0))
+		return INFINITY;
+	return eig[2] / eig[0];
+}
+
+/* 2-D conic x'Ax + 2v'x = 1 on the first two columns -> centre and 2x2 W onto the unit circle. */
+static int planar_start(const double (*x)[3], size_t n, double b[3], double w[3][3])
+{
+	double *a = malloc(n * 6 * sizeof(double)), *rhs, p[5], eig[2], vec[4];
+	double m[2][2], c[2], k;
+	int rc;
+
+	if (!a)
+		return -ENOMEM;
+	rhs = a + n * 5;
+	for (size_t i = 0; i < n; i++) {
+		double *row = a + i * 5;
+
+		row[0] = x[i][0] * x[i][0];
+		row[1] = x[i][1] * x[i][1];
+		row[2] = 2 * x[i][0] * x[i][1];
+		row[3] = 2 * x[i][0];
+		row[4] = 2 * x[i][1];
+		rhs[i] = 1.0;
+	}
+	rc = LAPACKE_dgels(LAPACK_ROW_MAJOR, 'N', (lapack_int)n, 5, 1, a, 5, rhs, 1);
+	memcpy(p, rhs, sizeof(p));
+	free(a);
+	memset(b, 0, 3 * sizeof(double));
+	mat3_identity(w);
+	if (rc != 0)
+		return 0; /* the unit circle about the mean is a fine start for LM */
+	vec[0] = p[0], vec[1] = p[2], vec[2] = p[2], vec[3] = p[1];
+	if (LAPACKE_dsyev(LAPACK_ROW_MAJOR, 'V', 'U', 2, vec, 2, eig) != 0 || !(eig[0] * eig[1] > 0.0))
+		return 0;
+	for (int e = 0; e < 2; e++) {
+		double t = (vec[0 * 2 + e] * p[3] + vec[1 * 2 + e] * p[4]) / eig[e];
+
+		if (e == 0)
+			c[0] = c[1] = 0.0;
+		c[0] -= vec[0 * 2 + e] * t;
+		c[1] -= vec[1 * 2 + e] * t;
+	}
+	k = 1.0 + p[0] * c[0] * c[0] + 2 * p[2] * c[0] * c[1] + p[1] * c[1] * c[1];
+	if (!(eig[0] / k > 0.0 && eig[1] / k > 0.0))
+		return 0;
+	for (int r = 0; r < 2; r++)
+		for (int col = 0; col < 2; col++)
+			m[r][col] = vec[r * 2 + 0] * sqrt(eig[0] / k) * vec[col * 2 + 0] +
+				    vec[r * 2 + 1] * sqrt(eig[1] / k) * vec[col * 2 + 1];
+	b[0] = c[0], b[1] = c[1];
+	w[0][0] = m[0][0], w[0][1] = w[1][0] = m[0][1], w[1][1] = m[1][1];
+	return 0;
+}
+
+/* A robot yaws about its own vertical, which is nearly always a sensor axis: when the
+ * fitted plane normal is within PLANE_SNAP_DEG of one, use the axis itself, so a few
+ * tilted rows do not tip the plane and "z left alone" means exactly z. */
+#define PLANE_SNAP_DEG 15.0
+static void snap_to_axis(double nrm[3], double e1[3], double e2[3])
+{
+	int axis = 0;
+
+	for (int a = 1; a < 3; a++)
+		if (fabs(nrm[a]) > fabs(nrm[axis]))
+			axis = a;
+	if (fabs(nrm[axis]) < cos(PLANE_SNAP_DEG * RAD_PER_DEG))
+		return;
+	memset(nrm, 0, 3 * sizeof(double));
+	nrm[axis] = 1.0;
+	/* e1 = the old e1 with its normal component removed; e2 = n x e1. */
+	e1[axis] = 0.0;
+	vec3_normalize(e1, e1);
+	vec3_cross(nrm, e1, e2);
+}
+
+int calib_fit_planar(const double (*raw)[3], size_t n, const struct calib_fit_options *opt,
+		     struct calib_fit_result *res, struct error_info *err)
+{
+	static const double origin[3] = {0, 0, 0};
+	struct calib_refine_report rep;
+	double mean[3], eig[3], vec[9], e1[3], e2[3], nrm[3], s2 = 0.0, s, b[3], w[3][3];
+	double w2[2][2], det, r_h, pb[2], vert = 0.0;
+	double (*x)[3];
+	int rc;
+
+	memset(res, 0, sizeof(*res));
+	res->method = CALIB_METHOD_PLANAR;
+	res->sample_count = n;
+	if (n < 12)
+		return error_info_set(err, -EINVAL,
+				      "planar fit needs at least 12 samples, got %zu: turn the robot through a full circle", n);
+	if (covariance_eigen(raw, n, origin, false, mean, eig, vec) != 0)
+		return error_info_set(err, -EDOM, "cannot analyse the sample spread");
+	for (int a = 0; a < 3; a++) {
+		e1[a] = vec[a * 3 + 2];
+		e2[a] = vec[a * 3 + 1];
+	}
+	vec3_cross(e1, e2, nrm);
+	snap_to_axis(nrm, e1, e2);
+	x = malloc(n * sizeof(*x));
+	if (!x)
+		return error_info_set(err, -ENOMEM, "out of memory for %zu samples", n);
+	for (size_t i = 0; i < n; i++) {
+		double d[3];
+
+		vec3_sub(raw[i], mean, d);
+		x[i][0] = vec3_dot(d, e1);
+		x[i][1] = vec3_dot(d, e2);
+		x[i][2] = 0.0;
+		s2 += (x[i][0] * x[i][0] + x[i][1] * x[i][1]) / (double)n;
+	}
+	s = sqrt(s2);
+	if (!(s > 0.0)) {
+		free(x);
+		return error_info_set(err, -EDOM, "all samples are identical: turn the robot through a full circle");
+	}
+	for (size_t i = 0; i < n; i++) {
+		x[i][0] /= s;
+		x[i][1] /= s;
+	}
+	rc = planar_start((const double (*)[3])x, n, b, w);
+	if (rc == 0)
+		rc = calib_fit_refine((const double (*)[3])x, n, CALIB_METHOD_PLANAR, opt, b, w, NULL, &rep);
+	free(x);
+	if (rc)
+		return error_info_set(err, rc, "planar fit failed on %zu samples: turn the robot through "
+				      "at least one full circle", n);
+	w2[0][0] = w[0][0] / s, w2[0][1] = w[0][1] / s, w2[1][0] = w[1][0] / s, w2[1][1] = w[1][1] / s;
+	det = w2[0][0] * w2[1][1] - w2[0][1] * w2[1][0];
+	if (!(det > 0.0) || !(w2[0][0] > 0.0))
+		return error_info_set(err, -EDOM, "planar fit is not an ellipse: the samples do not "
+				      "close a circle; turn through 360 degrees");
+	r_h = 1.0 / sqrt(det);
+	pb[0] = b[0] * s, pb[1] = b[1] * s;
+	/* Offset along the plane normal is unobservable: leave that component of the raw
+	 * field alone (offset 0, gain 1), exactly as z for a level robot. */
+	{
+		double along = vec3_dot(mean, nrm);
+
+		for (int a = 0; a < 3; a++)
+			res->model.offset[a] = mean[a] - along * nrm[a] + pb[0] * e1[a] + pb[1] * e2[a];
+	}
+	for (int r = 0; r < 3; r++) {
+		for (int c = 0; c < 3; c++) {
+			double basis_r[2] = {e1[r], e2[r]}, basis_c[2] = {e1[c], e2[c]}, sum = nrm[r] * nrm[c];
+
+			for (int i = 0; i < 2; i++)
+				for (int j = 0; j < 2; j++)
+					sum += basis_r[i] * w2[i][j] * r_h * basis_c[j];
+			res->model.matrix[r][c] = sum;
+		}
+	}
+	for (size_t i = 0; i < n; i++) {
+		double d[3];
+
+		vec3_sub(raw[i], res->model.offset, d);
+		vert += vec3_dot(d, nrm) / (double)n;
+	}
+	res->radius = r_h;
+	res->field_reference = opt->expected_field > 0.0 ? opt->expected_field : sqrt(r_h * r_h + vert * vert);
+	res->residual_rms = rep.rms * r_h;
+	res->residual_rms_pct = rep.rms * 100.0;
+	res->outlier_count = rep.outliers;
+	res->iterations = rep.iterations;
+	res->converged = rep.converged;
+	res->condition_number = rep.condition_number;
+	res->has_plane = true;
+	memcpy(res->plane_normal, nrm, sizeof(nrm));
+	snprintf(res->reason, sizeof(res->reason),
+		 "planar fit requested: in-plane offset and scale; offset along the plane normal "
+		 "(%.2f, %.2f, %.2f) not identifiable, left at 0", nrm[0], nrm[1], nrm[2]);
+	return 0;
+}
+
+static int fit_one(enum calib_method method, const double (*raw)[3], size_t n,
+		   const struct calib_fit_options *opt, struct calib_fit_result *res, struct error_info *err)
+{
+	switch (method) {
+	case CALIB_METHOD_ELLIPSOID: return calib_fit_ellipsoid(raw, n, opt, res, err);
+	case CALIB_METHOD_DIAGONAL: return calib_fit_diagonal(raw, n, opt, res, err);
+	case CALIB_METHOD_SPHERE: return calib_fit_sphere(raw, n, opt, res, err);
+	case CALIB_METHOD_PLANAR: return calib_fit_planar(raw, n, opt, res, err);
+	case CALIB_METHOD_MINMAX: return calib_fit_minmax(raw, n, opt, res, err);
+	default: return error_info_set(err, -EINVAL, "unknown calibration method %d", (int)method);
+	}
+}
+
+int calib_fit_auto(const double (*raw)[3], size_t n, const struct calib_fit_options *opt,
+		   struct calib_fit_result *res, struct error_info *err)
+{
+	struct calib_identifiability id;
+	char why[sizeof(res->reason)] = "";
+	enum calib_method method;
+	int rc = -EDOM;
+
+	if (n < 12)
+		return error_info_set(err, -EINVAL, "only %zu samples: record at least a few hundred while "
+				      "rotating the sensor through all orientations", n);
+	calib_fit_identifiability(raw, n, &id);
+	snprintf(why, sizeof(why), "%.250s", id.reason);
+	for (method = id.richest;; method++) {
+		struct error_info step_err;
+		size_t len = strlen(why);
+
+		error_info_clear(&step_err);
+		rc = fit_one(method, raw, n, opt, res, &step_err);
+		if (rc == 0 && method != CALIB_METHOD_PLANAR) {
+			double ratio = axis_ratio(res->model.matrix);
+
+			if (ratio > MAX_AXIS_RATIO || !(res->condition_number < MAX_CONDITION)) {
+				snprintf(why + len, sizeof(why) - len, "; %s rejected (axis ratio %.2f, condition %.2g)",
+					 calib_method_name(method), ratio, res->condition_number);
+				rc = -EDOM;
+			}
+		} else if (rc != 0) {
+			snprintf(why + len, sizeof(why) - len, "; %s failed (%.160s)", calib_method_name(method),
+				 step_err.text);
+		}
+		if (rc == 0 || method == CALIB_METHOD_PLANAR)
+			break;
+	}
+	if (rc != 0)
+		return error_info_set(err, rc, "no calibration model fits these %zu samples (%s): record again, "
+				      "rotating through every orientation the robot allows", n, why);
+	{
+		size_t len = strlen(why);
+
+		snprintf(why + len, sizeof(why) - len, "; used %s", calib_method_name(method));
+	}
+	memcpy(res->reason, why, sizeof(why));
+	return 0;
+}
+
+int calib_fit_run(enum calib_method method, const double (*raw)[3], size_t n,
+		  const struct calib_fit_options *opt, struct calib_fit_result *res, struct error_info *err)
+{
+	if (method == CALIB_METHOD_AUTO)
+		return calib_fit_auto(raw, n, opt, res, err);
+	return fit_one(method, raw, n, opt, res, err);
+}

@@ -1,0 +1,182 @@
+/* calib_pipeline: fit, judge, align and package a calibration (see calib_pipeline.h). */
+#include "headingd/calib/calib_pipeline.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "headingd/base/vec3.h"
+
+void calib_pipeline_options_defaults(struct calib_pipeline_options *opt)
+{
+	memset(opt, 0, sizeof(*opt));
+	opt->method = CALIB_METHOD_AUTO;
+	opt->inclination_deg = NAN;
+	opt->max_residual_pct = 5.0;
+	opt->min_coverage = 0.4;
+	opt->align = true;
+	opt->sensor_part = "";
+}
+
+/* A residual of p % of |B| moves the horizontal field's direction by about
+ * atan(p/100 / cos I): the steeper the field, the smaller its horizontal part. */
+static double expected_heading_error_deg(double residual_pct, double inclination_deg)
+{
+	double cos_i = cos((isfinite(inclination_deg) ? inclination_deg : 60.0) * RAD_PER_DEG);
+
+	if (cos_i < 0.1)
+		cos_i = 0.1;
+	return atan(residual_pct / 100.0 / cos_i) * DEG_PER_RAD;
+}
+
+static void align(const struct sample *samples, size_t n, struct calib_pipeline_result *out,
+		  double (*mag)[3], double (*acc)[3])
+{
+	struct calib_align_options aopt;
+	struct error_info err;
+	size_t pairs = 0;
+
+	for (size_t i = 0; i < n; i++) {
+		const struct sample *s = &samples[i];
+
+		if (!s->has_mag || !s->has_accel || s->saturated)
+			continue;
+		calib_model_apply(&out->calibration.mag, s->mag_ut, mag[pairs]);
+		calibration_apply_accel(&out->calibration, s->accel_mps2, acc[pairs]);
+		pairs++;
+	}
+	calib_align_options_defaults(&aopt);
+	if (calib_align_estimate((const double (*)[3])mag, (const double (*)[3])acc, pairs, &aopt, &out->alignment,
+				 &err) != 0) {
+		snprintf(out->align_note, sizeof(out->align_note), "%s", err.text);
+		return;
+	}
+	out->aligned = true;
+	memcpy(out->calibration.mag_alignment, out->alignment.matrix, sizeof(out->alignment.matrix));
+	out->calibration.has_dip_reference = true;
+	out->calibration.dip_reference_deg = out->alignment.dip_reference_deg;
+	out->quality.has_alignment = true;
+	out->quality.alignment_deg = out->alignment.angle_deg;
+	out->quality.dip_std_before_deg = out->alignment.dip_std_before_deg;
+	out->quality.dip_std_after_deg = out->alignment.dip_std_after_deg;
+}
+
+int calib_pipeline_run(const struct sample *samples, size_t n, const struct calib_pipeline_options *opt,
+		       struct calib_pipeline_result *out, struct error_info *err)
+{
+	struct calib_fit_options fopt;
+	struct calib_quality_limits lim;
+	double (*mag)[3] = malloc((n + 1) * sizeof(*mag));
+	double (*acc)[3] = malloc((n + 1) * sizeof(*acc));
+	bool has_accel = false;
+	size_t n_mag;
+	int rc;
+
+	memset(out, 0, sizeof(*out));
+	if (!mag || !acc) {
+		free(mag);
+		free(acc);
+		return error_info_set(err, -ENOMEM, "out of memory for %zu samples", n);
+	}
+	n_mag = calib_fit_rows_mag(samples, n, mag);
+	calib_fit_options_defaults(&fopt);
+	fopt.expected_field = opt->expected_field_ut;
+	rc = calib_fit_run(opt->method, (const double (*)[3])mag, n_mag, &fopt, &out->fit, err);
+	if (rc != 0)
+		goto done;
+	calib_quality_limits_defaults(&lim);
+	lim.expected_field = opt->expected_field_ut;
+	lim.range = opt->range_ut;
+	lim.max_residual_pct = opt->max_residual_pct;
+	/* A planar fit covers a ring by design: coverage of the sphere is not its measure. */
+	lim.min_coverage = out->fit.method == CALIB_METHOD_PLANAR ? 0.0 : opt->min_coverage;
+	calib_quality_evaluate((const double (*)[3])mag, n_mag, &out->fit, &lim, &out->quality);
+
+	calibration_identity(&out->calibration);
+	out->calibration.has_mag = true;
+	out->calibration.mag = out->fit.model;
+	out->calibration.field_reference_ut = out->fit.field_reference;
+
+	for (size_t i = 0; i < n && !has_accel; i++)
+		has_accel = samples[i].has_accel;
+	snprintf(out->accel_note, sizeof(out->accel_note), "%s", opt->accel ? "" : "not requested");
+	if (opt->accel && has_accel) {
+		size_t n_acc = calib_fit_rows_accel(samples, n, acc);
+		struct error_info aerr;
+
+		if (calib_accel_fit((const double (*)[3])acc, n_acc, &fopt, &out->accel_fit, &aerr) == 0) {
+			out->has_accel_fit = true;
+			out->calibration.has_accel = true;
+			out->calibration.accel = out->accel_fit.model;
+		} else {
+			snprintf(out->accel_note, sizeof(out->accel_note), "%s", aerr.text);
+		}
+	} else if (opt->accel) {
+		snprintf(out->accel_note, sizeof(out->accel_note), "no accelerometer data");
+	}
+
+	if (!opt->align)
+		snprintf(out->align_note, sizeof(out->align_note), "not requested");
+	else if (!has_accel)
+		snprintf(out->align_note, sizeof(out->align_note), "no accelerometer data");
+	else if (out->fit.method == CALIB_METHOD_PLANAR)
+		snprintf(out->align_note, sizeof(out->align_note),
+			 "planar data: without tilts the rotation is not observable");
+	else
+		align(samples, n, out, mag, acc);
+
+	out->expected_error_deg = expected_heading_error_deg(out->quality.residual_rms_pct, opt->inclination_deg);
+	snprintf(out->meta.method, sizeof(out->meta.method), "%s", calib_method_name(out->fit.method));
+	snprintf(out->meta.method_reason, sizeof(out->meta.method_reason), "%s", out->fit.reason);
+	snprintf(out->meta.sensor_part, sizeof(out->meta.sensor_part), "%s", opt->sensor_part ? opt->sensor_part : "");
+	out->meta.sample_count = n_mag;
+	out->meta.has_quality = true;
+	out->meta.quality = out->quality;
+done:
+	free(mag);
+	free(acc);
+	return rc;
+}
+
+json_t *calib_pipeline_report_json(const struct calib_pipeline_result *res, const char *written)
+{
+	const struct calib_quality *q = &res->quality;
+	const struct calibration *cal = &res->calibration;
+	json_t *o = json_pack("{s:s,s:s,s:I,s:I,s:[f,f,f],s:[[f,f,f],[f,f,f],[f,f,f]],s:f,s:f,s:f,s:f,s:f,s:f,"
+			      "s:f,s:[f,f,f],s:f,s:b,s:s,s:o}",
+			      "method", calib_method_name(res->fit.method), "reason", res->fit.reason,
+			      "samples", (json_int_t)q->sample_count, "outliers", (json_int_t)q->outlier_count,
+			      "offset", cal->mag.offset[0], cal->mag.offset[1], cal->mag.offset[2],
+			      "matrix", cal->mag.matrix[0][0], cal->mag.matrix[0][1], cal->mag.matrix[0][2],
+			      cal->mag.matrix[1][0], cal->mag.matrix[1][1], cal->mag.matrix[1][2],
+			      cal->mag.matrix[2][0], cal->mag.matrix[2][1], cal->mag.matrix[2][2],
+			      "fitted_field", q->fitted_field, "field_reference", cal->field_reference_ut,
+			      "expected_field", q->expected_field, "residual_rms_pct", q->residual_rms_pct,
+			      "coverage_pct", 100.0 * q->coverage, "largest_gap_deg", q->largest_gap_deg,
+			      "condition_number", isfinite(q->condition_number) ? q->condition_number : 1e300,
+			      "w_eigenvalues", q->w_eigenvalues[0], q->w_eigenvalues[1], q->w_eigenvalues[2],
+			      "expected_error_deg", res->expected_error_deg, "accepted", q->accepted,
+			      "verdict", q->reasons, "output", written ? json_string(written) : json_null());
+
+	if (!o)
+		return NULL;
+	if (res->aligned)
+		json_object_set_new(o, "alignment",
+				    json_pack("{s:f,s:f,s:f,s:f}", "angle_deg", res->alignment.angle_deg,
+					      "dip_reference_deg", res->alignment.dip_reference_deg,
+					      "dip_std_before_deg", res->alignment.dip_std_before_deg,
+					      "dip_std_after_deg", res->alignment.dip_std_after_deg));
+	else
+		json_object_set_new(o, "alignment", json_pack("{s:s}", "skipped", res->align_note));
+	if (res->has_accel_fit)
+		json_object_set_new(o, "accel",
+				    json_pack("{s:s,s:[f,f,f],s:f}", "method", calib_method_name(res->accel_fit.method),
+					      "offset", res->accel_fit.model.offset[0], res->accel_fit.model.offset[1],
+					      res->accel_fit.model.offset[2], "residual_rms_pct",
+					      res->accel_fit.residual_rms_pct));
+	else
+		json_object_set_new(o, "accel", json_pack("{s:s}", "skipped", res->accel_note));
+	return o;
+}

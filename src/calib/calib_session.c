@@ -1,0 +1,186 @@
+/* calib_session: sample collection with angular spacing and coverage (see calib_session.h). */
+#include "headingd/calib/calib_session.h"
+
+#include <errno.h>
+#include <lapacke.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "headingd/base/vec3.h"
+
+void calib_session_config_defaults(struct calib_session_config *cfg)
+{
+	/* 0.7 deg: about the sensor noise (0.3 uT on a 50 uT sphere is 0.34 deg), so a pose held
+	 * still fills its noise cloud with a few dozen samples and then adds nothing, while a
+	 * tumble keeps nearly every new direction. tools/bench_recalibration measured the live
+	 * error after a 60 deg/s tumble: p95 0.31 deg from the ~1250 samples of 2.5 deg spacing,
+	 * 0.21 deg from the ~5400 of 0.7 deg, in the same 84 s. */
+	cfg->min_spacing_deg = 0.7;
+	cfg->coverage_goal = 0.9;
+	cfg->max_samples = 8000;
+	cfg->cells = SPHERE_COVERAGE_DEFAULT_CELLS;
+	cfg->planar = false;
+	cfg->field_radius_ut = 50.0;
+}
+
+int calib_session_init(struct calib_session *session, const struct calib_session_config *cfg)
+{
+	int rc;
+
+	memset(session, 0, sizeof(*session));
+	session->config = *cfg;
+	if (cfg->max_samples == 0 || cfg->coverage_goal <= 0.0 || cfg->coverage_goal > 1.0 ||
+	    cfg->field_radius_ut <= 0.0 || cfg->min_spacing_deg < 0.0)
+		return -EINVAL;
+	rc = sphere_coverage_init(&session->coverage, cfg->cells);
+	if (rc < 0)
+		return rc;
+	session->samples = calloc(cfg->max_samples, sizeof(*session->samples));
+	if (!session->samples) {
+		calib_session_free(session);
+		return -ENOMEM;
+	}
+	return 0;
+}
+
+void calib_session_free(struct calib_session *session)
+{
+	free(session->samples);
+	session->samples = NULL;
+	session->count = 0;
+}
+
+/* Linear least-squares sphere: |m|^2 = 2 c.m + k, solved from its 4x4 normal equations.
+ * Falls back to the box midpoint while the samples cannot determine a centre. */
+static void estimate_centre(struct calib_session *session)
+{
+	double ata[16] = { 0 }, atb[4] = { 0 };
+	lapack_int ipiv[4];
+
+	for (int i = 0; i < 3; i++)
+		session->centre_ut[i] = 0.5 * (session->box_min[i] + session->box_max[i]);
+	if (session->count < 10)
+		return;
+	for (size_t n = 0; n < session->count; n++) {
+		const double *m = session->samples[n].mag_ut;
+		double row[4] = { 2.0 * m[0], 2.0 * m[1], 2.0 * m[2], 1.0 };
+		double rhs = vec3_dot(m, m);
+
+		for (int r = 0; r < 4; r++) {
+			atb[r] += row[r] * rhs;
+			for (int c = 0; c < 4; c++)
+				ata[r * 4 + c] += row[r] * row[c];
+		}
+	}
+	if (LAPACKE_dgesv(LAPACK_ROW_MAJOR, 4, 1, ata, 4, ipiv, atb, 1) != 0)
+		return;
+	for (int i = 0; i < 3; i++)
+		if (!isfinite(atb[i]))
+			return;
+	memcpy(session->centre_ut, atb, sizeof(session->centre_ut));
+}
+
+bool calib_session_offer(struct calib_session *session, const struct sample *s)
+{
+	double radius_ut = session->config.field_radius_ut;
+	double chord, chord2;
+
+	/* Planar: samples lie on a ring of the horizontal field, whose radius (about half the
+	 * x/y box) is well below |m| at high dip; space them along that ring. */
+	if (session->config.planar && session->count > 0) {
+		radius_ut = 0.25 * (session->box_max[0] - session->box_min[0] + session->box_max[1] - session->box_min[1]);
+		if (radius_ut < 1.0)
+			radius_ut = 1.0;
+	}
+	chord = 2.0 * radius_ut * sin(0.5 * session->config.min_spacing_deg * RAD_PER_DEG);
+	chord2 = chord * chord;
+
+	session->seen++;
+	if (!s->has_mag || (s->saturated & SAMPLE_SAT_MAG_ANY) || session->count >= session->config.max_samples)
+		return false;
+	for (size_t i = 0; i < session->count; i++) {
+		double d[3];
+
+		vec3_sub(s->mag_ut, session->samples[i].mag_ut, d);
+		if (vec3_dot(d, d) < chord2)
+			return false;
+	}
+	for (int i = 0; i < 3; i++) {
+		if (session->count == 0 || s->mag_ut[i] < session->box_min[i])
+			session->box_min[i] = s->mag_ut[i];
+		if (session->count == 0 || s->mag_ut[i] > session->box_max[i])
+			session->box_max[i] = s->mag_ut[i];
+	}
+	session->samples[session->count++] = *s;
+	return true;
+}
+
+void calib_session_refresh(struct calib_session *session)
+{
+	double box_centre[3];
+
+	estimate_centre(session);
+	for (int i = 0; i < 3; i++)
+		box_centre[i] = 0.5 * (session->box_min[i] + session->box_max[i]);
+	sphere_coverage_reset(&session->coverage);
+	memset(session->azimuth_hits, 0, sizeof(session->azimuth_hits));
+	for (size_t n = 0; n < session->count; n++) {
+		const double *m = session->samples[n].mag_ut;
+		double dir[3], az;
+
+		vec3_sub(m, session->centre_ut, dir);
+		sphere_coverage_add(&session->coverage, dir);
+		az = atan2(m[1] - box_centre[1], m[0] - box_centre[0]) * DEG_PER_RAD;
+		session->azimuth_hits[(unsigned)(angle_wrap_360_deg(az) / 10.0) % 36u]++;
+	}
+}
+
+static double planar_coverage(const struct calib_session *session)
+{
+	unsigned filled = 0;
+
+	for (int i = 0; i < 36; i++)
+		filled += session->azimuth_hits[i] > 0;
+	return filled / 36.0;
+}
+
+double calib_session_coverage(const struct calib_session *session)
+{
+	if (session->config.planar)
+		return planar_coverage(session);
+	return sphere_coverage_fraction(&session->coverage, 1);
+}
+
+bool calib_session_goal_reached(const struct calib_session *session)
+{
+	return calib_session_coverage(session) >= session->config.coverage_goal;
+}
+
+void calib_session_guidance(const struct calib_session *session, char *buf, size_t len)
+{
+	static const char *axis_names[3] = { "x", "y", "z" };
+	double dir[1][3], gap;
+	int axis = 0;
+
+	if (calib_session_goal_reached(session)) {
+		snprintf(buf, len, "%s", "");
+		return;
+	}
+	if (session->config.planar) {
+		snprintf(buf, len, "keep turning the robot slowly on the spot through a full circle");
+		return;
+	}
+	if (sphere_coverage_missing(&session->coverage, dir, &gap, 1) == 0) {
+		snprintf(buf, len, "keep tumbling the sensor slowly through every orientation");
+		return;
+	}
+	for (int i = 1; i < 3; i++)
+		if (fabs(dir[0][i]) > fabs(dir[0][axis]))
+			axis = i;
+	snprintf(buf, len,
+		 "turn the sensor so its %s%s axis points along the magnetic field (north and, in the "
+		 "northern hemisphere, steeply down); about %.0f degrees of directions around it are unvisited",
+		 dir[0][axis] < 0 ? "-" : "+", axis_names[axis], gap);
+}

@@ -1,0 +1,265 @@
+/* cmd_replay: `headingd replay --input RAW.csv [--calibration CAL.json] [--config CONF]
+ * [--date YYYY-MM-DD]`: run a raw recording through the same heading engine the daemon uses
+ * and print one compact JSON object per sample, in input order.
+ *
+ * Keys, in this order: t, heading_mag, heading_true, heading_grid, declination, convergence,
+ * pitch, roll (deg), field (uT), dip (deg), valid, reject (gate names), age (s since the last
+ * good heading), declination_flagged, and true_heading_mag, true_pitch, true_roll when the
+ * recording has ground-truth columns. Values that do not exist are null: true/grid/
+ * declination/convergence without a [location], heading_mag before the first good sample.
+ * Rows lacking accel or mag cannot give a tilt-compensated heading and are skipped; a file
+ * without both column groups is an error. With a [location], the geomagnetic reference is
+ * computed once, at the site and the recording's date (--date, default today). The
+ * disruptor gate never fires here: a recording holds no GPIO state. */
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <jansson.h>
+
+#include "headingd/calib/calib_file.h"
+#include "headingd/cli/commands.h"
+#include "headingd/config/config.h"
+#include "headingd/geo/geomag.h"
+#include "headingd/config/site_reference.h"
+#include "headingd/engine/heading_engine.h"
+#include "headingd/recording/raw_csv.h"
+
+struct replay_options {
+	const char *input;
+	const char *calibration;
+	const char *config;
+	const char *date;
+};
+
+static void usage(FILE *out)
+{
+	fprintf(out,
+		"usage: headingd replay --input RAW.csv [--calibration CAL.json] [--config CONF] [--date YYYY-MM-DD]\n"
+		"\n"
+		"Compute headings for a raw CSV recording with the daemon's engine: one JSON object per\n"
+		"sample that has accel and mag, in input order, on stdout.\n"
+		"  --input RAW.csv      the recording (t,ax,ay,az,mx,my,mz; see headingd record)\n"
+		"  --calibration FILE   calibration JSON (headingd fit); default: uncalibrated\n"
+		"  --config CONF        mount, filter, gate and [location] settings (headingd.conf format)\n"
+		"  --date YYYY-MM-DD    date of the recording for the magnetic model (default: today)\n");
+}
+
+static int parse_args(int argc, char **argv, struct replay_options *opts)
+{
+	static const struct option long_opts[] = {
+		{ "input", required_argument, NULL, 'i' },
+		{ "calibration", required_argument, NULL, 'c' },
+		{ "config", required_argument, NULL, 'C' },
+		{ "date", required_argument, NULL, 'd' },
+		{ "help", no_argument, NULL, 'h' },
+		{ NULL, 0, NULL, 0 },
+	};
+	int c;
+
+	memset(opts, 0, sizeof(*opts));
+	optind = 1;
+	while ((c = getopt_long(argc, argv, "i:c:C:d:h", long_opts, NULL)) != -1) {
+		switch (c) {
+		case 'i':
+			opts->input = optarg;
+			break;
+		case 'c':
+			opts->calibration = optarg;
+			break;
+		case 'C':
+			opts->config = optarg;
+			break;
+		case 'd':
+			opts->date = optarg;
+			break;
+		case 'h':
+			usage(stdout);
+			return 1;
+		default:
+			usage(stderr);
+			return -1;
+		}
+	}
+	if (optind < argc) {
+		fprintf(stderr, "headingd replay: unexpected argument '%s'\n", argv[optind]);
+		usage(stderr);
+		return -1;
+	}
+	if (!opts->input) {
+		fprintf(stderr, "headingd replay: --input RAW.csv is required\n");
+		usage(stderr);
+		return -1;
+	}
+	return 0;
+}
+
+/* The site's reference at the given decimal year, or no location. */
+static int reference_compute(const struct config_location *loc, double year, struct heading_reference *ref,
+			     struct error_info *err)
+{
+	struct geomag *model = NULL;
+	int rc;
+
+	if (loc->has_location) {
+		model = site_reference_open_model(loc, err);
+		if (!model)
+			return err ? err->code : -ENOENT;
+	}
+	rc = site_reference_compute(model, loc, year, ref, err);
+	if (rc == 0 && ref->outside_model_validity) {
+		double lo, hi;
+
+		geomag_validity_years(model, &lo, &hi);
+		fprintf(stderr,
+			"headingd replay: warning: magnetic model %s is valid for %.1f-%.1f, not %.2f: "
+			"declination is flagged; install a newer model or pass --date\n",
+			geomag_model_name(model), lo, hi, year);
+	}
+	geomag_close(model);
+	return rc;
+}
+
+static int set_number(json_t *obj, const char *key, double v)
+{
+	return json_object_set_new(obj, key, isfinite(v) ? json_real(v) : json_null());
+}
+
+static json_t *output_json(const struct heading_output *out, const struct raw_truth *truth)
+{
+	json_t *obj = json_object();
+	json_t *reject = json_array();
+	int f = 0;
+
+	if (!obj || !reject) {
+		json_decref(obj);
+		json_decref(reject);
+		return NULL;
+	}
+	for (unsigned bit = 0; bit < HEADING_REJECT_COUNT; bit++)
+		if (out->reject & (1u << bit))
+			f |= json_array_append_new(reject, json_string(heading_reject_name(bit)));
+	f |= set_number(obj, "t", out->t_s);
+	f |= set_number(obj, "heading_mag", out->heading_mag_deg);
+	f |= set_number(obj, "heading_true", out->heading_true_deg);
+	f |= set_number(obj, "heading_grid", out->heading_grid_deg);
+	f |= set_number(obj, "declination", out->declination_deg);
+	f |= set_number(obj, "convergence", out->convergence_deg);
+	f |= set_number(obj, "pitch", out->pitch_deg);
+	f |= set_number(obj, "roll", out->roll_deg);
+	f |= set_number(obj, "field", out->field_ut);
+	f |= set_number(obj, "dip", out->dip_deg);
+	f |= json_object_set_new(obj, "valid", json_boolean(out->valid));
+	f |= json_object_set_new(obj, "reject", reject);
+	f |= set_number(obj, "age", out->age_s);
+	f |= json_object_set_new(obj, "declination_flagged", json_boolean(out->declination_flagged));
+	if (truth) {
+		f |= set_number(obj, "true_heading_mag", truth->heading_mag_deg);
+		f |= set_number(obj, "true_pitch", truth->pitch_deg);
+		f |= set_number(obj, "true_roll", truth->roll_deg);
+	}
+	if (f) {
+		json_decref(obj);
+		return NULL;
+	}
+	return obj;
+}
+
+int cmd_replay_main(int argc, char **argv)
+{
+	struct replay_options opts;
+	struct headingd_config *cfg = NULL;
+	struct raw_recording rec = { 0 };
+	struct calibration cal;
+	struct heading_reference ref;
+	struct heading_engine engine;
+	struct error_info err;
+	int status = 1;
+
+	int rc = parse_args(argc, argv, &opts);
+	if (rc != 0)
+		return rc > 0 ? 0 : 2;
+
+	double year;
+	if (opts.date) {
+		if (geomag_decimal_year_parse(opts.date, &year) < 0) {
+			fprintf(stderr, "headingd replay: --date %s: not a date; use YYYY-MM-DD\n", opts.date);
+			return 2;
+		}
+	} else {
+		year = geomag_decimal_year((double)time(NULL));
+	}
+
+	cfg = malloc(sizeof(*cfg));
+	if (!cfg) {
+		fprintf(stderr, "headingd replay: out of memory\n");
+		return 1;
+	}
+	if (opts.config) {
+		if (config_load_file(opts.config, cfg, &err) < 0) {
+			fprintf(stderr, "headingd replay: %s\n", err.text);
+			goto out;
+		}
+	} else {
+		config_defaults(cfg);
+	}
+
+	calibration_identity(&cal);
+	if (opts.calibration && calib_file_read_path(opts.calibration, &cal, NULL, &err) < 0) {
+		fprintf(stderr, "headingd replay: %s\n", err.text);
+		goto out;
+	}
+
+	if (reference_compute(&cfg->location, year, &ref, &err) < 0) {
+		fprintf(stderr, "headingd replay: magnetic model for [location] of %s: %s\n", cfg->source, err.text);
+		goto out;
+	}
+
+	if (raw_csv_read_file(opts.input, &rec, &err) < 0) {
+		fprintf(stderr, "headingd replay: %s\n", err.text);
+		goto out;
+	}
+	if (!rec.has_accel || !rec.has_mag) {
+		fprintf(stderr,
+			"headingd replay: %s has no %s columns: a tilt-compensated heading needs both the "
+			"accelerometer (ax,ay,az) and the magnetometer (mx,my,mz)\n",
+			opts.input, rec.has_accel ? "mx,my,mz" : "ax,ay,az");
+		goto out;
+	}
+
+	heading_engine_init(&engine, &cfg->engine, opts.calibration ? &cal : NULL, &ref);
+	for (size_t i = 0; i < rec.count; i++) {
+		const struct sample *s = &rec.samples[i];
+		struct heading_output out;
+		if (rec.has_motion && isfinite(rec.motion[i].speed_mps))
+			heading_engine_set_motion(&engine, &(struct motion_input){ s->t_s, rec.motion[i].speed_mps,
+										   rec.motion[i].yaw_rate_dps, s->t_s });
+		if (!s->has_accel || !s->has_mag)
+			continue;
+		heading_engine_step(&engine, s, false, &out);
+		json_t *obj = output_json(&out, rec.has_truth ? &rec.truth[i] : NULL);
+		if (!obj) {
+			fprintf(stderr, "headingd replay: out of memory building JSON\n");
+			goto out;
+		}
+		int dump = json_dumpf(obj, stdout, JSON_COMPACT | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(12));
+		json_decref(obj);
+		if (dump < 0 || putchar('\n') == EOF) {
+			fprintf(stderr, "headingd replay: cannot write to stdout\n");
+			goto out;
+		}
+	}
+	if (fflush(stdout) != 0) {
+		fprintf(stderr, "headingd replay: cannot write to stdout\n");
+		goto out;
+	}
+	status = 0;
+out:
+	raw_recording_free(&rec);
+	free(cfg);
+	return status;
+}

@@ -1,0 +1,545 @@
+/* config: load the INI configuration into struct headingd_config (include/headingd/config/config.h).
+ *
+ * inih does the INI syntax; this file is generic over the key table in config_keys.c. The
+ * Debian build of inih does not pass line numbers to the handler, so the text is fed to
+ * ini_parse_stream through a reader that counts lines itself: the handler runs right after
+ * the reader returned the key's line, so the count is the key's line. */
+#include "headingd/config/config.h"
+#include "headingd/sensor/stuck_detector.h"
+
+#include <errno.h>
+#include <ini.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include "headingd/engine/mount.h"
+
+#define CONFIG_KEYS_MAX 128
+#define LOCATION_KEYS 5
+
+struct load_state {
+	struct headingd_config *cfg;
+	const char *name;
+	const char *text;
+	size_t pos;
+	int lineno;
+	bool line_indented;                 /* current line starts with a blank */
+	int section_line;                   /* line of the latest [section] header */
+	char section[CONFIG_NAME_MAX];
+	int seen_line[CONFIG_KEYS_MAX];     /* per key: line it was given on, 0 = not given */
+	int location_line;                  /* first [location] header, 0 = none */
+	int disruptor_line[CONFIG_DISRUPTORS_MAX];
+	bool failed;
+	struct error_info *err;
+};
+
+void config_defaults(struct headingd_config *cfg)
+{
+	memset(cfg, 0, sizeof(*cfg));
+	snprintf(cfg->source, sizeof(cfg->source), "(defaults)");
+
+	snprintf(cfg->sensor.bus, sizeof(cfg->sensor.bus), "/dev/i2c-1");
+	cfg->sensor.part = CONFIG_SENSOR_PART_AUTO;
+	cfg->sensor.rate_hz = 50.0;
+	cfg->sensor.accel_odr_hz = 100.0;
+	cfg->sensor.accel_range_g = 2;
+	cfg->sensor.mag_odr_hz = 0.0;
+	/* 1.9 G rather than the chip's 1.3 G reset value: Earth's field (<= 0.65 G) plus a
+	 * robot's hard iron (easily 0.5 G) would clip at 1.3 G. */
+	cfg->sensor.mag_range_gauss = 1.9;
+	cfg->sensor.mag_offset_cancellation = false;
+	cfg->sensor.verify_interval_s = 5.0;
+	cfg->sensor.stuck_readings = STUCK_DETECTOR_DEFAULT_MAG_MAX_IDENTICAL;
+
+	sim_params_defaults(&cfg->sim);
+
+	snprintf(cfg->location.model, sizeof(cfg->location.model), "wmm2025");
+
+	heading_engine_config_defaults(&cfg->engine);
+
+	snprintf(cfg->calibration.file, sizeof(cfg->calibration.file), "/var/lib/headingd/calibration.json");
+	cfg->calibration.max_residual_pct = 3.0;
+
+	snprintf(cfg->lcm.url, sizeof(cfg->lcm.url), "udpm://239.255.76.67:7667?ttl=0");
+	snprintf(cfg->lcm.channel, sizeof(cfg->lcm.channel), "HEADING");
+	/* Raw samples are for logging: off unless asked for (each costs a second message). */
+	cfg->lcm.raw_channel[0] = '\0';
+	/* Odometry is the robot's to send: nothing is subscribed unless a channel is named. */
+	cfg->motion.channel[0] = '\0';
+	cfg->motion.url[0] = '\0';
+
+	snprintf(cfg->socket.path, sizeof(cfg->socket.path), "/run/headingd/headingd.sock");
+	cfg->socket.mode = 0660;
+	cfg->socket.max_clients = 16;
+	cfg->socket.max_line_bytes = 4096;
+
+	cfg->log_level = LOG_LEVEL_INFO;
+}
+
+static int fail(struct load_state *st, int line, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+
+/* Record the first error only ("name:line: ..."): later ones are usually its consequences. */
+static int fail(struct load_state *st, int line, const char *fmt, ...)
+{
+	char msg[ERROR_INFO_TEXT_MAX];
+	va_list args;
+
+	if (st->failed)
+		return 0;
+	va_start(args, fmt);
+	vsnprintf(msg, sizeof(msg), fmt, args);
+	va_end(args);
+	if (line > 0)
+		error_info_set(st->err, -EINVAL, "%s:%d: %s", st->name, line, msg);
+	else
+		error_info_set(st->err, -EINVAL, "%s: %s", st->name, msg);
+	st->failed = true;
+	return 0;
+}
+
+static bool section_known(const char *name)
+{
+	for (const char *const *s = config_section_names(); *s; s++)
+		if (!strcmp(*s, name))
+			return true;
+	return false;
+}
+
+static void list_sections(char *buf, size_t len)
+{
+	size_t used = 0;
+	buf[0] = '\0';
+	for (const char *const *s = config_section_names(); *s && used < len; s++)
+		used += (size_t)snprintf(buf + used, len - used, "%s[%s]", used ? " " : "", *s);
+}
+
+static void list_keys(const char *section, char *buf, size_t len)
+{
+	size_t used = 0;
+	buf[0] = '\0';
+	for (size_t i = 0; i < config_key_count() && used < len; i++) {
+		const struct config_key *k = config_key_at(i);
+		if (!strcmp(k->section, section))
+			used += (size_t)snprintf(buf + used, len - used, "%s%s", used ? ", " : "", k->name);
+	}
+}
+
+/* A [section] header: check it here so that an unknown section is an error even when empty. */
+static void note_section_header(struct load_state *st, const char *line, size_t n)
+{
+	const char *close = memchr(line, ']', n);
+	if (!close)
+		return; /* inih reports the syntax error */
+	size_t len = (size_t)(close - line - 1);
+	char name[CONFIG_NAME_MAX];
+	if (len >= sizeof(name))
+		len = sizeof(name) - 1;
+	memcpy(name, line + 1, len);
+	name[len] = '\0';
+	st->section_line = st->lineno;
+	if (!section_known(name)) {
+		char valid[256];
+		list_sections(valid, sizeof(valid));
+		fail(st, st->lineno, "unknown section [%s]; valid sections: %s", name, valid);
+	} else if (!strcmp(name, "location") && st->location_line == 0) {
+		st->location_line = st->lineno;
+	}
+}
+
+/* fgets-style reader over the text that counts lines and refuses lines inih would split. */
+static char *reader(char *str, int num, void *stream)
+{
+	struct load_state *st = stream;
+	const char *s = st->text + st->pos;
+
+	if (st->failed || *s == '\0')
+		return NULL;
+	const char *nl = strchr(s, '\n');
+	size_t n = nl ? (size_t)(nl - s) + 1 : strlen(s);
+	st->lineno++;
+	st->pos += n;
+	if (n + 1 > (size_t)num) {
+		fail(st, st->lineno, "line longer than %d characters; shorten it", num - 2);
+		return NULL;
+	}
+	memcpy(str, s, n);
+	str[n] = '\0';
+
+	st->line_indented = n > 0 && (s[0] == ' ' || s[0] == '\t');
+	const char *p = s;
+	while (p < s + n && (*p == ' ' || *p == '\t'))
+		p++;
+	if (p < s + n && *p == '[' && !st->line_indented)
+		note_section_header(st, p, n - (size_t)(p - s));
+	return str;
+}
+
+static bool parse_bool(const char *v, bool *out)
+{
+	static const char *const yes[] = { "true", "yes", "on", "1" };
+	static const char *const no[] = { "false", "no", "off", "0" };
+	for (size_t i = 0; i < 4; i++) {
+		if (!strcasecmp(v, yes[i])) {
+			*out = true;
+			return true;
+		}
+		if (!strcasecmp(v, no[i])) {
+			*out = false;
+			return true;
+		}
+	}
+	return false;
+}
+
+int config_parse_numbers(const char *text, double *out, size_t count, char *why, size_t why_len)
+{
+	const char *p = text;
+	size_t found = 0;
+
+	for (;;) {
+		while (*p == ' ' || *p == '\t' || *p == ',')
+			p++;
+		if (*p == '\0')
+			break;
+		char *end;
+		double v = strtod(p, &end);
+		if (end == p || (*end != '\0' && *end != ',' && *end != ' ' && *end != '\t')) {
+			const char *stop = p + strcspn(p, ", \t");
+			snprintf(why, why_len, "'%.*s' is not a number", (int)(stop - p), p);
+			return -EINVAL;
+		}
+		if (!isfinite(v)) {
+			snprintf(why, why_len, "'%.*s' is not a finite number", (int)(end - p), p);
+			return -EINVAL;
+		}
+		if (found < count)
+			out[found] = v;
+		found++;
+		p = end;
+	}
+	if (found != count) {
+		snprintf(why, why_len, "%zu number%s given, %zu needed", found, found == 1 ? "" : "s", count);
+		return -EINVAL;
+	}
+	return 0;
+}
+
+static bool in_choices(const struct config_key *key, double v)
+{
+	for (size_t i = 0; i < key->choice_count; i++)
+		if (fabs(v - key->choices[i]) <= 1e-9 * fmax(1.0, fabs(v)))
+			return true;
+	return false;
+}
+
+static bool number_ok(const struct config_key *key, double v)
+{
+	return key->choices ? in_choices(key, v) : (v >= key->min && v <= key->max);
+}
+
+/* Parse value for key into dst. 0 or -EINVAL with why. */
+static int parse_value(const struct config_key *key, const char *value, void *dst, char *why, size_t why_len)
+{
+	char *end;
+
+	if (value[0] == '\0' && key->type != CONFIG_TYPE_STRING && key->type != CONFIG_TYPE_CUSTOM) {
+		snprintf(why, why_len, "the value is empty");
+		return -EINVAL;
+	}
+	switch (key->type) {
+	case CONFIG_TYPE_BOOL:
+		if (!parse_bool(value, dst)) {
+			snprintf(why, why_len, "'%s' is not a boolean", value);
+			return -EINVAL;
+		}
+		return 0;
+	case CONFIG_TYPE_INT: {
+		errno = 0;
+		long v = strtol(value, &end, 10);
+		if (*end != '\0' || errno == ERANGE) {
+			snprintf(why, why_len, "'%s' is not an integer", value);
+			return -EINVAL;
+		}
+		if (!number_ok(key, (double)v)) {
+			snprintf(why, why_len, "%ld is out of range", v);
+			return -EINVAL;
+		}
+		*(int *)dst = (int)v;
+		return 0;
+	}
+	case CONFIG_TYPE_OCTAL: {
+		if (strspn(value, "01234567") != strlen(value)) {
+			snprintf(why, why_len, "'%s' is not an octal number", value);
+			return -EINVAL;
+		}
+		unsigned long v = strtoul(value, &end, 8);
+		if ((double)v < key->min || (double)v > key->max || strlen(value) > 6) {
+			snprintf(why, why_len, "%s is out of range", value);
+			return -EINVAL;
+		}
+		*(unsigned *)dst = (unsigned)v;
+		return 0;
+	}
+	case CONFIG_TYPE_UINT64: {
+		errno = 0;
+		unsigned long long v = strtoull(value, &end, 10);
+		if (*end != '\0' || errno == ERANGE || strchr(value, '-')) {
+			snprintf(why, why_len, "'%s' is not an integer from 0 to 2^64-1", value);
+			return -EINVAL;
+		}
+		*(uint64_t *)dst = (uint64_t)v;
+		return 0;
+	}
+	case CONFIG_TYPE_DOUBLE: {
+		double v;
+		if (config_parse_numbers(value, &v, 1, why, why_len) < 0) {
+			snprintf(why, why_len, "'%s' is not a number", value);
+			return -EINVAL;
+		}
+		if (!number_ok(key, v)) {
+			snprintf(why, why_len, "%g is out of range", v);
+			return -EINVAL;
+		}
+		*(double *)dst = v;
+		return 0;
+	}
+	case CONFIG_TYPE_DOUBLES: {
+		double v[16];
+		if (key->size > 16 || config_parse_numbers(value, v, key->size, why, why_len) < 0)
+			return -EINVAL;
+		for (size_t i = 0; i < key->size; i++)
+			if (!number_ok(key, v[i])) {
+				snprintf(why, why_len, "number %zu (%g) is out of range", i + 1, v[i]);
+				return -EINVAL;
+			}
+		memcpy(dst, v, key->size * sizeof(double));
+		return 0;
+	}
+	case CONFIG_TYPE_STRING: {
+		size_t n = strlen(value);
+		if (key->nonempty && n == 0) {
+			snprintf(why, why_len, "the value is empty");
+			return -EINVAL;
+		}
+		if (n >= key->size) {
+			snprintf(why, why_len, "longer than %zu characters", key->size - 1);
+			return -EINVAL;
+		}
+		memcpy(dst, value, n + 1);
+		return 0;
+	}
+	case CONFIG_TYPE_CUSTOM:
+		return key->parse(key, value, dst, why, why_len);
+	}
+	snprintf(why, why_len, "unsupported key type");
+	return -EINVAL;
+}
+
+static bool disruptor_name_ok(const char *name)
+{
+	size_t n = strlen(name);
+	if (n == 0 || n >= CONFIG_NAME_MAX)
+		return false;
+	return strspn(name, "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-") == n;
+}
+
+static int handle_disruptor(struct load_state *st, const char *name, const char *value)
+{
+	struct headingd_config *cfg = st->cfg;
+
+	for (size_t i = 0; i < cfg->disruptor_count; i++)
+		if (!strcmp(cfg->disruptors[i].name, name))
+			return fail(st, st->lineno, "[disruptors] %s given twice (first at line %d)%s", name,
+				    st->disruptor_line[i],
+				    st->line_indented ? "; an indented line continues the previous key: "
+							"put each value on one unindented line" : "");
+	if (!disruptor_name_ok(name))
+		return fail(st, st->lineno, "[disruptors] '%s' is not a valid disruptor name; use letters, "
+			    "digits, '_' and '-' (at most %d characters)", name, CONFIG_NAME_MAX - 1);
+	if (cfg->disruptor_count == CONFIG_DISRUPTORS_MAX)
+		return fail(st, st->lineno, "[disruptors] more than %d disruptors; combine lines or remove some",
+			    CONFIG_DISRUPTORS_MAX);
+	struct config_disruptor *d = &cfg->disruptors[cfg->disruptor_count];
+	struct error_info line_err;
+
+	if (config_gpio_line_parse(value, &d->line, &line_err) < 0)
+		return fail(st, st->lineno, "[disruptors] %s = %s: %s", name, value, line_err.text);
+	snprintf(d->name, sizeof(d->name), "%s", name);
+	st->disruptor_line[cfg->disruptor_count] = st->lineno;
+	cfg->disruptor_count++;
+	return 1;
+}
+
+static int handler(void *user, const char *section, const char *name, const char *value)
+{
+	struct load_state *st = user;
+
+	if (st->failed)
+		return 0;
+	if (section[0] == '\0')
+		return fail(st, st->lineno, "'%s' is outside any section; put it under its [section]", name);
+	if (!section_known(section)) {
+		char valid[256];
+		list_sections(valid, sizeof(valid));
+		return fail(st, st->lineno, "unknown section [%s]; valid sections: %s", section, valid);
+	}
+	if (!strcmp(section, "disruptors"))
+		return handle_disruptor(st, name, value);
+
+	const struct config_key *key = config_key_find(section, name);
+	if (!key) {
+		char valid[400];
+		list_keys(section, valid, sizeof(valid));
+		return fail(st, st->lineno, "unknown key '%s' in [%s]; valid keys: %s", name, section, valid);
+	}
+	size_t index = (size_t)(key - config_key_at(0));
+	if (st->seen_line[index])
+		return fail(st, st->lineno, "[%s] %s given twice (first at line %d)%s", section, name,
+			    st->seen_line[index],
+			    st->line_indented ? "; an indented line continues the previous key: put each "
+						"value on one unindented line" : "");
+	char why[200] = "";
+	if (parse_value(key, value, (char *)st->cfg + key->offset, why, sizeof(why)) < 0) {
+		char valid[300];
+		config_key_describe(key, valid, sizeof(valid));
+		return fail(st, st->lineno, "[%s] %s = %s: %s; valid: %s", section, name, value, why, valid);
+	}
+	st->seen_line[index] = st->lineno;
+	return 1;
+}
+
+static int seen(const struct load_state *st, const char *section, const char *name)
+{
+	const struct config_key *key = config_key_find(section, name);
+	return key ? st->seen_line[key - config_key_at(0)] : 0;
+}
+
+/* Magnetometer rates each part has (see config_keys.c for the datasheet tables). */
+static bool mag_odr_fits_part(enum config_sensor_part part, double odr_hz)
+{
+	static const double dlhc[] = { 0.75, 1.5, 3, 7.5, 15, 30, 75, 220 };
+	static const double agr[] = { 10, 20, 50, 100 };
+	const double *list = part == CONFIG_SENSOR_PART_LSM303DLHC ? dlhc : agr;
+	size_t n = part == CONFIG_SENSOR_PART_LSM303DLHC ? 8 : 4;
+	for (size_t i = 0; i < n; i++)
+		if (fabs(list[i] - odr_hz) < 1e-9)
+			return true;
+	return false;
+}
+
+/* Rules that involve more than one key. */
+static void check_whole(struct load_state *st)
+{
+	struct headingd_config *cfg = st->cfg;
+
+	cfg->sensor.sim = !strcmp(cfg->sensor.bus, "sim");
+	if (!cfg->sensor.sim && cfg->sensor.bus[0] != '/')
+		fail(st, seen(st, "sensor", "bus"), "[sensor] bus = %s: not a device path; valid: an i2c-dev "
+		     "path such as /dev/i2c-1, or sim for the simulator", cfg->sensor.bus);
+	if (cfg->sensor.part != CONFIG_SENSOR_PART_AUTO && cfg->sensor.mag_odr_hz != 0.0 &&
+	    !mag_odr_fits_part(cfg->sensor.part, cfg->sensor.mag_odr_hz))
+		fail(st, seen(st, "sensor", "mag_odr_hz"), "[sensor] mag_odr_hz = %g: the %s has no such rate; "
+		     "valid: %s, or 0 for automatic", cfg->sensor.mag_odr_hz, config_sensor_part_name(cfg->sensor.part),
+		     cfg->sensor.part == CONFIG_SENSOR_PART_LSM303DLHC ? "0.75, 1.5, 3, 7.5, 15, 30, 75, 220"
+								     : "10, 20, 50, 100");
+	if (cfg->socket.path[0] != '/')
+		fail(st, seen(st, "socket", "path"), "[socket] path = %s: must be an absolute path",
+		     cfg->socket.path);
+
+	int rpy = seen(st, "mount", "boresight_rpy_deg"), quat = seen(st, "mount", "boresight_quaternion");
+	if (rpy && quat)
+		fail(st, rpy > quat ? rpy : quat, "[mount] boresight_rpy_deg (line %d) and boresight_quaternion "
+		     "(line %d) both given; keep one of them", rpy, quat);
+
+	static const char *const location_keys[LOCATION_KEYS] = { "latitude_deg", "longitude_deg", "height_m",
+								    "model", "model_dir" };
+	int any = 0;
+	for (int i = 0; i < LOCATION_KEYS; i++)
+		if (seen(st, "location", location_keys[i]))
+			any = seen(st, "location", location_keys[i]);
+	int lat = seen(st, "location", "latitude_deg"), lon = seen(st, "location", "longitude_deg");
+	if (any && (!lat || !lon))
+		fail(st, st->location_line ? st->location_line : any,
+		     "[location] needs both latitude_deg and longitude_deg (missing: %s); give both, or remove "
+		     "the section to run without a location (magnetic heading only)",
+		     !lat && !lon ? "latitude_deg and longitude_deg" : !lat ? "latitude_deg" : "longitude_deg");
+	cfg->location.has_location = lat && lon;
+	cfg->sim_earth_field_set = seen(st, "sim", "earth_field_ut") != 0;
+}
+
+int config_load_string(const char *text, const char *name, struct headingd_config *cfg,
+		       struct error_info *err)
+{
+	static struct load_state zero_state;
+	struct load_state *st = malloc(sizeof(*st));
+
+	config_defaults(cfg);
+	error_info_clear(err);
+	if (!name)
+		name = "<config>";
+	snprintf(cfg->source, sizeof(cfg->source), "%s", name);
+	if (!st)
+		return error_info_set(err, -ENOMEM, "%s: out of memory", name);
+	*st = zero_state;
+	st->cfg = cfg;
+	st->name = name;
+	st->text = text ? text : "";
+	st->err = err;
+	if (config_key_count() > CONFIG_KEYS_MAX) {
+		free(st);
+		return error_info_set(err, -EINVAL, "config: key table larger than CONFIG_KEYS_MAX");
+	}
+
+	int rc = ini_parse_stream(reader, st, handler, st);
+	if (!st->failed && rc > 0)
+		fail(st, rc, "not 'key = value', '[section]' or a comment ('#' or ';' at the start of a line)");
+	else if (!st->failed && rc < 0)
+		fail(st, 0, "out of memory while parsing");
+	if (!st->failed)
+		check_whole(st);
+	rc = st->failed ? -EINVAL : 0;
+	free(st);
+	return rc;
+}
+
+int config_load_file(const char *path, struct headingd_config *cfg, struct error_info *err)
+{
+	FILE *f = fopen(path, "r");
+	int rc;
+
+	config_defaults(cfg);
+	if (!f) {
+		rc = -errno;
+		return error_info_set(err, rc, "cannot read config %s: %s; check the path (the packaged one is "
+				      "/etc/headingd/headingd.conf) and its permissions", path, strerror(-rc));
+	}
+	char *buf = malloc(CONFIG_FILE_MAX_BYTES + 1);
+	if (!buf) {
+		fclose(f);
+		return error_info_set(err, -ENOMEM, "%s: out of memory", path);
+	}
+	size_t len = fread(buf, 1, CONFIG_FILE_MAX_BYTES + 1, f);
+	bool bad = ferror(f) != 0;
+	fclose(f);
+	if (bad) {
+		free(buf);
+		return error_info_set(err, -EIO, "error reading config %s; check the file system", path);
+	}
+	if (len > CONFIG_FILE_MAX_BYTES) {
+		free(buf);
+		return error_info_set(err, -EFBIG, "config %s is larger than %d bytes: is it the right file?", path,
+				      CONFIG_FILE_MAX_BYTES);
+	}
+	buf[len] = '\0';
+	if (strlen(buf) != len) {
+		free(buf);
+		return error_info_set(err, -EINVAL, "config %s contains a NUL byte: it is not a text file", path);
+	}
+	rc = config_load_string(buf, path, cfg, err);
+	free(buf);
+	return rc;
+}

@@ -1,0 +1,338 @@
+/* daemon_calibration: stored calibration and live recalibration (see daemon_calibration.h).
+ *
+ * Recalibration protocol ({"cmd":"calibrate","action":...}, replies of class CALIBRATE):
+ *   start    {"method":"auto|ellipsoid|minmax|planar|...","accel":bool,"timeout":s}
+ *            -> {"state":"collecting"}; then progress objects pushed to that client every
+ *            0.5 s: {"state":"collecting","coverage":0..1,"goal":..,"samples":n,"guidance":..}
+ *            and {"state":"ready"} once the coverage goal is reached, {"state":"timeout"}.
+ *   fit      -> {"state":"fitted","report":{...}} (report.accepted says if it may be applied)
+ *   apply    -> saves atomically (previous file kept as .bak) and applies at once:
+ *            {"state":"applied","path":..}
+ *   cancel   -> {"state":"cancelled"}: nothing changes
+ *   rollback -> restores the .bak and applies it: {"state":"rolled-back"}
+ *   progress -> the current progress object
+ * Only authorised peers get here (socket_server checks peer_auth for calibrate). */
+#include "headingd/daemon/daemon_calibration.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "headingd/base/atomic_file.h"
+#include "headingd/calib/calib_file.h"
+#include "headingd/calib/calib_pipeline.h"
+#include "headingd/daemon/daemon_state.h"
+#include "headingd/base/log.h"
+#include "headingd/base/clock.h"
+
+#define PROGRESS_INTERVAL_S 0.5
+#define CALIBRATION_FILE_MAX_BYTES (1u << 20)
+
+static void info_from_meta(struct daemon_calibration_info *info, const struct calibration *cal,
+			   const struct calib_file_meta *meta, double inclination_deg)
+{
+	double cos_i = cos((isfinite(inclination_deg) ? inclination_deg : 60.0) * M_PI / 180.0);
+
+	info->loaded = true;
+	snprintf(info->method, sizeof(info->method), "%s", meta->method);
+	snprintf(info->saved_at, sizeof(info->saved_at), "%s", meta->created);
+	info->residual_pct = meta->has_quality ? meta->quality.residual_rms_pct : NAN;
+	info->expected_error_deg = meta->has_quality
+		? atan(meta->quality.residual_rms_pct / 100.0 / (cos_i < 0.1 ? 0.1 : cos_i)) * 180.0 / M_PI
+		: NAN;
+	info->has_accel = cal->has_accel;
+	info->problem[0] = '\0';
+}
+
+static double site_inclination_deg(const struct daemon_state *d)
+{
+	return d->engine.reference.has_location ? d->engine.reference.inclination_deg : NAN;
+}
+
+void daemon_calibration_load(struct daemon_state *d)
+{
+	struct calibration cal;
+	struct calib_file_meta meta;
+	struct error_info err;
+	const char *path = d->cfg.calibration.file;
+	int rc;
+
+	calibration_identity(&cal);
+	memset(&d->calibration, 0, sizeof(d->calibration));
+	rc = atomic_file_clean_stale(path);
+	if (rc > 0)
+		log_info("removed %d temporary file(s) a save interrupted by a crash left beside %s", rc, path);
+	rc = calib_file_read_path(path, &cal, &meta, &err);
+	if (rc == -ENOENT) {
+		log_warning("no calibration at %s: headings are uncalibrated; run `headingd calibrate`", path);
+		calibration_identity(&cal);
+	} else if (rc < 0) {
+		/* Refuse, say why, and keep running uncalibrated with headings flagged. */
+		log_error("calibration refused: %s; running uncalibrated (headings flagged) until "
+			  "`headingd calibrate` or `headingd calibrate --rollback`", err.text);
+		snprintf(d->calibration.problem, sizeof(d->calibration.problem), "%s", err.text);
+		daemon_state_note_error(d, err.text);
+		calibration_identity(&cal);
+	} else {
+		info_from_meta(&d->calibration, &cal, &meta, site_inclination_deg(d));
+		log_info("calibration %s: %s, residual %.2f %%", path, meta.method, d->calibration.residual_pct);
+	}
+	heading_engine_set_calibration(&d->engine, &cal);
+}
+
+/* --- recalibration --- */
+
+static void recal_reset(struct daemon_recalibration *r)
+{
+	if (r->session.samples)
+		calib_session_free(&r->session);
+	free(r->candidate_json);
+	memset(r, 0, sizeof(*r));
+}
+
+/* Every CALIBRATE object names the action it answers ("progress" for the pushed updates),
+ * so a client can tell its reply from the progress stream. */
+static json_t *progress_object(const struct daemon_state *d, const char *action, const char *state)
+{
+	const struct daemon_recalibration *r = &d->recal;
+	char guidance[384];
+
+	calib_session_guidance(&r->session, guidance, sizeof(guidance));
+	return json_pack("{s:s,s:s,s:s,s:f,s:f,s:I,s:I,s:s,s:f,s:f}", "class", "CALIBRATE", "action", action,
+			 "state", state, "coverage",
+			 calib_session_coverage(&r->session), "goal", r->session.config.coverage_goal, "samples",
+			 (json_int_t)r->session.count, "offered", (json_int_t)r->session.seen, "guidance", guidance,
+			 "elapsed", clock_monotonic_s() - r->started_s, "timeout", r->timeout_s);
+}
+
+static json_t *reply(const char *action, const char *state, const char *key, json_t *value)
+{
+	json_t *o = json_pack("{s:s,s:s,s:s}", "class", "CALIBRATE", "action", action, "state", state);
+
+	if (o && key)
+		json_object_set_new(o, key, value);
+	else
+		json_decref(value);
+	return o;
+}
+
+static const char *recal_state(const struct daemon_state *d)
+{
+	const struct daemon_recalibration *r = &d->recal;
+
+	if (r->fitted)
+		return "fitted";
+	if (calib_session_goal_reached(&r->session))
+		return "ready";
+	if (r->timeout_s > 0.0 && clock_monotonic_s() - r->started_s >= r->timeout_s)
+		return "timeout";
+	return "collecting";
+}
+
+void daemon_calibration_offer(struct daemon_state *d, const struct sample *s)
+{
+	struct daemon_recalibration *r = &d->recal;
+	double t = clock_monotonic_s();
+	const char *state;
+	json_t *msg;
+
+	if (!r->active || r->fitted)
+		return;
+	if (strcmp(recal_state(d), "collecting") == 0)
+		calib_session_offer(&r->session, s);
+	if (t - r->last_progress_s < PROGRESS_INTERVAL_S)
+		return;
+	r->last_progress_s = t;
+	calib_session_refresh(&r->session);
+	state = recal_state(d);
+	msg = progress_object(d, "progress", state);
+	if (socket_server_send(d->server, r->client_id, msg) == -ENOENT) {
+		log_info("calibration: the client went away; cancelled");
+		recal_reset(r);
+	}
+	json_decref(msg);
+}
+
+static json_t *action_start(struct daemon_state *d, const struct socket_command *cmd, const struct socket_peer *peer)
+{
+	struct daemon_recalibration *r = &d->recal;
+	struct calib_session_config cfg;
+	const char *method = json_string_value(json_object_get(cmd->args, "method"));
+	json_t *timeout = json_object_get(cmd->args, "timeout");
+	enum calib_method parsed;
+
+	if (!method || !strcmp(method, ""))
+		method = "auto";
+	if (calib_method_parse(method, &parsed) < 0)
+		return socket_protocol_build_error("calibrate", "unknown method: use auto, ellipsoid, diagonal, "
+							       "sphere, planar or minmax");
+	if (r->active)
+		log_info("calibration: restarted by client %llu", (unsigned long long)peer->client_id);
+	recal_reset(r);
+	calib_session_config_defaults(&cfg);
+	cfg.planar = parsed == CALIB_METHOD_PLANAR;
+	if (d->engine.reference.has_location)
+		cfg.field_radius_ut = d->engine.reference.total_field_ut;
+	if (calib_session_init(&r->session, &cfg) < 0)
+		return socket_protocol_build_error("calibrate", "out of memory for the calibration samples");
+	r->active = true;
+	r->client_id = peer->client_id;
+	r->accel = json_is_true(json_object_get(cmd->args, "accel"));
+	snprintf(r->method, sizeof(r->method), "%s", method);
+	r->started_s = clock_monotonic_s();
+	r->timeout_s = json_is_number(timeout) ? json_number_value(timeout) : 0.0;
+	log_info("calibration: started by uid %u (method %s%s)", (unsigned)peer->uid, method,
+		 r->accel ? ", with accelerometer" : "");
+	return progress_object(d, "start", "collecting");
+}
+
+/* Up to max raw magnetometer samples, evenly strided, for the client's SVG report. */
+static json_t *samples_json(const struct calib_session *session, size_t max)
+{
+	json_t *arr = json_array();
+	size_t step = session->count > max ? (session->count + max - 1) / max : 1;
+
+	for (size_t i = 0; arr && i < session->count; i += step) {
+		const double *m = session->samples[i].mag_ut;
+
+		json_array_append_new(arr, json_pack("[f,f,f]", m[0], m[1], m[2]));
+	}
+	return arr;
+}
+
+static json_t *action_fit(struct daemon_state *d, const struct socket_command *cmd)
+{
+	struct daemon_recalibration *r = &d->recal;
+	struct calib_pipeline_options opt;
+	struct calib_pipeline_result *res = calloc(1, sizeof(*res));
+	struct error_info err;
+	json_t *out;
+	char *text = NULL;
+	size_t len = 0;
+	FILE *mem;
+
+	if (!res)
+		return socket_protocol_build_error("calibrate", "out of memory");
+	calib_pipeline_options_defaults(&opt);
+	calib_method_parse(r->method, &opt.method);
+	opt.accel = r->accel;
+	opt.max_residual_pct = d->cfg.calibration.max_residual_pct;
+	opt.sensor_part = d->sensor.dev.part ? d->sensor.dev.part->name : "";
+	if (d->engine.reference.has_location) {
+		opt.expected_field_ut = d->engine.reference.total_field_ut;
+		opt.inclination_deg = d->engine.reference.inclination_deg;
+	}
+	if (calib_pipeline_run(r->session.samples, r->session.count, &opt, res, &err) < 0) {
+		free(res);
+		return socket_protocol_build_error("calibrate", err.text);
+	}
+	mem = open_memstream(&text, &len);
+	if (!mem || calib_file_write(mem, &res->calibration, &res->meta, &err) < 0) {
+		if (mem)
+			fclose(mem);
+		free(text);
+		free(res);
+		return socket_protocol_build_error("calibrate", "cannot serialise the calibration");
+	}
+	fclose(mem);
+	out = reply("fit", "fitted", "report", calib_pipeline_report_json(res, NULL));
+	/* As text, not as an object: the socket prints numbers with 12 digits, which would
+	 * break the file's checksum. */
+	json_object_set_new(out, "file", json_string(text));
+	if (json_is_true(json_object_get(cmd->args, "samples")))
+		json_object_set_new(out, "samples", samples_json(&r->session, 500));
+	free(r->candidate_json);
+	r->candidate_json = NULL;
+	r->fitted = false;
+	if (res->quality.accepted) {
+		r->candidate_json = text;
+		r->candidate = res->calibration;
+		r->fitted = true;
+	} else {
+		free(text);
+	}
+	log_info("calibration: %s fit on %zu samples: %s (%s)", calib_method_name(res->fit.method),
+		 r->session.count, res->quality.accepted ? "accepted" : "rejected", res->quality.reasons);
+	free(res);
+	return out;
+}
+
+static json_t *action_apply(struct daemon_state *d)
+{
+	struct daemon_recalibration *r = &d->recal;
+	struct error_info err;
+	const char *path = d->cfg.calibration.file;
+
+	if (!r->fitted || !r->candidate_json)
+		return socket_protocol_build_error("calibrate", "nothing to apply: run the fit first, and only an "
+							       "accepted fit can be applied");
+	if (atomic_file_replace(path, r->candidate_json, strlen(r->candidate_json), 0644, true, &err) < 0)
+		return socket_protocol_build_error("calibrate", err.text);
+	log_info("calibration: saved to %s (previous kept as %s.bak) and applied", path, path);
+	recal_reset(r);
+	daemon_calibration_load(d);
+	return reply("apply", "applied", "path", json_string(path));
+}
+
+static json_t *action_rollback(struct daemon_state *d)
+{
+	struct error_info err;
+	const char *path = d->cfg.calibration.file;
+
+	if (atomic_file_restore_backup(path, &err) < 0)
+		return socket_protocol_build_error("calibrate", err.text);
+	log_info("calibration: rolled back to the previous file");
+	daemon_calibration_load(d);
+	if (!d->calibration.loaded)
+		return socket_protocol_build_error("calibrate", d->calibration.problem[0]
+									? d->calibration.problem
+									: "the restored calibration could not be loaded");
+	return reply("rollback", "rolled-back", "path", json_string(path));
+}
+
+json_t *daemon_calibration_command(struct daemon_state *d, const struct socket_command *cmd,
+				   const struct socket_peer *peer)
+{
+	const char *action = cmd->action ? cmd->action : "";
+	struct daemon_recalibration *r = &d->recal;
+
+	if (!strcmp(action, "start"))
+		return action_start(d, cmd, peer);
+	if (!strcmp(action, "rollback")) {
+		recal_reset(r);
+		return action_rollback(d);
+	}
+	if (!r->active)
+		return socket_protocol_build_error("calibrate", "no calibration in progress: start one first");
+	if (r->client_id != peer->client_id)
+		return socket_protocol_build_error("calibrate", "another client is calibrating");
+	if (!strcmp(action, "progress")) {
+		calib_session_refresh(&r->session);
+		return progress_object(d, "progress", recal_state(d));
+	}
+	if (!strcmp(action, "cancel")) {
+		recal_reset(r);
+		log_info("calibration: cancelled; the previous calibration stays in force");
+		return reply("cancel", "cancelled", NULL, NULL);
+	}
+	if (!strcmp(action, "fit"))
+		return action_fit(d, cmd);
+	if (!strcmp(action, "apply"))
+		return action_apply(d);
+	return socket_protocol_build_error("calibrate", "unknown action: start, progress, fit, apply, cancel, rollback");
+}
+
+void daemon_calibration_client_gone(struct daemon_state *d, uint64_t client_id)
+{
+	if (d->recal.active && d->recal.client_id == client_id) {
+		log_info("calibration: the client went away; cancelled");
+		recal_reset(&d->recal);
+	}
+}
+
+void daemon_calibration_free(struct daemon_state *d)
+{
+	recal_reset(&d->recal);
+}

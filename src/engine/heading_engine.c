@@ -1,0 +1,307 @@
+/* heading_engine: the per-sample pipeline glue and its counters (heading_engine.h).
+ * calibration -> mount -> accel low-pass -> tilt -> gates + hold-off -> smoother ->
+ * true/grid north. The pieces are pure functions in their own modules; this file only
+ * wires them and keeps the state that links one sample to the next. */
+#include "headingd/engine/heading_engine.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "headingd/engine/tilt.h"
+#include "headingd/base/vec3.h"
+
+/* A gap longer than this between samples restarts the accelerometer low-pass: the old
+ * state says nothing about the attitude now. */
+#define ENGINE_LOWPASS_MAX_GAP_S 1.0
+
+void heading_engine_config_defaults(struct heading_engine_config *cfg)
+{
+	memset(cfg, 0, sizeof(*cfg));
+	mount_config_identity(&cfg->mount);
+	gate_config_defaults(&cfg->gates);
+	cfg->accel_lowpass_hz = 5.0;
+	cfg->heading_smoothing_s = 0.0;
+	cfg->require_calibration = false;
+	/* odometry at 10 Hz or more: two reports may be lost before it stops counting */
+	cfg->motion_max_age_s = 0.25;
+	/* 50 ms: with 3 mm/s of encoder noise at 50 Hz the best of 0-0.2 s (test_motion's table:
+	 * RMS 0.43 deg against 0.60 for a plain difference and 3.5 without odometry) */
+	cfg->motion_accel_window_s = 0.05;
+}
+
+static void reference_none(struct heading_reference *ref)
+{
+	memset(ref, 0, sizeof(*ref));
+	ref->declination_deg = NAN;
+	ref->convergence_deg = NAN;
+	ref->inclination_deg = NAN;
+	ref->total_field_ut = NAN;
+}
+
+void heading_engine_init(struct heading_engine *engine, const struct heading_engine_config *cfg,
+			 const struct calibration *cal, const struct heading_reference *ref)
+{
+	memset(engine, 0, sizeof(*engine));
+	if (cfg)
+		engine->config = *cfg;
+	else
+		heading_engine_config_defaults(&engine->config);
+	if (cal)
+		engine->calibration = *cal;
+	else
+		calibration_identity(&engine->calibration);
+	if (ref)
+		engine->reference = *ref;
+	else
+		reference_none(&engine->reference);
+	heading_filter_lowpass_reset(&engine->accel_lowpass);
+	heading_filter_smoother_reset(&engine->smoother);
+	gate_holdoff_reset(&engine->holdoff);
+	gate_tilt_reset(&engine->tilt);
+	gate_local_reset(&engine->local);
+	motion_state_reset(&engine->motion);
+	engine->have_good = false;
+	engine->good_raw_heading_deg = NAN;
+	engine->good_heading_deg = NAN;
+	engine->good_t_s = NAN;
+}
+
+void heading_engine_set_calibration(struct heading_engine *engine, const struct calibration *cal)
+{
+	if (cal)
+		engine->calibration = *cal;
+	else
+		calibration_identity(&engine->calibration);
+	/* the filtered accel was in the old calibration's units, and the tilt and local
+	 * averages are referenced to the old calibration's field: start them afresh */
+	heading_filter_lowpass_reset(&engine->accel_lowpass);
+	gate_tilt_reset(&engine->tilt);
+	gate_local_reset(&engine->local);
+}
+
+void heading_engine_set_config(struct heading_engine *engine, const struct heading_engine_config *cfg)
+{
+	/* Filters and the last good heading carry over; the new tolerances apply from the next sample. */
+	engine->config = *cfg;
+}
+
+void heading_engine_set_reference(struct heading_engine *engine, const struct heading_reference *ref)
+{
+	if (ref)
+		engine->reference = *ref;
+	else
+		reference_none(&engine->reference);
+}
+
+/* The field the gate expects: the WMM at the site, else the calibration's own reference
+ * (which is the WMM total field or the fitted radius); <= 0 = unknown. */
+static double expected_field_ut(const struct heading_engine *engine)
+{
+	if (engine->reference.has_location && engine->reference.total_field_ut > 0.0)
+		return engine->reference.total_field_ut;
+	if (engine->calibration.has_mag && engine->calibration.field_reference_ut > 0.0)
+		return engine->calibration.field_reference_ut;
+	return 0.0;
+}
+
+static bool expected_dip_deg(const struct heading_engine *engine, double *dip_deg)
+{
+	if (engine->reference.has_location && isfinite(engine->reference.inclination_deg)) {
+		*dip_deg = engine->reference.inclination_deg;
+		return true;
+	}
+	if (engine->calibration.has_mag && engine->calibration.has_dip_reference) {
+		*dip_deg = engine->calibration.dip_reference_deg;
+		return true;
+	}
+	return false;
+}
+
+static void output_clear(struct heading_output *out, double t_s)
+{
+	memset(out, 0, sizeof(*out));
+	out->t_s = t_s;
+	out->heading_mag_deg = NAN;
+	out->heading_true_deg = NAN;
+	out->heading_grid_deg = NAN;
+	out->declination_deg = NAN;
+	out->convergence_deg = NAN;
+	out->pitch_deg = NAN;
+	out->roll_deg = NAN;
+	out->field_ut = NAN;
+	out->dip_deg = NAN;
+	out->age_s = -1.0;
+}
+
+/* Hold the last good heading (NaN before the first) and say how old it is. */
+static void output_hold(const struct heading_engine *engine, struct heading_output *out)
+{
+	out->valid = false;
+	if (engine->have_good) {
+		out->heading_mag_deg = engine->good_heading_deg;
+		out->age_s = out->t_s - engine->good_t_s;
+		if (out->age_s < 0.0)
+			out->age_s = 0.0;
+	} else {
+		out->heading_mag_deg = NAN;
+		out->age_s = -1.0;
+	}
+}
+
+/* true = magnetic + declination, grid = true - convergence; only with a location. */
+static void output_north_references(const struct heading_engine *engine, struct heading_output *out)
+{
+	const struct heading_reference *ref = &engine->reference;
+
+	out->declination_flagged = ref->has_location && ref->outside_model_validity;
+	if (!ref->has_location)
+		return;
+	out->declination_deg = ref->declination_deg;
+	out->convergence_deg = ref->convergence_deg;
+	if (!isfinite(out->heading_mag_deg))
+		return;
+	out->heading_true_deg = angle_wrap_360_deg(out->heading_mag_deg + ref->declination_deg);
+	out->heading_grid_deg = angle_wrap_360_deg(out->heading_true_deg - ref->convergence_deg);
+}
+
+static void counters_account(struct heading_engine *engine, const struct heading_output *out)
+{
+	engine->counters.samples++;
+	if (out->valid)
+		engine->counters.valid++;
+	for (unsigned i = 0; i < HEADING_REJECT_COUNT; i++)
+		if (out->reject & (1u << i))
+			engine->counters.rejected[i]++;
+}
+
+void heading_engine_step_missing(struct heading_engine *engine, double t_s, struct heading_output *out)
+{
+	output_clear(out, t_s);
+	output_hold(engine, out);
+	out->reject = HEADING_REJECT_SENSOR;
+	output_north_references(engine, out);
+	counters_account(engine, out);
+}
+
+/* The flags and references every output gets, however it was produced. */
+static void finish_output(struct heading_engine *engine, struct heading_output *out)
+{
+	if (engine->config.require_calibration && !engine->calibration.has_mag) {
+		out->reject |= HEADING_REJECT_UNCALIBRATED;
+		out->valid = false;
+	}
+	output_north_references(engine, out);
+	counters_account(engine, out);
+}
+
+void heading_engine_sensor_restarted(struct heading_engine *engine)
+{
+	heading_filter_lowpass_reset(&engine->accel_lowpass);
+	gate_tilt_reset(&engine->tilt);
+	gate_local_reset(&engine->local);
+}
+
+int heading_engine_set_motion(struct heading_engine *engine, const struct motion_input *in)
+{
+	return motion_state_update(&engine->motion, in, engine->config.motion_accel_window_s);
+}
+
+void heading_engine_step(struct heading_engine *engine, const struct sample *s, bool disruptor_active,
+			 struct heading_output *out)
+{
+	const struct heading_engine_config *cfg = &engine->config;
+	double mag_cal[3], accel_cal[3], mag_body[3], accel_body[3], accel_filtered[3];
+	double up[3], motion_mps2[3];
+	struct tilt_solution tilt;
+	struct gate_inputs in;
+	unsigned fired;
+	bool trusted, has_up;
+	int rc;
+
+	if ((!s->has_accel || !s->has_mag) && s->saturated) {
+		/* The driver withholds a clipped reading (lsm303.h): no heading comes from it, but it
+		 * is a disturbance like any other gate, so the hold-off runs from it too. */
+		output_clear(out, s->t_s);
+		gate_holdoff_update(&engine->holdoff, cfg->gates.holdoff_s, s->t_s, HEADING_REJECT_SATURATED);
+		output_hold(engine, out);
+		out->reject = HEADING_REJECT_SATURATED;
+		finish_output(engine, out);
+		return;
+	}
+	if (!s->has_accel || !s->has_mag) {
+		heading_engine_step_missing(engine, s->t_s, out);
+		return;
+	}
+	output_clear(out, s->t_s);
+
+	/* calibration is defined in the sensor frame it was fitted in, so it comes first */
+	calibration_apply_mag(&engine->calibration, s->mag_ut, mag_cal);
+	calibration_apply_accel(&engine->calibration, s->accel_mps2, accel_cal);
+	mount_apply(&cfg->mount, mag_cal, mag_body);
+	mount_apply(&cfg->mount, accel_cal, accel_body);
+	/* the robot's own acceleration is no part of gravity: out before the low-pass, so that
+	 * both pass through the same filter */
+	if (motion_state_body_accel(&engine->motion, s->t_s, cfg->motion_max_age_s, motion_mps2) == 0) {
+		for (int i = 0; i < 3; i++)
+			accel_body[i] -= motion_mps2[i];
+		engine->counters.motion_corrected++;
+	}
+	heading_filter_lowpass_step(&engine->accel_lowpass, cfg->accel_lowpass_hz, ENGINE_LOWPASS_MAX_GAP_S,
+				    s->t_s, accel_body, accel_filtered);
+
+	rc = tilt_compensate(mag_body, accel_filtered, &tilt);
+	out->pitch_deg = tilt.pitch_deg;
+	out->roll_deg = tilt.roll_deg;
+	out->field_ut = tilt.field_ut;
+	out->dip_deg = tilt.dip_deg;
+
+	memset(&in, 0, sizeof(in));
+	in.field_ut = tilt.field_ut;
+	in.expected_field_ut = expected_field_ut(engine);
+	in.dip_deg = tilt.dip_deg;
+	in.has_expected_dip = expected_dip_deg(engine, &in.expected_dip_deg);
+	in.has_local = gate_local_judging(&engine->local, &in.local_field_ut, &in.local_dip_deg);
+	/* the filtered vector is the one the tilt used, so its norm is what matters */
+	in.gravity_mps2 = tilt.gravity_mps2;
+	in.heading_deg = tilt.heading_deg;
+	in.has_previous_heading = engine->have_good && rc == 0;
+	in.previous_heading_deg = engine->good_raw_heading_deg;
+	in.elapsed_s = engine->have_good ? s->t_s - engine->good_t_s : 0.0;
+	in.disruptor_active = disruptor_active;
+	in.saturated_bits = s->saturated;
+	/* the filtered vertical, as the tilt compensation used it */
+	has_up = cfg->gates.tilt_enabled && gate_tilt_frame_up(accel_filtered, mag_body, up) == 0;
+	in.tilt_heading_shift_deg =
+		has_up ? gate_tilt_heading_shift_deg(&engine->tilt, s->t_s, mag_body, tilt.heading_deg) : NAN;
+	fired = gate_evaluate_all(&cfg->gates, &in);
+	gate_tilt_update(&engine->tilt, &cfg->gates, s->t_s, has_up, up, fired != 0,
+			 (fired & HEADING_REJECT_TILT) != 0);
+
+	if (rc != 0 && !fired) {
+		/* no heading exists for this geometry: hold, but it is no disturbance to wait out */
+		output_hold(engine, out);
+		out->reject = HEADING_REJECT_SENSOR;
+	} else {
+		trusted = gate_holdoff_update(&engine->holdoff, cfg->gates.holdoff_s, s->t_s, fired);
+		gate_local_update(&engine->local, &cfg->gates, s->t_s, tilt.field_ut, tilt.dip_deg, trusted && rc == 0,
+				  gate_local_field_fires(&cfg->gates, in.field_ut, in.has_local, in.local_field_ut) ||
+					  gate_local_dip_fires(&cfg->gates, in.dip_deg, in.has_local, in.local_dip_deg));
+		if (rc != 0)
+			fired |= HEADING_REJECT_SENSOR;
+		if (trusted) {
+			engine->good_raw_heading_deg = tilt.heading_deg;
+			engine->good_heading_deg = heading_filter_smoother_step(
+				&engine->smoother, cfg->heading_smoothing_s, s->t_s, tilt.heading_deg);
+			engine->good_t_s = s->t_s;
+			engine->have_good = true;
+			out->heading_mag_deg = engine->good_heading_deg;
+			out->age_s = 0.0;
+			out->valid = true;
+		} else {
+			output_hold(engine, out);
+			out->reject = fired ? fired : HEADING_REJECT_HOLDOFF;
+		}
+	}
+
+	finish_output(engine, out);
+}

@@ -1,0 +1,230 @@
+/* lcm_motion: the robot's odometry from LCM (include/headingd/publish/lcm/lcm_motion.h). */
+#include "headingd/publish/lcm/lcm_motion.h"
+
+#include <arpa/inet.h>
+#include <errno.h>
+#include <lcm/lcm.h>
+#include <math.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/select.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "headingd/base/clock.h"
+#include "headingd_motion_t.h"
+
+void lcm_motion_config_defaults(struct lcm_motion_config *cfg)
+{
+	memset(cfg, 0, sizeof(*cfg));
+	snprintf(cfg->url, sizeof(cfg->url), "%s", LCM_PUBLISHER_DEFAULT_URL);
+	cfg->retry_initial_s = 1.0;
+	cfg->retry_max_s = 30.0;
+}
+
+/* Raw subscription, decoded here, so that a message of another type on the channel (its
+ * fingerprint differs) or a truncated one is counted, not only printed by LCM. */
+static void on_message(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+	struct lcm_motion *m = user;
+	struct motion_input in;
+	headingd_motion_t msg;
+
+	(void)channel;
+	if (rbuf->data_size > INT32_MAX ||
+	    headingd_motion_t_decode(rbuf->data, 0, (int)rbuf->data_size, &msg) < 0) {
+		m->counters.bad++;
+		return;
+	}
+	in.t_s = m->now_s;
+	in.speed_mps = msg.speed_mps;
+	in.yaw_rate_dps = msg.yaw_rate_dps;
+	/* the robot's clock, for the differences (utime 0 or less: not set) */
+	in.sent_s = msg.utime > 0 ? (double)msg.utime * 1e-6 : NAN;
+	headingd_motion_t_decode_cleanup(&msg);
+	if (!isfinite(in.speed_mps) || isinf(in.yaw_rate_dps)) {
+		m->counters.bad++;
+		return;
+	}
+	m->counters.received++;
+	m->last_report_s = m->now_s;
+	if (m->report)
+		m->report(m->user, &in);
+}
+
+/* LCM's udpm provider tests itself when the first subscription starts: it sends a packet to
+ * its own group and waits up to 10 s for it to come back, blocking the caller (the event
+ * loop, past the watchdog) whenever the route exists but multicast is not looped back (a
+ * firewall, an interface without MULTICAST). Ask the same question first, bounded by
+ * LCM_MOTION_PROBE_MS: join the group, send a nonce, wait for it. 0 when it came back, or
+ * when the question cannot be asked here (not udpm, no socket: LCM then tries itself). */
+#define LCM_MOTION_PROBE_MS 50
+
+static int udpm_loopback_probe(const char *url)
+{
+	struct sockaddr_in group, any;
+	struct ip_mreq join;
+	unsigned char loop = 1, ttl = 0;
+	char nonce[64], got[64];
+	int one = 1, fd, rc = -EHOSTUNREACH;
+	double deadline;
+
+	if (lcm_publisher_udpm_target(url, &group) < 0)
+		return 0;
+	fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+	if (fd < 0)
+		return 0;
+	memset(&any, 0, sizeof(any));
+	any.sin_family = AF_INET;
+	any.sin_port = group.sin_port;
+	any.sin_addr.s_addr = htonl(INADDR_ANY);
+	join.imr_multiaddr = group.sin_addr;
+	join.imr_interface.s_addr = htonl(INADDR_ANY);
+	/* shared with every LCM instance bound to the port, as LCM binds it */
+	setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one));
+#ifdef SO_REUSEPORT
+	setsockopt(fd, SOL_SOCKET, SO_REUSEPORT, &one, sizeof(one));
+#endif
+	if (bind(fd, (const struct sockaddr *)&any, sizeof(any)) < 0 ||
+	    setsockopt(fd, IPPROTO_IP, IP_ADD_MEMBERSHIP, &join, sizeof(join)) < 0 ||
+	    setsockopt(fd, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof(loop)) < 0 ||
+	    setsockopt(fd, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof(ttl)) < 0) {
+		close(fd);
+		return 0;
+	}
+	/* not an LCM packet (no LCM magic): LCM receivers on the group drop it */
+	snprintf(nonce, sizeof(nonce), "headingd loopback probe %ld %.9f", (long)getpid(), clock_monotonic_s());
+	if (sendto(fd, nonce, strlen(nonce), 0, (const struct sockaddr *)&group, sizeof(group)) < 0) {
+		close(fd);
+		return -errno;
+	}
+	deadline = clock_monotonic_s() + LCM_MOTION_PROBE_MS * 1e-3;
+	for (;;) {
+		double left_ms = (deadline - clock_monotonic_s()) * 1e3;
+		struct pollfd p = { .fd = fd, .events = POLLIN };
+		ssize_t n;
+
+		if (left_ms <= 0.0 || poll(&p, 1, (int)ceil(left_ms)) <= 0)
+			break;
+		n = recv(fd, got, sizeof(got) - 1, 0);
+		if (n == (ssize_t)strlen(nonce) && memcmp(got, nonce, (size_t)n) == 0) {
+			rc = 0;
+			break;
+		}
+	}
+	close(fd);
+	return rc;
+}
+
+static void motion_disconnect(struct lcm_motion *m)
+{
+	if (m->lcm)
+		lcm_destroy((lcm_t *)m->lcm);
+	m->lcm = NULL;
+	m->fd = -1;
+}
+
+static int motion_connect(struct lcm_motion *m, double now_s)
+{
+	struct error_info info;
+	lcm_t *lcm = NULL;
+	int probe = udpm_loopback_probe(m->config.url);
+
+	if (probe == 0)
+		lcm = lcm_create(m->config.url);
+	if (lcm) {
+		int fd = lcm_subscribe(lcm, m->config.channel, on_message, m) ? lcm_get_fileno(lcm) : -1;
+
+		if (fd >= 0) {
+			m->lcm = lcm;
+			m->fd = fd;
+			backoff_succeeded(&m->retry);
+			m->reason[0] = '\0';
+			return 0;
+		}
+		lcm_destroy(lcm);
+		error_info_set(&info, -EIO, "LCM: cannot subscribe to %s on %s", m->config.channel, m->config.url);
+	} else {
+		error_info_clear(&info);
+		/* not the publisher's memq:// fallback: no robot process can send into that */
+		lcm_publisher_diagnose(m->config.url,
+				       "point [motion] url at a group that works here (headings go on without "
+				       "odometry meanwhile)",
+				       &info);
+	}
+	m->counters.connect_failures++;
+	backoff_failed(&m->retry, now_s);
+	snprintf(m->reason, sizeof(m->reason), "%s (retrying in %.0f s)", info.text, m->retry.next_try_s - now_s);
+	return info.code < 0 ? info.code : -EIO;
+}
+
+int lcm_motion_init(struct lcm_motion *m, const struct lcm_motion_config *cfg, lcm_motion_report_fn report,
+		    void *user, double now_s, struct error_info *err)
+{
+	memset(m, 0, sizeof(*m));
+	m->fd = -1;
+	if (cfg)
+		m->config = *cfg;
+	else
+		lcm_motion_config_defaults(&m->config);
+	if (m->config.channel[0] == '\0')
+		return error_info_set(err, -EINVAL, "lcm_motion: no channel given");
+	if (m->config.url[0] == '\0')
+		snprintf(m->config.url, sizeof(m->config.url), "%s", LCM_PUBLISHER_DEFAULT_URL);
+	if (!(m->config.retry_initial_s > 0.0))
+		m->config.retry_initial_s = 1.0;
+	if (!(m->config.retry_max_s >= m->config.retry_initial_s))
+		m->config.retry_max_s = m->config.retry_initial_s;
+	backoff_init(&m->retry, m->config.retry_initial_s, m->config.retry_max_s);
+	m->report = report;
+	m->user = user;
+	if (motion_connect(m, now_s) < 0)
+		error_info_set(err, -EAGAIN, "%s", m->reason);
+	return 0;
+}
+
+void lcm_motion_close(struct lcm_motion *m)
+{
+	motion_disconnect(m);
+}
+
+int lcm_motion_tick(struct lcm_motion *m, double now_s)
+{
+	if (m->lcm || !backoff_due(&m->retry, now_s))
+		return 0;
+	return motion_connect(m, now_s) == 0 ? 1 : 0;
+}
+
+int lcm_motion_fd(const struct lcm_motion *m)
+{
+	return m->lcm ? m->fd : -1;
+}
+
+bool lcm_motion_connected(const struct lcm_motion *m)
+{
+	return m->lcm != NULL;
+}
+
+int lcm_motion_handle(struct lcm_motion *m, double now_s)
+{
+	if (!m->lcm)
+		return 0;
+	m->now_s = now_s;
+	/* timeout 0: what is queued now, never a wait. lcm_handle_timeout select()s, which
+	 * cannot take a descriptor past FD_SETSIZE; the loop saw this one readable, so
+	 * lcm_handle does not wait either. */
+	if ((m->fd < FD_SETSIZE ? lcm_handle_timeout((lcm_t *)m->lcm, 0) : lcm_handle((lcm_t *)m->lcm)) < 0) {
+		struct error_info info;
+
+		motion_disconnect(m);
+		m->counters.connect_failures++;
+		backoff_failed(&m->retry, now_s);
+		error_info_set(&info, -EIO, "LCM: receiving on %s failed", m->config.url);
+		snprintf(m->reason, sizeof(m->reason), "%s (retrying in %.0f s)", info.text, m->retry.next_try_s - now_s);
+		return -1;
+	}
+	return 0;
+}

@@ -1,0 +1,294 @@
+/* lcm_publisher: LCM output of headings and raw samples, with reconnect on the caller's clock.
+ * See include/headingd/publish/lcm/lcm_publisher.h for the field mapping and the failure policy. */
+#include "headingd/publish/lcm/lcm_publisher.h"
+
+#include <arpa/inet.h>
+#include <errno.h>
+#include <math.h>
+#include <netinet/in.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <lcm/lcm.h>
+
+#include "headingd_heading_t.h"
+#include "headingd_raw_sample_t.h"
+
+/* The engine's reject bits go onto the wire unchanged, so they must equal the .lcm constants. */
+_Static_assert(HEADING_REJECT_FIELD == HEADINGD_HEADING_T_REJECT_FIELD, "reject bit field");
+_Static_assert(HEADING_REJECT_DIP == HEADINGD_HEADING_T_REJECT_DIP, "reject bit dip");
+_Static_assert(HEADING_REJECT_GRAVITY == HEADINGD_HEADING_T_REJECT_GRAVITY, "reject bit gravity");
+_Static_assert(HEADING_REJECT_RATE == HEADINGD_HEADING_T_REJECT_RATE, "reject bit rate");
+_Static_assert(HEADING_REJECT_DISRUPTOR == HEADINGD_HEADING_T_REJECT_DISRUPTOR, "reject bit disruptor");
+_Static_assert(HEADING_REJECT_SATURATED == HEADINGD_HEADING_T_REJECT_SATURATED, "reject bit saturated");
+_Static_assert(HEADING_REJECT_HOLDOFF == HEADINGD_HEADING_T_REJECT_HOLDOFF, "reject bit holdoff");
+_Static_assert(HEADING_REJECT_SENSOR == HEADINGD_HEADING_T_REJECT_SENSOR, "reject bit sensor");
+_Static_assert(HEADING_REJECT_UNCALIBRATED == HEADINGD_HEADING_T_REJECT_UNCALIBRATED,
+	       "reject bit uncalibrated");
+_Static_assert(HEADING_REJECT_TILT == HEADINGD_HEADING_T_REJECT_TILT, "reject bit tilt");
+_Static_assert(HEADING_REJECT_COUNT == 10, "a new reject bit needs a REJECT_* constant in heading_t.lcm");
+
+#define LCM_UDPM_DEFAULT_GROUP "239.255.76.67"
+#define LCM_UDPM_DEFAULT_PORT 7667
+
+void lcm_publisher_config_defaults(struct lcm_publisher_config *cfg)
+{
+	memset(cfg, 0, sizeof(*cfg));
+	snprintf(cfg->url, sizeof(cfg->url), "%s", LCM_PUBLISHER_DEFAULT_URL);
+	snprintf(cfg->channel, sizeof(cfg->channel), "%s", LCM_PUBLISHER_DEFAULT_CHANNEL);
+	snprintf(cfg->raw_channel, sizeof(cfg->raw_channel), "%s", LCM_PUBLISHER_DEFAULT_RAW_CHANNEL);
+	cfg->publish_raw = true;
+	cfg->retry_initial_s = 1.0;
+	cfg->retry_max_s = 30.0;
+}
+
+static const char *publisher_url(const struct lcm_publisher *pub)
+{
+	return pub->config.url[0] ? pub->config.url : LCM_PUBLISHER_DEFAULT_URL;
+}
+
+/* Split "udpm://239.255.76.67:7667?ttl=0" into group and port (LCM's defaults fill gaps). */
+static int udpm_parse_target(const char *network, struct sockaddr_in *addr)
+{
+	char group[64] = LCM_UDPM_DEFAULT_GROUP;
+	long port = LCM_UDPM_DEFAULT_PORT;
+	size_t len = strcspn(network, "?");
+	if (len > 0) {
+		const char *colon = memchr(network, ':', len);
+		size_t glen = colon ? (size_t)(colon - network) : len;
+		if (glen >= sizeof(group))
+			return -EINVAL;
+		if (glen > 0) {
+			memcpy(group, network, glen);
+			group[glen] = '\0';
+		}
+		if (colon) {
+			char *end = NULL;
+			port = strtol(colon + 1, &end, 10);
+			if (end != network + len || port <= 0 || port > 65535)
+				return -EINVAL;
+		}
+	}
+	memset(addr, 0, sizeof(*addr));
+	addr->sin_family = AF_INET;
+	addr->sin_port = htons((uint16_t)port);
+	if (inet_pton(AF_INET, group, &addr->sin_addr) != 1)
+		return -EINVAL;
+	return 0;
+}
+
+int lcm_publisher_udpm_target(const char *url, struct sockaddr_in *addr)
+{
+	if (strncmp(url, "udpm://", 7) != 0)
+		return -EINVAL;
+	return udpm_parse_target(url + 7, addr);
+}
+
+/* Why did lcm_create fail? LCM 1.3.1 only returns NULL (and prints to stderr), so ask the
+ * kernel the same question its udpm self-test depends on: is there a route to the group?
+ * connect() on a UDP socket sends nothing; it only resolves the route. */
+int lcm_publisher_diagnose(const char *url, const char *fallback, struct error_info *err)
+{
+	const char *sep = strstr(url, "://");
+	if (!sep)
+		return error_info_set(err, -EINVAL,
+				      "LCM URL '%s' has no provider: use udpm://GROUP:PORT?ttl=0 or memq://", url);
+	size_t plen = (size_t)(sep - url);
+	const char *network = sep + 3;
+	if (plen == 4 && strncmp(url, "memq", 4) == 0)
+		return error_info_set(err, -ENOMEM, "lcm_create(%s) failed: out of memory?", url);
+	if (plen == 4 && strncmp(url, "file", 4) == 0)
+		return error_info_set(err, -EIO,
+				      "lcm_create(%s) failed: cannot open the log file: check the path and "
+				      "that the daemon may write there", url);
+	if (plen == 4 && strncmp(url, "tcpq", 4) == 0)
+		return error_info_set(err, -ECONNREFUSED,
+				      "lcm_create(%s) failed: no tcpq server answering: start lcm-server or "
+				      "fix host:port", url);
+	if (!(plen == 4 && strncmp(url, "udpm", 4) == 0))
+		return error_info_set(err, -EPROTONOSUPPORT,
+				      "LCM provider '%.*s' in '%s' is not supported by LCM 1.3.1: use udpm:// "
+				      "or memq://", (int)plen, url, url);
+
+	struct sockaddr_in target;
+	if (udpm_parse_target(network, &target) < 0)
+		return error_info_set(err, -EINVAL,
+				      "LCM URL '%s': expected udpm://GROUP:PORT?ttl=0 with an IPv4 multicast "
+				      "group (e.g. %s)", url, LCM_PUBLISHER_DEFAULT_URL);
+	char group[INET_ADDRSTRLEN] = "";
+	inet_ntop(AF_INET, &target.sin_addr, group, sizeof(group));
+	if (!IN_MULTICAST(ntohl(target.sin_addr.s_addr)))
+		return error_info_set(err, -EINVAL,
+				      "LCM URL '%s': %s is not a multicast address (224.0.0.0/4): use e.g. %s",
+				      url, group, LCM_PUBLISHER_DEFAULT_URL);
+	int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+	if (fd < 0)
+		return error_info_set(err, -errno, "LCM: cannot create a UDP socket: %s", strerror(errno));
+	int rc = connect(fd, (const struct sockaddr *)&target, sizeof(target));
+	int saved = errno;
+	close(fd);
+	if (rc < 0 && (saved == ENETUNREACH || saved == EHOSTUNREACH))
+		return error_info_set(err, -ENETUNREACH,
+				      "no multicast route to %s: bring up a network interface or add "
+				      "`ip route add 224.0.0.0/4 dev lo`, or %s", group,
+				      fallback ? fallback
+					       : "set [lcm] url = memq:// for local-only (in-process: no other "
+						 "program receives it; the Unix socket still serves clients)");
+	if (rc < 0)
+		return error_info_set(err, -saved, "LCM: cannot reach multicast group %s: %s", group,
+				      strerror(saved));
+	return error_info_set(err, -EHOSTUNREACH,
+			      "LCM udpm self-test failed on %s: multicast packets to %s:%u are not looped "
+			      "back: check that the interface has MULTICAST (`ip link`) and no firewall "
+			      "drops UDP port %u, or %s",
+			      url, group, (unsigned)ntohs(target.sin_port), (unsigned)ntohs(target.sin_port),
+			      fallback ? fallback : "set [lcm] url = memq:// for local-only");
+}
+
+static int publisher_connect(struct lcm_publisher *pub, double now_s)
+{
+	pub->counters.connect_attempts++;
+	lcm_t *lcm = lcm_create(publisher_url(pub));
+	if (lcm) {
+		pub->lcm = lcm;
+		pub->retry_delay_s = pub->config.retry_initial_s;
+		pub->reason[0] = '\0';
+		pub->last_error = 0;
+		return 0;
+	}
+	struct error_info info;
+	error_info_clear(&info);
+	int code = lcm_publisher_diagnose(publisher_url(pub), NULL, &info);
+	pub->counters.connect_failures++;
+	pub->last_error = code;
+	double delay = pub->retry_delay_s > 0.0 ? pub->retry_delay_s : pub->config.retry_initial_s;
+	pub->next_attempt_s = now_s + delay;
+	snprintf(pub->reason, sizeof(pub->reason), "%s (retrying in %.0f s)", info.text, delay);
+	pub->retry_delay_s = fmin(delay * 2.0, pub->config.retry_max_s);
+	return code;
+}
+
+int lcm_publisher_init(struct lcm_publisher *pub, const struct lcm_publisher_config *cfg,
+		       double now_s, struct error_info *err)
+{
+	memset(pub, 0, sizeof(*pub));
+	if (cfg)
+		pub->config = *cfg;
+	else
+		lcm_publisher_config_defaults(&pub->config);
+	if (!(pub->config.retry_initial_s > 0.0))
+		pub->config.retry_initial_s = 1.0;
+	if (!(pub->config.retry_max_s >= pub->config.retry_initial_s))
+		pub->config.retry_max_s = pub->config.retry_initial_s;
+	if (pub->config.channel[0] == '\0')
+		snprintf(pub->config.channel, sizeof(pub->config.channel), "%s",
+			 LCM_PUBLISHER_DEFAULT_CHANNEL);
+	pub->retry_delay_s = pub->config.retry_initial_s;
+	int rc = publisher_connect(pub, now_s);
+	if (rc < 0)
+		error_info_set(err, rc, "%s", pub->reason);
+	return rc;
+}
+
+void lcm_publisher_close(struct lcm_publisher *pub)
+{
+	if (pub->lcm)
+		lcm_destroy((lcm_t *)pub->lcm);
+	pub->lcm = NULL;
+}
+
+int lcm_publisher_tick(struct lcm_publisher *pub, double now_s)
+{
+	if (pub->lcm || now_s < pub->next_attempt_s)
+		return 0;
+	int rc = publisher_connect(pub, now_s);
+	return rc < 0 ? rc : 1;
+}
+
+double lcm_publisher_next_due_s(const struct lcm_publisher *pub, double now_s)
+{
+	if (pub->lcm)
+		return -1.0;
+	return pub->next_attempt_s > now_s ? pub->next_attempt_s - now_s : 0.0;
+}
+
+bool lcm_publisher_connected(const struct lcm_publisher *pub)
+{
+	return pub->lcm != NULL;
+}
+
+void lcm_publisher_heading_fill(struct _headingd_heading_t *msg, const struct heading_output *out,
+				int64_t utime_us)
+{
+	memset(msg, 0, sizeof(*msg));
+	msg->utime = utime_us;
+	msg->heading_mag = out->heading_mag_deg;
+	msg->heading_true = out->heading_true_deg;
+	msg->heading_grid = out->heading_grid_deg;
+	msg->declination = out->declination_deg;
+	msg->convergence = out->convergence_deg;
+	msg->pitch = out->pitch_deg;
+	msg->roll = out->roll_deg;
+	msg->field = out->field_ut;
+	msg->dip = out->dip_deg;
+	msg->valid = out->valid ? 1 : 0;
+	msg->reject = (int32_t)out->reject;
+	/* A non-finite age means "never had a good heading": -1 says so without overflowing. */
+	msg->age_us = isfinite(out->age_s) && out->age_s >= 0.0 ? (int64_t)llround(out->age_s * 1e6) : -1;
+}
+
+void lcm_publisher_raw_fill(struct _headingd_raw_sample_t *msg, const struct sample *s,
+			    int64_t utime_us)
+{
+	memset(msg, 0, sizeof(*msg));
+	msg->utime = utime_us;
+	for (int i = 0; i < 3; i++) {
+		msg->accel_mps2[i] = s->has_accel ? s->accel_mps2[i] : (double)NAN;
+		msg->mag_ut[i] = s->has_mag ? s->mag_ut[i] : (double)NAN;
+		msg->accel_raw[i] = s->accel_raw[i];
+		msg->mag_raw[i] = s->mag_raw[i];
+	}
+	msg->temperature_c = s->has_temperature ? s->temperature_c : (double)NAN;
+	msg->saturated = (int32_t)s->saturated;
+}
+
+static int publish_result(struct lcm_publisher *pub, int rc, unsigned long *ok_counter)
+{
+	if (rc == 0) {
+		(*ok_counter)++;
+		return 0;
+	}
+	pub->counters.publish_errors++;
+	pub->last_error = -EIO;
+	return -EIO;
+}
+
+int lcm_publisher_publish_heading(struct lcm_publisher *pub, const struct heading_output *out,
+				  int64_t utime_us)
+{
+	if (!pub->lcm) {
+		pub->counters.dropped_unconnected++;
+		return -ENOTCONN;
+	}
+	headingd_heading_t msg;
+	lcm_publisher_heading_fill(&msg, out, utime_us);
+	int rc = headingd_heading_t_publish((lcm_t *)pub->lcm, pub->config.channel, &msg);
+	return publish_result(pub, rc, &pub->counters.published);
+}
+
+int lcm_publisher_publish_raw(struct lcm_publisher *pub, const struct sample *s, int64_t utime_us)
+{
+	if (!pub->config.publish_raw || pub->config.raw_channel[0] == '\0')
+		return 0;
+	if (!pub->lcm) {
+		pub->counters.dropped_unconnected++;
+		return -ENOTCONN;
+	}
+	headingd_raw_sample_t msg;
+	lcm_publisher_raw_fill(&msg, s, utime_us);
+	int rc = headingd_raw_sample_t_publish((lcm_t *)pub->lcm, pub->config.raw_channel, &msg);
+	return publish_result(pub, rc, &pub->counters.raw_published);
+}

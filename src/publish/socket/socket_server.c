@@ -1,0 +1,571 @@
+/* socket_server: non-blocking Unix-socket server for an epoll loop (see
+ * include/headingd/publish/socket/socket_server.h): the listening socket, the connections (accept, read
+ * into lines, bounded writes, close) and broadcasts. What a request line does is
+ * socket_requests.c's. */
+#include "headingd/publish/socket/socket_server.h"
+#include "headingd/base/log.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/epoll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "headingd/base/byte_queue.h"
+#include "headingd/base/line_buffer.h"
+#include "headingd/publish/socket/peer_auth.h"
+#include "headingd/publish/socket/socket_listen.h"
+#include "socket_server_internal.h"
+
+/* Work done per dispatch is bounded so that one busy client cannot starve the loop: epoll is
+ * level-triggered, so whatever is left is picked up on the next call. */
+#define SERVER_EVENTS_PER_DISPATCH 32
+#define SERVER_READ_CHUNK 4096
+#define SERVER_READS_PER_EVENT 4
+#define SERVER_ACCEPTS_PER_EVENT 16
+#define SERVER_LISTEN_BACKLOG 16
+#define SERVER_LISTEN_TAG 0
+
+/* Serialise the latest heading once per sample, whoever asks first (watchers or a poll). */
+bool socket_server_latest_line(struct socket_server *srv)
+{
+	if (!srv->latest_serialised)
+		srv->latest_serialised =
+			socket_heading_line_format(&srv->heading_line, &srv->latest, srv->latest_utime_us) == 0;
+	return srv->latest_serialised;
+}
+
+void socket_server_config_defaults(struct socket_server_config *cfg)
+{
+	memset(cfg, 0, sizeof(*cfg));
+	cfg->path = SOCKET_SERVER_DEFAULT_PATH;
+	cfg->mode = 0660;
+	cfg->max_clients = 16;
+	cfg->max_line_bytes = 4096;
+	cfg->max_output_bytes = 65536;
+}
+
+static uint64_t event_tag(const struct socket_server *srv, const struct socket_server_client *c)
+{
+	return ((uint64_t)c->generation << 32) | (uint64_t)(c - srv->clients + 1);
+}
+
+static int client_update_events(struct socket_server *srv, struct socket_server_client *c)
+{
+	struct epoll_event ev = { 0 };
+
+	ev.events = (c->read_closed ? 0u : (uint32_t)EPOLLIN) | (c->out_armed ? (uint32_t)EPOLLOUT : 0u);
+	ev.data.u64 = event_tag(srv, c);
+	return epoll_ctl(srv->epoll_fd, EPOLL_CTL_MOD, c->fd, &ev);
+}
+
+static void client_close(struct socket_server *srv, struct socket_server_client *c, bool notify)
+{
+	uint64_t id = c->peer.client_id;
+
+	if (c->fd < 0)
+		return;
+	epoll_ctl(srv->epoll_fd, EPOLL_CTL_DEL, c->fd, NULL);
+	close(c->fd);
+	c->fd = -1;
+	c->generation++;
+	line_buffer_free(&c->in);
+	byte_queue_free(&c->out);
+	if (c->peer.watching)
+		srv->stats.watchers--;
+	if (c->peer.watching && c->peer.raw)
+		srv->stats.raw_watchers--;
+	memset(&c->peer, 0, sizeof(c->peer));
+	srv->stats.clients--;
+	srv->stats.closed++;
+	if (notify && srv->cb.disconnected)
+		srv->cb.disconnected(srv->cb.user, id);
+}
+
+bool socket_server_client_alive(const struct socket_server_client *c, uint32_t generation)
+{
+	return c->fd >= 0 && c->generation == generation;
+}
+
+/* Queue (or write straight away when nothing is pending, which keeps latency at one
+ * syscall). Returns false when the client was dropped. */
+bool socket_server_client_send(struct socket_server *srv, struct socket_server_client *c, const char *data, size_t len)
+{
+	if (byte_queue_size(&c->out) == 0) {
+		ssize_t n = send(c->fd, data, len, MSG_NOSIGNAL | MSG_DONTWAIT);
+
+		if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
+			client_close(srv, c, true);
+			return false;
+		}
+		if (n > 0) {
+			data += n;
+			len -= (size_t)n;
+		}
+		if (len == 0)
+			return true;
+	}
+	if (!byte_queue_push(&c->out, data, len)) {
+		/* A reader this far behind is stuck or too slow: dropping it is the only way to
+		 * keep its backlog from costing memory and time to everyone else. */
+		srv->stats.dropped_slow++;
+		log_warning("socket: dropped client %llu (pid %ld, uid %ld): it did not read its messages "
+			    "(%zu bytes queued)", (unsigned long long)c->peer.client_id, (long)c->peer.pid,
+			    (long)c->peer.uid, byte_queue_size(&c->out));
+		client_close(srv, c, true);
+		return false;
+	}
+	if (!c->out_armed) {
+		c->out_armed = true;
+		if (client_update_events(srv, c) < 0) {
+			client_close(srv, c, true);
+			return false;
+		}
+	}
+	return true;
+}
+
+bool socket_server_client_send_json(struct socket_server *srv, struct socket_server_client *c, json_t *obj)
+{
+	size_t len;
+	char *line = obj ? socket_protocol_serialize(obj, &len) : NULL;
+	bool ok;
+
+	json_decref(obj);
+	if (!line) {
+		static const char oom[] = "{\"class\":\"ERROR\",\"message\":\"out of memory in the daemon\"}\n";
+
+		return socket_server_client_send(srv, c, oom, sizeof(oom) - 1);
+	}
+	ok = socket_server_client_send(srv, c, line, len);
+	free(line);
+	return ok;
+}
+
+bool socket_server_client_send_error(struct socket_server *srv, struct socket_server_client *c, const char *cmd, const char *message)
+{
+	return socket_server_client_send_json(srv, c, socket_protocol_build_error(cmd, message));
+}
+
+static void client_flush(struct socket_server *srv, struct socket_server_client *c)
+{
+	while (byte_queue_size(&c->out) > 0) {
+		size_t pending;
+		const char *data = byte_queue_peek(&c->out, &pending);
+		ssize_t n = send(c->fd, data, pending, MSG_NOSIGNAL | MSG_DONTWAIT);
+
+		if (n < 0) {
+			if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)
+				return;
+			client_close(srv, c, true);
+			return;
+		}
+		byte_queue_consume(&c->out, (size_t)n);
+	}
+	c->out_armed = false;
+	if (c->read_closed && !c->peer.watching) {
+		/* Said everything it asked for and hung up its side: done. */
+		client_close(srv, c, true);
+		return;
+	}
+	if (client_update_events(srv, c) < 0)
+		client_close(srv, c, true);
+}
+
+/* line_buffer sink: the client is alive while these return true. */
+static bool client_on_line(void *user, const char *line, size_t len)
+{
+	struct socket_server_client *c = user;
+	uint32_t generation = c->generation;
+
+	socket_requests_handle_line(c->srv, c, line, len);
+	return socket_server_client_alive(c, generation);
+}
+
+/* An over-long line gets one ERROR and is skipped up to its newline; the connection stays. */
+static bool client_on_overflow(void *user)
+{
+	struct socket_server_client *c = user;
+	char message[160];
+
+	c->srv->stats.malformed++;
+	snprintf(message, sizeof(message), "line longer than %zu bytes: ignored; send one short JSON object per line",
+		 c->srv->cfg.max_line_bytes);
+	return socket_server_client_send_error(c->srv, c, NULL, message);
+}
+
+static void client_read(struct socket_server *srv, struct socket_server_client *c)
+{
+	const struct line_buffer_sink sink = { client_on_line, client_on_overflow, c };
+	char buf[SERVER_READ_CHUNK];
+	int round;
+
+	for (round = 0; round < SERVER_READS_PER_EVENT; round++) {
+		ssize_t n = recv(c->fd, buf, sizeof(buf), MSG_DONTWAIT);
+
+		if (n < 0) {
+			if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)
+				return;
+			client_close(srv, c, true);
+			return;
+		}
+		if (n == 0) {
+			/* Half-close: a last line without newline still counts, replies still go out;
+			 * watchers keep streaming until their socket fails. */
+			if (!line_buffer_finish(&c->in, &sink))
+				return;
+			c->read_closed = true;
+			if (byte_queue_size(&c->out) == 0 && !c->peer.watching)
+				client_close(srv, c, true);
+			else if (client_update_events(srv, c) < 0)
+				client_close(srv, c, true);
+			return;
+		}
+		if (!line_buffer_feed(&c->in, buf, (size_t)n, &sink))
+			return;
+	}
+}
+
+static void refuse(struct socket_server *srv, int fd, const char *message)
+{
+	char line[256];
+	int len = snprintf(line, sizeof(line), "{\"class\":\"ERROR\",\"message\":\"%s\"}\n", message);
+
+	/* Best effort: a fresh socket buffer always has room for one short line. */
+	if (len > 0 && send(fd, line, (size_t)len, MSG_NOSIGNAL | MSG_DONTWAIT) < 0) {
+		/* nothing more to do for a client we are turning away */
+	}
+	close(fd);
+	srv->stats.refused_full++;
+}
+
+static void accept_clients(struct socket_server *srv)
+{
+	int round;
+
+	for (round = 0; round < SERVER_ACCEPTS_PER_EVENT; round++) {
+		struct epoll_event ev = { 0 };
+		struct ucred cred;
+		socklen_t cred_len = sizeof(cred);
+		struct socket_server_client *c = NULL;
+		unsigned i;
+		int fd = accept4(srv->listen_fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
+
+		if (fd < 0) {
+			if ((errno == EMFILE || errno == ENFILE) && srv->spare_fd >= 0) {
+				/* Out of descriptors: a pending connection would keep the level-triggered
+				 * listener readable forever. Free the spare, take the connection, say why
+				 * and close it, then take the spare back. */
+				close(srv->spare_fd);
+				fd = accept4(srv->listen_fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
+				if (fd >= 0)
+					refuse(srv, fd, "the daemon is out of file descriptors: see its log");
+				srv->spare_fd = open("/dev/null", O_RDONLY | O_CLOEXEC);
+			}
+			return;
+		}
+		for (i = 0; i < srv->cfg.max_clients && !c; i++)
+			if (srv->clients[i].fd < 0)
+				c = &srv->clients[i];
+		if (!c) {
+			char message[160];
+
+			snprintf(message, sizeof(message), "too many clients (max %u): try again later or raise "
+				 "max_clients in the daemon's config", srv->cfg.max_clients);
+			refuse(srv, fd, message);
+			continue;
+		}
+		if (getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &cred_len) < 0) {
+			/* Unknown peer: never authorised, so record "nobody". */
+			cred.pid = 0;
+			cred.uid = (uid_t)-1;
+			cred.gid = (gid_t)-1;
+		}
+		if (line_buffer_init(&c->in, srv->cfg.max_line_bytes) < 0) {
+			close(fd);
+			return;
+		}
+		byte_queue_init(&c->out, srv->cfg.max_output_bytes);
+		c->srv = srv;
+		c->fd = fd;
+		c->read_closed = c->out_armed = false;
+		c->peer.client_id = srv->next_client_id++;
+		c->peer.pid = cred.pid;
+		c->peer.uid = cred.uid;
+		c->peer.gid = cred.gid;
+		ev.events = EPOLLIN;
+		ev.data.u64 = event_tag(srv, c);
+		if (epoll_ctl(srv->epoll_fd, EPOLL_CTL_ADD, fd, &ev) < 0) {
+			close(fd);
+			c->fd = -1;
+			line_buffer_free(&c->in);
+			return;
+		}
+		srv->stats.clients++;
+		srv->stats.accepted++;
+		socket_server_client_send(srv, c, srv->version_line, srv->version_len);
+	}
+}
+
+int socket_server_dispatch(struct socket_server *srv)
+{
+	struct epoll_event events[SERVER_EVENTS_PER_DISPATCH];
+	int n, i;
+
+	n = epoll_wait(srv->epoll_fd, events, SERVER_EVENTS_PER_DISPATCH, 0);
+	if (n < 0)
+		return errno == EINTR ? 0 : -errno;
+	for (i = 0; i < n; i++) {
+		uint64_t tag = events[i].data.u64;
+		uint32_t slot = (uint32_t)(tag & 0xffffffffu);
+		uint32_t generation = (uint32_t)(tag >> 32);
+		struct socket_server_client *c;
+
+		if (tag == SERVER_LISTEN_TAG) {
+			accept_clients(srv);
+			continue;
+		}
+		if (slot == 0 || slot > srv->cfg.max_clients)
+			continue;
+		c = &srv->clients[slot - 1];
+		/* Closed earlier in this batch (maybe reused): the event belongs to the old one. */
+		if (!socket_server_client_alive(c, generation))
+			continue;
+		if (events[i].events & (EPOLLERR | EPOLLHUP)) {
+			client_close(srv, c, true);
+			continue;
+		}
+		if (events[i].events & EPOLLIN)
+			client_read(srv, c);
+		if (socket_server_client_alive(c, generation) && (events[i].events & EPOLLOUT))
+			client_flush(srv, c);
+	}
+	return n;
+}
+
+static void broadcast(struct socket_server *srv, const char *line, size_t len, bool raw_only)
+{
+	unsigned i;
+
+	for (i = 0; i < srv->cfg.max_clients; i++) {
+		struct socket_server_client *c = &srv->clients[i];
+
+		if (c->fd >= 0 && c->peer.watching && (!raw_only || c->peer.raw))
+			socket_server_client_send(srv, c, line, len);
+	}
+}
+
+void socket_server_broadcast_heading(struct socket_server *srv, const struct heading_output *h, int64_t utime_us)
+{
+	srv->latest = *h;
+	srv->latest_utime_us = utime_us;
+	srv->have_latest = true;
+	srv->latest_serialised = false;
+	if (srv->stats.watchers == 0)
+		return; /* serialised on demand if someone polls */
+	if (socket_server_latest_line(srv))
+		broadcast(srv, srv->heading_line.text, srv->heading_line.len, false);
+}
+
+void socket_server_broadcast_raw(struct socket_server *srv, const struct sample *s, const struct raw_truth *truth)
+{
+	json_t *obj;
+	size_t len;
+	char *line;
+
+	if (srv->stats.raw_watchers == 0)
+		return;
+	obj = socket_protocol_build_raw(s, truth);
+	line = obj ? socket_protocol_serialize(obj, &len) : NULL;
+	json_decref(obj);
+	if (!line)
+		return;
+	broadcast(srv, line, len, true);
+	free(line);
+}
+
+bool socket_server_wants_raw(const struct socket_server *srv)
+{
+	return srv->stats.raw_watchers > 0;
+}
+
+int socket_server_send(struct socket_server *srv, uint64_t client_id, const json_t *obj)
+{
+	unsigned i;
+
+	for (i = 0; i < srv->cfg.max_clients; i++) {
+		struct socket_server_client *c = &srv->clients[i];
+
+		if (c->fd >= 0 && c->peer.client_id == client_id) {
+			size_t len;
+			char *line = socket_protocol_serialize(obj, &len);
+			bool ok;
+
+			if (!line)
+				return -ENOMEM;
+			ok = socket_server_client_send(srv, c, line, len);
+			free(line);
+			return ok ? 0 : -ENOENT;
+		}
+	}
+	return -ENOENT;
+}
+
+int socket_server_fd(const struct socket_server *srv)
+{
+	return srv->epoll_fd;
+}
+
+void socket_server_get_stats(const struct socket_server *srv, struct socket_server_stats *stats)
+{
+	*stats = srv->stats;
+}
+
+size_t socket_server_list_clients(const struct socket_server *srv, struct socket_peer *out, size_t max)
+{
+	size_t count = 0;
+	unsigned i;
+
+	for (i = 0; i < srv->cfg.max_clients; i++) {
+		if (srv->clients[i].fd < 0)
+			continue;
+		if (count < max)
+			out[count] = srv->clients[i].peer;
+		count++;
+	}
+	return count;
+}
+
+static char *dup_or_null(const char *text)
+{
+	return text && text[0] ? strdup(text) : NULL;
+}
+
+static int resolve_admin(const char *admin_group, struct peer_auth_policy *policy, struct error_info *err)
+{
+	gid_t gid;
+	int rc;
+
+	policy->has_admin_group = false;
+	if (!admin_group || !admin_group[0])
+		return 0;
+	rc = peer_auth_resolve_group(admin_group, &gid, err);
+	if (rc < 0)
+		return error_info_prefix(err, "admin_group");
+	policy->has_admin_group = true;
+	policy->admin_gid = gid;
+	return 0;
+}
+
+int socket_server_set_admin_group(struct socket_server *srv, const char *admin_group, struct error_info *err)
+{
+	struct peer_auth_policy policy = srv->policy;
+	char *copy = dup_or_null(admin_group);
+	int rc;
+
+	if (admin_group && admin_group[0] && !copy)
+		return error_info_set(err, -ENOMEM, "out of memory");
+	rc = resolve_admin(admin_group, &policy, err);
+	if (rc < 0) {
+		free(copy);
+		return rc;
+	}
+	free(srv->admin_group);
+	srv->admin_group = copy;
+	policy.admin_group_name = copy;
+	srv->policy = policy;
+	return 0;
+}
+
+struct socket_server *socket_server_open(const struct socket_server_config *cfg,
+					 const struct socket_server_callbacks *cb, struct error_info *err)
+{
+	struct socket_server *srv;
+	struct epoll_event ev = { 0 };
+	json_t *version;
+	unsigned i;
+	int rc;
+
+	if (cfg->max_clients == 0 || cfg->max_clients > 4096 || cfg->max_line_bytes < 64 ||
+	    cfg->max_output_bytes < cfg->max_line_bytes) {
+		error_info_set(err, -EINVAL, "socket limits out of range: max_clients 1..4096, max_line_bytes >= 64, "
+			       "max_output_bytes >= max_line_bytes");
+		return NULL;
+	}
+	srv = calloc(1, sizeof(*srv));
+	if (!srv) {
+		error_info_set(err, -ENOMEM, "out of memory");
+		return NULL;
+	}
+	srv->cfg = *cfg;
+	srv->epoll_fd = srv->listen_fd = -1;
+	srv->spare_fd = open("/dev/null", O_RDONLY | O_CLOEXEC);
+	srv->next_client_id = 1;
+	srv->path = strdup(cfg->path ? cfg->path : SOCKET_SERVER_DEFAULT_PATH);
+	srv->group = dup_or_null(cfg->group);
+	srv->clients = calloc(cfg->max_clients, sizeof(*srv->clients));
+	version = socket_protocol_build_version();
+	srv->version_line = version ? socket_protocol_serialize(version, &srv->version_len) : NULL;
+	json_decref(version);
+	if (!srv->path || (cfg->group && cfg->group[0] && !srv->group) || !srv->clients || !srv->version_line) {
+		error_info_set(err, -ENOMEM, "out of memory");
+		goto fail;
+	}
+	srv->cfg.path = srv->path;
+	srv->cfg.group = srv->group;
+	srv->cfg.admin_group = NULL;
+	for (i = 0; i < cfg->max_clients; i++)
+		srv->clients[i].fd = -1;
+	if (cb)
+		srv->cb = *cb;
+	srv->policy.daemon_uid = geteuid();
+	if (socket_server_set_admin_group(srv, cfg->admin_group, err) < 0)
+		goto fail;
+	srv->epoll_fd = epoll_create1(EPOLL_CLOEXEC);
+	if (srv->epoll_fd < 0) {
+		error_info_set(err, -errno, "epoll_create1: %s", strerror(errno));
+		goto fail;
+	}
+	rc = socket_listen_open(srv->path, cfg->mode, srv->group, SERVER_LISTEN_BACKLOG, &srv->file, err);
+	if (rc < 0)
+		goto fail;
+	srv->listen_fd = rc;
+	ev.events = EPOLLIN;
+	ev.data.u64 = SERVER_LISTEN_TAG;
+	if (epoll_ctl(srv->epoll_fd, EPOLL_CTL_ADD, srv->listen_fd, &ev) < 0) {
+		error_info_set(err, -errno, "epoll_ctl: %s", strerror(errno));
+		goto fail;
+	}
+	return srv;
+fail:
+	socket_server_close(srv);
+	return NULL;
+}
+
+void socket_server_close(struct socket_server *srv)
+{
+	unsigned i;
+
+	if (!srv)
+		return;
+	for (i = 0; srv->clients && i < srv->cfg.max_clients; i++)
+		client_close(srv, &srv->clients[i], false);
+	if (srv->listen_fd >= 0) {
+		close(srv->listen_fd);
+		socket_listen_remove(srv->path, &srv->file);
+	}
+	if (srv->epoll_fd >= 0)
+		close(srv->epoll_fd);
+	if (srv->spare_fd >= 0)
+		close(srv->spare_fd);
+	free(srv->clients);
+	free(srv->path);
+	free(srv->group);
+	free(srv->admin_group);
+	free(srv->version_line);
+	socket_heading_line_free(&srv->heading_line);
+	free(srv);
+}

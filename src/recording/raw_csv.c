@@ -1,0 +1,429 @@
+/* raw_csv: parse and write the raw-sample CSV format (include/headingd/recording/raw_csv.h).
+ *
+ * The parser is a pure function over a buffer so that it can be fuzzed and tested without
+ * files; raw_csv_read_file() only slurps the file and calls it. Memory grows geometrically
+ * (amortised O(1) per row) and is capped at RAW_CSV_MAX_ROWS rows, so a runaway input fails
+ * with a clear message instead of exhausting the machine. */
+#include "headingd/recording/raw_csv.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+/* Indices of the columns the format knows; everything else in a header is ignored. */
+enum raw_column {
+	COL_T,
+	COL_AX, COL_AY, COL_AZ,
+	COL_MX, COL_MY, COL_MZ,
+	COL_TRUE_HEADING, COL_TRUE_PITCH, COL_TRUE_ROLL,
+	COL_SPEED, COL_YAW_RATE,
+	COL_KNOWN_COUNT,
+	COL_IGNORED = -1,
+};
+
+static const char *const column_names[COL_KNOWN_COUNT] = {
+	"t", "ax", "ay", "az", "mx", "my", "mz", "true_heading_mag", "true_pitch", "true_roll",
+	"speed_mps", "yaw_rate_dps",
+};
+
+/* Columns in a header beyond this are refused: no real recording is that wide, and it
+ * bounds the per-row column map. */
+#define RAW_CSV_MAX_COLUMNS 64
+/* Longest numeric field accepted (a double printed with %.17g is ~24 characters). */
+#define RAW_CSV_MAX_FIELD 63
+
+struct line_cursor {
+	const char *text;
+	size_t len;
+	size_t pos;
+	unsigned long lineno;
+};
+
+/* Next line without its terminator (LF, CRLF or a lone trailing CR); false at end of text. */
+static bool next_line(struct line_cursor *cur, const char **start, size_t *length)
+{
+	if (cur->pos >= cur->len)
+		return false;
+	const char *s = cur->text + cur->pos;
+	const char *nl = memchr(s, '\n', cur->len - cur->pos);
+	size_t n = nl ? (size_t)(nl - s) : cur->len - cur->pos;
+	cur->pos += n + (nl ? 1 : 0);
+	cur->lineno++;
+	if (n > 0 && s[n - 1] == '\r')
+		n--;
+	*start = s;
+	*length = n;
+	return true;
+}
+
+static bool is_blank_char(char c)
+{
+	return c == ' ' || c == '\t';
+}
+
+/* Trim spaces/tabs on both sides of [*s, *s + *n). */
+static void trim(const char **s, size_t *n)
+{
+	while (*n > 0 && is_blank_char(**s)) {
+		(*s)++;
+		(*n)--;
+	}
+	while (*n > 0 && is_blank_char((*s)[*n - 1]))
+		(*n)--;
+}
+
+/* A comment or blank line carries no data. */
+static bool line_is_skippable(const char *s, size_t n)
+{
+	trim(&s, &n);
+	return n == 0 || s[0] == '#';
+}
+
+/* Split off the next comma-separated field of [*s, *s + *n); returns false when none is left. */
+static bool next_field(const char **s, size_t *n, bool *more, const char **field, size_t *field_len)
+{
+	if (!*more)
+		return false;
+	const char *comma = memchr(*s, ',', *n);
+	size_t len = comma ? (size_t)(comma - *s) : *n;
+	*field = *s;
+	*field_len = len;
+	trim(field, field_len);
+	if (comma) {
+		*s += len + 1;
+		*n -= len + 1;
+	} else {
+		*s += len;
+		*n = 0;
+		*more = false;
+	}
+	return true;
+}
+
+static int column_lookup(const char *s, size_t n)
+{
+	for (int i = 0; i < COL_KNOWN_COUNT; i++)
+		if (strlen(column_names[i]) == n && memcmp(column_names[i], s, n) == 0)
+			return i;
+	return COL_IGNORED;
+}
+
+struct header {
+	int map[RAW_CSV_MAX_COLUMNS];   /* file column -> enum raw_column or COL_IGNORED */
+	size_t columns;
+	bool present[COL_KNOWN_COUNT];
+};
+
+static int parse_header(const char *s, size_t n, const char *name, unsigned long lineno,
+			struct header *h, struct raw_recording *out, struct error_info *err)
+{
+	const char *field;
+	size_t flen;
+	bool more = true;
+
+	memset(h, 0, sizeof(*h));
+	while (next_field(&s, &n, &more, &field, &flen)) {
+		if (h->columns == RAW_CSV_MAX_COLUMNS)
+			return error_info_set(err, -EINVAL,
+					      "%s:%lu: header has more than %d columns: is this a raw-sample CSV "
+					      "(t,ax,ay,az,mx,my,mz)?", name, lineno, RAW_CSV_MAX_COLUMNS);
+		int col = column_lookup(field, flen);
+		if (col != COL_IGNORED) {
+			if (h->present[col])
+				return error_info_set(err, -EINVAL,
+						      "%s:%lu: column '%s' appears twice in the header; "
+						      "remove one", name, lineno, column_names[col]);
+			h->present[col] = true;
+		}
+		h->map[h->columns++] = col;
+	}
+
+	int accel = h->present[COL_AX] + h->present[COL_AY] + h->present[COL_AZ];
+	int mag = h->present[COL_MX] + h->present[COL_MY] + h->present[COL_MZ];
+	if (accel != 0 && accel != 3)
+		return error_info_set(err, -EINVAL,
+				      "%s:%lu: header has only some of ax, ay, az: give all three "
+				      "accelerometer columns or none", name, lineno);
+	if (mag != 0 && mag != 3)
+		return error_info_set(err, -EINVAL,
+				      "%s:%lu: header has only some of mx, my, mz: give all three "
+				      "magnetometer columns or none", name, lineno);
+	if (accel == 0 && mag == 0)
+		return error_info_set(err, -EINVAL,
+				      "%s:%lu: header names neither ax,ay,az nor mx,my,mz: the first "
+				      "non-comment line must name the columns (e.g. t,ax,ay,az,mx,my,mz)",
+				      name, lineno);
+	out->has_time = h->present[COL_T];
+	out->has_accel = accel == 3;
+	out->has_mag = mag == 3;
+	out->has_truth = h->present[COL_TRUE_HEADING] || h->present[COL_TRUE_PITCH] ||
+			 h->present[COL_TRUE_ROLL];
+	out->has_motion = h->present[COL_SPEED];
+	return 0;
+}
+
+/* Parse one numeric field. Ground-truth and odometry columns may be empty or "nan" (unknown
+ * truth, no report on this row); sensor columns and t must be finite numbers. */
+static int parse_number(const char *field, size_t flen, int col, const char *name, unsigned long lineno,
+			double *value, struct error_info *err)
+{
+	char buf[RAW_CSV_MAX_FIELD + 1];
+	bool truth = col >= COL_TRUE_HEADING;
+
+	if (flen == 0) {
+		if (truth) {
+			*value = NAN;
+			return 0;
+		}
+		return error_info_set(err, -EINVAL, "%s:%lu: column %s is empty; every row needs a number there",
+				      name, lineno, column_names[col]);
+	}
+	if (flen > RAW_CSV_MAX_FIELD)
+		return error_info_set(err, -EINVAL, "%s:%lu: column %s: '%.20s...' is not a number (too long)",
+				      name, lineno, column_names[col], field);
+	memcpy(buf, field, flen);
+	buf[flen] = '\0';
+	char *end = NULL;
+	errno = 0;
+	double v = strtod(buf, &end);
+	if (end == buf || *end != '\0')
+		return error_info_set(err, -EINVAL, "%s:%lu: column %s: '%s' is not a number",
+				      name, lineno, column_names[col], buf);
+	if (!isfinite(v) || errno == ERANGE) {
+		if (truth && isnan(v)) {
+			*value = NAN;
+			return 0;
+		}
+		if (!(errno == ERANGE && isfinite(v) && fabs(v) < 1.0)) /* underflow to ~0 is harmless */
+			return error_info_set(err, -EINVAL, "%s:%lu: column %s: '%s' is not a finite number",
+					      name, lineno, column_names[col], buf);
+	}
+	*value = v;
+	return 0;
+}
+
+static int grow(struct raw_recording *out, size_t *capacity, struct error_info *err, const char *name)
+{
+	size_t cap = *capacity ? *capacity * 2 : 1024;
+	if (cap > RAW_CSV_MAX_ROWS)
+		cap = RAW_CSV_MAX_ROWS;
+	struct sample *s = realloc(out->samples, cap * sizeof(*s));
+	if (!s)
+		return error_info_set(err, -ENOMEM, "%s: out of memory after %zu rows", name, out->count);
+	out->samples = s;
+	if (out->has_truth) {
+		struct raw_truth *t = realloc(out->truth, cap * sizeof(*t));
+		if (!t)
+			return error_info_set(err, -ENOMEM, "%s: out of memory after %zu rows", name, out->count);
+		out->truth = t;
+	}
+	if (out->has_motion) {
+		struct raw_motion *m = realloc(out->motion, cap * sizeof(*m));
+		if (!m)
+			return error_info_set(err, -ENOMEM, "%s: out of memory after %zu rows", name, out->count);
+		out->motion = m;
+	}
+	*capacity = cap;
+	return 0;
+}
+
+static int parse_row(const char *s, size_t n, const char *name, unsigned long lineno, const struct header *h,
+		     double values[COL_KNOWN_COUNT], struct error_info *err)
+{
+	const char *field;
+	size_t flen;
+	bool more = true;
+	size_t column = 0;
+
+	while (next_field(&s, &n, &more, &field, &flen)) {
+		if (column == h->columns)
+			return error_info_set(err, -EINVAL,
+					      "%s:%lu: more fields than the header's %zu columns; check for a "
+					      "stray comma", name, lineno, h->columns);
+		int col = h->map[column++];
+		if (col == COL_IGNORED)
+			continue;
+		int rc = parse_number(field, flen, col, name, lineno, &values[col], err);
+		if (rc < 0)
+			return rc;
+	}
+	if (column != h->columns)
+		return error_info_set(err, -EINVAL,
+				      "%s:%lu: %zu fields but the header has %zu columns; the line is "
+				      "truncated or malformed", name, lineno, column, h->columns);
+	return 0;
+}
+
+int raw_csv_parse(const char *text, size_t len, const char *name, struct raw_recording *out,
+		  struct error_info *err)
+{
+	struct line_cursor cur = { .text = text, .len = text ? len : 0, .pos = 0, .lineno = 0 };
+	struct header h;
+	bool have_header = false;
+	size_t capacity = 0;
+	const char *line;
+	size_t n;
+	int rc;
+
+	if (!name)
+		name = "<csv>";
+	memset(out, 0, sizeof(*out));
+	error_info_clear(err);
+	/* A UTF-8 byte-order mark (spreadsheet exports) would otherwise hide the first column name. */
+	if (cur.len >= 3 && !memcmp(cur.text, "\xEF\xBB\xBF", 3))
+		cur.pos = 3;
+
+	while (next_line(&cur, &line, &n)) {
+		if (line_is_skippable(line, n))
+			continue;
+		if (memchr(line, '\0', n)) {
+			rc = error_info_set(err, -EINVAL, "%s:%lu: NUL byte in the line: this is not a text CSV",
+					    name, cur.lineno);
+			goto fail;
+		}
+		if (!have_header) {
+			rc = parse_header(line, n, name, cur.lineno, &h, out, err);
+			if (rc < 0)
+				goto fail;
+			have_header = true;
+			continue;
+		}
+		double values[COL_KNOWN_COUNT];
+		for (int i = 0; i < COL_KNOWN_COUNT; i++)
+			values[i] = NAN;
+		rc = parse_row(line, n, name, cur.lineno, &h, values, err);
+		if (rc < 0)
+			goto fail;
+		if (out->count == capacity) {
+			if (capacity == RAW_CSV_MAX_ROWS) {
+				rc = error_info_set(err, -EFBIG,
+						    "%s:%lu: more than %d rows; split the recording into "
+						    "smaller files", name, cur.lineno, RAW_CSV_MAX_ROWS);
+				goto fail;
+			}
+			rc = grow(out, &capacity, err, name);
+			if (rc < 0)
+				goto fail;
+		}
+		struct sample *s = &out->samples[out->count];
+		memset(s, 0, sizeof(*s));
+		s->t_s = out->has_time ? values[COL_T] : (double)out->count / 100.0;
+		s->has_accel = out->has_accel;
+		s->has_mag = out->has_mag;
+		for (int i = 0; i < 3; i++) {
+			s->accel_mps2[i] = out->has_accel ? values[COL_AX + i] : 0.0;
+			s->mag_ut[i] = out->has_mag ? values[COL_MX + i] : 0.0;
+		}
+		if (out->has_truth) {
+			out->truth[out->count] = (struct raw_truth){
+				.heading_mag_deg = values[COL_TRUE_HEADING],
+				.pitch_deg = values[COL_TRUE_PITCH],
+				.roll_deg = values[COL_TRUE_ROLL],
+			};
+		}
+		if (out->has_motion) {
+			out->motion[out->count] = (struct raw_motion){
+				.speed_mps = values[COL_SPEED],
+				.yaw_rate_dps = values[COL_YAW_RATE],
+			};
+		}
+		out->count++;
+	}
+	if (!have_header) {
+		rc = error_info_set(err, -EINVAL,
+				    "%s: no header line: a raw CSV starts (after '#' comments) with a line "
+				    "naming its columns, e.g. t,ax,ay,az,mx,my,mz", name);
+		goto fail;
+	}
+	return 0;
+
+fail:
+	raw_recording_free(out);
+	return rc;
+}
+
+int raw_csv_read_file(const char *path, struct raw_recording *out, struct error_info *err)
+{
+	FILE *f = fopen(path, "rb");
+	char *buf = NULL;
+	size_t len = 0, cap = 0, hint = 65536;
+	int rc;
+
+	memset(out, 0, sizeof(*out));
+	if (!f) {
+		rc = -errno;
+		return error_info_set(err, rc, "cannot open %s: %s; check the path and permissions", path,
+				      strerror(-rc));
+	}
+	struct stat st;
+	if (fstat(fileno(f), &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0)
+		hint = (size_t)st.st_size + 2; /* +1 for the probe read that sees EOF */
+	for (;;) {
+		if (len + 1 >= cap) {
+			size_t ncap = cap ? cap * 2 : hint;
+			if (ncap > RAW_CSV_MAX_FILE_BYTES + 1) {
+				if (cap >= RAW_CSV_MAX_FILE_BYTES + 1) {
+					rc = error_info_set(err, -EFBIG, "%s is larger than %lu bytes; split "
+							    "the recording", path,
+							    (unsigned long)RAW_CSV_MAX_FILE_BYTES);
+					goto out;
+				}
+				ncap = RAW_CSV_MAX_FILE_BYTES + 1;
+			}
+			char *nbuf = realloc(buf, ncap);
+			if (!nbuf) {
+				rc = error_info_set(err, -ENOMEM, "%s: out of memory reading the file", path);
+				goto out;
+			}
+			buf = nbuf;
+			cap = ncap;
+		}
+		size_t got = fread(buf + len, 1, cap - len - 1, f);
+		len += got;
+		if (got == 0)
+			break;
+	}
+	if (ferror(f)) {
+		rc = error_info_set(err, -EIO, "error reading %s; check the file system", path);
+		goto out;
+	}
+	rc = raw_csv_parse(buf, len, path, out, err);
+out:
+	free(buf);
+	fclose(f);
+	return rc;
+}
+
+void raw_recording_free(struct raw_recording *rec)
+{
+	if (!rec)
+		return;
+	free(rec->samples);
+	free(rec->truth);
+	free(rec->motion);
+	memset(rec, 0, sizeof(*rec));
+}
+
+int raw_csv_write_header(FILE *out, bool with_truth)
+{
+	if (fprintf(out, "t,ax,ay,az,mx,my,mz%s\n", with_truth ? ",true_heading_mag,true_pitch,true_roll" : "") < 0)
+		return -EIO;
+	return 0;
+}
+
+/* %.9g keeps a value to ~1e-9 relative, far below sensor resolution, so replaying a recording
+ * reproduces the daemon's headings. Unknown truth is written as "nan", which the parser reads
+ * back as unknown. */
+int raw_csv_write_row(FILE *out, const struct sample *s, const struct raw_truth *truth)
+{
+	int n = fprintf(out, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g", s->t_s, s->accel_mps2[0], s->accel_mps2[1],
+			s->accel_mps2[2], s->mag_ut[0], s->mag_ut[1], s->mag_ut[2]);
+	if (n >= 0 && truth)
+		n = fprintf(out, ",%.6f,%.6f,%.6f", truth->heading_mag_deg, truth->pitch_deg, truth->roll_deg);
+	if (n >= 0)
+		n = fputc('\n', out) == EOF ? -1 : n;
+	return n < 0 ? -EIO : 0;
+}

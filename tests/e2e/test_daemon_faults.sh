@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# test_daemon_faults: bus faults injected mid-run by the simulator ([sim] fault,
+# fault_start_s = 1, fault_duration_s = 1.2) and recovered by the daemon by itself:
+#  absent (-ENXIO), nack (-EREMOTEIO), eio (-EIO): every heading during the fault is invalid
+#   with reject "sensor" and the daemon keeps publishing them; status during the fault says
+#   sensor_state "retrying" with a last_error sentence naming the cause; valid headings come
+#   back within 2 s of the fault's end (measured from the stream: tests/e2e/e2e_check.py
+#   fault) and match the truth again; status counts the error and the recovery.
+#  reset (a brown-out: the part loses its control registers and stops converting): the
+#   daemon notices the silence, re-initialises the part and headings return: the longest
+#   stretch without a valid heading is under 2 s; log and status last_error name the lost
+#   configuration.
+# shellcheck source=e2e/lib.sh
+. "$(dirname "$0")/lib.sh"
+
+RATE=50
+START=1
+DUR=1.2
+declare -A cause=(
+	[absent]="no device acknowledged"
+	[nack]="no device acknowledged"
+	[eio]="Input/output error"
+)
+for fault in absent nack eio reset; do
+	echo "== fault = $fault from ${START} s for ${DUR} s"
+	e2e_write_config "$E2E_WORK/$fault.conf" $RATE sim.motion=static sim.heading_deg=77 sim.fault=$fault \
+		sim.fault_start_s=$START sim.fault_duration_s=$DUR
+	e2e_start "$E2E_WORK/$fault.conf" 3.6 --lcm-url memq://
+	timeout 10 "$HEADINGD_BIN" watch --json --count 100000 --socket "$E2E_SOCK" >"$E2E_WORK/$fault.jsonl" 2>/dev/null &
+	wpid=$!
+	sleep 1.6 # inside the fault (1.0 .. 2.2 s of the simulator's time, which starts with the socket)
+	e2e_status >"$E2E_WORK/$fault.during.json"
+	wait $wpid || true # ends when the daemon stops
+	e2e_wait_exit 5 || fail "the daemon did not stop after --seconds"
+	[ "$daemon_status" = 0 ] || fail "daemon exit status $daemon_status"
+	e2e_status_of() { python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])' "$E2E_WORK/$fault.during.json" "$1"; }
+	state=$(e2e_status_of sensor_state)
+	last_error=$(e2e_status_of last_error)
+	echo "status during the fault: sensor_state $state; last_error: $last_error"
+	if [ "$fault" = reset ]; then
+		python3 "$E2E_CHECK" gap --min-s 0.2 --max-s 2.0 "$E2E_WORK/$fault.jsonl" ||
+			fail "$fault: headings did not return within 2 s"
+		grep -q "lost its configuration" "$E2E_WORK/daemon.log" || fail "$fault: the log does not say the part was reset"
+		case $last_error in *"lost its configuration"*) ;; *) fail "$fault: status last_error does not name the reset" ;; esac
+		grep -q "re-initialising" "$E2E_WORK/daemon.log" || fail "$fault: the log does not say it re-initialised the part"
+		continue
+	fi
+	python3 "$E2E_CHECK" fault --duration-s $DUR --rate-hz $RATE --recover-s 2.0 --truth 77 "$E2E_WORK/$fault.jsonl" ||
+		fail "$fault: headings during or after the fault are wrong"
+	[ "$state" = retrying ] || fail "$fault: status sensor_state '$state' during the fault, want retrying"
+	case $last_error in *"${cause[$fault]}"*) ;; *) fail "$fault: status last_error does not say '${cause[$fault]}'" ;; esac
+	grep -q "recovered" "$E2E_WORK/daemon.log" || fail "$fault: the log does not report the recovery"
+done
+echo "PASS: absent, nack, eio and reset faults flagged, reported and recovered within 2 s"

@@ -1,0 +1,337 @@
+/* test_raw_csv: the raw-sample CSV parser and writer against hand-written inputs whose
+ * contents are known exactly, plus the shared real recordings. */
+#include <errno.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "check.h"
+#include "headingd/recording/raw_csv.h"
+
+static int parse(const char *text, struct raw_recording *rec, struct error_info *err)
+{
+	return raw_csv_parse(text, strlen(text), "x.csv", rec, err);
+}
+
+static void test_full_header(void)
+{
+	const char *text =
+		"# recorded by a test\n"
+		"#another comment\n"
+		"\n"
+		"t,ax,ay,az,mx,my,mz\n"
+		"0.5,0.1,-0.2,9.8,20,1.5,-45\n"
+		"  # indented comment\n"
+		"0.52, 0.2 ,-0.3,9.7,21,2.5e0,-44\n";
+	struct raw_recording rec;
+	struct error_info err;
+	CHECK_INT_EQ(parse(text, &rec, &err), 0);
+	CHECK_INT_EQ(rec.count, 2);
+	CHECK(rec.has_time && rec.has_accel && rec.has_mag && !rec.has_truth);
+	CHECK(rec.truth == NULL);
+	if (rec.count == 2) {
+		CHECK_NEAR(rec.samples[0].t_s, 0.5, 0);
+		CHECK_NEAR(rec.samples[0].accel_mps2[2], 9.8, 0);
+		CHECK_NEAR(rec.samples[0].mag_ut[2], -45, 0);
+		CHECK_NEAR(rec.samples[1].t_s, 0.52, 0);
+		CHECK_NEAR(rec.samples[1].accel_mps2[0], 0.2, 0);
+		CHECK_NEAR(rec.samples[1].mag_ut[1], 2.5, 0);
+		CHECK(rec.samples[1].has_accel && rec.samples[1].has_mag);
+	}
+	raw_recording_free(&rec);
+	CHECK(rec.samples == NULL && rec.count == 0);
+}
+
+static void test_mag_only_crlf_unknown_columns(void)
+{
+	/* Column order differs from the writer's, an unknown column holds text, CRLF ends, no
+	 * trailing newline at the end. */
+	const char *text = "mz,note,my,mx\r\n1,hello,2,3\r\n4,world,5,6";
+	struct raw_recording rec;
+	struct error_info err;
+	CHECK_INT_EQ(parse(text, &rec, &err), 0);
+	CHECK_INT_EQ(rec.count, 2);
+	CHECK(!rec.has_time && !rec.has_accel && rec.has_mag);
+	if (rec.count == 2) {
+		CHECK_NEAR(rec.samples[0].mag_ut[0], 3, 0);
+		CHECK_NEAR(rec.samples[0].mag_ut[1], 2, 0);
+		CHECK_NEAR(rec.samples[0].mag_ut[2], 1, 0);
+		CHECK_NEAR(rec.samples[1].mag_ut[2], 4, 0);
+		CHECK(!rec.samples[1].has_accel);
+		/* no t column: t = row index / 100 */
+		CHECK_NEAR(rec.samples[1].t_s, 0.01, 1e-15);
+	}
+	raw_recording_free(&rec);
+}
+
+static void test_truth_columns(void)
+{
+	const char *text = "t,ax,ay,az,mx,my,mz,true_heading_mag,true_pitch,true_roll\n"
+			   "1,0,0,9.8,20,0,45,123.5,-2,3\n"
+			   "2,0,0,9.8,20,0,45,nan,,3\n";
+	struct raw_recording rec;
+	struct error_info err;
+	CHECK_INT_EQ(parse(text, &rec, &err), 0);
+	CHECK(rec.has_truth && rec.truth != NULL);
+	if (rec.count == 2 && rec.truth) {
+		CHECK_NEAR(rec.truth[0].heading_mag_deg, 123.5, 0);
+		CHECK_NEAR(rec.truth[0].pitch_deg, -2, 0);
+		CHECK_NEAR(rec.truth[0].roll_deg, 3, 0);
+		CHECK(isnan(rec.truth[1].heading_mag_deg));
+		CHECK(isnan(rec.truth[1].pitch_deg));
+		CHECK_NEAR(rec.truth[1].roll_deg, 3, 0);
+	}
+	raw_recording_free(&rec);
+}
+
+/* Each bad input must fail with -EINVAL and a message containing the expected fragment. */
+static void expect_error(const char *text, const char *fragment)
+{
+	struct raw_recording rec;
+	struct error_info err;
+	int rc = parse(text, &rec, &err);
+	CHECK_INT_EQ(rc, -EINVAL);
+	CHECK_MSG(strstr(err.text, fragment) != NULL, "message '%s' lacks '%s'", err.text, fragment);
+	CHECK(rec.samples == NULL && rec.count == 0);
+}
+
+static void test_errors(void)
+{
+	expect_error("t,ax,ay,az,mx,my,mz\n0,0,0,9.8,20,0,45\n# c\n1,0,0,9.8,abc,0,45\n",
+		     "x.csv:4: column mx: 'abc' is not a number");
+	expect_error("mx,my,mz\n1,2\n", "x.csv:2: 2 fields but the header has 3 columns");
+	expect_error("mx,my,mz\n1,2,3,4\n", "x.csv:2: more fields");
+	expect_error("mx,my,mz\n1,,3\n", "x.csv:2: column my is empty");
+	expect_error("mx,my,mz\n1,2,3x\n", "column mz: '3x' is not a number");
+	expect_error("mx,my,mz\n1,inf,3\n", "column my: 'inf' is not a finite number");
+	expect_error("mx,my,mz\n1,nan,3\n", "not a finite number");
+	expect_error("mx,my\n1,2\n", "x.csv:1: header has only some of mx, my, mz");
+	expect_error("ax,az,mx,my,mz\n", "only some of ax, ay, az");
+	expect_error("t,foo\n1,2\n", "x.csv:1: header names neither");
+	expect_error("mx,my,mz,mx\n", "column 'mx' appears twice");
+	expect_error("# only comments\n\n", "x.csv: no header line");
+	expect_error("", "no header line");
+	/* A second header (two recordings concatenated) is a bad data line. */
+	expect_error("mx,my,mz\n1,2,3\nmx,my,mz\n", "x.csv:3: column mx: 'mx' is not a number");
+	/* Line numbers count CRLF lines correctly. */
+	expect_error("mx,my,mz\r\n1,2,3\r\n1,2,oops\r\n", "x.csv:3: column mz: 'oops'");
+}
+
+static void test_not_nul_terminated(void)
+{
+	/* The parser must respect len: the digits after it are not part of the text. */
+	const char text[] = "mx,my,mz\n1,2,3\n4,5,6999";
+	struct raw_recording rec;
+	struct error_info err;
+	CHECK_INT_EQ(raw_csv_parse(text, strlen(text) - 3, "x.csv", &rec, &err), 0);
+	CHECK_INT_EQ(rec.count, 2);
+	if (rec.count == 2)
+		CHECK_NEAR(rec.samples[1].mag_ut[2], 6, 0);
+	raw_recording_free(&rec);
+}
+
+static void test_many_rows(void)
+{
+	/* Enough rows to exercise the geometric growth several times. */
+	size_t rows = 5000;
+	size_t cap = 64 + rows * 32;
+	char *text = malloc(cap);
+	size_t len = (size_t)snprintf(text, cap, "t,mx,my,mz\n");
+	for (size_t i = 0; i < rows; i++)
+		len += (size_t)snprintf(text + len, cap - len, "%zu,%zu,0,-1\n", i, i * 2);
+	struct raw_recording rec;
+	struct error_info err;
+	CHECK_INT_EQ(raw_csv_parse(text, len, "big.csv", &rec, &err), 0);
+	CHECK_INT_EQ(rec.count, rows);
+	if (rec.count == rows) {
+		CHECK_NEAR(rec.samples[rows - 1].t_s, (double)(rows - 1), 0);
+		CHECK_NEAR(rec.samples[rows - 1].mag_ut[0], (double)(2 * (rows - 1)), 0);
+	}
+	raw_recording_free(&rec);
+	free(text);
+}
+
+static void test_bom(void)
+{
+	struct raw_recording rec;
+	struct error_info err;
+	CHECK_INT_EQ(parse("\xEF\xBB\xBFt,mx,my,mz\n2.5,1,2,3\n", &rec, &err), 0);
+	CHECK(rec.has_time);
+	if (rec.count == 1)
+		CHECK_NEAR(rec.samples[0].t_s, 2.5, 0);
+	raw_recording_free(&rec);
+}
+
+/* Deterministic mutations of a valid file: the parser either accepts the text or refuses it
+ * with a "x.csv:LINE:" or "x.csv:" message; it never crashes or leaks (ASan build). */
+static void test_mutations(void)
+{
+	const char *base = "# c\nt,ax,ay,az,mx,my,mz,true_heading_mag\n0.1,0,0,9.8,20,0,-45,10\n"
+			   "0.2,0.1,0,9.8,21,1,-44,\n0.3,-1e-3,2,9.7,19,-1,-46,nan\n";
+	size_t len = strlen(base);
+	static const char alphabet[] = ",\n\r#-.e0123456789 \tabcxyz\0";
+	uint64_t x = 0x9E3779B97F4A7C15ull;
+	char buf[256];
+	int accepted = 0, refused = 0;
+
+	for (int iter = 0; iter < 3000; iter++) {
+		memcpy(buf, base, len);
+		size_t n = len;
+		int edits = 1 + iter % 4;
+		for (int e = 0; e < edits; e++) {
+			x ^= x << 13;
+			x ^= x >> 7;
+			x ^= x << 17;
+			size_t pos = (size_t)(x % n);
+			char c = alphabet[(x >> 20) % (sizeof(alphabet) - 1)];
+			if ((x >> 40) % 3 == 0 && n + 1 < sizeof(buf)) { /* insert */
+				memmove(buf + pos + 1, buf + pos, n - pos);
+				buf[pos] = c;
+				n++;
+			} else if ((x >> 40) % 3 == 1 && n > 1) { /* delete */
+				memmove(buf + pos, buf + pos + 1, n - pos - 1);
+				n--;
+			} else {
+				buf[pos] = c;
+			}
+		}
+		struct raw_recording rec;
+		struct error_info err;
+		int rc = raw_csv_parse(buf, n, "x.csv", &rec, &err);
+		if (rc == 0) {
+			accepted++;
+			CHECK(rec.count <= 3);
+			raw_recording_free(&rec);
+		} else {
+			refused++;
+			CHECK_MSG(rc == -EINVAL && !strncmp(err.text, "x.csv:", 6), "rc %d, '%s'", rc, err.text);
+			CHECK(rec.samples == NULL);
+		}
+	}
+	CHECK(accepted > 100 && refused > 100);
+}
+
+static void test_write_read_roundtrip(void)
+{
+	char path[] = "/tmp/test_raw_csv_XXXXXX";
+	int fd = mkstemp(path);
+	CHECK(fd >= 0);
+	if (fd < 0)
+		return;
+	FILE *f = fdopen(fd, "w");
+	struct sample s[2];
+	memset(s, 0, sizeof(s));
+	s[0] = (struct sample){ .t_s = 12.345678, .accel_mps2 = { 0.123456789, -0.5, 9.80665 },
+				.mag_ut = { 19.9999999, -0.000123456789, 45.25 }, .has_accel = true, .has_mag = true };
+	s[1] = s[0];
+	s[1].t_s = 12.355678;
+	struct raw_truth truth[2] = { { 10.5, -1.25, 2.5 }, { NAN, 0, 0 } };
+	CHECK_INT_EQ(raw_csv_write_header(f, true), 0);
+	CHECK_INT_EQ(raw_csv_write_row(f, &s[0], &truth[0]), 0);
+	CHECK_INT_EQ(raw_csv_write_row(f, &s[1], &truth[1]), 0);
+	fclose(f);
+
+	struct raw_recording rec;
+	struct error_info err;
+	CHECK_INT_EQ(raw_csv_read_file(path, &rec, &err), 0);
+	CHECK_INT_EQ(rec.count, 2);
+	CHECK(rec.has_truth && rec.has_time);
+	if (rec.count == 2 && rec.truth) {
+		CHECK_NEAR(rec.samples[0].t_s, s[0].t_s, 1e-6);
+		for (int i = 0; i < 3; i++) {
+			CHECK_NEAR(rec.samples[0].accel_mps2[i], s[0].accel_mps2[i], 1e-8 * 10);
+			CHECK_NEAR(rec.samples[0].mag_ut[i], s[0].mag_ut[i], 1e-7);
+		}
+		CHECK_NEAR(rec.truth[0].heading_mag_deg, 10.5, 1e-9);
+		CHECK(isnan(rec.truth[1].heading_mag_deg));
+	}
+	raw_recording_free(&rec);
+	unlink(path);
+
+	/* A missing file is an error that names it. */
+	CHECK_INT_EQ(raw_csv_read_file("/nonexistent/dir/x.csv", &rec, &err), -ENOENT);
+	CHECK(strstr(err.text, "/nonexistent/dir/x.csv") != NULL);
+}
+
+static void test_shared_recordings(void)
+{
+	/* Real files: row counts from their names / README; each must parse. */
+	static const struct {
+		const char *file;
+		size_t rows;
+		bool accel;
+	} files[] = {
+		{ "astropi_lsm9ds1_3034.csv", 3034, false },
+		{ "ck_explorer_acc_mag.csv", 12000, true },
+		{ "lsm303_pi_planar.csv", 294, true },
+		{ "nliaudat_planar_243.csv", 243, false },
+		{ "px4_mag_231.csv", 231, false },
+	};
+	for (size_t i = 0; i < sizeof(files) / sizeof(files[0]); i++) {
+		char path[512];
+		snprintf(path, sizeof(path), "%s/data/real/%s", HEADINGD_SHARED_DIR, files[i].file);
+		if (access(path, R_OK) != 0) {
+			fprintf(stderr, "skip %s (not present)\n", path);
+			continue;
+		}
+		struct raw_recording rec;
+		struct error_info err;
+		int rc = raw_csv_read_file(path, &rec, &err);
+		CHECK_MSG(rc == 0, "%s: %s", files[i].file, err.text);
+		CHECK_MSG(rec.count == files[i].rows, "%s: %zu rows, expected %zu", files[i].file, rec.count,
+			  files[i].rows);
+		CHECK(rec.has_mag);
+		CHECK(rec.has_accel == files[i].accel);
+		raw_recording_free(&rec);
+	}
+}
+
+/* Odometry columns: optional like the truth; empty or nan = no report on that row. */
+static void test_odometry_columns(void)
+{
+	struct raw_recording rec;
+	struct error_info err;
+	const char *text = "t,ax,ay,az,mx,my,mz,speed_mps,yaw_rate_dps\n"
+			   "0,0,0,9.8,20,0,-45,1.5,-12\n"
+			   "0.01,0,0,9.8,20,0,-45,,\n"
+			   "0.02,0,0,9.8,20,0,-45,nan,nan\n"
+			   "0.03,0,0,9.8,20,0,-45,2,nan\n";
+
+	CHECK_INT_EQ(parse(text, &rec, &err), 0);
+	CHECK(rec.has_motion && rec.motion != NULL && !rec.has_truth);
+	CHECK_INT_EQ(rec.count, 4);
+	if (rec.count == 4 && rec.motion) {
+		CHECK_NEAR(rec.motion[0].speed_mps, 1.5, 0);
+		CHECK_NEAR(rec.motion[0].yaw_rate_dps, -12, 0);
+		CHECK(isnan(rec.motion[1].speed_mps) && isnan(rec.motion[1].yaw_rate_dps));
+		CHECK(isnan(rec.motion[2].speed_mps));
+		CHECK_NEAR(rec.motion[3].speed_mps, 2, 0);
+		CHECK(isnan(rec.motion[3].yaw_rate_dps));
+	}
+	raw_recording_free(&rec);
+	/* a speed that is not a number is an error naming the column */
+	CHECK_INT_EQ(parse("t,ax,ay,az,mx,my,mz,speed_mps\n0,0,0,9.8,20,0,-45,fast\n", &rec, &err), -EINVAL);
+	CHECK(strstr(err.text, "x.csv:2: column speed_mps: 'fast' is not a number") != NULL);
+	/* without the columns: no motion */
+	CHECK_INT_EQ(parse("t,ax,ay,az,mx,my,mz\n0,0,0,9.8,20,0,-45\n", &rec, &err), 0);
+	CHECK(!rec.has_motion && rec.motion == NULL);
+	raw_recording_free(&rec);
+}
+
+int main(void)
+{
+	test_full_header();
+	test_mag_only_crlf_unknown_columns();
+	test_truth_columns();
+	test_odometry_columns();
+	test_errors();
+	test_not_nul_terminated();
+	test_many_rows();
+	test_bom();
+	test_mutations();
+	test_write_read_roundtrip();
+	test_shared_recordings();
+	return check_exit();
+}

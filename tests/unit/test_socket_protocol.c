@@ -1,0 +1,438 @@
+/* test_socket_protocol: command parsing (valid, malformed, fuzzed) and message building
+ * (round trips through the wire format with a stated tolerance). */
+#include <errno.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "headingd/publish/socket/socket_protocol.h"
+
+static int parse(const char *line, struct socket_command *cmd, struct error_info *err)
+{
+	return socket_protocol_parse_command(line, strlen(line), cmd, err);
+}
+
+static void test_valid_commands(void)
+{
+	struct socket_command cmd;
+	struct error_info err;
+
+	CHECK_INT_EQ(parse("{\"cmd\":\"watch\"}", &cmd, &err), 0);
+	CHECK_INT_EQ(cmd.kind, SOCKET_CMD_WATCH);
+	CHECK(cmd.watch_enable && !cmd.watch_raw && !cmd.requires_auth && cmd.args != NULL);
+	socket_command_release(&cmd);
+	CHECK(cmd.args == NULL);
+
+	CHECK_INT_EQ(parse("  {\"cmd\":\"watch\",\"enable\":false}\r", &cmd, &err), 0);
+	CHECK(cmd.kind == SOCKET_CMD_WATCH && !cmd.watch_enable);
+	socket_command_release(&cmd);
+
+	CHECK_INT_EQ(parse("{\"raw\":true,\"cmd\":\"watch\"}\n", &cmd, &err), 0);
+	CHECK(cmd.watch_enable && cmd.watch_raw);
+	socket_command_release(&cmd);
+
+	CHECK_INT_EQ(parse("{\"cmd\":\"poll\"}", &cmd, &err), 0);
+	CHECK(cmd.kind == SOCKET_CMD_POLL && !cmd.requires_auth);
+	socket_command_release(&cmd);
+	CHECK_INT_EQ(parse("{\"cmd\":\"status\"}", &cmd, &err), 0);
+	CHECK(cmd.kind == SOCKET_CMD_STATUS && !cmd.requires_auth && strcmp(cmd.name, "status") == 0);
+	socket_command_release(&cmd);
+	CHECK_INT_EQ(parse("{\"cmd\":\"version\"}", &cmd, &err), 0);
+	CHECK(cmd.kind == SOCKET_CMD_VERSION);
+	socket_command_release(&cmd);
+
+	CHECK_INT_EQ(parse("{\"cmd\":\"reload\"}", &cmd, &err), 0);
+	CHECK(cmd.kind == SOCKET_CMD_RELOAD && cmd.requires_auth);
+	socket_command_release(&cmd);
+
+	/* calibrate: the whole object is handed on, every action but progress needs auth */
+	CHECK_INT_EQ(parse("{\"cmd\":\"calibrate\",\"action\":\"start\",\"method\":\"ellipsoid\",\"timeout\":60}",
+			   &cmd, &err), 0);
+	CHECK(cmd.kind == SOCKET_CMD_CALIBRATE && cmd.requires_auth && strcmp(cmd.action, "start") == 0);
+	CHECK(strcmp(json_string_value(json_object_get(cmd.args, "method")), "ellipsoid") == 0);
+	CHECK_INT_EQ(json_integer_value(json_object_get(cmd.args, "timeout")), 60);
+	socket_command_release(&cmd);
+	CHECK_INT_EQ(parse("{\"cmd\":\"calibrate\",\"action\":\"progress\"}", &cmd, &err), 0);
+	CHECK(cmd.kind == SOCKET_CMD_CALIBRATE && !cmd.requires_auth);
+	socket_command_release(&cmd);
+	{
+		static const char *const privileged[] = { "cancel", "fit", "apply", "rollback" };
+		size_t i;
+
+		for (i = 0; i < 4; i++) {
+			char line[96];
+
+			snprintf(line, sizeof(line), "{\"cmd\":\"calibrate\",\"action\":\"%s\"}", privileged[i]);
+			CHECK_INT_EQ(parse(line, &cmd, &err), 0);
+			CHECK_MSG(cmd.requires_auth, "%s", privileged[i]);
+			socket_command_release(&cmd);
+		}
+	}
+
+	/* blank line: nothing to do, not an error (gpsd clients send keep-alive newlines) */
+	CHECK_INT_EQ(parse("   \r\n", &cmd, &err), 0);
+	CHECK(cmd.kind == SOCKET_CMD_NONE && cmd.args == NULL);
+	/* not NUL-terminated: only len bytes count */
+	CHECK_INT_EQ(socket_protocol_parse_command("{\"cmd\":\"poll\"}XYZ", 14, &cmd, &err), 0);
+	CHECK(cmd.kind == SOCKET_CMD_POLL);
+	socket_command_release(&cmd);
+}
+
+static void test_malformed_commands(void)
+{
+	static const char *const bad[] = {
+		"hello",
+		"[1,2]",
+		"\"watch\"",
+		"{}",
+		"{\"cmd\":5}",
+		"{\"cmd\":null}",
+		"{\"cmd\":\"shutdown\"}",
+		"{\"cmd\":\"WATCH\"}",
+		"{\"cmd\":\"watch\",\"enable\":\"yes\"}",
+		"{\"cmd\":\"watch\",\"raw\":1}",
+		"{\"cmd\":\"watch\",\"rwa\":true}",
+		"{\"cmd\":\"poll\",\"extra\":1}",
+		"{\"cmd\":\"reload\",\"force\":true}",
+		"{\"cmd\":\"calibrate\"}",
+		"{\"cmd\":\"calibrate\",\"action\":\"explode\"}",
+		"{\"cmd\":\"calibrate\",\"action\":7}",
+		"{\"cmd\":\"poll\",\"cmd\":\"reload\"}",
+		"{\"cmd\":\"poll\"",
+		"{\"cmd\":\"poll\"}{\"cmd\":\"poll\"}",
+		"{\"cmd\":\"poll\"} x",
+	};
+	struct socket_command cmd;
+	struct error_info err;
+	size_t i;
+
+	for (i = 0; i < sizeof(bad) / sizeof(bad[0]); i++) {
+		int rc = parse(bad[i], &cmd, &err);
+
+		CHECK_MSG(rc == -EINVAL, "\"%s\" gave %d", bad[i], rc);
+		CHECK_MSG(cmd.args == NULL && err.text[0] != '\0', "\"%s\"", bad[i]);
+	}
+	/* the ERROR names the command when it was readable, never an unknown name */
+	CHECK_INT_EQ(parse("{\"cmd\":\"watch\",\"enable\":3}", &cmd, &err), -EINVAL);
+	CHECK(cmd.name && strcmp(cmd.name, "watch") == 0);
+	CHECK(strstr(err.text, "enable") != NULL);
+	CHECK_INT_EQ(parse("{\"cmd\":\"rm -rf\"}", &cmd, &err), -EINVAL);
+	CHECK(cmd.name == NULL && strstr(err.text, "rm -rf") == NULL);
+	/* an embedded NUL byte is not JSON */
+	CHECK_INT_EQ(socket_protocol_parse_command("{\"cmd\":\"po\0ll\"}", 15, &cmd, &err), -EINVAL);
+}
+
+/* Deterministic fuzzing: mutate valid lines byte by byte; the parser must never crash, and
+ * success must always come with a consistent struct. ASan/UBSan check the memory side. */
+static void test_fuzz(void)
+{
+	static const char *const seeds[] = {
+		"{\"cmd\":\"watch\",\"enable\":true,\"raw\":false}",
+		"{\"cmd\":\"calibrate\",\"action\":\"start\",\"method\":\"auto\",\"goal\":[1,2,{\"a\":null}]}",
+		"{\"cmd\":\"poll\"}",
+	};
+	uint32_t state = 12345u;
+	unsigned accepted = 0, refused = 0, i;
+	int bad_consistency = 0;
+
+	for (i = 0; i < 20000; i++) {
+		char line[160];
+		const char *seed = seeds[i % 3];
+		size_t len = strlen(seed);
+		struct socket_command cmd;
+		struct error_info err;
+		unsigned k, mutations;
+
+		memcpy(line, seed, len);
+		state = state * 1664525u + 1013904223u;
+		mutations = 1 + (state >> 28);
+		for (k = 0; k < mutations; k++) {
+			state = state * 1664525u + 1013904223u;
+			line[(state >> 8) % len] = (char)(state >> 24);
+		}
+		state = state * 1664525u + 1013904223u;
+		if ((state >> 30) == 0)
+			len = (state >> 8) % len;   /* truncation */
+		if (socket_protocol_parse_command(line, len, &cmd, &err) == 0) {
+			accepted++;
+			if (cmd.kind != SOCKET_CMD_NONE && (!json_is_object(cmd.args) || !cmd.name))
+				bad_consistency++;
+			if (cmd.kind == SOCKET_CMD_CALIBRATE && !socket_protocol_calibrate_action_known(cmd.action))
+				bad_consistency++;
+			socket_command_release(&cmd);
+		} else {
+			refused++;
+			if (cmd.args != NULL || err.text[0] == '\0')
+				bad_consistency++;
+		}
+	}
+	CHECK_INT_EQ(bad_consistency, 0);
+	CHECK(accepted > 0 && refused > 0);
+	printf("fuzz: %u accepted, %u refused\n", accepted, refused);
+}
+
+static json_t *wire(json_t *obj)
+{
+	size_t len;
+	char *line = socket_protocol_serialize(obj, &len);
+	json_t *back;
+
+	json_decref(obj);
+	CHECK(line != NULL);
+	if (!line)
+		return NULL;
+	/* one line, compact, exactly one newline at the end */
+	CHECK(len > 1 && line[len - 1] == '\n' && memchr(line, '\n', len - 1) == NULL);
+	CHECK_INT_EQ(strlen(line), len);
+	back = json_loadb(line, len, 0, NULL);
+	free(line);
+	CHECK(back != NULL);
+	return back;
+}
+
+static void test_heading(void)
+{
+	struct heading_output h, back;
+	int64_t utime = 0;
+	json_t *obj, *reject;
+	struct error_info err;
+
+	memset(&h, 0, sizeof(h));
+	h.t_s = 86399.123456;
+	h.heading_mag_deg = 359.87654321;
+	h.heading_true_deg = 3.5;
+	h.heading_grid_deg = 2.25;
+	h.declination_deg = 3.62345678;
+	h.convergence_deg = 1.25;
+	h.pitch_deg = -12.5;
+	h.roll_deg = 45.125;
+	h.field_ut = 49.876;
+	h.dip_deg = 66.5;
+	h.valid = false;
+	h.reject = HEADING_REJECT_FIELD | HEADING_REJECT_HOLDOFF;
+	h.age_s = 0.75;
+	h.declination_flagged = true;
+	obj = wire(socket_protocol_build_heading(&h, 1700000000123456LL));
+	if (!obj)
+		return;
+	CHECK(strcmp(socket_protocol_message_class(obj), "HEADING") == 0);
+	CHECK_INT_EQ(json_integer_value(json_object_get(obj, "utime")), 1700000000123456LL);
+	/* 12 significant digits on the wire */
+	CHECK_NEAR(json_number_value(json_object_get(obj, "heading_mag")), 359.87654321, 1e-9);
+	CHECK_NEAR(json_number_value(json_object_get(obj, "t")), 86399.123456, 1e-6);
+	CHECK_NEAR(json_number_value(json_object_get(obj, "age")), 0.75, 1e-12);
+	reject = json_object_get(obj, "reject");
+	CHECK(json_array_size(reject) == 2);
+	CHECK(strcmp(json_string_value(json_array_get(reject, 0)), "field") == 0);
+	CHECK(strcmp(json_string_value(json_array_get(reject, 1)), "holdoff") == 0);
+	CHECK(json_is_false(json_object_get(obj, "valid")));
+	CHECK_INT_EQ(socket_protocol_parse_heading(obj, &back, &utime, &err), 0);
+	CHECK_INT_EQ(utime, 1700000000123456LL);
+	CHECK_NEAR(back.heading_true_deg, 3.5, 1e-12);
+	CHECK_NEAR(back.heading_grid_deg, 2.25, 1e-12);
+	CHECK_NEAR(back.declination_deg, 3.62345678, 1e-9);
+	CHECK_NEAR(back.convergence_deg, 1.25, 1e-12);
+	CHECK_NEAR(back.pitch_deg, -12.5, 1e-12);
+	CHECK_NEAR(back.roll_deg, 45.125, 1e-12);
+	CHECK_NEAR(back.field_ut, 49.876, 1e-9);
+	CHECK_NEAR(back.dip_deg, 66.5, 1e-12);
+	CHECK(!back.valid && back.reject == h.reject && back.declination_flagged);
+	json_decref(obj);
+
+	/* no location: true/grid/declination/convergence go out as null and come back NAN */
+	h.heading_true_deg = h.heading_grid_deg = h.declination_deg = h.convergence_deg = NAN;
+	h.valid = true;
+	h.reject = 0;
+	obj = wire(socket_protocol_build_heading(&h, 0));
+	if (!obj)
+		return;
+	CHECK(json_is_null(json_object_get(obj, "heading_true")));
+	CHECK(json_is_null(json_object_get(obj, "convergence")));
+	CHECK(json_object_get(obj, "utime") == NULL);
+	CHECK(json_array_size(json_object_get(obj, "reject")) == 0);
+	CHECK_INT_EQ(socket_protocol_parse_heading(obj, &back, &utime, &err), 0);
+	CHECK(isnan(back.heading_true_deg) && isnan(back.declination_deg) && back.valid && utime == 0);
+	json_decref(obj);
+
+	/* every reject bit has a name on the wire */
+	h.reject = (1u << HEADING_REJECT_COUNT) - 1;
+	obj = wire(socket_protocol_build_heading(&h, 0));
+	CHECK(obj && json_array_size(json_object_get(obj, "reject")) == HEADING_REJECT_COUNT);
+	json_decref(obj);
+}
+
+static void test_version_error_watch(void)
+{
+	json_t *obj = wire(socket_protocol_build_version());
+
+	if (obj) {
+		CHECK(strcmp(socket_protocol_message_class(obj), "VERSION") == 0);
+		const char *release = json_string_value(json_object_get(obj, "release"));
+
+		/* tests are not given HEADINGD_VERSION: a "major.minor..." string is what clients need */
+		CHECK(release && release[0] >= '0' && release[0] <= '9' && strchr(release, '.') != NULL);
+		CHECK_INT_EQ(json_integer_value(json_object_get(obj, "proto_major")), 1);
+		CHECK_INT_EQ(json_integer_value(json_object_get(obj, "proto_minor")), 0);
+		json_decref(obj);
+	}
+	obj = wire(socket_protocol_build_error("poll", "no \"heading\"\nyet"));
+	if (obj) {
+		CHECK(strcmp(socket_protocol_message_class(obj), "ERROR") == 0);
+		CHECK(strcmp(json_string_value(json_object_get(obj, "cmd")), "poll") == 0);
+		CHECK(strcmp(json_string_value(json_object_get(obj, "message")), "no \"heading\"\nyet") == 0);
+		json_decref(obj);
+	}
+	obj = wire(socket_protocol_build_watch(true, false));
+	if (obj) {
+		CHECK(json_is_true(json_object_get(obj, "enable")) && json_is_false(json_object_get(obj, "raw")));
+		json_decref(obj);
+	}
+}
+
+static void test_status(void)
+{
+	struct socket_status st;
+	json_t *extra = json_pack("{s:{s:f},s:s}", "calibration_session", "coverage", 0.42, "class", "BOGUS");
+	json_t *obj, *gates;
+
+	socket_status_init(&st);
+	st.part = "LSM303AGR";
+	st.sensor_state = "ok";
+	st.rate_configured_hz = 100.0;
+	st.rate_measured_hz = 99.5;
+	st.calibrated = true;
+	st.calibration_method = "ellipsoid";
+	st.calibration_expected_error_deg = 0.8;
+	st.counters.samples = 1000;
+	st.counters.valid = 900;
+	st.counters.rejected[1] = 77;  /* dip */
+	st.uptime_s = 12.5;
+	st.clients = 3;
+	st.extra = extra;
+	obj = wire(socket_protocol_build_status(&st));
+	json_decref(extra);
+	if (!obj)
+		return;
+	CHECK(strcmp(socket_protocol_message_class(obj), "STATUS") == 0);  /* extra cannot override */
+	CHECK(strcmp(json_string_value(json_object_get(obj, "part")), "LSM303AGR") == 0);
+	CHECK_NEAR(json_number_value(json_object_get(obj, "rate_measured_hz")), 99.5, 1e-12);
+	CHECK(json_is_null(json_object_get(obj, "last_error")));
+	CHECK(json_is_null(json_object_get(obj, "last_heading_age_s")));
+	CHECK(json_is_true(json_object_get(json_object_get(obj, "calibration"), "calibrated")));
+	CHECK(json_is_null(json_object_get(json_object_get(obj, "calibration"), "residual_pct")));
+	gates = json_object_get(obj, "gates");
+	CHECK_INT_EQ(json_integer_value(json_object_get(gates, "samples")), 1000);
+	CHECK_INT_EQ(json_integer_value(json_object_get(json_object_get(gates, "rejected"), "dip")), 77);
+	CHECK_INT_EQ(json_integer_value(json_object_get(json_object_get(gates, "rejected"), "field")), 0);
+	CHECK_INT_EQ(json_integer_value(json_object_get(obj, "clients")), 3);
+	CHECK_NEAR(json_number_value(json_object_get(json_object_get(obj, "calibration_session"), "coverage")),
+		   0.42, 1e-12);
+	json_decref(obj);
+}
+
+static void test_raw(void)
+{
+	struct sample s, back;
+	struct raw_truth truth = { 123.25, -5.5, 7.75 }, truth_back;
+	bool has_truth = false;
+	struct error_info err;
+	json_t *obj;
+
+	memset(&s, 0, sizeof(s));
+	s.t_s = 3.01;
+	s.accel_mps2[0] = 0.1;
+	s.accel_mps2[1] = -0.2;
+	s.accel_mps2[2] = 9.80665;
+	s.mag_ut[0] = 20.5;
+	s.mag_ut[1] = -3.25;
+	s.mag_ut[2] = -44.125;
+	s.has_accel = s.has_mag = true;
+	s.saturated = SAMPLE_SAT_MAG_Z;
+	obj = wire(socket_protocol_build_raw(&s, &truth));
+	if (!obj)
+		return;
+	CHECK_INT_EQ(socket_protocol_parse_raw(obj, &back, &truth_back, &has_truth, &err), 0);
+	CHECK(has_truth && back.has_accel && back.has_mag && !back.has_temperature);
+	CHECK_NEAR(back.accel_mps2[2], 9.80665, 1e-10);
+	CHECK_NEAR(back.mag_ut[2], -44.125, 1e-10);
+	CHECK_INT_EQ(back.saturated, SAMPLE_SAT_MAG_Z);
+	CHECK_NEAR(truth_back.heading_mag_deg, 123.25, 1e-12);
+	CHECK_NEAR(truth_back.roll_deg, 7.75, 1e-12);
+	json_decref(obj);
+
+	s.has_temperature = true;
+	s.temperature_c = 21.5;
+	obj = wire(socket_protocol_build_raw(&s, NULL));
+	if (!obj)
+		return;
+	CHECK(json_object_get(obj, "true_heading_mag") == NULL);
+	CHECK_INT_EQ(socket_protocol_parse_raw(obj, &back, NULL, &has_truth, &err), 0);
+	CHECK(!has_truth && back.has_temperature);
+	CHECK_NEAR(back.temperature_c, 21.5, 1e-12);
+	/* a HEADING is not a RAW */
+	CHECK_INT_EQ(socket_protocol_parse_heading(obj, &(struct heading_output){ 0 }, NULL, &err), -EINVAL);
+	json_decref(obj);
+}
+
+/* The reused HEADING line against the reference path (build a new object, serialise it):
+ * byte for byte over 2000 samples whose angles, gate bits, NaN/number changes and utime
+ * presence vary, and the buffer growing from empty. */
+static void test_heading_line(void)
+{
+	struct socket_heading_line line = { 0 };
+	unsigned mismatches = 0;
+	uint64_t state = 99;
+
+	for (int i = 0; i < 2000; i++) {
+		struct heading_output h;
+		double *angles[] = { &h.heading_mag_deg, &h.heading_true_deg, &h.heading_grid_deg,
+				     &h.declination_deg, &h.convergence_deg, &h.pitch_deg, &h.roll_deg,
+				     &h.field_ut, &h.dip_deg, &h.age_s };
+		int64_t utime = (i / 700) % 2 ? 0 : 1700000000000000LL + i * 10000LL;
+		char *reference;
+		size_t len;
+
+		memset(&h, 0, sizeof(h));
+		h.t_s = 1234.5 + i * 0.01;
+		for (size_t k = 0; k < sizeof(angles) / sizeof(angles[0]); k++) {
+			state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+			*angles[k] = (state >> 40) % 17 == 0 ? NAN : (double)(state >> 11) / 9007199254740992.0 * 360.0;
+		}
+		state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+		h.reject = (state >> 33) % 5 == 0 ? (unsigned)(state >> 20) & ((1u << HEADING_REJECT_COUNT) - 1) : 0;
+		h.valid = h.reject == 0;
+		h.declination_flagged = i % 3 == 0;
+		CHECK_INT_EQ(socket_heading_line_format(&line, &h, utime), 0);
+		{
+			json_t *obj = socket_protocol_build_heading(&h, utime);
+
+			reference = socket_protocol_serialize(obj, &len);
+			json_decref(obj);
+		}
+		if (!reference || len != line.len || memcmp(reference, line.text, len) != 0 ||
+		    line.text[line.len] != '\0') {
+			if (mismatches++ == 0)
+				printf("heading line %d differs:\n  %s  %s", i, reference ? reference : "(null)\n",
+				       line.text);
+		}
+		free(reference);
+	}
+	CHECK_INT_EQ(mismatches, 0);
+	socket_heading_line_free(&line);
+	CHECK(line.obj == NULL && line.text == NULL);
+}
+
+int main(void)
+{
+	test_valid_commands();
+	test_malformed_commands();
+	test_fuzz();
+	test_heading();
+	test_heading_line();
+	test_version_error_watch();
+	test_status();
+	test_raw();
+	return check_exit();
+}

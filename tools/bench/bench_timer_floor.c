@@ -1,0 +1,105 @@
+/* bench_timer_floor: what this machine charges a process that does nothing but wake up at
+ * 100 Hz on a timerfd (one epoll_wait and one read per tick, as headingd's loop does before
+ * any work) and, optionally, write one HEADING-sized line to each of N reader processes over
+ * a Unix stream socket (what headingd does for N watching clients). tools/bench/bench_daemon.sh
+ * prints it next to the daemon's CPU: on a virtual machine a wake-up costs several times what
+ * it does on a Raspberry Pi, and this floor drifts with the host's load, so the daemon's own
+ * share is its CPU minus this one.
+ * usage: bench_timer_floor SECONDS [READERS]     prints "floor_pct P us_per_tick U" */
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/epoll.h>
+#include <sys/socket.h>
+#include <sys/timerfd.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#define RATE_HZ 100
+#define MAX_READERS 16
+#define LINE_BYTES 336 /* a HEADING line as headingd sends it */
+
+static double cpu_s(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+	return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+/* A child that reads until end of file, like a watching client; returns the writer's end. */
+static int reader_start(void)
+{
+	int pair[2];
+	pid_t pid;
+
+	if (socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, pair) < 0)
+		return -1;
+	pid = fork();
+	if (pid < 0)
+		return -1;
+	if (pid == 0) {
+		char buf[4096];
+
+		close(pair[0]);
+		while (read(pair[1], buf, sizeof(buf)) > 0)
+			;
+		_exit(0);
+	}
+	close(pair[1]);
+	return pair[0];
+}
+
+int main(int argc, char **argv)
+{
+	struct itimerspec period = { { 0, 1000000000L / RATE_HZ }, { 0, 1000000000L / RATE_HZ } };
+	struct epoll_event ev = { .events = EPOLLIN };
+	int seconds = argc > 1 ? atoi(argv[1]) : 5;
+	int readers = argc > 2 ? atoi(argv[2]) : 0;
+	int reader_fd[MAX_READERS];
+	char line[LINE_BYTES];
+	int tfd, efd;
+	double start, used;
+	long ticks;
+
+	if (seconds <= 0 || readers < 0 || readers > MAX_READERS) {
+		fprintf(stderr, "usage: bench_timer_floor SECONDS [READERS (0-%d)]\n", MAX_READERS);
+		return 1;
+	}
+	for (int i = 0; i < readers; i++) {
+		reader_fd[i] = reader_start();
+		if (reader_fd[i] < 0) {
+			perror("bench_timer_floor: cannot start a reader");
+			return 1;
+		}
+	}
+	tfd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+	efd = epoll_create1(EPOLL_CLOEXEC);
+	if (tfd < 0 || efd < 0 || timerfd_settime(tfd, 0, &period, NULL) < 0 ||
+	    epoll_ctl(efd, EPOLL_CTL_ADD, tfd, &ev) < 0) {
+		perror("bench_timer_floor: timerfd and epoll must work");
+		return 1;
+	}
+	memset(line, 'x', sizeof(line) - 1);
+	line[sizeof(line) - 1] = '\n';
+	start = cpu_s();
+	for (ticks = 0; ticks < (long)seconds * RATE_HZ;) {
+		uint64_t expirations;
+
+		if (epoll_wait(efd, &ev, 1, 1000) != 1 || read(tfd, &expirations, sizeof(expirations)) <= 0)
+			continue;
+		ticks += (long)expirations;
+		for (int i = 0; i < readers; i++)
+			if (send(reader_fd[i], line, sizeof(line), MSG_DONTWAIT | MSG_NOSIGNAL) < 0)
+				perror("bench_timer_floor: send");
+	}
+	used = cpu_s() - start;
+	printf("floor_pct %.3f us_per_tick %.1f\n", 100.0 * used / seconds, 1e6 * used / (double)ticks);
+	for (int i = 0; i < readers; i++)
+		close(reader_fd[i]);
+	while (wait(NULL) > 0)
+		;
+	return 0;
+}
