@@ -1,12 +1,14 @@
 #!/usr/bin/env python3
 """test_layers: every #include in src/ and include/headingd/, and every call between the
-layers' libraries, goes only where the layer rules allow (src/CMakeLists.txt states them).
+layers' libraries, goes only where the layer rules allow (src/CMakeLists.txt states them),
+and no two modules depend on each other, directly or in a circle (a module is X.c with its
+X.h; X depends on Y when X.c or X.h includes Y.h).
 
     test_layers.py --source DIR [--build DIR] [--self-test]
 
 Each forbidden edge is printed as "FORBIDDEN include: FILE:LINE (layer) -> HEADER (layer)"
-or "FORBIDDEN call: libheadingd_X.a (layer) uses SYMBOL from libheadingd_Y.a (layer)", and
-the test fails. --self-test first runs the include check on a small tree with known
+or "FORBIDDEN call: libheadingd_X.a (layer) uses SYMBOL from libheadingd_Y.a (layer)", each
+circle as "CIRCLE: a -> b -> a" with the includes that make it, and the test fails. --self-test first runs the include check on a small tree with known
 forbidden and allowed edges and fails unless exactly the forbidden ones are named (a check
 that cannot fail proves nothing).
 """
@@ -45,6 +47,10 @@ ALLOWED = {
     'sensor-bus': {'base'},
 }
 
+# Library -> the folder under src/ of its sources (for module names).
+LIBRARY_DIRS = {'engine_face': 'engine', 'sensor_bus': 'sensor', 'publish_socket': 'publish/socket',
+                'publish_lcm': 'publish/lcm'}
+
 # Library (file name stem after libheadingd_) -> unit.
 LIBRARIES = {
     'base': 'base', 'engine_face': 'engine-face', 'engine': 'engine', 'calib': 'calib',
@@ -53,6 +59,7 @@ LIBRARIES = {
     'daemon': 'daemon', 'cli': 'cli',
 }
 
+NM_LINE_RE = re.compile(r'^.*?\.a:([^:]+):\s*(?:[0-9a-fA-F]+\s+)?([A-Za-z])\s+(\S+)$')
 INCLUDE_RE = re.compile(r'^\s*#\s*include\s+"([^"]+)"')
 
 
@@ -76,10 +83,53 @@ def may_use(frm, to):
     return frm == to or to in ALLOWED.get(frm, set()) or (frm in FACES and to == frm)
 
 
+def module_of(rel):
+    """'daemon/daemon_state' for src/daemon/daemon_state.c and its header."""
+    parts = rel.split('/')
+    inner = parts[1:] if parts[0] == 'src' else parts[2:]
+    return os.path.splitext('/'.join(inner))[0]
+
+
+def find_circles(edges):
+    """Strongly connected components of more than one module (Tarjan), each as a list."""
+    graph = {}
+    for (a, b) in edges:
+        graph.setdefault(a, set()).add(b)
+        graph.setdefault(b, set())
+    index, low, stack, on_stack, circles = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                circles.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return circles
+
+
 def check_includes(top):
     """Returns (problems, edges checked)."""
     problems = []
     checked = 0
+    edges = {}
     for root_name in ('src', 'include/headingd'):
         root = os.path.join(top, root_name)
         for dirpath, _, files in os.walk(root):
@@ -112,7 +162,20 @@ def check_includes(top):
                         checked += 1
                         if not may_use(frm, to):
                             problems.append(f'FORBIDDEN include: {rel}:{lineno} ({frm}) -> {target} ({to})')
-    return problems, checked
+                        a, b = module_of(rel), module_of(target_rel)
+                        if a != b:
+                            edges.setdefault((a, b), f'{rel}:{lineno}')
+    return problems, checked, edges
+
+
+def check_circles(edges):
+    """edges: (module, module) -> where it comes from (an include line or a symbol)."""
+    problems = []
+    for circle in find_circles(edges):
+        members = set(circle)
+        why = sorted(f'{edges[e]} -> {e[1]}' for e in edges if e[0] in members and e[1] in members)
+        problems.append(f'CIRCLE: {" <-> ".join(circle)} ({"; ".join(why)})')
+    return problems
 
 
 def check_symbols(build):
@@ -125,16 +188,25 @@ def check_symbols(build):
                 libs[mo.group(1)] = os.path.join(dirpath, name)
     missing = sorted(set(LIBRARIES) - set(libs))
     if missing:
-        return [f'MISSING library: libheadingd_{m}.a not in {build}/src (build the tree first)' for m in missing], 0
+        return [f'MISSING library: libheadingd_{m}.a not in {build}/src (build the tree first)' for m in missing], 0, {}
     defined, undefined = {}, {}
+    module_defined, module_undefined = {}, {}
     for lib, path in libs.items():
-        out = subprocess.run(['nm', '-g', '--defined-only', path], capture_output=True, text=True, check=True).stdout
+        folder = LIBRARY_DIRS.get(lib, lib)
+        # nm -A: "archive:member.c.o:ADDRESS TYPE SYMBOL" or "archive:member.c.o:   U SYMBOL"
+        out = subprocess.run(['nm', '-A', '-g', path], capture_output=True, text=True, check=True).stdout
         for line in out.splitlines():
-            fields = line.split()
-            if len(fields) == 3:
-                defined.setdefault(fields[2], lib)
-        out = subprocess.run(['nm', '-g', '--undefined-only', path], capture_output=True, text=True, check=True).stdout
-        undefined[lib] = {line.split()[-1] for line in out.splitlines() if line.strip() and not line.endswith(':')}
+            mo = NM_LINE_RE.match(line)
+            if not mo:
+                continue
+            member, kind, sym = mo.groups()
+            module = folder + '/' + re.sub(r'\.(c|cpp)\.o$', '', member)
+            if kind == 'U':
+                undefined.setdefault(lib, set()).add(sym)
+                module_undefined.setdefault(module, set()).add(sym)
+            elif kind not in 'wvW':
+                defined.setdefault(sym, lib)
+                module_defined.setdefault(sym, module)
     problems = []
     checked = 0
     for lib, symbols in sorted(undefined.items()):
@@ -146,7 +218,13 @@ def check_symbols(build):
             frm, to = LIBRARIES[lib], LIBRARIES[owner]
             if not may_use(frm, to):
                 problems.append(f'FORBIDDEN call: libheadingd_{lib}.a ({frm}) uses {sym} from libheadingd_{owner}.a ({to})')
-    return problems, checked
+    edges = {}
+    for module, symbols in module_undefined.items():
+        for sym in sorted(symbols):
+            owner = module_defined.get(sym)
+            if owner and owner != module:
+                edges.setdefault((module, owner), f'{module} calls {sym}')
+    return problems, checked, edges
 
 
 def self_test():
@@ -161,6 +239,11 @@ def self_test():
         'src/sim/sim.c': '#include "headingd/sensor/bus.h"\n#include "headingd/sensor/lsm303.h"\n',
         'src/cli/main.c': '#include "headingd/engine/gates.h"\n#include "headingd/nowhere.h"\n',
         'src/widgets/w.c': '',
+        # a circle inside one layer: allowed by the layer rules, still refused
+        'include/headingd/config/loader.h': '',
+        'include/headingd/config/keys.h': '',
+        'src/config/loader.c': '#include "headingd/config/loader.h"\n#include "headingd/config/keys.h"\n',
+        'src/config/keys.c': '#include "headingd/config/keys.h"\n#include "headingd/config/loader.h"\n',
     }
     expected = {
         'FORBIDDEN include: src/base/vec3.c:1 (base) -> headingd/engine/gates.h (engine)',
@@ -168,18 +251,61 @@ def self_test():
         'FORBIDDEN include: src/sim/sim.c:2 (sim) -> headingd/sensor/lsm303.h (sensor)',
         'MISSING include: src/cli/main.c:2 -> headingd/nowhere.h',
         'UNKNOWN layer: src/widgets/w.c is in no layer (' + ', '.join(LAYERS) + ')',
+        'CIRCLE: config/keys <-> config/loader (src/config/keys.c:2 -> config/loader; '
+        'src/config/loader.c:2 -> config/keys)',
+        'CIRCLE: base/vec3 <-> engine/gates <-> engine/heading (include/headingd/engine/gates.h:1 -> '
+        'engine/heading; include/headingd/engine/heading.h:1 -> base/vec3; src/base/vec3.c:1 -> engine/gates)',
     }
     with tempfile.TemporaryDirectory() as top:
         for rel, text in files.items():
             os.makedirs(os.path.dirname(os.path.join(top, rel)), exist_ok=True)
             with open(os.path.join(top, rel), 'w') as f:
                 f.write(text)
-        problems, _ = check_includes(top)
-    got = set(problems)
+        problems, _, edges = check_includes(top)
+    got = set(problems + check_circles(edges))
     if got != expected:
         print('self-test FAILED: the include check found', sorted(got), 'expected', sorted(expected))
         return False
     print(f'self-test: the include check names exactly the {len(expected)} planted problems')
+    return self_test_symbols()
+
+
+def self_test_symbols():
+    """The symbol check on tiny libraries: base calling the engine is forbidden, two config
+    modules calling each other are a circle, the engine calling base is fine."""
+    sources = {
+        'base': {'vec3': 'int engine_step(void); int vec3_dot(void) { return engine_step(); }\n'},
+        'engine': {'engine': 'int vec3_dot(void); int engine_step(void) { return 1; } int engine_use(void) { return vec3_dot(); }\n'},
+        'config': {'loader': 'int keys_find(void); int loader_load(void) { return keys_find(); }\n',
+                   'keys': 'int loader_load(void); int keys_find(void) { return 0; } int keys_load(void) { return loader_load(); }\n'},
+    }
+    expected = {
+        'FORBIDDEN call: libheadingd_base.a (base) uses engine_step from libheadingd_engine.a (engine)',
+        'CIRCLE: base/vec3 <-> engine/engine (base/vec3 calls engine_step -> engine/engine; '
+        'engine/engine calls vec3_dot -> base/vec3)',
+        'CIRCLE: config/keys <-> config/loader (config/keys calls loader_load -> config/loader; '
+        'config/loader calls keys_find -> config/keys)',
+    }
+    with tempfile.TemporaryDirectory() as build:
+        os.makedirs(os.path.join(build, 'src'))
+        for lib in LIBRARIES:
+            objects = []
+            for module, text in sources.get(lib, {'empty': 'int headingd_self_test_%s;\n' % lib}).items():
+                c = os.path.join(build, f'{module}.c')
+                with open(c, 'w') as f:
+                    f.write(text)
+                obj = os.path.join(build, f'{module}.c.o')
+                subprocess.run(['cc', '-c', c, '-o', obj], check=True)
+                objects.append(obj)
+            subprocess.run(['ar', 'rcs', os.path.join(build, 'src', f'libheadingd_{lib}.a')] + objects, check=True)
+            for obj in objects:
+                os.remove(obj)
+        problems, checked, edges = check_symbols(build)
+    got = set(problems + check_circles(edges))
+    if got != expected or checked == 0:
+        print('self-test FAILED: the symbol check found', sorted(got), 'expected', sorted(expected))
+        return False
+    print(f'self-test: the symbol check names exactly the {len(expected)} planted problems')
     return True
 
 
@@ -192,11 +318,14 @@ def main():
     ok = True
     if args.self_test:
         ok = self_test()
-    problems, includes = check_includes(args.source)
+    problems, includes, edges = check_includes(args.source)
     symbols = 0
     if args.build:
-        more, symbols = check_symbols(args.build)
+        more, symbols, call_edges = check_symbols(args.build)
         problems += more
+        for e, why in call_edges.items():
+            edges.setdefault(e, why)
+    problems += check_circles(edges)
     for p in problems:
         print(p)
     print(f'{includes} includes and {symbols} cross-library symbol uses checked, {len(problems)} forbidden')
