@@ -72,5 +72,7 @@ target_link_libraries(headingd_core INTERFACE headingd_cli headingd_daemon headi
 
 add_executable(headingd cli/main.c)
 target_link_libraries(headingd PRIVATE headingd_build_flags headingd_cli)
-# The geo layer has a C++ part (GeographicLib wrapper): link with the C++ driver.
-set_target_properties(headingd PROPERTIES LINKER_LANGUAGE CXX)
+# The geo layer has a C++ part (GeographicLib wrapper): link with the C++ driver. The binary
+# stays at the top of the build tree (build/headingd), where the scripts and README run it.
+set_target_properties(headingd PROPERTIES LINKER_LANGUAGE CXX
+  RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

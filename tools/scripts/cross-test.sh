@@ -6,7 +6,7 @@
 # ctest runs each test executable through CMAKE_CROSSCOMPILING_EMULATOR (qemu-aarch64 -L /).
 # Left out, by name (tests/CMakeLists.txt has no labels yet), because qemu-user cannot run them
 # as written, not because they fail on ARM:
-#   - every tests/*.sh: bash runs $HEADINGD_BIN, an ARM ELF, directly; without a binfmt_misc
+#   - every tests/*/test_*.sh: bash runs $HEADINGD_BIN, an ARM ELF, directly; without a binfmt_misc
 #     registration (this container has none, and registering one changes the host kernel's
 #     table) the kernel refuses it with ENOEXEC;
 #   - test_replay, test_geomag: they popen()/system() the headingd CLI and wmm_convert_tool
@@ -40,7 +40,7 @@ fi
 known_default="" # per-arch lists of known failures go here, each reported to its owner
 known=${HEADINGD_CROSS_KNOWN_FAIL-$known_default}
 exclude='^test_(replay|geomag|bus_linux)$'
-for script in "$top"/tests/*.sh; do
+for script in "$top"/tests/*/test_*.sh; do
 	exclude="$exclude|^$(basename "$script" .sh)\$"
 done
 known_re=""
