@@ -5,7 +5,6 @@
  * ini_parse_stream through a reader that counts lines itself: the handler runs right after
  * the reader returned the key's line, so the count is the key's line. */
 #include "headingd/config/config.h"
-#include "headingd/sensor/stuck_detector.h"
 
 #include <errno.h>
 #include <ini.h>
@@ -14,9 +13,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <strings.h>
-
-#include "headingd/engine/mount.h"
 
 #define CONFIG_KEYS_MAX 128
 #define LOCATION_KEYS 5
@@ -36,49 +32,6 @@ struct load_state {
 	bool failed;
 	struct error_info *err;
 };
-
-void config_defaults(struct headingd_config *cfg)
-{
-	memset(cfg, 0, sizeof(*cfg));
-	snprintf(cfg->source, sizeof(cfg->source), "(defaults)");
-
-	snprintf(cfg->sensor.bus, sizeof(cfg->sensor.bus), "/dev/i2c-1");
-	cfg->sensor.part = CONFIG_SENSOR_PART_AUTO;
-	cfg->sensor.rate_hz = 50.0;
-	cfg->sensor.accel_odr_hz = 100.0;
-	cfg->sensor.accel_range_g = 2;
-	cfg->sensor.mag_odr_hz = 0.0;
-	/* 1.9 G rather than the chip's 1.3 G reset value: Earth's field (<= 0.65 G) plus a
-	 * robot's hard iron (easily 0.5 G) would clip at 1.3 G. */
-	cfg->sensor.mag_range_gauss = 1.9;
-	cfg->sensor.mag_offset_cancellation = false;
-	cfg->sensor.verify_interval_s = 5.0;
-	cfg->sensor.stuck_readings = STUCK_DETECTOR_DEFAULT_MAG_MAX_IDENTICAL;
-
-	sim_params_defaults(&cfg->sim);
-
-	snprintf(cfg->location.model, sizeof(cfg->location.model), "wmm2025");
-
-	heading_engine_config_defaults(&cfg->engine);
-
-	snprintf(cfg->calibration.file, sizeof(cfg->calibration.file), "/var/lib/headingd/calibration.json");
-	cfg->calibration.max_residual_pct = 3.0;
-
-	snprintf(cfg->lcm.url, sizeof(cfg->lcm.url), "udpm://239.255.76.67:7667?ttl=0");
-	snprintf(cfg->lcm.channel, sizeof(cfg->lcm.channel), "HEADING");
-	/* Raw samples are for logging: off unless asked for (each costs a second message). */
-	cfg->lcm.raw_channel[0] = '\0';
-	/* Odometry is the robot's to send: nothing is subscribed unless a channel is named. */
-	cfg->motion.channel[0] = '\0';
-	cfg->motion.url[0] = '\0';
-
-	snprintf(cfg->socket.path, sizeof(cfg->socket.path), "/run/headingd/headingd.sock");
-	cfg->socket.mode = 0660;
-	cfg->socket.max_clients = 16;
-	cfg->socket.max_line_bytes = 4096;
-
-	cfg->log_level = LOG_LEVEL_INFO;
-}
 
 static int fail(struct load_state *st, int line, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
 
@@ -178,167 +131,6 @@ static char *reader(char *str, int num, void *stream)
 	return str;
 }
 
-static bool parse_bool(const char *v, bool *out)
-{
-	static const char *const yes[] = { "true", "yes", "on", "1" };
-	static const char *const no[] = { "false", "no", "off", "0" };
-	for (size_t i = 0; i < 4; i++) {
-		if (!strcasecmp(v, yes[i])) {
-			*out = true;
-			return true;
-		}
-		if (!strcasecmp(v, no[i])) {
-			*out = false;
-			return true;
-		}
-	}
-	return false;
-}
-
-int config_parse_numbers(const char *text, double *out, size_t count, char *why, size_t why_len)
-{
-	const char *p = text;
-	size_t found = 0;
-
-	for (;;) {
-		while (*p == ' ' || *p == '\t' || *p == ',')
-			p++;
-		if (*p == '\0')
-			break;
-		char *end;
-		double v = strtod(p, &end);
-		if (end == p || (*end != '\0' && *end != ',' && *end != ' ' && *end != '\t')) {
-			const char *stop = p + strcspn(p, ", \t");
-			snprintf(why, why_len, "'%.*s' is not a number", (int)(stop - p), p);
-			return -EINVAL;
-		}
-		if (!isfinite(v)) {
-			snprintf(why, why_len, "'%.*s' is not a finite number", (int)(end - p), p);
-			return -EINVAL;
-		}
-		if (found < count)
-			out[found] = v;
-		found++;
-		p = end;
-	}
-	if (found != count) {
-		snprintf(why, why_len, "%zu number%s given, %zu needed", found, found == 1 ? "" : "s", count);
-		return -EINVAL;
-	}
-	return 0;
-}
-
-static bool in_choices(const struct config_key *key, double v)
-{
-	for (size_t i = 0; i < key->choice_count; i++)
-		if (fabs(v - key->choices[i]) <= 1e-9 * fmax(1.0, fabs(v)))
-			return true;
-	return false;
-}
-
-static bool number_ok(const struct config_key *key, double v)
-{
-	return key->choices ? in_choices(key, v) : (v >= key->min && v <= key->max);
-}
-
-/* Parse value for key into dst. 0 or -EINVAL with why. */
-static int parse_value(const struct config_key *key, const char *value, void *dst, char *why, size_t why_len)
-{
-	char *end;
-
-	if (value[0] == '\0' && key->type != CONFIG_TYPE_STRING && key->type != CONFIG_TYPE_CUSTOM) {
-		snprintf(why, why_len, "the value is empty");
-		return -EINVAL;
-	}
-	switch (key->type) {
-	case CONFIG_TYPE_BOOL:
-		if (!parse_bool(value, dst)) {
-			snprintf(why, why_len, "'%s' is not a boolean", value);
-			return -EINVAL;
-		}
-		return 0;
-	case CONFIG_TYPE_INT: {
-		errno = 0;
-		long v = strtol(value, &end, 10);
-		if (*end != '\0' || errno == ERANGE) {
-			snprintf(why, why_len, "'%s' is not an integer", value);
-			return -EINVAL;
-		}
-		if (!number_ok(key, (double)v)) {
-			snprintf(why, why_len, "%ld is out of range", v);
-			return -EINVAL;
-		}
-		*(int *)dst = (int)v;
-		return 0;
-	}
-	case CONFIG_TYPE_OCTAL: {
-		if (strspn(value, "01234567") != strlen(value)) {
-			snprintf(why, why_len, "'%s' is not an octal number", value);
-			return -EINVAL;
-		}
-		unsigned long v = strtoul(value, &end, 8);
-		if ((double)v < key->min || (double)v > key->max || strlen(value) > 6) {
-			snprintf(why, why_len, "%s is out of range", value);
-			return -EINVAL;
-		}
-		*(unsigned *)dst = (unsigned)v;
-		return 0;
-	}
-	case CONFIG_TYPE_UINT64: {
-		errno = 0;
-		unsigned long long v = strtoull(value, &end, 10);
-		if (*end != '\0' || errno == ERANGE || strchr(value, '-')) {
-			snprintf(why, why_len, "'%s' is not an integer from 0 to 2^64-1", value);
-			return -EINVAL;
-		}
-		*(uint64_t *)dst = (uint64_t)v;
-		return 0;
-	}
-	case CONFIG_TYPE_DOUBLE: {
-		double v;
-		if (config_parse_numbers(value, &v, 1, why, why_len) < 0) {
-			snprintf(why, why_len, "'%s' is not a number", value);
-			return -EINVAL;
-		}
-		if (!number_ok(key, v)) {
-			snprintf(why, why_len, "%g is out of range", v);
-			return -EINVAL;
-		}
-		*(double *)dst = v;
-		return 0;
-	}
-	case CONFIG_TYPE_DOUBLES: {
-		double v[16];
-		if (key->size > 16 || config_parse_numbers(value, v, key->size, why, why_len) < 0)
-			return -EINVAL;
-		for (size_t i = 0; i < key->size; i++)
-			if (!number_ok(key, v[i])) {
-				snprintf(why, why_len, "number %zu (%g) is out of range", i + 1, v[i]);
-				return -EINVAL;
-			}
-		memcpy(dst, v, key->size * sizeof(double));
-		return 0;
-	}
-	case CONFIG_TYPE_STRING: {
-		size_t n = strlen(value);
-		if (key->nonempty && n == 0) {
-			snprintf(why, why_len, "the value is empty");
-			return -EINVAL;
-		}
-		if (n >= key->size) {
-			snprintf(why, why_len, "longer than %zu characters", key->size - 1);
-			return -EINVAL;
-		}
-		memcpy(dst, value, n + 1);
-		return 0;
-	}
-	case CONFIG_TYPE_CUSTOM:
-		return key->parse(key, value, dst, why, why_len);
-	}
-	snprintf(why, why_len, "unsupported key type");
-	return -EINVAL;
-}
-
 static bool disruptor_name_ok(const char *name)
 {
 	size_t n = strlen(name);
@@ -403,7 +195,7 @@ static int handler(void *user, const char *section, const char *name, const char
 			    st->line_indented ? "; an indented line continues the previous key: put each "
 						"value on one unindented line" : "");
 	char why[200] = "";
-	if (parse_value(key, value, (char *)st->cfg + key->offset, why, sizeof(why)) < 0) {
+	if (config_key_parse(key, value, st->cfg, why, sizeof(why)) < 0) {
 		char valid[300];
 		config_key_describe(key, valid, sizeof(valid));
 		return fail(st, st->lineno, "[%s] %s = %s: %s; valid: %s", section, name, value, why, valid);

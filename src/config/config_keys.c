@@ -1,8 +1,9 @@
 /* config_keys: the table of every configuration key (section, name, type, range, where it
  * lands) and the parsers for the few values that are not plain numbers, booleans or strings.
- * The loader (config.c) is generic over this table; config/headingd.conf and config/sim.conf
- * document the same keys, and tests/unit/test_config.c checks that they agree. */
-#include "headingd/config/config.h"
+ * It knows nothing of the loader (config.c), which is generic over this table;
+ * config/headingd.conf and config/sim.conf document the same keys, and tests/unit/test_config.c
+ * checks that they agree. */
+#include "headingd/config/config_keys.h"
 
 #include <errno.h>
 #include <math.h>
@@ -19,22 +20,47 @@
 
 /* --- custom parsers --- */
 
-static const char *const sensor_part_names[] = { "auto", "lsm303dlhc", "lsm303agr" };
-
-const char *config_sensor_part_name(enum config_sensor_part part)
+/* Exactly count finite numbers separated by commas and/or blanks. 0 or -EINVAL with a
+ * reason in why. */
+static int parse_numbers(const char *text, double *out, size_t count, char *why, size_t why_len)
 {
-	return (unsigned)part < ARRAY_LEN(sensor_part_names) ? sensor_part_names[part] : "?";
+	const char *p = text;
+	size_t found = 0;
+
+	for (;;) {
+		while (*p == ' ' || *p == '\t' || *p == ',')
+			p++;
+		if (*p == '\0')
+			break;
+		char *end;
+		double v = strtod(p, &end);
+		if (end == p || (*end != '\0' && *end != ',' && *end != ' ' && *end != '\t')) {
+			const char *stop = p + strcspn(p, ", \t");
+			snprintf(why, why_len, "'%.*s' is not a number", (int)(stop - p), p);
+			return -EINVAL;
+		}
+		if (!isfinite(v)) {
+			snprintf(why, why_len, "'%.*s' is not a finite number", (int)(end - p), p);
+			return -EINVAL;
+		}
+		if (found < count)
+			out[found] = v;
+		found++;
+		p = end;
+	}
+	if (found != count) {
+		snprintf(why, why_len, "%zu number%s given, %zu needed", found, found == 1 ? "" : "s", count);
+		return -EINVAL;
+	}
+	return 0;
 }
 
 static int parse_sensor_part(const struct config_key *key, const char *value, void *dst, char *why,
 			     size_t why_len)
 {
 	(void)key;
-	for (size_t i = 0; i < ARRAY_LEN(sensor_part_names); i++)
-		if (!strcasecmp(value, sensor_part_names[i])) {
-			*(enum config_sensor_part *)dst = (enum config_sensor_part)i;
-			return 0;
-		}
+	if (config_sensor_part_parse(value, dst) == 0)
+		return 0;
 	snprintf(why, why_len, "'%s' is not a known part", value);
 	return -EINVAL;
 }
@@ -93,7 +119,7 @@ static int parse_boresight_rpy(const struct config_key *key, const char *value, 
 {
 	double rpy[3];
 	(void)key;
-	if (config_parse_numbers(value, rpy, 3, why, why_len) < 0)
+	if (parse_numbers(value, rpy, 3, why, why_len) < 0)
 		return -EINVAL;
 	for (int i = 0; i < 3; i++)
 		if (rpy[i] < -180.0 || rpy[i] > 180.0) {
@@ -109,7 +135,7 @@ static int parse_boresight_quaternion(const struct config_key *key, const char *
 {
 	double q[4];
 	(void)key;
-	if (config_parse_numbers(value, q, 4, why, why_len) < 0)
+	if (parse_numbers(value, q, 4, why, why_len) < 0)
 		return -EINVAL;
 	double norm = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
 	/* A quaternion far from unit length is a typo, not a rotation: refuse it rather than
@@ -140,17 +166,6 @@ static int parse_gpio_line(const struct config_key *key, const char *value, void
 		return 0;
 	snprintf(why, why_len, "%s", err.text);
 	return -EINVAL;
-}
-
-int config_gpio_line_parse(const char *text, struct config_gpio_line *out, struct error_info *err)
-{
-	struct config_gpio_line line = { .configured = true };
-	int rc = gpio_line_spec_parse(text, &line.spec, err);
-
-	if (rc < 0)
-		return rc;
-	*out = line;
-	return 0;
 }
 
 /* --- the table --- */
@@ -367,4 +382,140 @@ void config_key_describe(const struct config_key *key, char *buf, size_t len)
 	}
 	snprintf(buf, len, "%s from %g to %g", key->type == CONFIG_TYPE_INT ? "an integer" : "a number", key->min,
 		 key->max);
+}
+
+/* --- parsing a value by its row --- */
+
+static bool parse_bool(const char *v, bool *out)
+{
+	static const char *const yes[] = { "true", "yes", "on", "1" };
+	static const char *const no[] = { "false", "no", "off", "0" };
+	for (size_t i = 0; i < 4; i++) {
+		if (!strcasecmp(v, yes[i])) {
+			*out = true;
+			return true;
+		}
+		if (!strcasecmp(v, no[i])) {
+			*out = false;
+			return true;
+		}
+	}
+	return false;
+}
+
+static bool in_choices(const struct config_key *key, double v)
+{
+	for (size_t i = 0; i < key->choice_count; i++)
+		if (fabs(v - key->choices[i]) <= 1e-9 * fmax(1.0, fabs(v)))
+			return true;
+	return false;
+}
+
+static bool number_ok(const struct config_key *key, double v)
+{
+	return key->choices ? in_choices(key, v) : (v >= key->min && v <= key->max);
+}
+
+/* Parse value for key into dst (its place in struct headingd_config). */
+static int parse_value(const struct config_key *key, const char *value, void *dst, char *why, size_t why_len)
+{
+	char *end;
+
+	if (value[0] == '\0' && key->type != CONFIG_TYPE_STRING && key->type != CONFIG_TYPE_CUSTOM) {
+		snprintf(why, why_len, "the value is empty");
+		return -EINVAL;
+	}
+	switch (key->type) {
+	case CONFIG_TYPE_BOOL:
+		if (!parse_bool(value, dst)) {
+			snprintf(why, why_len, "'%s' is not a boolean", value);
+			return -EINVAL;
+		}
+		return 0;
+	case CONFIG_TYPE_INT: {
+		errno = 0;
+		long v = strtol(value, &end, 10);
+		if (*end != '\0' || errno == ERANGE) {
+			snprintf(why, why_len, "'%s' is not an integer", value);
+			return -EINVAL;
+		}
+		if (!number_ok(key, (double)v)) {
+			snprintf(why, why_len, "%ld is out of range", v);
+			return -EINVAL;
+		}
+		*(int *)dst = (int)v;
+		return 0;
+	}
+	case CONFIG_TYPE_OCTAL: {
+		if (strspn(value, "01234567") != strlen(value)) {
+			snprintf(why, why_len, "'%s' is not an octal number", value);
+			return -EINVAL;
+		}
+		unsigned long v = strtoul(value, &end, 8);
+		if ((double)v < key->min || (double)v > key->max || strlen(value) > 6) {
+			snprintf(why, why_len, "%s is out of range", value);
+			return -EINVAL;
+		}
+		*(unsigned *)dst = (unsigned)v;
+		return 0;
+	}
+	case CONFIG_TYPE_UINT64: {
+		errno = 0;
+		unsigned long long v = strtoull(value, &end, 10);
+		if (*end != '\0' || errno == ERANGE || strchr(value, '-')) {
+			snprintf(why, why_len, "'%s' is not an integer from 0 to 2^64-1", value);
+			return -EINVAL;
+		}
+		*(uint64_t *)dst = (uint64_t)v;
+		return 0;
+	}
+	case CONFIG_TYPE_DOUBLE: {
+		double v;
+		if (parse_numbers(value, &v, 1, why, why_len) < 0) {
+			snprintf(why, why_len, "'%s' is not a number", value);
+			return -EINVAL;
+		}
+		if (!number_ok(key, v)) {
+			snprintf(why, why_len, "%g is out of range", v);
+			return -EINVAL;
+		}
+		*(double *)dst = v;
+		return 0;
+	}
+	case CONFIG_TYPE_DOUBLES: {
+		double v[16];
+		if (key->size > 16 || parse_numbers(value, v, key->size, why, why_len) < 0)
+			return -EINVAL;
+		for (size_t i = 0; i < key->size; i++)
+			if (!number_ok(key, v[i])) {
+				snprintf(why, why_len, "number %zu (%g) is out of range", i + 1, v[i]);
+				return -EINVAL;
+			}
+		memcpy(dst, v, key->size * sizeof(double));
+		return 0;
+	}
+	case CONFIG_TYPE_STRING: {
+		size_t n = strlen(value);
+		if (key->nonempty && n == 0) {
+			snprintf(why, why_len, "the value is empty");
+			return -EINVAL;
+		}
+		if (n >= key->size) {
+			snprintf(why, why_len, "longer than %zu characters", key->size - 1);
+			return -EINVAL;
+		}
+		memcpy(dst, value, n + 1);
+		return 0;
+	}
+	case CONFIG_TYPE_CUSTOM:
+		return key->parse(key, value, dst, why, why_len);
+	}
+	snprintf(why, why_len, "unsupported key type");
+	return -EINVAL;
+}
+
+int config_key_parse(const struct config_key *key, const char *value, struct headingd_config *cfg, char *why,
+		     size_t why_len)
+{
+	return parse_value(key, value, (char *)cfg + key->offset, why, why_len);
 }

@@ -5,7 +5,7 @@
 #ifndef HEADINGD_SITE_REFERENCE_H
 #define HEADINGD_SITE_REFERENCE_H
 
-#include "headingd/config/config.h"
+#include "headingd/config/config_settings.h"
 #include "headingd/base/error_info.h"
 #include "headingd/geo/geomag.h"
 #include "headingd/engine/heading_engine.h"
