@@ -27,6 +27,7 @@
 
 #include "check.h"
 #include "headingd/publish/lcm/lcm_publisher.h"
+#include "headingd/publish/lcm/lcm_url.h"
 #include "headingd_heading_t.h"
 #include "headingd_raw_sample_t.h"
 
@@ -288,13 +289,13 @@ static void test_diagnose(void)
 {
 	struct error_info err;
 	error_info_clear(&err);
-	CHECK(lcm_publisher_diagnose("239.255.76.67", NULL, &err) == -EINVAL);
+	CHECK(lcm_url_diagnose("239.255.76.67", NULL, &err) == -EINVAL);
 	CHECK(strstr(err.text, "no provider") != NULL);
-	CHECK(lcm_publisher_diagnose("udpm://10.0.0.1:7667", NULL, &err) == -EINVAL);
+	CHECK(lcm_url_diagnose("udpm://10.0.0.1:7667", NULL, &err) == -EINVAL);
 	CHECK_MSG(strstr(err.text, "not a multicast address") != NULL, "%s", err.text);
-	CHECK(lcm_publisher_diagnose("udpm://239.255.76.67:99999", NULL, &err) == -EINVAL);
-	CHECK(lcm_publisher_diagnose("udpm://not-an-ip:7667", NULL, &err) == -EINVAL);
-	CHECK(lcm_publisher_diagnose("zmq://x", NULL, &err) == -EPROTONOSUPPORT);
+	CHECK(lcm_url_diagnose("udpm://239.255.76.67:99999", NULL, &err) == -EINVAL);
+	CHECK(lcm_url_diagnose("udpm://not-an-ip:7667", NULL, &err) == -EINVAL);
+	CHECK(lcm_url_diagnose("zmq://x", NULL, &err) == -EPROTONOSUPPORT);
 	CHECK_MSG(strstr(err.text, "'zmq'") != NULL, "%s", err.text);
 }
 

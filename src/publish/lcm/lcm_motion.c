@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "headingd/base/clock.h"
+#include "headingd/publish/lcm/lcm_url.h"
 #include "headingd_motion_t.h"
 
 void lcm_motion_config_defaults(struct lcm_motion_config *cfg)
@@ -72,7 +73,7 @@ static int udpm_loopback_probe(const char *url)
 	int one = 1, fd, rc = -EHOSTUNREACH;
 	double deadline;
 
-	if (lcm_publisher_udpm_target(url, &group) < 0)
+	if (lcm_url_udpm_target(url, &group) < 0)
 		return 0;
 	fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
 	if (fd < 0)
@@ -150,7 +151,7 @@ static int motion_connect(struct lcm_motion *m, double now_s)
 	} else {
 		error_info_clear(&info);
 		/* not the publisher's memq:// fallback: no robot process can send into that */
-		lcm_publisher_diagnose(m->config.url,
+		lcm_url_diagnose(m->config.url,
 				       "point [motion] url at a group that works here (headings go on without "
 				       "odometry meanwhile)",
 				       &info);

@@ -5,7 +5,7 @@
  * descriptor for the caller's event loop, lcm_handle_timeout(0) when it is readable. Like
  * lcm_publisher it never blocks and never makes a network problem fatal: lcm_create fails
  * without a multicast route, and lcm_motion_tick() retries with backoff on the caller's
- * clock, `reason` saying why (lcm_publisher_diagnose). Its own instance, so that receiving
+ * clock, `reason` saying why (lcm_url_diagnose). Its own instance, so that receiving
  * follows its own [motion] url and a reconnect of either side leaves the other alone.
  *
  * A report is handed to the callback with the caller's monotonic arrival time (the

@@ -26,10 +26,9 @@
 #include "headingd/base/error_info.h"
 #include "headingd/engine/heading.h"
 #include "headingd/base/sample.h"
+#include "headingd/publish/lcm/lcm_url.h"
 
-/* LCM's own udpm default group and port, with ttl=0 so packets never leave the host unless
- * the user asks for it. */
-#define LCM_PUBLISHER_DEFAULT_URL "udpm://239.255.76.67:7667?ttl=0"
+#define LCM_PUBLISHER_DEFAULT_URL LCM_URL_DEFAULT
 #define LCM_PUBLISHER_DEFAULT_CHANNEL "HEADING"
 #define LCM_PUBLISHER_DEFAULT_RAW_CHANNEL "HEADING_RAW"
 
@@ -106,16 +105,5 @@ void lcm_publisher_heading_fill(struct _headingd_heading_t *msg, const struct he
 				int64_t utime_us);
 void lcm_publisher_raw_fill(struct _headingd_raw_sample_t *msg, const struct sample *s,
 			    int64_t utime_us);
-
-/* Pure: the human-readable reason for a failed lcm_create(url), given errno-style diagnosis
- * of the URL (see lcm_publisher.c). Exposed for tests. Returns the negative errno chosen.
- * fallback: what else the user can do when the network is at fault, appended as ", or ...";
- * NULL = the publisher's (set [lcm] url = memq://). */
-int lcm_publisher_diagnose(const char *url, const char *fallback, struct error_info *err);
-
-/* For a udpm:// URL, the multicast group and port it names (LCM's defaults fill gaps):
- * 0, or -EINVAL for another provider or a malformed address. */
-struct sockaddr_in;
-int lcm_publisher_udpm_target(const char *url, struct sockaddr_in *addr);
 
 #endif
