@@ -1,119 +1,124 @@
-/* socket_requests: what each request line of a socket client does (watch, poll, status,
- * version, and the control commands reload and calibrate, which need an authorised peer).
- * The connections themselves are socket_server.c's. */
+/* socket_requests: what each request line of a socket client does
+ * (include/headingd/publish/socket/socket_requests.h). The connections themselves are
+ * socket_server.c's; this file reaches them only through the context it is given. */
+#include "headingd/publish/socket/socket_requests.h"
+
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "headingd/publish/socket/peer_auth.h"
 #include "headingd/publish/socket/socket_protocol.h"
-#include "socket_server_internal.h"
 
-static void set_watch(struct socket_server *srv, struct socket_server_client *c, bool enable, bool raw)
+static bool authorise(const struct socket_request_context *ctx, char *message, size_t size)
 {
-	bool was_raw = c->peer.watching && c->peer.raw;
+	struct peer_identity id = ctx->peer;
 
-	if (enable != c->peer.watching) {
-		if (enable)
-			srv->stats.watchers++;
-		else
-			srv->stats.watchers--;
-	}
-	c->peer.watching = enable;
-	c->peer.raw = enable && raw;
-	if (was_raw != c->peer.raw) {
-		if (c->peer.raw)
-			srv->stats.raw_watchers++;
-		else
-			srv->stats.raw_watchers--;
-	}
-}
-
-static bool authorise(struct socket_server *srv, const struct socket_server_client *c, char *message, size_t size)
-{
-	struct peer_identity id;
-
-	memset(&id, 0, sizeof(id));
-	id.pid = c->peer.pid;
-	id.uid = c->peer.uid;
-	id.gid = c->peer.gid;
 	/* Only needed (and only looked up) when the quick checks do not decide. */
-	if (id.uid != 0 && id.uid != srv->policy.daemon_uid && srv->policy.has_admin_group)
+	if (id.uid != 0 && id.uid != ctx->policy->daemon_uid && ctx->policy->has_admin_group)
 		peer_auth_lookup_groups(&id, NULL);
-	return peer_auth_decide(&srv->policy, &id, message, size);
+	return peer_auth_decide(ctx->policy, &id, message, size);
 }
 
-static void handle_control(struct socket_server *srv, struct socket_server_client *c, const struct socket_command *cmd)
+static bool send_json(const struct socket_request_context *ctx, json_t *obj)
 {
-	uint32_t generation = c->generation;
-	struct socket_peer peer = c->peer;
+	size_t len;
+	char *line = obj ? socket_protocol_serialize(obj, &len) : NULL;
+	bool ok;
+
+	json_decref(obj);
+	if (!line) {
+		static const char oom[] = "{\"class\":\"ERROR\",\"message\":\"out of memory in the daemon\"}\n";
+
+		return ctx->ops->send(ctx->user, oom, sizeof(oom) - 1);
+	}
+	ok = ctx->ops->send(ctx->user, line, len);
+	free(line);
+	return ok;
+}
+
+static bool send_error(const struct socket_request_context *ctx, const char *cmd, const char *message)
+{
+	return send_json(ctx, socket_protocol_build_error(cmd, message));
+}
+
+static enum socket_request_outcome handle_control(const struct socket_request_context *ctx,
+						  const struct socket_command *cmd)
+{
 	json_t *reply;
 
 	if (cmd->requires_auth) {
 		char message[ERROR_INFO_TEXT_MAX];
 
-		if (!authorise(srv, c, message, sizeof(message))) {
-			srv->stats.denied++;
-			socket_server_client_send_error(srv, c, cmd->name, message);
-			return;
+		if (!authorise(ctx, message, sizeof(message))) {
+			send_error(ctx, cmd->name, message);
+			return SOCKET_REQUEST_DENIED;
 		}
 	}
-	if (!srv->cb.control) {
-		socket_server_client_send_error(srv, c, cmd->name, "this server does not take control commands");
-		return;
+	if (!ctx->takes_control) {
+		send_error(ctx, cmd->name, "this server does not take control commands");
+		return SOCKET_REQUEST_DONE;
 	}
-	reply = srv->cb.control(srv->cb.user, cmd, &peer);
-	if (!socket_server_client_alive(c, generation)) {
-		json_decref(reply);
-		return;
-	}
-	if (!reply) {
-		socket_server_client_send_error(srv, c, cmd->name, "the daemon failed to handle the command; see its log");
-		return;
-	}
-	socket_server_client_send_json(srv, c, reply);
+	reply = ctx->ops->control(ctx->user, cmd);
+	if (!reply)
+		send_error(ctx, cmd->name, "the daemon failed to handle the command; see its log");
+	else
+		send_json(ctx, reply);
+	return SOCKET_REQUEST_DONE;
 }
 
-void socket_requests_handle_line(struct socket_server *srv, struct socket_server_client *c, const char *line, size_t len)
+enum socket_request_outcome socket_requests_handle_line(const struct socket_request_context *ctx, const char *line,
+							size_t len)
 {
+	enum socket_request_outcome outcome = SOCKET_REQUEST_DONE;
+	const struct socket_heading_line *latest;
 	struct socket_command cmd;
 	struct error_info err;
 	struct socket_status st;
 
 	if (socket_protocol_parse_command(line, len, &cmd, &err) < 0) {
-		srv->stats.malformed++;
-		socket_server_client_send_error(srv, c, cmd.name, err.text);
-		return;
+		send_error(ctx, cmd.name, err.text);
+		return SOCKET_REQUEST_MALFORMED;
 	}
 	switch (cmd.kind) {
 	case SOCKET_CMD_NONE:
 		break;
 	case SOCKET_CMD_WATCH:
-		set_watch(srv, c, cmd.watch_enable, cmd.watch_raw);
-		socket_server_client_send_json(srv, c, socket_protocol_build_watch(c->peer.watching, c->peer.raw));
+		ctx->ops->set_watch(ctx->user, cmd.watch_enable, cmd.watch_raw);
+		send_json(ctx, socket_protocol_build_watch(cmd.watch_enable, cmd.watch_enable && cmd.watch_raw));
 		break;
 	case SOCKET_CMD_POLL:
-		if (srv->have_latest && socket_server_latest_line(srv))
-			socket_server_client_send(srv, c, srv->heading_line.text, srv->heading_line.len);
+		latest = ctx->ops->latest(ctx->user);
+		if (latest)
+			ctx->ops->send(ctx->user, latest->text, latest->len);
 		else
-			socket_server_client_send_error(srv, c, "poll", "no heading yet: the sensor has not delivered a sample; "
-					  "see {\"cmd\":\"status\"} for why");
+			send_error(ctx, "poll", "no heading yet: the sensor has not delivered a sample; "
+				   "see {\"cmd\":\"status\"} for why");
 		break;
 	case SOCKET_CMD_STATUS:
 		socket_status_init(&st);
-		if (srv->cb.status)
-			srv->cb.status(srv->cb.user, &st);
-		st.clients = srv->stats.clients;
-		st.watchers = srv->stats.watchers;
-		st.clients_dropped = srv->stats.dropped_slow;
-		st.clients_refused = srv->stats.refused_full;
-		socket_server_client_send_json(srv, c, socket_protocol_build_status(&st));
+		ctx->ops->status(ctx->user, &st);
+		send_json(ctx, socket_protocol_build_status(&st));
 		break;
 	case SOCKET_CMD_VERSION:
-		socket_server_client_send(srv, c, srv->version_line, srv->version_len);
+		ctx->ops->send(ctx->user, ctx->version_line, ctx->version_len);
 		break;
 	case SOCKET_CMD_RELOAD:
 	case SOCKET_CMD_CALIBRATE:
-		handle_control(srv, c, &cmd);
+		outcome = handle_control(ctx, &cmd);
 		break;
 	}
 	socket_command_release(&cmd);
+	return outcome;
+}
+
+enum socket_request_outcome socket_requests_handle_overflow(const struct socket_request_context *ctx,
+							    size_t max_line_bytes)
+{
+	char message[160];
+
+	snprintf(message, sizeof(message), "line longer than %zu bytes: ignored; send one short JSON object per line",
+		 max_line_bytes);
+	send_error(ctx, NULL, message);
+	return SOCKET_REQUEST_MALFORMED;
 }

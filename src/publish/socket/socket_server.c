@@ -1,7 +1,8 @@
 /* socket_server: non-blocking Unix-socket server for an epoll loop (see
  * include/headingd/publish/socket/socket_server.h): the listening socket, the connections (accept, read
  * into lines, bounded writes, close) and broadcasts. What a request line does is
- * socket_requests.c's. */
+ * socket_requests.c's, which the server calls with a narrow context (socket_requests.h) and
+ * which never sees the structs below. */
 #include "headingd/publish/socket/socket_server.h"
 #include "headingd/base/log.h"
 
@@ -18,7 +19,7 @@
 #include "headingd/base/line_buffer.h"
 #include "headingd/publish/socket/peer_auth.h"
 #include "headingd/publish/socket/socket_listen.h"
-#include "socket_server_internal.h"
+#include "headingd/publish/socket/socket_requests.h"
 
 /* Work done per dispatch is bounded so that one busy client cannot starve the loop: epoll is
  * level-triggered, so whatever is left is picked up on the next call. */
@@ -29,8 +30,42 @@
 #define SERVER_LISTEN_BACKLOG 16
 #define SERVER_LISTEN_TAG 0
 
+struct socket_server_client {
+	int fd;                 /* -1: free slot */
+	uint32_t generation;    /* bumped on every close so stale epoll events are ignored */
+	struct socket_peer peer;
+	bool read_closed;       /* peer shut down its writing side */
+	bool out_armed;         /* EPOLLOUT registered */
+	struct line_buffer in;  /* bounded at max_line_bytes */
+	struct byte_queue out;  /* bounded at max_output_bytes */
+	struct socket_server *srv;
+};
+
+struct socket_server {
+	struct socket_server_config cfg;
+	char *path;
+	char *group;
+	char *admin_group;
+	struct socket_server_callbacks cb;
+	struct peer_auth_policy policy;
+	int epoll_fd;
+	int listen_fd;
+	int spare_fd;           /* reserve for turning clients away when out of descriptors */
+	struct socket_listen_file file;
+	struct socket_server_client *clients; /* max_clients slots */
+	uint64_t next_client_id;
+	char *version_line;
+	size_t version_len;
+	struct socket_heading_line heading_line; /* the latest heading serialised, reused */
+	bool latest_serialised; /* heading_line holds latest */
+	bool have_latest;       /* the latest heading, kept as a struct so that nobody watching */
+	struct heading_output latest; /* costs no JSON formatting (most of the per-sample CPU) */
+	int64_t latest_utime_us;
+	struct socket_server_stats stats;
+};
+
 /* Serialise the latest heading once per sample, whoever asks first (watchers or a poll). */
-bool socket_server_latest_line(struct socket_server *srv)
+static bool latest_line(struct socket_server *srv)
 {
 	if (!srv->latest_serialised)
 		srv->latest_serialised =
@@ -85,14 +120,14 @@ static void client_close(struct socket_server *srv, struct socket_server_client 
 		srv->cb.disconnected(srv->cb.user, id);
 }
 
-bool socket_server_client_alive(const struct socket_server_client *c, uint32_t generation)
+static bool client_alive(const struct socket_server_client *c, uint32_t generation)
 {
 	return c->fd >= 0 && c->generation == generation;
 }
 
 /* Queue (or write straight away when nothing is pending, which keeps latency at one
  * syscall). Returns false when the client was dropped. */
-bool socket_server_client_send(struct socket_server *srv, struct socket_server_client *c, const char *data, size_t len)
+static bool client_send(struct socket_server *srv, struct socket_server_client *c, const char *data, size_t len)
 {
 	if (byte_queue_size(&c->out) == 0) {
 		ssize_t n = send(c->fd, data, len, MSG_NOSIGNAL | MSG_DONTWAIT);
@@ -128,28 +163,6 @@ bool socket_server_client_send(struct socket_server *srv, struct socket_server_c
 	return true;
 }
 
-bool socket_server_client_send_json(struct socket_server *srv, struct socket_server_client *c, json_t *obj)
-{
-	size_t len;
-	char *line = obj ? socket_protocol_serialize(obj, &len) : NULL;
-	bool ok;
-
-	json_decref(obj);
-	if (!line) {
-		static const char oom[] = "{\"class\":\"ERROR\",\"message\":\"out of memory in the daemon\"}\n";
-
-		return socket_server_client_send(srv, c, oom, sizeof(oom) - 1);
-	}
-	ok = socket_server_client_send(srv, c, line, len);
-	free(line);
-	return ok;
-}
-
-bool socket_server_client_send_error(struct socket_server *srv, struct socket_server_client *c, const char *cmd, const char *message)
-{
-	return socket_server_client_send_json(srv, c, socket_protocol_build_error(cmd, message));
-}
-
 static void client_flush(struct socket_server *srv, struct socket_server_client *c)
 {
 	while (byte_queue_size(&c->out) > 0) {
@@ -175,26 +188,128 @@ static void client_flush(struct socket_server *srv, struct socket_server_client 
 		client_close(srv, c, true);
 }
 
+/* The connection a request line came on, as socket_requests' ops see it: the slot and its
+ * generation then, so that nothing reaches a connection closed (and maybe reused) while a
+ * callback ran. */
+struct request_origin {
+	struct socket_server *srv;
+	struct socket_server_client *c;
+	uint32_t generation;
+};
+
+static bool origin_send(void *user, const char *data, size_t len)
+{
+	struct request_origin *o = user;
+
+	return client_alive(o->c, o->generation) && client_send(o->srv, o->c, data, len);
+}
+
+/* The watcher counts follow each change at once: a client dropped while its reply is sent
+ * must find them counting it. */
+static void origin_set_watch(void *user, bool enable, bool raw)
+{
+	struct request_origin *o = user;
+	struct socket_peer *peer = &o->c->peer;
+	bool was_raw = peer->watching && peer->raw;
+
+	if (enable != peer->watching) {
+		if (enable)
+			o->srv->stats.watchers++;
+		else
+			o->srv->stats.watchers--;
+	}
+	peer->watching = enable;
+	peer->raw = enable && raw;
+	if (was_raw != peer->raw) {
+		if (peer->raw)
+			o->srv->stats.raw_watchers++;
+		else
+			o->srv->stats.raw_watchers--;
+	}
+}
+
+static const struct socket_heading_line *origin_latest(void *user)
+{
+	struct request_origin *o = user;
+
+	return o->srv->have_latest && latest_line(o->srv) ? &o->srv->heading_line : NULL;
+}
+
+static void origin_status(void *user, struct socket_status *st)
+{
+	struct socket_server *srv = ((struct request_origin *)user)->srv;
+
+	if (srv->cb.status)
+		srv->cb.status(srv->cb.user, st);
+	st->clients = srv->stats.clients;
+	st->watchers = srv->stats.watchers;
+	st->clients_dropped = srv->stats.dropped_slow;
+	st->clients_refused = srv->stats.refused_full;
+}
+
+static json_t *origin_control(void *user, const struct socket_command *cmd)
+{
+	struct request_origin *o = user;
+	/* a copy: the callback may close the connection */
+	struct socket_peer peer = o->c->peer;
+
+	return o->srv->cb.control(o->srv->cb.user, cmd, &peer);
+}
+
+static const struct socket_request_ops request_ops = {
+	.send = origin_send,
+	.set_watch = origin_set_watch,
+	.latest = origin_latest,
+	.status = origin_status,
+	.control = origin_control,
+};
+
+static void request_context_init(struct socket_request_context *ctx, struct request_origin *o)
+{
+	const struct socket_server *srv = o->srv;
+
+	memset(ctx, 0, sizeof(*ctx));
+	ctx->peer.pid = o->c->peer.pid;
+	ctx->peer.uid = o->c->peer.uid;
+	ctx->peer.gid = o->c->peer.gid;
+	ctx->policy = &srv->policy;
+	ctx->takes_control = srv->cb.control != NULL;
+	ctx->version_line = srv->version_line;
+	ctx->version_len = srv->version_len;
+	ctx->ops = &request_ops;
+	ctx->user = o;
+}
+
+static void request_count(struct socket_server *srv, enum socket_request_outcome outcome)
+{
+	if (outcome == SOCKET_REQUEST_MALFORMED)
+		srv->stats.malformed++;
+	else if (outcome == SOCKET_REQUEST_DENIED)
+		srv->stats.denied++;
+}
+
 /* line_buffer sink: the client is alive while these return true. */
 static bool client_on_line(void *user, const char *line, size_t len)
 {
 	struct socket_server_client *c = user;
-	uint32_t generation = c->generation;
+	struct request_origin origin = { c->srv, c, c->generation };
+	struct socket_request_context ctx;
 
-	socket_requests_handle_line(c->srv, c, line, len);
-	return socket_server_client_alive(c, generation);
+	request_context_init(&ctx, &origin);
+	request_count(c->srv, socket_requests_handle_line(&ctx, line, len));
+	return client_alive(c, origin.generation);
 }
 
 /* An over-long line gets one ERROR and is skipped up to its newline; the connection stays. */
 static bool client_on_overflow(void *user)
 {
 	struct socket_server_client *c = user;
-	char message[160];
+	struct request_origin origin = { c->srv, c, c->generation };
+	struct socket_request_context ctx;
 
-	c->srv->stats.malformed++;
-	snprintf(message, sizeof(message), "line longer than %zu bytes: ignored; send one short JSON object per line",
-		 c->srv->cfg.max_line_bytes);
-	return socket_server_client_send_error(c->srv, c, NULL, message);
+	request_context_init(&ctx, &origin);
+	request_count(c->srv, socket_requests_handle_overflow(&ctx, c->srv->cfg.max_line_bytes));
+	return client_alive(c, origin.generation);
 }
 
 static void client_read(struct socket_server *srv, struct socket_server_client *c)
@@ -306,7 +421,7 @@ static void accept_clients(struct socket_server *srv)
 		}
 		srv->stats.clients++;
 		srv->stats.accepted++;
-		socket_server_client_send(srv, c, srv->version_line, srv->version_len);
+		client_send(srv, c, srv->version_line, srv->version_len);
 	}
 }
 
@@ -332,7 +447,7 @@ int socket_server_dispatch(struct socket_server *srv)
 			continue;
 		c = &srv->clients[slot - 1];
 		/* Closed earlier in this batch (maybe reused): the event belongs to the old one. */
-		if (!socket_server_client_alive(c, generation))
+		if (!client_alive(c, generation))
 			continue;
 		if (events[i].events & (EPOLLERR | EPOLLHUP)) {
 			client_close(srv, c, true);
@@ -340,7 +455,7 @@ int socket_server_dispatch(struct socket_server *srv)
 		}
 		if (events[i].events & EPOLLIN)
 			client_read(srv, c);
-		if (socket_server_client_alive(c, generation) && (events[i].events & EPOLLOUT))
+		if (client_alive(c, generation) && (events[i].events & EPOLLOUT))
 			client_flush(srv, c);
 	}
 	return n;
@@ -354,7 +469,7 @@ static void broadcast(struct socket_server *srv, const char *line, size_t len, b
 		struct socket_server_client *c = &srv->clients[i];
 
 		if (c->fd >= 0 && c->peer.watching && (!raw_only || c->peer.raw))
-			socket_server_client_send(srv, c, line, len);
+			client_send(srv, c, line, len);
 	}
 }
 
@@ -366,7 +481,7 @@ void socket_server_broadcast_heading(struct socket_server *srv, const struct hea
 	srv->latest_serialised = false;
 	if (srv->stats.watchers == 0)
 		return; /* serialised on demand if someone polls */
-	if (socket_server_latest_line(srv))
+	if (latest_line(srv))
 		broadcast(srv, srv->heading_line.text, srv->heading_line.len, false);
 }
 
@@ -406,7 +521,7 @@ int socket_server_send(struct socket_server *srv, uint64_t client_id, const json
 
 			if (!line)
 				return -ENOMEM;
-			ok = socket_server_client_send(srv, c, line, len);
+			ok = client_send(srv, c, line, len);
 			free(line);
 			return ok ? 0 : -ENOENT;
 		}
