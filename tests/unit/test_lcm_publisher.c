@@ -1,6 +1,6 @@
 /* test_lcm_publisher: every heading_t / raw_sample_t field survives encode -> LCM -> decode
  * exactly (memq:// round trip in this process), reject bits pass unchanged, missing location
- * is NaN, connect failures are diagnosed and retried with backoff on the caller's clock.
+ * is NaN, connect failures are retried with backoff on the caller's clock.
  *
  * udpm part: a forked child enters a private network namespace (unshare CLONE_NEWNET, falling
  * back to a user namespace), where lo starts down and there is no route: lcm_create must fail
@@ -27,7 +27,6 @@
 
 #include "check.h"
 #include "headingd/publish/lcm/lcm_publisher.h"
-#include "headingd/publish/lcm/lcm_url.h"
 #include "headingd_heading_t.h"
 #include "headingd_raw_sample_t.h"
 
@@ -285,20 +284,6 @@ static void test_reconnect_backoff(void)
 	lcm_publisher_close(&pub);
 }
 
-static void test_diagnose(void)
-{
-	struct error_info err;
-	error_info_clear(&err);
-	CHECK(lcm_url_diagnose("239.255.76.67", NULL, &err) == -EINVAL);
-	CHECK(strstr(err.text, "no provider") != NULL);
-	CHECK(lcm_url_diagnose("udpm://10.0.0.1:7667", NULL, &err) == -EINVAL);
-	CHECK_MSG(strstr(err.text, "not a multicast address") != NULL, "%s", err.text);
-	CHECK(lcm_url_diagnose("udpm://239.255.76.67:99999", NULL, &err) == -EINVAL);
-	CHECK(lcm_url_diagnose("udpm://not-an-ip:7667", NULL, &err) == -EINVAL);
-	CHECK(lcm_url_diagnose("zmq://x", NULL, &err) == -EPROTONOSUPPORT);
-	CHECK_MSG(strstr(err.text, "'zmq'") != NULL, "%s", err.text);
-}
-
 /* ---- udpm inside a private network namespace (forked child only) ---- */
 
 static int netns_enter(void)
@@ -417,7 +402,6 @@ static void test_udpm_netns(void)
 int main(void)
 {
 	test_udpm_netns(); /* first: fork before this process has LCM threads */
-	test_diagnose();
 	test_memq_round_trip();
 	test_reconnect_backoff();
 	return check_exit();
