@@ -41,12 +41,12 @@ if(HEADINGD_FUZZ)
     message(FATAL_ERROR "HEADINGD_FUZZ needs clang (libFuzzer): configure with CC=clang CXX=clang++ "
       "(Debian: apt-get install clang)")
   endif()
-  # Coverage instrumentation for the code under test. headingd_core is defined in the top
-  # directory; setting its options from here is allowed (target_compile_options works on any
-  # non-imported target) and keeps the fuzz knobs in this file.
-  target_compile_options(headingd_core PRIVATE -fsanitize=fuzzer-no-link)
+  # Coverage instrumentation for the code under test: every layer's library compiles with
+  # headingd_build_flags (src/CMakeLists.txt); setting its options from here keeps the fuzz
+  # knobs in this file.
+  target_compile_options(headingd_build_flags INTERFACE -fsanitize=fuzzer-no-link)
   # clang does not know gcc's -Wno-format-truncation: without this, -Werror fails on it.
-  target_compile_options(headingd_core PRIVATE -Wno-unknown-warning-option)
+  target_compile_options(headingd_build_flags INTERFACE -Wno-unknown-warning-option)
   foreach(target_name ${HEADINGD_FUZZ_TARGET_NAMES})
     target_compile_options(fuzz_${target_name} PRIVATE -Wno-unknown-warning-option)
     target_compile_options(replay_${target_name} PRIVATE -Wno-unknown-warning-option)
