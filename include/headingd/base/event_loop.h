@@ -13,6 +13,7 @@ typedef void (*event_handler_fn)(void *ctx, int fd, uint32_t events);
 
 struct event_registration {
 	int fd;                 /* -1 when the slot is free */
+	uint32_t generation;    /* bumped on every add: events queued for an earlier one are dropped */
 	event_handler_fn handler;
 	void *ctx;
 };
