@@ -9,6 +9,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "headingd/sim/sim_fault_schedule.h"
 #include "headingd/sim/sim_lsm303_regs.h"
 
 #define ADDR_ACCEL 0x19
@@ -45,16 +46,11 @@ struct sim_lsm303 {
 
 	struct sim_dev accel, mag;
 
-	enum sim_fault injected;
-	double injected_until_s;
-	long reset_window_done;    /* last scheduled RESET window applied, -1 none */
-	unsigned long transfers;   /* bus transfers so far (fault_after_transfers) */
-	bool schedule_armed;       /* the schedule's clock runs (always, unless after_transfers) */
-	double schedule_origin_s;  /* sim time the schedule's times count from */
+	struct sim_fault_schedule faults;
 	struct sim_lsm303_counters counters;
 };
 
-/* ---- time and faults ---- */
+/* ---- time ---- */
 
 static double now_s(const struct sim_lsm303 *sim)
 {
@@ -64,35 +60,6 @@ static double now_s(const struct sim_lsm303 *sim)
 		return sim->t_virtual_s;
 	clock_gettime(CLOCK_MONOTONIC, &ts);
 	return (double)(ts.tv_sec - sim->start.tv_sec) + (double)(ts.tv_nsec - sim->start.tv_nsec) * 1e-9;
-}
-
-/* The schedule of sim_params, on its own clock: from creation, or from the N-th transfer
- * with fault_after_transfers (nothing is scheduled before that transfer). */
-static long schedule_window(const struct sim_lsm303 *sim, double t_s)
-{
-	if (!sim->schedule_armed)
-		return -1;
-	return sim_world_fault_window_at(&sim->p, t_s - sim->schedule_origin_s);
-}
-
-static enum sim_fault fault_now(const struct sim_lsm303 *sim, double t_s)
-{
-	if (sim->injected != SIM_FAULT_NONE && t_s < sim->injected_until_s)
-		return sim->injected;
-	if (!sim->schedule_armed)
-		return SIM_FAULT_NONE;
-	return sim_world_fault_at(&sim->p, t_s - sim->schedule_origin_s);
-}
-
-/* Count a transfer; the N-th one starts the schedule's clock when fault_after_transfers. */
-static void note_transfer(struct sim_lsm303 *sim, double t_s)
-{
-	sim->transfers++;
-	if (!sim->schedule_armed && sim->p.fault_after_transfers > 0 &&
-	    sim->transfers >= (unsigned long)sim->p.fault_after_transfers) {
-		sim->schedule_armed = true;
-		sim->schedule_origin_s = t_s;
-	}
 }
 
 static void dev_reset(struct sim_dev *d)
@@ -246,11 +213,7 @@ static void dev_advance(struct sim_lsm303 *sim, struct sim_dev *d, double t_s)
  * stuck outputs do not advance. */
 static void sim_tick(struct sim_lsm303 *sim, double t_s, enum sim_fault fault)
 {
-	const struct sim_params *p = &sim->p;
-	long window = p->fault == SIM_FAULT_RESET ? schedule_window(sim, t_s) : -1;
-
-	if (window > sim->reset_window_done) {
-		sim->reset_window_done = window;
+	if (sim_fault_schedule_reset_due(&sim->faults, &sim->p, t_s)) {
 		dev_reset(&sim->accel);
 		dev_reset(&sim->mag);
 	}
@@ -361,8 +324,8 @@ static int sim_bus_read(void *ctx, uint8_t addr, uint8_t reg, uint8_t *buf, size
 	unsigned r;
 	bool dlhc_mag;
 
-	note_transfer(sim, t);
-	fault = fault_now(sim, t);
+	sim_fault_schedule_note_transfer(&sim->faults, &sim->p, t);
+	fault = sim_fault_schedule_fault_at(&sim->faults, &sim->p, t);
 	sim->counters.reads++;
 	if (fault_errno(fault)) {
 		sim->counters.faulted++;
@@ -391,8 +354,8 @@ static int sim_bus_write(void *ctx, uint8_t addr, uint8_t reg, uint8_t value)
 	unsigned r;
 	uint8_t v;
 
-	note_transfer(sim, t);
-	fault = fault_now(sim, t);
+	sim_fault_schedule_note_transfer(&sim->faults, &sim->p, t);
+	fault = sim_fault_schedule_fault_at(&sim->faults, &sim->p, t);
 	sim->counters.writes++;
 	if (fault_errno(fault)) {
 		sim->counters.faulted++;
@@ -446,8 +409,7 @@ struct sim_lsm303 *sim_lsm303_create(const struct sim_params *params, enum sim_c
 		return NULL;
 	sim->p = *params;
 	sim->clock = clock;
-	sim->reset_window_done = -1;
-	sim->schedule_armed = params->fault_after_transfers == 0;
+	sim_fault_schedule_init(&sim->faults, params);
 	clock_gettime(CLOCK_MONOTONIC, &sim->start);
 	sim->accel.present = sim_lsm303_regs_map(params->part, false, &sim->accel.map);
 	sim->mag.is_mag = true;
@@ -475,7 +437,7 @@ void sim_lsm303_set_time(struct sim_lsm303 *sim, double t_s)
 	if (sim->clock != SIM_CLOCK_VIRTUAL || t_s < sim->t_virtual_s)
 		return;
 	sim->t_virtual_s = t_s;
-	sim_tick(sim, t_s, fault_now(sim, t_s));
+	sim_tick(sim, t_s, sim_fault_schedule_fault_at(&sim->faults, &sim->p, t_s));
 }
 
 double sim_lsm303_time(const struct sim_lsm303 *sim)
@@ -537,8 +499,7 @@ void sim_lsm303_inject_fault(struct sim_lsm303 *sim, enum sim_fault fault, doubl
 		dev_reset(&sim->accel);
 		dev_reset(&sim->mag);
 	}
-	sim->injected = fault;
-	sim->injected_until_s = t + duration_s;
+	sim_fault_schedule_inject(&sim->faults, fault, t, duration_s);
 }
 
 void sim_lsm303_set_params(struct sim_lsm303 *sim, const struct sim_params *params)
@@ -551,11 +512,7 @@ void sim_lsm303_set_params(struct sim_lsm303 *sim, const struct sim_params *para
 	sim->p.part = part;
 	/* A brown-out scheduled in the past is not replayed (the transfer count and the
 	 * schedule's origin carry over). */
-	if (!sim->schedule_armed && params->fault_after_transfers == 0) {
-		sim->schedule_armed = true;
-		sim->schedule_origin_s = 0.0;
-	}
-	sim->reset_window_done = params->fault == SIM_FAULT_RESET ? schedule_window(sim, t) : -1;
+	sim_fault_schedule_set_params(&sim->faults, &sim->p, t);
 }
 
 void sim_lsm303_counters(const struct sim_lsm303 *sim, struct sim_lsm303_counters *out)

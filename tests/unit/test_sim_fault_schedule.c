@@ -8,6 +8,7 @@
 
 #include "headingd/sensor/bus.h"
 #include "headingd/sensor/lsm303.h"
+#include "headingd/sim/sim_fault_schedule.h"
 #include "headingd/sim/sim_lsm303.h"
 
 #define ACC 0x19
@@ -51,6 +52,44 @@ static void test_periodic_window_pure(void)
 	p.fault_duration_s = 0.5;
 	p.fault = SIM_FAULT_NONE;
 	CHECK_INT_EQ(sim_world_fault_at(&p, 2.1), SIM_FAULT_NONE);
+}
+
+/* The schedule on its own, without a device: the clock starts at the N-th transfer, an
+ * injected fault wins while it lasts, a brown-out window is due once, and new params do not
+ * replay a window that has already opened. */
+static void test_schedule_alone(void)
+{
+	struct sim_fault_schedule s;
+	struct sim_params p;
+
+	sim_params_defaults(&p);
+	p.fault = SIM_FAULT_RESET;
+	p.fault_start_s = 1.0;
+	p.fault_duration_s = 0.1;
+	p.fault_period_s = 2.0;
+	p.fault_after_transfers = 2;
+	sim_fault_schedule_init(&s, &p);
+	CHECK_INT_EQ(sim_fault_schedule_fault_at(&s, &p, 1.05), SIM_FAULT_NONE);
+	CHECK(!sim_fault_schedule_reset_due(&s, &p, 5.0));
+	sim_fault_schedule_note_transfer(&s, &p, 10.0);
+	CHECK(!sim_fault_schedule_reset_due(&s, &p, 11.05));
+	sim_fault_schedule_note_transfer(&s, &p, 10.0); /* the second: the clock starts at 10 s */
+	CHECK_INT_EQ(sim_fault_schedule_fault_at(&s, &p, 10.9), SIM_FAULT_NONE);
+	CHECK_INT_EQ(sim_fault_schedule_fault_at(&s, &p, 11.05), SIM_FAULT_RESET);
+	CHECK(sim_fault_schedule_reset_due(&s, &p, 11.05));
+	CHECK(!sim_fault_schedule_reset_due(&s, &p, 12.5)); /* same window */
+	CHECK(sim_fault_schedule_reset_due(&s, &p, 13.2));  /* the next one, already closed */
+
+	sim_fault_schedule_inject(&s, SIM_FAULT_NACK, 13.5, 0.5);
+	CHECK_INT_EQ(sim_fault_schedule_fault_at(&s, &p, 13.9), SIM_FAULT_NACK);
+	CHECK_INT_EQ(sim_fault_schedule_fault_at(&s, &p, 14.0), SIM_FAULT_NONE);
+	sim_fault_schedule_inject(&s, SIM_FAULT_EIO, 15.0, 1.0);
+	CHECK_INT_EQ(sim_fault_schedule_fault_at(&s, &p, 15.05), SIM_FAULT_EIO); /* over RESET */
+
+	/* New params at 17.5 s: the window opened at 17 s is not replayed, the next one is. */
+	sim_fault_schedule_set_params(&s, &p, 17.5);
+	CHECK(!sim_fault_schedule_reset_due(&s, &p, 17.6));
+	CHECK(sim_fault_schedule_reset_due(&s, &p, 19.0));
 }
 
 static int read1(struct bus *bus, uint8_t addr, uint8_t reg, uint8_t *v)
@@ -268,6 +307,7 @@ static void test_stuck_reports_data_ready(void)
 int main(void)
 {
 	test_periodic_window_pure();
+	test_schedule_alone();
 	test_periodic_nack_through_bus();
 	test_reset_once_per_window();
 	test_after_transfers();

@@ -30,7 +30,8 @@
  *   4 LSB/C (high byte 1 LSB/C), 0 = 25 C; STATUS_REG_AUX_A TDA.
  * - Single mode (DLHC MR = 1, AGR MD = 01): one sample 1/ODR after the write, then
  *   MD reads back 11 (idle).
- * - Faults (scheduled in sim_params or injected): NACK every transfer -EREMOTEIO,
+ * - Faults (scheduled in sim_params or injected; when they happen is sim_fault_schedule's,
+ *   what they do is here): NACK every transfer -EREMOTEIO,
  *   ABSENT -ENXIO, EIO -EIO (both addresses); STUCK: transfers succeed, outputs freeze
  *   and the status registers report new data on every read (data-ready set, LOCK clear);
  *   RESET: at its start all registers return to
