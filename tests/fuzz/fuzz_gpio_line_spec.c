@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "fuzz_check.h"
+#include "headingd/sensor/gpio_line_spec.h"
 #include "headingd/sensor/gpio_lines.h"
 
 static bool same_spec(const struct gpio_line_spec *a, const struct gpio_line_spec *b)

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "headingd/sensor/gpio_line_spec.h"
 #include "headingd/sensor/gpio_lines.h"
 
 static void expect_chip(const char *text, const char *chip, unsigned offset, bool active_low)

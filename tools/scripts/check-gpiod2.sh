@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Build headingd's GPIO module against libgpiod 2.x and run test_gpio_lines with it.
 #   tools/scripts/check-gpiod2.sh [BUILD_DIR]      (default build-gpiod2/)
-# bookworm ships libgpiod 1.6 (the tested path); newer systems ship 2.x, which src/sensor/gpio_lines.c
-# supports at build time (HEADINGD_GPIOD_API_MAJOR). This fetches libgpiod-dev and libgpiod3
+# bookworm ships libgpiod 1.6 (the tested path); newer systems ship 2.x, for which CMake compiles
+# src/sensor/gpio_line_handle_v2.c instead of gpio_line_handle_v1.c. This fetches libgpiod-dev and libgpiod3
 # 2.1.3 from bookworm-backports with apt-get download (a private apt list: the system's sources
 # are not changed), unpacks them into BUILD_DIR/gpiod2, and builds with them first on
 # PKG_CONFIG_PATH. test_gpio_lines needs no /dev/gpiochip*: it checks parsing and the error paths;
@@ -27,8 +27,9 @@ for deb in "$prefix"/debs/*.deb; do dpkg-deb -x "$deb" "$prefix"; done
 pcdir="$prefix/usr/lib/$(dpkg-architecture -qDEB_HOST_MULTIARCH)/pkgconfig"
 sed -i "s|^prefix=/usr\$|prefix=$prefix/usr|" "$pcdir/libgpiod.pc"
 PKG_CONFIG_PATH="$pcdir" cmake -S "$top" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
-grep -q 'HEADINGD_GPIOD_API_MAJOR=2' "$dir/build.ninja" ||
-	{ echo "check-gpiod2: the build did not pick libgpiod 2 (HEADINGD_GPIOD_API_MAJOR)" >&2; exit 1; }
+# The backend is chosen at configure time: exactly the 2.x one must be in the build.
+{ grep -q 'gpio_line_handle_v2\.c\.o' "$dir/build.ninja" && ! grep -q 'gpio_line_handle_v1\.c\.o' "$dir/build.ninja"; } ||
+	{ echo "check-gpiod2: the build did not pick the libgpiod 2 backend (src/sensor/gpio_line_handle_v2.c)" >&2; exit 1; }
 cmake --build "$dir" -j "$(nproc)" --target test_gpio_lines headingd
 # ldd's output is captured first: `ldd | grep -q` under pipefail fails at random when grep exits
 # on the first match and ldd dies of SIGPIPE writing the rest (it failed a CI run that way).

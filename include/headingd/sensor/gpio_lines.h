@@ -1,24 +1,19 @@
-/* gpio_lines: all of headingd's GPIO access, in one small module.
+/* gpio_lines: all of headingd's GPIO line access.
  *
  * Two uses: disruptor inputs (a motor or solenoid is energised: both edges, the current
  * logical state drives the disruptor gate) and the sensor's data-ready line (rising edges
  * wake the loop instead of a timer). Each requested line has its own event fd for epoll; the
  * loop calls gpio_line_set_service() when one is readable. Nothing here blocks.
  *
- * Line specs (config values), parsed by a pure function:
- *   "gpiochip0:17"          chip + offset (chip as gpiochipN, /dev/gpiochipN, N or a chip label)
- *   "GPIO17"                a line name, looked up across all chips (Raspberry Pi names lines
- *                           GPIO0..GPIO27 on the header chip)
- *   either + ":active-low"  (or ":active-high", the default): the kernel inverts the line, so
- *                           values and edge types here are always logical ("active" = asserted).
- * Lists are comma separated: "GPIO17, gpiochip0:22:active-low".
+ * Lines are named by specs (gpio_line_spec.h: "gpiochip0:17", "GPIO17", ":active-low"); values
+ * and edge types here are logical ("active" = asserted), the kernel inverting active-low lines.
  *
  * Library versions: libgpiod 1.6 (Debian bookworm, Raspberry Pi OS bookworm) and 2.x are both
- * supported at build time; the 1.x/2.x choice comes from HEADINGD_GPIOD_API_MAJOR when the
- * build defines it, otherwise from the header itself (only 1.x defines
- * GPIOD_LINE_BULK_MAX_LINES). Only the 1.6 path is built and tested on the CI machine, and
- * neither path's line I/O can be exercised there (no /dev/gpiochip*): the tests cover parsing
- * and the error paths. */
+ * supported at build time: src/sensor/gpio_line_set.c is the same for both, and
+ * src/sensor/CMakeLists.txt adds the backend for the major version pkg-config finds
+ * (gpio_line_handle_v1.c or gpio_line_handle_v2.c). The CI machine builds and tests 1.6;
+ * tools/scripts/check-gpiod2.sh builds 2.x. Neither path's line I/O can be exercised there (no
+ * /dev/gpiochip*): the unit tests cover parsing and the error paths, the qemu VM test the lines. */
 #ifndef HEADINGD_GPIO_LINES_H
 #define HEADINGD_GPIO_LINES_H
 
@@ -26,30 +21,9 @@
 #include <stddef.h>
 
 #include "headingd/base/error_info.h"
+#include "headingd/sensor/gpio_line_spec.h"
 
-#define GPIO_LINE_NAME_MAX 32   /* the kernel's GPIO_MAX_NAME_SIZE, including the NUL */
-#define GPIO_LINE_CHIP_MAX 64
-#define GPIO_LINE_OFFSET_MAX 65535u
 #define GPIO_LINES_MAX 8        /* lines per set: more disruptors than this is a wiring question */
-#define GPIO_LINE_SPEC_TEXT_MAX (GPIO_LINE_CHIP_MAX + GPIO_LINE_NAME_MAX + 16)
-
-struct gpio_line_spec {
-	char chip[GPIO_LINE_CHIP_MAX];  /* "" when the line is given by name */
-	unsigned offset;                /* valid when chip[0] != '\0' */
-	char name[GPIO_LINE_NAME_MAX];  /* valid when chip[0] == '\0' */
-	bool active_low;
-};
-
-/* Pure. Parse one spec; returns 0 or -EINVAL with err naming the text and the expected form. */
-int gpio_line_spec_parse(const char *text, struct gpio_line_spec *spec, struct error_info *err);
-
-/* Pure. Parse a comma-separated list into specs[0..max-1]; "" or blanks give *count = 0.
- * Returns 0, -EINVAL (bad item, named with its position) or -E2BIG (more than max). */
-int gpio_line_spec_parse_list(const char *text, struct gpio_line_spec *specs, size_t max,
-			      size_t *count, struct error_info *err);
-
-/* Pure. Canonical text ("gpiochip0:17:active-low", "GPIO17") for logs and status. */
-void gpio_line_spec_format(const struct gpio_line_spec *spec, char *buf, size_t len);
 
 enum gpio_line_edge {
 	GPIO_LINE_EDGE_BOTH,    /* disruptors: state follows the line */
