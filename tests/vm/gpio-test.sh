@@ -1,6 +1,6 @@
 # gpio-test.sh: sourced by vm-test.sh (same shell, same helpers: pass/fail, jval, write_config,
 # daemon_start/daemon_stop, stub_load, ...) after the I2C checks. headingd's GPIO code
-# (src/sensor/gpio_lines.c through libgpiod) against the real gpiolib character device of Debian's
+# (src/sensor/gpio_line_set.c and its backends through libgpiod) against the real gpiolib character device of Debian's
 # kernel, with the test-only chip headingd_gpio_mock.ko (tests/vm/gpio-mock/: Debian's
 # kernel ships no gpio-mockup or gpio-sim) whose input levels are set from debugfs:
 #   echo 1 >/sys/kernel/debug/headingd-gpio-mock/<offset>

@@ -44,5 +44,5 @@ echo "== libgpiod $version: real-kernel VM test (disruptor and data-ready lines 
 # The release tree's kernel download is reused when it is there (tools/scripts/test.sh ran it first).
 cache="$top/build/qemu-i2c-stub/kernel-cache"
 [ -d "$cache" ] || cache="$dir/qemu-i2c-stub/kernel-cache"
-HEADINGD_BIN="$dir/src/headingd" HEADINGD_BINARY_DIR="$dir" HEADINGD_SOURCE_DIR="$top" HEADINGD_QEMU_CACHE="$cache" \
+HEADINGD_BIN="$dir/headingd" HEADINGD_BINARY_DIR="$dir" HEADINGD_SOURCE_DIR="$top" HEADINGD_QEMU_CACHE="$cache" \
 	bash "$top/tests/vm/test_qemu_i2c_stub.sh"
