@@ -92,7 +92,7 @@ static void pose_from_euler(double heading_rad, double pitch_rad, double roll_ra
 	pose_from_matrix(out);
 }
 
-double sim_motion_tumble_period_s(const struct sim_params *p)
+double sim_motion_tumble_period_s(const struct sim_trajectory *p)
 {
 	double w = fabs(p->tumble_rate_dps);
 
@@ -101,7 +101,7 @@ double sim_motion_tumble_period_s(const struct sim_params *p)
 	return 360.0 / (TUMBLE_K_POLAR * w);
 }
 
-void sim_motion_pose_at(const struct sim_params *p, double t_s, struct sim_pose *out)
+void sim_motion_pose_at(const struct sim_trajectory *p, double t_s, struct sim_pose *out)
 {
 	double h0 = p->heading_deg * RAD_PER_DEG;
 	double pitch0 = p->pitch_deg * RAD_PER_DEG;

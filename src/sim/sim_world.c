@@ -8,7 +8,6 @@
 #include <string.h>
 #include <strings.h>
 
-#include "headingd/sim/sim_motion.h"
 #include "headingd/sim/sim_noise.h"
 #include "headingd/base/vec3.h"
 
@@ -68,9 +67,21 @@ static bool disruptor_on_at(const struct sim_params *p, double t_s)
 	return phase < p->disruptor_duty * p->disruptor_period_s;
 }
 
+void sim_world_trajectory(const struct sim_params *p, struct sim_trajectory *out)
+{
+	out->motion = p->motion;
+	out->heading_deg = p->heading_deg;
+	out->pitch_deg = p->pitch_deg;
+	out->roll_deg = p->roll_deg;
+	out->spin_rate_dps = p->spin_rate_dps;
+	out->tumble_rate_dps = p->tumble_rate_dps;
+	out->drive_tilt_deg = p->drive_tilt_deg;
+}
+
 void sim_world_at(const struct sim_params *p, double t_s, struct sim_world_state *out)
 {
 	static const double gravity_ned[3] = { 0.0, 0.0, -STANDARD_GRAVITY_MPS2 };
+	struct sim_trajectory trajectory;
 	struct sim_pose pose;
 	double v[3], mis[3][3], m_mis[3];
 	uint64_t tick = noise_tick(t_s);
@@ -79,7 +90,8 @@ void sim_world_at(const struct sim_params *p, double t_s, struct sim_world_state
 
 	memset(out, 0, sizeof(*out));
 	out->t_s = t_s;
-	sim_motion_pose_at(p, t_s, &pose);
+	sim_world_trajectory(p, &trajectory);
+	sim_motion_pose_at(&trajectory, t_s, &pose);
 
 	out->declination_deg = atan2(p->earth_field_ned_ut[1], p->earth_field_ned_ut[0]) * DEG_PER_RAD;
 	out->geo_heading_deg = angle_wrap_360_deg(pose.heading_rad * DEG_PER_RAD);

@@ -274,13 +274,15 @@ static void test_tumble(void)
 {
 	struct sim_params p;
 	struct sim_world_state w;
+	struct sim_trajectory trajectory;
 	bool cell[100] = { false }, heading_bin[36] = { false };
 	int cells = 0, bins = 0;
 	double period;
 
 	quiet(&p);
 	p.motion = SIM_MOTION_TUMBLE;
-	period = sim_motion_tumble_period_s(&p);
+	sim_world_trajectory(&p, &trajectory);
+	period = sim_motion_tumble_period_s(&trajectory);
 	CHECK(period > 30.0 && period <= 65.0);
 	for (double t = 0.0; t < period; t += 0.02) {
 		sim_world_at(&p, t, &w);
@@ -297,7 +299,8 @@ static void test_tumble(void)
 
 	/* Rate scales the period. */
 	p.tumble_rate_dps = 45.0;
-	CHECK_NEAR(sim_motion_tumble_period_s(&p), 2.0 * period, 1e-9);
+	sim_world_trajectory(&p, &trajectory);
+	CHECK_NEAR(sim_motion_tumble_period_s(&trajectory), 2.0 * period, 1e-9);
 }
 
 static void test_drive(void)

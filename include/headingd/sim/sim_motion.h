@@ -15,7 +15,21 @@
 #ifndef HEADINGD_SIM_MOTION_H
 #define HEADINGD_SIM_MOTION_H
 
-#include "headingd/sim/sim_world.h"
+enum sim_motion {
+	SIM_MOTION_STATIC,  /* fixed heading/pitch/roll */
+	SIM_MOTION_SPIN,    /* yaw at spin_rate_dps about the vertical, fixed pitch/roll */
+	SIM_MOTION_TUMBLE,  /* slow rotation covering the whole sphere of orientations */
+	SIM_MOTION_DRIVE,   /* ground robot: wandering heading, small tilts (<= drive_tilt_deg) */
+};
+
+/* What a trajectory needs of the world's parameters (sim_world_trajectory fills it). */
+struct sim_trajectory {
+	enum sim_motion motion;
+	double heading_deg, pitch_deg, roll_deg; /* static pose / starting pose */
+	double spin_rate_dps;                    /* SPIN: yaw rate */
+	double tumble_rate_dps;                  /* TUMBLE: rate of the fast roll */
+	double drive_tilt_deg;                   /* DRIVE: max tilt */
+};
 
 struct sim_pose {
 	double r_ned_from_frd[3][3];
@@ -24,10 +38,10 @@ struct sim_pose {
 	double heading_rad, pitch_rad, roll_rad;
 };
 
-void sim_motion_pose_at(const struct sim_params *p, double t_s, struct sim_pose *out);
+void sim_motion_pose_at(const struct sim_trajectory *p, double t_s, struct sim_pose *out);
 
 /* Time in which TUMBLE visits the whole sphere of gravity directions (infinity when the
  * rate is 0). */
-double sim_motion_tumble_period_s(const struct sim_params *p);
+double sim_motion_tumble_period_s(const struct sim_trajectory *p);
 
 #endif

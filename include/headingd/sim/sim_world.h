@@ -28,12 +28,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-enum sim_motion {
-	SIM_MOTION_STATIC,  /* fixed heading/pitch/roll */
-	SIM_MOTION_SPIN,    /* yaw at spin_rate_dps about the vertical, fixed pitch/roll */
-	SIM_MOTION_TUMBLE,  /* slow rotation covering the whole sphere of orientations */
-	SIM_MOTION_DRIVE,   /* ground robot: wandering heading, small tilts (<= drive_tilt_deg) */
-};
+#include "headingd/sim/sim_motion.h"
 
 enum sim_part {
 	SIM_PART_LSM303DLHC,
@@ -147,6 +142,9 @@ long sim_world_fault_window_at(const struct sim_params *p, double t_s);
 /* Names for config files and messages ("static", "spin", "tumble", "drive";
  * "lsm303dlhc", "lsm303agr", "foreign"; "none", "nack", "absent", "stuck", "eio",
  * "reset"). _parse is case-insensitive, also takes "dlhc"/"agr", and returns 0 or -EINVAL. */
+/* The trajectory part of p, for sim_motion. */
+void sim_world_trajectory(const struct sim_params *p, struct sim_trajectory *out);
+
 const char *sim_motion_name(enum sim_motion m);
 int sim_motion_parse(const char *name, enum sim_motion *out);
 const char *sim_part_name(enum sim_part p);
