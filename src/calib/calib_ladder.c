@@ -1,5 +1,5 @@
 /* calib_ladder: choosing how many calibration parameters the samples can identify, the
- * planar fit at the bottom of the ladder, and method dispatch (see calib_fit.h).
+ * planar fit at the bottom of the ladder, the methods' names and dispatch (see calib_fit.h).
  *
  * Why a ladder: a ground robot that only yaws sweeps a ring, not a sphere. A full 9-parameter
  * ellipsoid through a ring is unconstrained across the ring's plane, and least squares
@@ -29,6 +29,32 @@
 /* Soft iron beyond a 3:1 axis ratio is not a host's iron, it is an unidentified axis. */
 #define MAX_AXIS_RATIO 3.0
 #define MAX_CONDITION 1e9
+
+/* `fit --method`, the daemon's calibrate request and calibration files name the methods
+ * by these, so the ladder that chooses between the methods owns them. */
+static const char *const method_names[] = {
+	[CALIB_METHOD_AUTO] = "auto",         [CALIB_METHOD_ELLIPSOID] = "ellipsoid",
+	[CALIB_METHOD_DIAGONAL] = "diagonal", [CALIB_METHOD_SPHERE] = "sphere",
+	[CALIB_METHOD_PLANAR] = "planar",     [CALIB_METHOD_MINMAX] = "minmax",
+};
+
+const char *calib_method_name(enum calib_method method)
+{
+	if ((unsigned)method < sizeof(method_names) / sizeof(method_names[0]))
+		return method_names[method];
+	return "unknown";
+}
+
+int calib_method_parse(const char *name, enum calib_method *out)
+{
+	for (unsigned i = 0; i < sizeof(method_names) / sizeof(method_names[0]); i++) {
+		if (name && strcmp(name, method_names[i]) == 0) {
+			*out = (enum calib_method)i;
+			return 0;
+		}
+	}
+	return -EINVAL;
+}
 
 size_t calib_fit_rows_mag(const struct sample *samples, size_t n, double (*rows)[3])
 {
