@@ -242,13 +242,6 @@ static int algebraic_start(const double (*x)[3], size_t n, enum calib_method mod
 	return 0;
 }
 
-static double det3(const double m[3][3])
-{
-	return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
-	       m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-	       m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-}
-
 static int fit_3d(enum calib_method model, const double (*raw)[3], size_t n,
 		  const struct calib_fit_options *opt, struct calib_fit_result *res, struct error_info *err)
 {
@@ -305,7 +298,7 @@ static int fit_3d(enum calib_method model, const double (*raw)[3], size_t n,
 		for (int c = 0; c < 3; c++)
 			w[r][c] /= nz.scale;
 	}
-	det = det3(w);
+	det = mat3_determinant(w);
 	{
 		double check[3][3];
 

@@ -31,27 +31,6 @@ static const char *str_or_empty(const char *s)
 	return s ? s : "";
 }
 
-/* Inverse of a 3x3 matrix by cofactors; -EDOM when (nearly) singular. */
-static int mat3_inverse(const double m[3][3], double inv[3][3])
-{
-	double c[3][3], det, scale = 0.0;
-
-	for (int i = 0; i < 3; i++)
-		for (int j = 0; j < 3; j++) {
-			int i1 = (i + 1) % 3, i2 = (i + 2) % 3, j1 = (j + 1) % 3, j2 = (j + 2) % 3;
-
-			c[i][j] = m[i1][j1] * m[i2][j2] - m[i1][j2] * m[i2][j1];
-			scale = fmax(scale, fabs(m[i][j]));
-		}
-	det = m[0][0] * c[0][0] + m[0][1] * c[0][1] + m[0][2] * c[0][2];
-	if (!isfinite(det) || fabs(det) <= 1e-12 * scale * scale * scale || scale == 0.0)
-		return -EDOM;
-	for (int i = 0; i < 3; i++)
-		for (int j = 0; j < 3; j++)
-			inv[i][j] = c[j][i] / det;  /* adjugate = transposed cofactors */
-	return 0;
-}
-
 int calib_report_ellipse_points(const struct calibration *cal, double radius_ut, int axis_i, int axis_j,
 				size_t n, double (*out_xy)[2])
 {
@@ -65,7 +44,7 @@ int calib_report_ellipse_points(const struct calibration *cal, double radius_ut,
 		double w_inv[3][3], a_t[3][3];
 
 		/* raw = b + W^-1 A^-1 m and A is a rotation, so A^-1 = A^T. */
-		if (mat3_inverse(cal->mag.matrix, w_inv) < 0)
+		if (mat3_invert(cal->mag.matrix, w_inv) < 0)
 			return -EDOM;
 		mat3_transpose(cal->mag_alignment, a_t);
 		mat3_mul(w_inv, a_t, m);

@@ -4,6 +4,7 @@
 #ifndef HEADINGD_VEC3_H
 #define HEADINGD_VEC3_H
 
+#include <errno.h>
 #include <math.h>
 #include <string.h>
 
@@ -104,6 +105,38 @@ static inline void mat3_transpose(const double m[3][3], double out[3][3])
 		for (int j = 0; j < 3; j++)
 			r[i][j] = m[j][i];
 	memcpy(out, r, sizeof(r));
+}
+
+/* Determinant, expanded along the first row. */
+static inline double mat3_determinant(const double m[3][3])
+{
+	return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+	       m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+	       m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+}
+
+/* inv = m^-1 by cofactors; -EDOM, inv untouched, when m is (nearly) singular: |det| at
+ * most 1e-12 of the cube of its largest entry, so the test does not depend on the unit.
+ * inv must not alias m. */
+static inline int mat3_invert(const double m[3][3], double inv[3][3])
+{
+	double c[3][3], det, scale = 0.0;
+
+	for (int i = 0; i < 3; i++)
+		for (int j = 0; j < 3; j++) {
+			int i1 = (i + 1) % 3, i2 = (i + 2) % 3, j1 = (j + 1) % 3, j2 = (j + 2) % 3;
+
+			c[i][j] = m[i1][j1] * m[i2][j2] - m[i1][j2] * m[i2][j1];
+			scale = fmax(scale, fabs(m[i][j]));
+		}
+	/* the cofactors are at hand: expanding on them is the determinant's cheapest form */
+	det = m[0][0] * c[0][0] + m[0][1] * c[0][1] + m[0][2] * c[0][2];
+	if (!isfinite(det) || fabs(det) <= 1e-12 * scale * scale * scale || scale == 0.0)
+		return -EDOM;
+	for (int i = 0; i < 3; i++)
+		for (int j = 0; j < 3; j++)
+			inv[i][j] = c[j][i] / det;  /* adjugate = transposed cofactors */
+	return 0;
 }
 
 /* Rotation from roll (about x), pitch (about y), yaw (about z), radians, applied
