@@ -78,63 +78,6 @@ int calib_report_ellipse_points(const struct calibration *cal, double radius_ut,
 
 /* ---- text helpers ---- */
 
-/* Length of the next line of at most max_chars bytes, broken at a space or newline and
- * never inside a UTF-8 sequence; *skip gets the separator bytes to drop after it. */
-static size_t wrap_next(const char *s, size_t max_chars, size_t *skip)
-{
-	size_t len = 0, last_space = 0;
-
-	*skip = 0;
-	while (s[len] && s[len] != '\n' && len < max_chars) {
-		if (s[len] == ' ')
-			last_space = len;
-		len++;
-	}
-	if (s[len] == '\n' || !s[len]) {
-		*skip = s[len] == '\n';
-		return len;
-	}
-	if (last_space > 0) {
-		*skip = 1;
-		return last_space;
-	}
-	while (len > 1 && ((unsigned char)s[len] & 0xC0) == 0x80)
-		len--;
-	return len;
-}
-
-static size_t wrap_count(const char *s, size_t max_chars)
-{
-	size_t lines = 0, skip;
-
-	do {
-		size_t len = wrap_next(s, max_chars, &skip);
-
-		s += len + skip;
-		lines++;
-	} while (*s);
-	return lines;
-}
-
-/* Writes the wrapped text as lines line_px apart from y; returns the y after the last. */
-static double wrap_write(FILE *out, double x, double y, double line_px, const char *attrs, const char *s,
-			 size_t max_chars)
-{
-	char line[WRAP_CHARS + 1];
-	size_t skip;
-
-	do {
-		size_t len = wrap_next(s, max_chars, &skip);
-
-		memcpy(line, s, len);
-		line[len] = '\0';
-		svg_plot_text(out, x, y, attrs, line);
-		s += len + skip;
-		y += line_px;
-	} while (*s);
-	return y;
-}
-
 /* "12.34 uT" or "unknown" for a non-finite value. */
 static const char *fmt_num(char *buf, size_t size, double v, int decimals, const char *unit)
 {
@@ -493,7 +436,7 @@ int calib_report_svg_write(FILE *out, const double (*raw_ut)[3], size_t n, const
 		 summary->reason && *summary->reason ? summary->reason : "(not given)");
 	snprintf(verdict_line, sizeof(verdict_line), "verdict: %s",
 		 summary->verdict && *summary->verdict ? summary->verdict : summary->accepted ? "accepted" : "rejected");
-	lines = wrap_count(method_line, WRAP_CHARS) + wrap_count(verdict_line, WRAP_CHARS);
+	lines = svg_plot_wrap_count(method_line, WRAP_CHARS) + svg_plot_wrap_count(verdict_line, WRAP_CHARS);
 	header_end = 62.0 + 17.0 * (double)lines + 10.0;
 	panel_y = header_end + 40.0;
 	hist_y = panel_y + 420.0;
@@ -516,8 +459,8 @@ int calib_report_svg_write(FILE *out, const double (*raw_ut)[3], size_t n, const
 	svg_plot_text(out, REPORT_WIDTH_PX - 30.0, 40.0, "font-size=\"11\" text-anchor=\"end\" fill=\"#888888\"",
 		      "headingd " HEADINGD_VERSION);
 #endif
-	y = wrap_write(out, 30.0, 64.0, 17.0, "font-size=\"13\" fill=\"#333333\"", method_line, WRAP_CHARS);
-	wrap_write(out, 30.0, y, 17.0,
+	y = svg_plot_text_wrapped(out, 30.0, 64.0, 17.0, "font-size=\"13\" fill=\"#333333\"", method_line, WRAP_CHARS);
+	svg_plot_text_wrapped(out, 30.0, y, 17.0,
 		   summary->accepted ? "font-size=\"13\" fill=\"" COLOUR_ACCEPTED "\""
 				     : "font-size=\"13\" fill=\"" COLOUR_REJECTED "\"",
 		   verdict_line, WRAP_CHARS);

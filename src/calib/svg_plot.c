@@ -3,12 +3,13 @@
 
 #include <math.h>
 #include <stdarg.h>
+#include <string.h>
 
-void svg_plot_write_escaped(FILE *out, const char *text)
+/* The escaper over the first len bytes of text: a wrapped line is a piece of a longer
+ * string, written in place instead of copied out to a buffer of some fixed size. */
+static void write_escaped_len(FILE *out, const char *text, size_t len)
 {
-	if (!text)
-		return;
-	for (const unsigned char *p = (const unsigned char *)text; *p; p++) {
+	for (const unsigned char *p = (const unsigned char *)text; p < (const unsigned char *)text + len; p++) {
 		switch (*p) {
 		case '&': fputs("&amp;", out); break;
 		case '<': fputs("&lt;", out); break;
@@ -24,6 +25,12 @@ void svg_plot_write_escaped(FILE *out, const char *text)
 				fputc(*p, out);
 		}
 	}
+}
+
+void svg_plot_write_escaped(FILE *out, const char *text)
+{
+	if (text)
+		write_escaped_len(out, text, strlen(text));
 }
 
 double svg_plot_px_x(const struct svg_plot_frame *f, double x)
@@ -155,11 +162,16 @@ void svg_plot_axis_top(FILE *out, const struct svg_plot_frame *f, double top_per
 			      "font-size=\"12\" text-anchor=\"middle\" fill=\"#222222\"", label);
 }
 
-void svg_plot_text(FILE *out, double x_px, double y_px, const char *attrs, const char *text)
+static void text_len(FILE *out, double x_px, double y_px, const char *attrs, const char *text, size_t len)
 {
 	fprintf(out, "<text x=\"%.1f\" y=\"%.1f\" %s>", x_px, y_px, attrs ? attrs : "");
-	svg_plot_write_escaped(out, text);
+	write_escaped_len(out, text, len);
 	fputs("</text>\n", out);
+}
+
+void svg_plot_text(FILE *out, double x_px, double y_px, const char *attrs, const char *text)
+{
+	text_len(out, x_px, y_px, attrs, text, text ? strlen(text) : 0);
 }
 
 void svg_plot_textf(FILE *out, double x_px, double y_px, const char *attrs, const char *fmt, ...)
@@ -171,6 +183,59 @@ void svg_plot_textf(FILE *out, double x_px, double y_px, const char *attrs, cons
 	vsnprintf(buf, sizeof(buf), fmt, ap);
 	va_end(ap);
 	svg_plot_text(out, x_px, y_px, attrs, buf);
+}
+
+/* Length of the next line of text: at most max_chars bytes, broken after the last space
+ * that fits (or at a newline), else cut before a UTF-8 sequence that would not fit whole.
+ * *skip gets the separator bytes (the space or newline) that no line shows. */
+static size_t wrap_line_len(const char *text, size_t max_chars, size_t *skip)
+{
+	size_t len = 0, last_space = 0;
+
+	if (max_chars < 1)
+		max_chars = 1;  /* every line takes a byte at least, so wrapping ends */
+	*skip = 0;
+	while (text[len] && text[len] != '\n' && len < max_chars) {
+		if (text[len] == ' ')
+			last_space = len;
+		len++;
+	}
+	if (text[len] == '\n' || !text[len]) {
+		*skip = text[len] == '\n';
+		return len;
+	}
+	if (last_space > 0) {
+		*skip = 1;
+		return last_space;
+	}
+	while (len > 1 && ((unsigned char)text[len] & 0xC0) == 0x80)
+		len--;
+	return len;
+}
+
+size_t svg_plot_wrap_count(const char *text, size_t max_chars)
+{
+	size_t lines = 0, skip;
+
+	do {
+		text += wrap_line_len(text, max_chars, &skip) + skip;
+		lines++;
+	} while (*text);
+	return lines;
+}
+
+double svg_plot_text_wrapped(FILE *out, double x_px, double y_px, double line_px, const char *attrs, const char *text,
+			     size_t max_chars)
+{
+	size_t len, skip;
+
+	do {
+		len = wrap_line_len(text, max_chars, &skip);
+		text_len(out, x_px, y_px, attrs, text, len);
+		text += len + skip;
+		y_px += line_px;
+	} while (*text);
+	return y_px;
 }
 
 void svg_plot_clip_begin(FILE *out, const struct svg_plot_frame *f, const char *id)

@@ -1,6 +1,7 @@
 /* svg_plot: the few SVG drawing primitives a report needs, written with fprintf:
- * escaped text, a data-to-pixel frame with equal or free scaling, axes with ticks, a
- * scatter of dots, polylines, histogram bars. No state beyond the FILE* and the frame.
+ * escaped and wrapped text, a data-to-pixel frame with equal or free scaling, axes with
+ * ticks, a scatter of dots, polylines, histogram bars. No state beyond the FILE* and the
+ * frame.
  *
  * Attribute strings passed as `attrs` are written verbatim (they are the program's own
  * constants); every piece of text that may come from data goes through the escaper. */
@@ -43,6 +44,14 @@ void svg_plot_axis_top(FILE *out, const struct svg_plot_frame *f, double top_per
 void svg_plot_text(FILE *out, double x_px, double y_px, const char *attrs, const char *text);
 void svg_plot_textf(FILE *out, double x_px, double y_px, const char *attrs, const char *fmt, ...)
 	__attribute__((format(printf, 5, 6)));
+
+/* Text wrapped to lines of at most max_chars bytes (broken at spaces and newlines, never
+ * inside a UTF-8 sequence), so that a long message stays on the page: the number of lines,
+ * and writing them line_px apart from y_px down, which returns the y after the last line.
+ * An empty text is one empty line. */
+size_t svg_plot_wrap_count(const char *text, size_t max_chars);
+double svg_plot_text_wrapped(FILE *out, double x_px, double y_px, double line_px, const char *attrs, const char *text,
+			     size_t max_chars);
 
 /* Start/end a group clipped to the frame (id must be unique in the document). */
 void svg_plot_clip_begin(FILE *out, const struct svg_plot_frame *f, const char *id);
