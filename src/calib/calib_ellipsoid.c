@@ -1,6 +1,6 @@
 /* calib_ellipsoid: the least-squares fits with an offset and a symmetric W (ellipsoid,
  * diagonal, sphere): the algebraic start here, the geometric Levenberg-Marquardt refinement
- * they share with the planar fit in calib_refine.c (see include/headingd/calib/calib_fit.h).
+ * they share with the planar fit in calib_refine.c (see calib_refine.h).
  *
  * Why two stages: the algebraic quadric fit is linear (one dgels call) and needs no start,
  * but it minimises an algebraic distance that weights samples by where they sit on the
@@ -21,6 +21,8 @@
 #include <string.h>
 
 #include "headingd/base/vec3.h"
+
+#include "calib_refine.h"
 
 /* The algebraic start runs on about this many rows (evenly strided). */
 #define COARSE_ROWS 1500

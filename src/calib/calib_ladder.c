@@ -17,6 +17,8 @@
 #include "headingd/calib/sphere_coverage.h"
 #include "headingd/base/vec3.h"
 
+#include "calib_refine.h"
+
 /* Thresholds on the sample distribution. A full sphere of directions has covariance
  * eigenvalues 1/3 each; a hemisphere 1/12 for its axis; a ring 0. The numbers below keep
  * the 9-parameter fit for caps of about 60 deg half-angle and more, and drop to planar when

@@ -1,8 +1,8 @@
 /* calib_refine: the geometric Levenberg-Marquardt refinement every fit with an offset and a
  * symmetric W shares (ellipsoid, diagonal, sphere, planar): the residual |W (x - b)| - 1 in
  * normalised units, IRLS robust weights (Huber to converge, then Tukey so that spikes drop
- * out), coarse-to-fine over the rows (see include/headingd/calib/calib_fit.h, calib_fit_refine). */
-#include "headingd/calib/calib_fit.h"
+ * out), coarse-to-fine over the rows (see calib_refine.h). */
+#include "calib_refine.h"
 
 #include <errno.h>
 #include <lapacke.h>

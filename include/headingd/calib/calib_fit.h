@@ -18,7 +18,9 @@
  *   auto         the ladder (calib_ladder.c): decide from the sample distribution what can be
  *                 identified, try the richest model and step down, saying which and why.
  *
- * Pure functions: no I/O, no globals. Inputs are plain double[n][3] rows. */
+ * Pure functions: no I/O, no globals. Inputs are plain double[n][3] rows. The refinement
+ * the fits share works in their private normalised units and stays in src/calib/
+ * (calib_refine.h). */
 #ifndef HEADINGD_CALIB_FIT_H
 #define HEADINGD_CALIB_FIT_H
 
@@ -116,29 +118,6 @@ int calib_fit_run(enum calib_method method, const double (*raw)[3], size_t n,
 		  struct error_info *err);
 int calib_fit_auto(const double (*raw)[3], size_t n, const struct calib_fit_options *opt,
 		   struct calib_fit_result *res, struct error_info *err);
-
-/* Geometric refinement building block (calib_ellipsoid.c), in normalised units: fits
- * |W (x_i - b)| = 1 for the given model (ELLIPSOID 9, DIAGONAL 6, SPHERE 4 free parameters;
- * PLANAR: x_i[2] must be 0, frees b[0..1], W00, W11, W01). b and W hold the start on entry
- * and the solution on return. weights_out (n entries, may be NULL) receives the final robust
- * weights. Returns 0 or -EDOM (singular normal matrix, non-finite step). */
-struct calib_refine_report {
-	int iterations;
-	bool converged;
-	double rms;                 /* RMS residual over rows with non-zero weight */
-	size_t outliers;            /* rows with zero final weight */
-	double condition_number;
-};
-/* Free parameters of a model (ellipsoid 9, diagonal 6, sphere 4, planar ...), 0 for minmax. */
-int calib_fit_parameter_count(enum calib_method model);
-/* Geometric residual |W (x - b)| - 1 of one normalised row (calib_refine.c). */
-double calib_fit_residual(enum calib_method model, const double b[3], const double w[3][3], const double x[3]);
-/* Robust scale of n absolute residuals: 1.4826 x their median, floored; NAN when out of memory. */
-double calib_fit_robust_sigma(const double *abs_residuals, size_t n);
-
-int calib_fit_refine(const double (*x)[3], size_t n, enum calib_method model,
-		     const struct calib_fit_options *opt, double b[3], double w[3][3],
-		     double *weights_out, struct calib_refine_report *rep);
 
 /* Copy the mag (or accel) columns of samples into rows; returns how many were copied
  * (samples without that sensor, or with it saturated, are skipped). */
