@@ -8,7 +8,7 @@
 #include "headingd/config/config.h"
 #include "headingd/base/error_info.h"
 #include "headingd/geo/geomag.h"
-#include "headingd/engine/heading_engine.h"
+#include "headingd/engine/heading.h"
 
 /* Open the model the [location] section names (its model and model_dir); NULL with err
  * filled when it cannot be found. */
