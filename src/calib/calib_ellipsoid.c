@@ -1,6 +1,6 @@
 /* calib_ellipsoid: the least-squares fits with an offset and a symmetric W (ellipsoid,
  * diagonal, sphere): the algebraic start here, the geometric Levenberg-Marquardt refinement
- * they share with the planar fit in calib_refine.c (see include/headingd/calib/calib_fit.h).
+ * they share with the planar fit in calib_refine.c (see calib_refine.h).
  *
  * Why two stages: the algebraic quadric fit is linear (one dgels call) and needs no start,
  * but it minimises an algebraic distance that weights samples by where they sit on the
@@ -22,6 +22,8 @@
 
 #include "headingd/base/vec3.h"
 
+#include "calib_refine.h"
+
 /* The algebraic start runs on about this many rows (evenly strided). */
 #define COARSE_ROWS 1500
 
@@ -32,30 +34,6 @@ void calib_fit_options_defaults(struct calib_fit_options *opt)
 	opt->robust = CALIB_ROBUST_TUKEY;
 	opt->max_iterations = 30;
 	opt->max_samples = 0;
-}
-
-static const char *const method_names[] = {
-	[CALIB_METHOD_AUTO] = "auto",         [CALIB_METHOD_ELLIPSOID] = "ellipsoid",
-	[CALIB_METHOD_DIAGONAL] = "diagonal", [CALIB_METHOD_SPHERE] = "sphere",
-	[CALIB_METHOD_PLANAR] = "planar",     [CALIB_METHOD_MINMAX] = "minmax",
-};
-
-const char *calib_method_name(enum calib_method method)
-{
-	if ((unsigned)method < sizeof(method_names) / sizeof(method_names[0]))
-		return method_names[method];
-	return "unknown";
-}
-
-int calib_method_parse(const char *name, enum calib_method *out)
-{
-	for (unsigned i = 0; i < sizeof(method_names) / sizeof(method_names[0]); i++) {
-		if (name && strcmp(name, method_names[i]) == 0) {
-			*out = (enum calib_method)i;
-			return 0;
-		}
-	}
-	return -EINVAL;
 }
 
 /* ---- normalisation and the algebraic starts ---- */
@@ -266,13 +244,6 @@ static int algebraic_start(const double (*x)[3], size_t n, enum calib_method mod
 	return 0;
 }
 
-static double det3(const double m[3][3])
-{
-	return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
-	       m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-	       m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-}
-
 static int fit_3d(enum calib_method model, const double (*raw)[3], size_t n,
 		  const struct calib_fit_options *opt, struct calib_fit_result *res, struct error_info *err)
 {
@@ -329,7 +300,7 @@ static int fit_3d(enum calib_method model, const double (*raw)[3], size_t n,
 		for (int c = 0; c < 3; c++)
 			w[r][c] /= nz.scale;
 	}
-	det = det3(w);
+	det = mat3_determinant(w);
 	{
 		double check[3][3];
 

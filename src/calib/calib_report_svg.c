@@ -31,27 +31,6 @@ static const char *str_or_empty(const char *s)
 	return s ? s : "";
 }
 
-/* Inverse of a 3x3 matrix by cofactors; -EDOM when (nearly) singular. */
-static int mat3_inverse(const double m[3][3], double inv[3][3])
-{
-	double c[3][3], det, scale = 0.0;
-
-	for (int i = 0; i < 3; i++)
-		for (int j = 0; j < 3; j++) {
-			int i1 = (i + 1) % 3, i2 = (i + 2) % 3, j1 = (j + 1) % 3, j2 = (j + 2) % 3;
-
-			c[i][j] = m[i1][j1] * m[i2][j2] - m[i1][j2] * m[i2][j1];
-			scale = fmax(scale, fabs(m[i][j]));
-		}
-	det = m[0][0] * c[0][0] + m[0][1] * c[0][1] + m[0][2] * c[0][2];
-	if (!isfinite(det) || fabs(det) <= 1e-12 * scale * scale * scale || scale == 0.0)
-		return -EDOM;
-	for (int i = 0; i < 3; i++)
-		for (int j = 0; j < 3; j++)
-			inv[i][j] = c[j][i] / det;  /* adjugate = transposed cofactors */
-	return 0;
-}
-
 int calib_report_ellipse_points(const struct calibration *cal, double radius_ut, int axis_i, int axis_j,
 				size_t n, double (*out_xy)[2])
 {
@@ -65,7 +44,7 @@ int calib_report_ellipse_points(const struct calibration *cal, double radius_ut,
 		double w_inv[3][3], a_t[3][3];
 
 		/* raw = b + W^-1 A^-1 m and A is a rotation, so A^-1 = A^T. */
-		if (mat3_inverse(cal->mag.matrix, w_inv) < 0)
+		if (mat3_invert(cal->mag.matrix, w_inv) < 0)
 			return -EDOM;
 		mat3_transpose(cal->mag_alignment, a_t);
 		mat3_mul(w_inv, a_t, m);
@@ -98,63 +77,6 @@ int calib_report_ellipse_points(const struct calibration *cal, double radius_ut,
 }
 
 /* ---- text helpers ---- */
-
-/* Length of the next line of at most max_chars bytes, broken at a space or newline and
- * never inside a UTF-8 sequence; *skip gets the separator bytes to drop after it. */
-static size_t wrap_next(const char *s, size_t max_chars, size_t *skip)
-{
-	size_t len = 0, last_space = 0;
-
-	*skip = 0;
-	while (s[len] && s[len] != '\n' && len < max_chars) {
-		if (s[len] == ' ')
-			last_space = len;
-		len++;
-	}
-	if (s[len] == '\n' || !s[len]) {
-		*skip = s[len] == '\n';
-		return len;
-	}
-	if (last_space > 0) {
-		*skip = 1;
-		return last_space;
-	}
-	while (len > 1 && ((unsigned char)s[len] & 0xC0) == 0x80)
-		len--;
-	return len;
-}
-
-static size_t wrap_count(const char *s, size_t max_chars)
-{
-	size_t lines = 0, skip;
-
-	do {
-		size_t len = wrap_next(s, max_chars, &skip);
-
-		s += len + skip;
-		lines++;
-	} while (*s);
-	return lines;
-}
-
-/* Writes the wrapped text as lines line_px apart from y; returns the y after the last. */
-static double wrap_write(FILE *out, double x, double y, double line_px, const char *attrs, const char *s,
-			 size_t max_chars)
-{
-	char line[WRAP_CHARS + 1];
-	size_t skip;
-
-	do {
-		size_t len = wrap_next(s, max_chars, &skip);
-
-		memcpy(line, s, len);
-		line[len] = '\0';
-		svg_plot_text(out, x, y, attrs, line);
-		s += len + skip;
-		y += line_px;
-	} while (*s);
-	return y;
-}
 
 /* "12.34 uT" or "unknown" for a non-finite value. */
 static const char *fmt_num(char *buf, size_t size, double v, int decimals, const char *unit)
@@ -514,7 +436,7 @@ int calib_report_svg_write(FILE *out, const double (*raw_ut)[3], size_t n, const
 		 summary->reason && *summary->reason ? summary->reason : "(not given)");
 	snprintf(verdict_line, sizeof(verdict_line), "verdict: %s",
 		 summary->verdict && *summary->verdict ? summary->verdict : summary->accepted ? "accepted" : "rejected");
-	lines = wrap_count(method_line, WRAP_CHARS) + wrap_count(verdict_line, WRAP_CHARS);
+	lines = svg_plot_wrap_count(method_line, WRAP_CHARS) + svg_plot_wrap_count(verdict_line, WRAP_CHARS);
 	header_end = 62.0 + 17.0 * (double)lines + 10.0;
 	panel_y = header_end + 40.0;
 	hist_y = panel_y + 420.0;
@@ -537,8 +459,8 @@ int calib_report_svg_write(FILE *out, const double (*raw_ut)[3], size_t n, const
 	svg_plot_text(out, REPORT_WIDTH_PX - 30.0, 40.0, "font-size=\"11\" text-anchor=\"end\" fill=\"#888888\"",
 		      "headingd " HEADINGD_VERSION);
 #endif
-	y = wrap_write(out, 30.0, 64.0, 17.0, "font-size=\"13\" fill=\"#333333\"", method_line, WRAP_CHARS);
-	wrap_write(out, 30.0, y, 17.0,
+	y = svg_plot_text_wrapped(out, 30.0, 64.0, 17.0, "font-size=\"13\" fill=\"#333333\"", method_line, WRAP_CHARS);
+	svg_plot_text_wrapped(out, 30.0, y, 17.0,
 		   summary->accepted ? "font-size=\"13\" fill=\"" COLOUR_ACCEPTED "\""
 				     : "font-size=\"13\" fill=\"" COLOUR_REJECTED "\"",
 		   verdict_line, WRAP_CHARS);
