@@ -1,13 +1,16 @@
-/* daemon: the epoll loop of `headingd run` (see daemon.h). Everything here is wiring: the
- * heading itself comes from heading_engine, the sensor from sensor_link, the outputs from
- * socket_server and lcm_publisher. */
+/* daemon: `headingd run` (see daemon.h): the epoll loop and the daemon's life cycle.
+ *
+ * The life cycle runs one way, in this file only: daemon_open starts the services in one
+ * ordered list, daemon_close stops them in exactly the reverse order, and daemon_reload
+ * reads a new config and either applies it or refuses it, keeping the old one. The parts
+ * (sensor_link, daemon_calibration, daemon_motion, daemon_status, notify) are handed what
+ * they need and never call back here. Everything else is wiring: the heading comes from
+ * heading_engine, the outputs from socket_server and lcm_publisher. */
 #include "headingd/daemon/daemon.h"
 
 #include <errno.h>
-#include <math.h>
 #include <signal.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 #include <sys/epoll.h>
 #include <sys/signalfd.h>
@@ -15,27 +18,61 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "headingd/base/clock.h"
+#include "headingd/base/event_loop.h"
+#include "headingd/base/log.h"
 #include "headingd/config/config.h"
+#include "headingd/config/site_reference.h"
 #include "headingd/daemon/daemon_calibration.h"
 #include "headingd/daemon/daemon_motion.h"
-#include "headingd/daemon/daemon_state.h"
-#include "headingd/base/event_loop.h"
+#include "headingd/daemon/daemon_note.h"
+#include "headingd/daemon/daemon_status.h"
+#include "headingd/daemon/notify.h"
+#include "headingd/daemon/sensor_link.h"
+#include "headingd/engine/heading_engine.h"
 #include "headingd/geo/geomag.h"
-#include "headingd/base/log.h"
-#include "headingd/config/site_reference.h"
-#include "headingd/base/clock.h"
+#include "headingd/publish/lcm/lcm_publisher.h"
+#include "headingd/publish/socket/socket_server.h"
+#include "headingd/sensor/gpio_lines.h"
 
-static int timer_set_period(int fd, double period_s)
-{
-	struct itimerspec its;
-	long ns = (long)(period_s * 1e9);
+/* With a data-ready line the sensor is read on its rising edges, and the timer only keeps
+ * house (retries, LCM, "no data" detection) at DRDY_HOUSEKEEPING_HZ, polling too, so that a
+ * line that stops toggling degrades to slow polling instead of silence. */
+#define DRDY_HOUSEKEEPING_HZ 5.0
+/* The geomagnetic reference is recomputed daily (declination drifts ~0.1 deg/year). */
+#define REFERENCE_MAX_AGE_S 86400.0
 
-	memset(&its, 0, sizeof(its));
-	its.it_interval.tv_sec = ns / 1000000000L;
-	its.it_interval.tv_nsec = ns % 1000000000L;
-	its.it_value = its.it_interval;
-	return timerfd_settime(fd, 0, &its, NULL) < 0 ? -errno : 0;
-}
+/* Everything `headingd run` holds. */
+struct daemon {
+	struct daemon_options opts;
+	struct headingd_config cfg;
+	struct notify notify;
+	struct daemon_status status;
+	double start_s;
+	double last_tick_s;                   /* the last sample tick served (watchdog health) */
+
+	/* the services, in the order daemon_open starts them */
+	struct event_loop loop;
+	struct sensor_link sensor;
+	bool sensor_ready;
+	unsigned long sensor_recoveries_seen; /* sensor.recoveries the engine was told of */
+	struct heading_engine engine;
+	struct daemon_calibration calibration;
+	struct socket_server *server;
+	struct lcm_publisher lcm;
+	struct daemon_motion motion;          /* odometry in */
+	struct gpio_line_set *disruptors;
+	int signal_fd;
+	int timer_fd;
+	struct gpio_line_set *drdy;           /* data-ready line, NULL = timer polling */
+	int watchdog_fd;
+	struct geomag *geomag;
+	double reference_updated_s;
+};
+
+static int daemon_reload(struct daemon *d);
+
+/* --- the configuration --- */
 
 /* Apply command-line overrides on top of a freshly loaded config. */
 static void apply_overrides(const struct daemon_options *opts, struct headingd_config *cfg)
@@ -51,56 +88,6 @@ static void apply_overrides(const struct daemon_options *opts, struct headingd_c
 		snprintf(name, sizeof(name), "%s", base ? base + 1 : cfg->calibration.file);
 		snprintf(cfg->calibration.file, sizeof(cfg->calibration.file), "%s/%s", opts->state_dir, name);
 	}
-}
-
-static int load_config(const struct daemon_options *opts, struct headingd_config *cfg, struct error_info *err)
-{
-	int rc = config_load_file(opts->config_path, cfg, err);
-
-	if (rc < 0)
-		return rc;
-	apply_overrides(opts, cfg);
-	return 0;
-}
-
-/* The geomagnetic reference at the site for today: declination, inclination, total field
- * and grid convergence. Recomputed daily (declination drifts ~0.1 deg/year). */
-static void update_reference(struct daemon_state *d, double now_s)
-{
-	struct heading_reference ref;
-	struct error_info err;
-	const struct config_location *loc = &d->cfg.location;
-	double year = geomag_decimal_year((double)clock_realtime_us() / 1e6);
-	double lo, hi;
-
-	d->reference_updated_s = now_s;
-	if (loc->has_location && !d->geomag) {
-		d->geomag = site_reference_open_model(loc, &err);
-		if (!d->geomag) {
-			log_error("magnetic model: %s; true and grid headings are unavailable", err.text);
-			daemon_state_note_error(d, err.text);
-		}
-	}
-	if (site_reference_compute(d->geomag, loc, year, &ref, &err) < 0) {
-		if (d->geomag) {
-			log_error("magnetic model: %s", err.text);
-			daemon_state_note_error(d, err.text);
-		}
-		heading_engine_set_reference(&d->engine, &ref);
-		return;
-	}
-	heading_engine_set_reference(&d->engine, &ref);
-	if (!ref.has_location)
-		return;
-	if (ref.outside_model_validity) {
-		geomag_validity_years(d->geomag, &lo, &hi);
-		log_warning("magnetic model %s is valid for %.1f-%.1f, not %.1f: declination is flagged; "
-			    "install a newer model (GEOGRAPHICLIB_MAGNETIC_PATH)",
-			    geomag_model_name(d->geomag), lo, hi, year);
-	}
-	log_info("site %.5f, %.5f: declination %.2f deg, inclination %.2f deg, field %.1f uT, convergence %.2f deg",
-		 loc->latitude_deg, loc->longitude_deg, ref.declination_deg, ref.inclination_deg,
-		 ref.total_field_ut, ref.convergence_deg);
 }
 
 /* The simulator's Earth field follows the configured site unless [sim] sets one. */
@@ -123,14 +110,111 @@ static void sim_field_from_location(struct headingd_config *cfg)
 	geomag_close(model);
 }
 
-static void publish(struct daemon_state *d, const struct heading_output *out, const struct sample *s,
+/* The config file with the command line on top, ready to use (at start-up and on reload). */
+static int config_read(const struct daemon_options *opts, struct headingd_config *cfg, struct error_info *err)
+{
+	int rc = config_load_file(opts->config_path, cfg, err);
+
+	if (rc < 0)
+		return rc;
+	apply_overrides(opts, cfg);
+	sim_field_from_location(cfg);
+	return 0;
+}
+
+/* --- status --- */
+
+static void on_note_error(void *user, const char *text)
+{
+	struct daemon *d = user;
+
+	daemon_status_note_error(&d->status, text);
+}
+
+/* What the parts are given to report a problem with. */
+static struct daemon_note note_of(struct daemon *d)
+{
+	return (struct daemon_note){ .error = on_note_error, .user = d };
+}
+
+static struct daemon_status_sources status_sources(const struct daemon *d)
+{
+	return (struct daemon_status_sources){
+		.cfg = &d->cfg,
+		.sensor = &d->sensor,
+		.calibration = &d->calibration,
+		.engine = &d->engine,
+		.lcm = &d->lcm,
+		.motion = &d->motion,
+		.disruptors = d->disruptors,
+		.sampling_on_drdy = d->drdy != NULL,
+		.start_s = d->start_s,
+	};
+}
+
+static void status_line_update(struct daemon *d)
+{
+	struct daemon_status_sources src = status_sources(d);
+
+	daemon_status_line_update(&d->status, &src, &d->notify);
+}
+
+/* --- the geomagnetic reference --- */
+
+/* The geomagnetic reference at the site for today: declination, inclination, total field
+ * and grid convergence. */
+static void reference_update(struct daemon *d, double now_s)
+{
+	struct heading_reference ref;
+	struct error_info err;
+	const struct config_location *loc = &d->cfg.location;
+	double year = geomag_decimal_year((double)clock_realtime_us() / 1e6);
+	double lo, hi;
+
+	d->reference_updated_s = now_s;
+	if (loc->has_location && !d->geomag) {
+		d->geomag = site_reference_open_model(loc, &err);
+		if (!d->geomag) {
+			log_error("magnetic model: %s; true and grid headings are unavailable", err.text);
+			daemon_status_note_error(&d->status, err.text);
+		}
+	}
+	if (site_reference_compute(d->geomag, loc, year, &ref, &err) < 0) {
+		if (d->geomag) {
+			log_error("magnetic model: %s", err.text);
+			daemon_status_note_error(&d->status, err.text);
+		}
+		heading_engine_set_reference(&d->engine, &ref);
+		return;
+	}
+	heading_engine_set_reference(&d->engine, &ref);
+	if (!ref.has_location)
+		return;
+	if (ref.outside_model_validity) {
+		geomag_validity_years(d->geomag, &lo, &hi);
+		log_warning("magnetic model %s is valid for %.1f-%.1f, not %.1f: declination is flagged; "
+			    "install a newer model (GEOGRAPHICLIB_MAGNETIC_PATH)",
+			    geomag_model_name(d->geomag), lo, hi, year);
+	}
+	log_info("site %.5f, %.5f: declination %.2f deg, inclination %.2f deg, field %.1f uT, convergence %.2f deg",
+		 loc->latitude_deg, loc->longitude_deg, ref.declination_deg, ref.inclination_deg,
+		 ref.total_field_ut, ref.convergence_deg);
+}
+
+static void reference_close(struct daemon *d)
+{
+	if (d->geomag)
+		geomag_close(d->geomag);
+	d->geomag = NULL;
+}
+
+/* --- one sample --- */
+
+static void publish(struct daemon *d, const struct heading_output *out, const struct sample *s,
 		    const struct raw_truth *truth, bool has_truth)
 {
 	int64_t utime = clock_realtime_us();
 
-	d->last = *out;
-	d->have_last = true;
-	d->last_utime_us = utime;
 	socket_server_broadcast_heading(d->server, out, utime);
 	lcm_publisher_publish_heading(&d->lcm, out, utime);
 	if (s) {
@@ -142,7 +226,7 @@ static void publish(struct daemon_state *d, const struct heading_output *out, co
 
 /* One poll of the sensor and, when it has new data, one heading out. Called by the sample
  * timer, and by data-ready edges when a DRDY line is configured. */
-static void process_sample(struct daemon_state *d)
+static void process_sample(struct daemon *d)
 {
 	struct heading_output out;
 	struct raw_truth truth;
@@ -152,11 +236,10 @@ static void process_sample(struct daemon_state *d)
 	int rc;
 
 	d->last_tick_s = now;
-	d->ticks++;
-	if (now - d->reference_updated_s > 86400.0)
-		update_reference(d, now);
+	if (now - d->reference_updated_s > REFERENCE_MAX_AGE_S)
+		reference_update(d, now);
 	lcm_publisher_tick(&d->lcm, now);
-	daemon_motion_tick(d, now);
+	daemon_motion_tick(&d->motion, now);
 	rc = sensor_link_poll(&d->sensor, now, &s, &truth, &has_truth);
 	if (rc == -EAGAIN) {
 		/* No new data yet; after a full second without any, say so on the outputs. */
@@ -169,7 +252,7 @@ static void process_sample(struct daemon_state *d)
 	if (rc < 0) {
 		heading_engine_step_missing(&d->engine, now, &out);
 		publish(d, &out, NULL, NULL, false);
-		daemon_state_update_status(d);
+		status_line_update(d);
 		return;
 	}
 	if (d->sensor.recoveries != d->sensor_recoveries_seen) {
@@ -177,14 +260,224 @@ static void process_sample(struct daemon_state *d)
 		d->sensor_recoveries_seen = d->sensor.recoveries;
 		heading_engine_sensor_restarted(&d->engine);
 	}
-	d->samples++;
-	daemon_state_rate_add(d, now);
-	heading_engine_step(&d->engine, &s, daemon_state_disruptor_active(d), &out);
+	daemon_status_rate_add(&d->status, now);
+	heading_engine_step(&d->engine, &s, gpio_line_set_any_active(d->disruptors), &out);
 	publish(d, &out, &s, &truth, has_truth);
-	daemon_calibration_offer(d, &s);
+	daemon_calibration_offer(&d->calibration, &s, d->server, now);
 	/* The STATUS line of a working sensor is refreshed by the watchdog tick (4 Hz), not
 	 * formatted 100 times a second; failures above update it at once. */
 }
+
+/* --- descriptors --- */
+
+static int timer_set_period(int fd, double period_s)
+{
+	struct itimerspec its;
+	long ns = (long)(period_s * 1e9);
+
+	memset(&its, 0, sizeof(its));
+	its.it_interval.tv_sec = ns / 1000000000L;
+	its.it_interval.tv_nsec = ns % 1000000000L;
+	its.it_value = its.it_interval;
+	return timerfd_settime(fd, 0, &its, NULL) < 0 ? -errno : 0;
+}
+
+/* Stop watching *fd and close it (nothing when it was never opened). */
+static void fd_close(struct event_loop *loop, int *fd)
+{
+	if (*fd < 0)
+		return;
+	event_loop_remove(loop, *fd);
+	close(*fd);
+	*fd = -1;
+}
+
+/* --- the socket --- */
+
+static void on_status(void *user, struct socket_status *st)
+{
+	struct daemon *d = user;
+	struct daemon_status_sources src = status_sources(d);
+
+	daemon_status_report(&d->status, &src, clock_monotonic_s(), st);
+}
+
+static json_t *on_control(void *user, const struct socket_command *cmd, const struct socket_peer *peer)
+{
+	struct daemon *d = user;
+
+	if (cmd->kind == SOCKET_CMD_RELOAD) {
+		if (daemon_reload(d) < 0)
+			return socket_protocol_build_error("reload", d->status.last_error);
+		return json_pack("{s:s,s:s,s:s}", "class", "RELOAD", "result", "ok", "config", d->cfg.source);
+	}
+	if (cmd->kind == SOCKET_CMD_CALIBRATE)
+		return daemon_calibration_command(&d->calibration, &d->cfg.calibration,
+						  d->sensor.dev.part ? d->sensor.dev.part->name : "", cmd, peer,
+						  clock_monotonic_s());
+	return socket_protocol_build_error(cmd->name, "this command is not handled by the daemon");
+}
+
+static void on_disconnected(void *user, uint64_t client_id)
+{
+	struct daemon *d = user;
+
+	daemon_calibration_client_gone(&d->calibration, client_id);
+}
+
+static void on_socket(void *ctx, int fd, uint32_t events)
+{
+	struct daemon *d = ctx;
+
+	(void)fd;
+	(void)events;
+	socket_server_dispatch(d->server);
+}
+
+/* Only a socket that cannot be bound stops the daemon: clients could not reach it. */
+static int socket_open(struct daemon *d, struct error_info *err)
+{
+	struct socket_server_config sc;
+	struct socket_server_callbacks cb = {
+		.user = d, .status = on_status, .control = on_control, .disconnected = on_disconnected,
+	};
+	int rc;
+
+	socket_server_config_defaults(&sc);
+	sc.path = d->cfg.socket.path;
+	sc.mode = d->cfg.socket.mode;
+	sc.group = d->cfg.socket.group;
+	sc.admin_group = d->cfg.socket.admin_group[0] ? d->cfg.socket.admin_group : NULL;
+	sc.max_clients = (unsigned)d->cfg.socket.max_clients;
+	sc.max_line_bytes = (size_t)d->cfg.socket.max_line_bytes;
+	d->server = socket_server_open(&sc, &cb, err);
+	if (!d->server)
+		return err->code;
+	rc = event_loop_add(&d->loop, socket_server_fd(d->server), EPOLLIN, on_socket, d);
+	if (rc < 0)
+		return error_info_set(err, rc, "cannot set up the event loop: %s", strerror(-rc));
+	return 0;
+}
+
+static void socket_close(struct daemon *d)
+{
+	if (!d->server)
+		return;
+	event_loop_remove(&d->loop, socket_server_fd(d->server));
+	socket_server_close(d->server);
+	d->server = NULL;
+}
+
+/* --- LCM out --- */
+
+static void lcm_config_from(const struct config_lcm *cfg, struct lcm_publisher_config *lc)
+{
+	lcm_publisher_config_defaults(lc);
+	snprintf(lc->url, sizeof(lc->url), "%s", cfg->url);
+	snprintf(lc->channel, sizeof(lc->channel), "%s", cfg->channel);
+	snprintf(lc->raw_channel, sizeof(lc->raw_channel), "%s", cfg->raw_channel);
+	lc->publish_raw = cfg->raw_channel[0] != '\0';
+}
+
+/* Never fatal: the publisher retries by itself (lcm_publisher_tick). */
+static void lcm_open(struct daemon *d, const struct config_lcm *cfg)
+{
+	struct lcm_publisher_config lc;
+	struct error_info err;
+
+	lcm_config_from(cfg, &lc);
+	if (lcm_publisher_init(&d->lcm, &lc, clock_monotonic_s(), &err) < 0) {
+		log_warning("LCM: %s (will retry)", err.text);
+		daemon_status_note_error(&d->status, err.text);
+	}
+}
+
+/* --- disruptor lines --- */
+
+static void on_disruptor_edge(void *ctx, int fd, uint32_t events)
+{
+	struct daemon *d = ctx;
+	struct error_info err;
+	int index = gpio_line_set_index_of_fd(d->disruptors, fd);
+
+	(void)events;
+	if (index >= 0 && gpio_line_set_service(d->disruptors, (size_t)index, &err) < 0)
+		log_warning("disruptor line: %s", err.text);
+}
+
+/* Disruptor lines are optional hardware: a line that cannot be had is logged and the gate
+ * simply never fires for it; it does not stop the daemon. */
+static void disruptors_open(struct daemon *d)
+{
+	struct gpio_line_spec specs[GPIO_LINES_MAX];
+	struct error_info err;
+	size_t n = d->cfg.disruptor_count < GPIO_LINES_MAX ? d->cfg.disruptor_count : GPIO_LINES_MAX;
+
+	if (n == 0)
+		return;
+	for (size_t i = 0; i < n; i++)
+		specs[i] = d->cfg.disruptors[i].line.spec;
+	if (gpio_line_set_open(&d->disruptors, specs, n, GPIO_LINE_EDGE_BOTH, "headingd-disruptor", &err) < 0) {
+		log_error("disruptor lines: %s; the disruptor gate is off", err.text);
+		daemon_status_note_error(&d->status, err.text);
+		d->disruptors = NULL;
+		return;
+	}
+	for (size_t i = 0; i < n; i++)
+		event_loop_add(&d->loop, gpio_line_set_fd(d->disruptors, i), EPOLLIN, on_disruptor_edge, d);
+	gpio_line_set_refresh(d->disruptors, NULL);
+}
+
+static void disruptors_close(struct daemon *d)
+{
+	if (!d->disruptors)
+		return;
+	for (size_t i = 0; i < gpio_line_set_count(d->disruptors); i++)
+		event_loop_remove(&d->loop, gpio_line_set_fd(d->disruptors, i));
+	gpio_line_set_close(d->disruptors);
+	d->disruptors = NULL;
+}
+
+/* --- signals --- */
+
+static void on_signal(void *ctx, int fd, uint32_t events)
+{
+	struct daemon *d = ctx;
+	struct signalfd_siginfo info;
+
+	(void)events;
+	while (read(fd, &info, sizeof(info)) == sizeof(info)) {
+		if (info.ssi_signo == SIGHUP) {
+			daemon_reload(d);
+		} else {
+			log_info("signal %d: stopping", (int)info.ssi_signo);
+			event_loop_request_stop(&d->loop);
+		}
+	}
+}
+
+/* SIGHUP, SIGTERM and SIGINT arrive on the loop as reads, never as handlers. */
+static int signals_open(struct daemon *d, struct error_info *err)
+{
+	sigset_t mask;
+	int rc;
+
+	sigemptyset(&mask);
+	sigaddset(&mask, SIGHUP);
+	sigaddset(&mask, SIGTERM);
+	sigaddset(&mask, SIGINT);
+	sigprocmask(SIG_BLOCK, &mask, NULL);
+	signal(SIGPIPE, SIG_IGN);
+	d->signal_fd = signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC);
+	if (d->signal_fd < 0)
+		return error_info_set(err, -errno, "cannot create timer/signal fds: %s", strerror(errno));
+	rc = event_loop_add(&d->loop, d->signal_fd, EPOLLIN, on_signal, d);
+	if (rc < 0)
+		return error_info_set(err, rc, "cannot set up the event loop: %s", strerror(-rc));
+	return 0;
+}
+
+/* --- sampling: the sample timer and the data-ready line --- */
 
 static void on_sample_timer(void *ctx, int fd, uint32_t events)
 {
@@ -198,7 +491,7 @@ static void on_sample_timer(void *ctx, int fd, uint32_t events)
 
 static void on_drdy_edge(void *ctx, int fd, uint32_t events)
 {
-	struct daemon_state *d = ctx;
+	struct daemon *d = ctx;
 	struct error_info err;
 
 	(void)fd;
@@ -208,21 +501,7 @@ static void on_drdy_edge(void *ctx, int fd, uint32_t events)
 	process_sample(d);
 }
 
-static void drdy_close(struct daemon_state *d)
-{
-	if (!d->drdy)
-		return;
-	event_loop_remove(&d->loop, gpio_line_set_fd(d->drdy, 0));
-	gpio_line_set_close(d->drdy);
-	d->drdy = NULL;
-}
-
-/* With a data-ready line the sensor is read on its rising edges, and the timer only keeps
- * house (retries, LCM, "no data" detection) at DRDY_HOUSEKEEPING_HZ, polling too, so that a
- * line that stops toggling degrades to slow polling instead of silence. */
-#define DRDY_HOUSEKEEPING_HZ 5.0
-
-static void drdy_open(struct daemon_state *d)
+static void drdy_open(struct daemon *d)
 {
 	struct error_info err;
 	char name[GPIO_LINE_SPEC_TEXT_MAX];
@@ -234,7 +513,7 @@ static void drdy_open(struct daemon_state *d)
 			       &err) < 0) {
 		log_error("data-ready line %s: %s; polling on the timer at %.0f Hz instead", name, err.text,
 			  d->cfg.sensor.rate_hz);
-		daemon_state_note_error(d, err.text);
+		daemon_status_note_error(&d->status, err.text);
 		d->drdy = NULL;
 		return;
 	}
@@ -250,25 +529,50 @@ static void drdy_open(struct daemon_state *d)
 	process_sample(d);
 }
 
-static void on_signal(void *ctx, int fd, uint32_t events)
+static void drdy_close(struct daemon *d)
 {
-	struct daemon_state *d = ctx;
-	struct signalfd_siginfo info;
-
-	(void)events;
-	while (read(fd, &info, sizeof(info)) == sizeof(info)) {
-		if (info.ssi_signo == SIGHUP) {
-			daemon_state_reload(d);
-		} else {
-			log_info("signal %d: stopping", (int)info.ssi_signo);
-			event_loop_request_stop(&d->loop);
-		}
-	}
+	if (!d->drdy)
+		return;
+	event_loop_remove(&d->loop, gpio_line_set_fd(d->drdy, 0));
+	gpio_line_set_close(d->drdy);
+	d->drdy = NULL;
 }
+
+/* The data-ready line (again) and the timer's period to go with it: at start-up and when a
+ * reload may have changed [sensor] rate_hz or drdy. Returns 0 or a negative errno. */
+static int sampling_reset(struct daemon *d)
+{
+	drdy_close(d);
+	drdy_open(d);
+	return timer_set_period(d->timer_fd, 1.0 / (d->drdy ? DRDY_HOUSEKEEPING_HZ : d->cfg.sensor.rate_hz));
+}
+
+static int sampling_open(struct daemon *d, struct error_info *err)
+{
+	int rc;
+
+	d->timer_fd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+	if (d->timer_fd < 0)
+		return error_info_set(err, -errno, "cannot create timer/signal fds: %s", strerror(errno));
+	rc = sampling_reset(d);
+	if (rc == 0)
+		rc = event_loop_add(&d->loop, d->timer_fd, EPOLLIN, on_sample_timer, d);
+	if (rc < 0)
+		return error_info_set(err, rc, "cannot set up the event loop: %s", strerror(-rc));
+	return 0;
+}
+
+static void sampling_close(struct daemon *d)
+{
+	drdy_close(d);
+	fd_close(&d->loop, &d->timer_fd);
+}
+
+/* --- the watchdog tick (systemd, the STATUS line, run_seconds) --- */
 
 static void on_watchdog(void *ctx, int fd, uint32_t events)
 {
-	struct daemon_state *d = ctx;
+	struct daemon *d = ctx;
 	uint64_t expirations;
 	double now = clock_monotonic_s();
 	/* Healthy = the sample timer is being served. A missing sensor does not make the
@@ -278,88 +582,175 @@ static void on_watchdog(void *ctx, int fd, uint32_t events)
 	(void)events;
 	if (read(fd, &expirations, sizeof(expirations)) < 0)
 		return;
-	daemon_state_update_status(d);
+	status_line_update(d);
 	notify_watchdog(&d->notify, healthy, (uint64_t)(now * 1e6));
 	if (d->opts.run_seconds > 0.0 && now - d->start_s >= d->opts.run_seconds)
 		event_loop_request_stop(&d->loop);
 }
 
-static void on_socket(void *ctx, int fd, uint32_t events)
+/* 4 Hz, or faster when systemd's watchdog wants pings more often than that. */
+static int watchdog_open(struct daemon *d, struct error_info *err)
 {
-	struct daemon_state *d = ctx;
-
-	(void)fd;
-	(void)events;
-	socket_server_dispatch(d->server);
-}
-
-static int setup_fds(struct daemon_state *d, struct error_info *err)
-{
-	sigset_t mask;
-	double watchdog_period_s = 0.25;
-	uint64_t wd_us;
+	double period_s = 0.25;
+	uint64_t wd_us = notify_watchdog_interval_us(&d->notify);
 	int rc;
 
-	sigemptyset(&mask);
-	sigaddset(&mask, SIGHUP);
-	sigaddset(&mask, SIGTERM);
-	sigaddset(&mask, SIGINT);
-	sigprocmask(SIG_BLOCK, &mask, NULL);
-	signal(SIGPIPE, SIG_IGN);
-	d->signal_fd = signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC);
-	d->timer_fd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
 	d->watchdog_fd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
-	if (d->signal_fd < 0 || d->timer_fd < 0 || d->watchdog_fd < 0)
+	if (d->watchdog_fd < 0)
 		return error_info_set(err, -errno, "cannot create timer/signal fds: %s", strerror(errno));
-	rc = daemon_state_timer_reset(d);
-	wd_us = notify_watchdog_interval_us(&d->notify);
-	if (wd_us > 0 && (double)wd_us / 1e6 < watchdog_period_s)
-		watchdog_period_s = (double)wd_us / 1e6;
-	if (rc == 0)
-		rc = timer_set_period(d->watchdog_fd, watchdog_period_s);
-	if (rc == 0)
-		rc = event_loop_add(&d->loop, d->signal_fd, EPOLLIN, on_signal, d);
-	if (rc == 0)
-		rc = event_loop_add(&d->loop, d->timer_fd, EPOLLIN, on_sample_timer, d);
+	if (wd_us > 0 && (double)wd_us / 1e6 < period_s)
+		period_s = (double)wd_us / 1e6;
+	rc = timer_set_period(d->watchdog_fd, period_s);
 	if (rc == 0)
 		rc = event_loop_add(&d->loop, d->watchdog_fd, EPOLLIN, on_watchdog, d);
-	if (rc == 0)
-		rc = event_loop_add(&d->loop, socket_server_fd(d->server), EPOLLIN, on_socket, d);
 	if (rc < 0)
 		return error_info_set(err, rc, "cannot set up the event loop: %s", strerror(-rc));
 	return 0;
 }
 
-int daemon_state_timer_reset(struct daemon_state *d)
+/* --- the life cycle --- */
+
+/* Start the services, each on those before it, with d->cfg loaded. Only the loop, the
+ * sensor's memory, the socket and the descriptors are fatal; LCM, the odometry and the
+ * sensor itself retry, GPIO lines and the magnetic model degrade. On failure daemon_close
+ * undoes what was started. */
+static int daemon_open(struct daemon *d, struct error_info *err)
 {
-	drdy_close(d);
-	drdy_open(d);
-	return timer_set_period(d->timer_fd, 1.0 / (d->drdy ? DRDY_HOUSEKEEPING_HZ : d->cfg.sensor.rate_hz));
+	int rc;
+
+	rc = event_loop_init(&d->loop);
+	if (rc < 0)
+		return error_info_set(err, rc, "cannot create the event loop: %s", strerror(errno));
+	rc = sensor_link_init(&d->sensor, &d->cfg.sensor, &d->cfg.sim);
+	if (rc < 0)
+		return error_info_set(err, rc, "cannot set up the sensor: %s", strerror(-rc));
+	d->sensor_ready = true;
+	heading_engine_init(&d->engine, &d->cfg.engine, NULL, NULL);
+	daemon_calibration_init(&d->calibration, &d->engine, note_of(d));
+	daemon_calibration_load(&d->calibration, d->cfg.calibration.file);
+	rc = socket_open(d, err);
+	if (rc < 0)
+		return rc;
+	lcm_open(d, &d->cfg.lcm);
+	daemon_motion_init(&d->motion, &d->loop, &d->engine, note_of(d));
+	daemon_motion_open(&d->motion, &d->cfg.motion, d->cfg.lcm.url, clock_monotonic_s());
+	disruptors_open(d);
+	rc = signals_open(d, err);
+	if (rc < 0)
+		return rc;
+	rc = sampling_open(d, err);
+	if (rc < 0)
+		return rc;
+	rc = watchdog_open(d, err);
+	if (rc < 0)
+		return rc;
+	reference_update(d, d->start_s);
+	return 0;
 }
 
-int daemon_state_config_load(struct daemon_state *d, struct headingd_config *cfg, struct error_info *err)
+/* daemon_open's list backwards. Each step is a no-op for a service that never started. */
+static void daemon_close(struct daemon *d)
 {
-	int rc = load_config(&d->opts, cfg, err);
-
-	if (rc == 0)
-		sim_field_from_location(cfg);
-	return rc;
+	reference_close(d);
+	fd_close(&d->loop, &d->watchdog_fd);
+	sampling_close(d);
+	fd_close(&d->loop, &d->signal_fd);
+	disruptors_close(d);
+	daemon_motion_close(&d->motion);
+	lcm_publisher_close(&d->lcm);
+	socket_close(d);
+	daemon_calibration_free(&d->calibration);
+	if (d->sensor_ready)
+		sensor_link_close(&d->sensor);
+	d->sensor_ready = false;
+	event_loop_close(&d->loop);
+	daemon_status_free(&d->status);
 }
 
-void daemon_state_reference_refresh(struct daemon_state *d)
+static bool sensor_config_equal(const struct headingd_config *a, const struct headingd_config *b)
 {
-	if (d->geomag) {
-		geomag_close(d->geomag);
-		d->geomag = NULL;
+	return !memcmp(&a->sensor, &b->sensor, sizeof(a->sensor)) && !memcmp(&a->sim, &b->sim, sizeof(a->sim));
+}
+
+static bool lcm_config_equal(const struct config_lcm *a, const struct config_lcm *b)
+{
+	return !strcmp(a->url, b->url) && !strcmp(a->channel, b->channel) && !strcmp(a->raw_channel, b->raw_channel);
+}
+
+/* The odometry listens on [lcm] url unless [motion] names its own. */
+static bool motion_config_equal(const struct headingd_config *a, const struct headingd_config *b)
+{
+	return !strcmp(a->motion.channel, b->motion.channel) && !strcmp(a->motion.url, b->motion.url) &&
+	       (a->motion.url[0] || !strcmp(a->lcm.url, b->lcm.url));
+}
+
+/* SIGHUP or {"cmd":"reload"}: read the config again and apply it only when it is valid;
+ * otherwise it is refused and the old one stays in force. Returns 0 or the error (also
+ * noted for status). Services are reopened only when their settings changed, except the
+ * GPIO lines, the calibration and the reference, which are cheap and read afresh. */
+static int daemon_reload(struct daemon *d)
+{
+	static struct headingd_config fresh; /* large; reload is not re-entrant */
+	struct error_info err;
+	int rc;
+
+	notify_reloading(&d->notify, "reloading configuration");
+	rc = config_read(&d->opts, &fresh, &err);
+	if (rc == 0) {
+		if (strcmp(fresh.socket.path, d->cfg.socket.path) != 0)
+			log_warning("reload: [socket] path changes only at restart; keeping %s", d->cfg.socket.path);
+		snprintf(fresh.socket.path, sizeof(fresh.socket.path), "%s", d->cfg.socket.path);
+		/* the one setting that can still be refused; on failure the old policy stays */
+		rc = socket_server_set_admin_group(d->server,
+						   fresh.socket.admin_group[0] ? fresh.socket.admin_group : NULL, &err);
 	}
-	update_reference(d, clock_monotonic_s());
+	if (rc < 0) {
+		log_error("reload refused, the old configuration stays in force: %s", err.text);
+		daemon_status_note_error(&d->status, err.text);
+		notify_ready(&d->notify, "running (reload refused)");
+		return rc;
+	}
+
+	if (!sensor_config_equal(&fresh, &d->cfg)) {
+		struct sensor_link replacement;
+
+		if (sensor_link_init(&replacement, &fresh.sensor, &fresh.sim) == 0) {
+			sensor_link_close(&d->sensor);
+			d->sensor = replacement;
+			/* a new link counts its recoveries from 0; the readings start afresh too */
+			d->sensor_recoveries_seen = 0;
+			heading_engine_sensor_restarted(&d->engine);
+			log_info("reload: sensor settings changed; reopening %s", fresh.sensor.bus);
+		}
+	}
+	if (!lcm_config_equal(&fresh.lcm, &d->cfg.lcm)) {
+		lcm_publisher_close(&d->lcm);
+		lcm_open(d, &fresh.lcm);
+	}
+	if (!motion_config_equal(&fresh, &d->cfg)) {
+		daemon_motion_close(&d->motion);
+		daemon_motion_open(&d->motion, &fresh.motion, fresh.lcm.url, clock_monotonic_s());
+	}
+	disruptors_close(d);
+	d->cfg = fresh;
+	log_set_level(d->cfg.log_level);
+	heading_engine_set_config(&d->engine, &d->cfg.engine);
+	sampling_reset(d);
+	daemon_calibration_load(&d->calibration, d->cfg.calibration.file);
+	reference_close(d);
+	reference_update(d, clock_monotonic_s());
+	disruptors_open(d);
+	log_info("reloaded %s", d->cfg.source);
+	notify_ready(&d->notify, "running (reloaded)");
+	return 0;
 }
 
 int daemon_run(const struct daemon_options *opts)
 {
-	static struct daemon_state d; /* large (engine, config): not on the stack */
+	static struct daemon d; /* large (engine, config): not on the stack */
 	struct error_info err;
 	int status = 1;
+	int rc;
 
 	memset(&d, 0, sizeof(d));
 	d.opts = *opts;
@@ -370,28 +761,24 @@ int daemon_run(const struct daemon_options *opts)
 	d.last_tick_s = d.start_s;
 	notify_init(&d.notify);
 
-	if (daemon_state_config_load(&d, &d.cfg, &err) < 0) {
+	if (config_read(&d.opts, &d.cfg, &err) < 0) {
 		log_error("%s", err.text);
 		notify_status(&d.notify, err.text);
 		return 1;
 	}
 	log_set_level(d.cfg.log_level);
 	log_info("headingd %s starting with %s", HEADINGD_VERSION, d.cfg.source);
-	if (event_loop_init(&d.loop) < 0) {
-		log_error("cannot create the event loop: %s", strerror(errno));
-		return 1;
-	}
-	if (daemon_state_open(&d, &err) < 0 || setup_fds(&d, &err) < 0) {
+	if (daemon_open(&d, &err) < 0) {
 		log_error("%s", err.text);
 		notify_status(&d.notify, err.text);
 		goto out;
 	}
-	update_reference(&d, d.start_s);
 	notify_ready(&d.notify, "running");
 	log_info("running: %s at %.0f Hz, socket %s, LCM %s channel %s", d.cfg.sensor.bus, d.cfg.sensor.rate_hz,
 		 d.cfg.socket.path, d.cfg.lcm.url, d.cfg.lcm.channel);
 	while (!d.loop.stop) {
-		if (event_loop_run_once(&d.loop, 1000) < 0) {
+		rc = event_loop_run_once(&d.loop, 1000);
+		if (rc < 0) {
 			log_error("event loop: %s", strerror(errno));
 			goto out;
 		}
@@ -399,17 +786,7 @@ int daemon_run(const struct daemon_options *opts)
 	status = 0;
 	notify_stopping(&d.notify, "stopping");
 out:
-	drdy_close(&d);
-	daemon_state_close(&d);
-	if (d.geomag)
-		geomag_close(d.geomag);
-	if (d.signal_fd >= 0)
-		close(d.signal_fd);
-	if (d.timer_fd >= 0)
-		close(d.timer_fd);
-	if (d.watchdog_fd >= 0)
-		close(d.watchdog_fd);
-	event_loop_close(&d.loop);
+	daemon_close(&d);
 	log_info("stopped");
 	return status;
 }

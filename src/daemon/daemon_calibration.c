@@ -23,9 +23,7 @@
 #include "headingd/base/atomic_file.h"
 #include "headingd/calib/calib_file.h"
 #include "headingd/calib/calib_pipeline.h"
-#include "headingd/daemon/daemon_state.h"
 #include "headingd/base/log.h"
-#include "headingd/base/clock.h"
 
 #define PROGRESS_INTERVAL_S 0.5
 #define CALIBRATION_FILE_MAX_BYTES (1u << 20)
@@ -46,21 +44,27 @@ static void info_from_meta(struct daemon_calibration_info *info, const struct ca
 	info->problem[0] = '\0';
 }
 
-static double site_inclination_deg(const struct daemon_state *d)
+static double site_inclination_deg(const struct heading_engine *engine)
 {
-	return d->engine.reference.has_location ? d->engine.reference.inclination_deg : NAN;
+	return engine->reference.has_location ? engine->reference.inclination_deg : NAN;
 }
 
-void daemon_calibration_load(struct daemon_state *d)
+void daemon_calibration_init(struct daemon_calibration *c, struct heading_engine *engine, struct daemon_note note)
+{
+	memset(c, 0, sizeof(*c));
+	c->engine = engine;
+	c->note = note;
+}
+
+void daemon_calibration_load(struct daemon_calibration *c, const char *path)
 {
 	struct calibration cal;
 	struct calib_file_meta meta;
 	struct error_info err;
-	const char *path = d->cfg.calibration.file;
 	int rc;
 
 	calibration_identity(&cal);
-	memset(&d->calibration, 0, sizeof(d->calibration));
+	memset(&c->info, 0, sizeof(c->info));
 	rc = atomic_file_clean_stale(path);
 	if (rc > 0)
 		log_info("removed %d temporary file(s) a save interrupted by a crash left beside %s", rc, path);
@@ -72,14 +76,14 @@ void daemon_calibration_load(struct daemon_state *d)
 		/* Refuse, say why, and keep running uncalibrated with headings flagged. */
 		log_error("calibration refused: %s; running uncalibrated (headings flagged) until "
 			  "`headingd calibrate` or `headingd calibrate --rollback`", err.text);
-		snprintf(d->calibration.problem, sizeof(d->calibration.problem), "%s", err.text);
-		daemon_state_note_error(d, err.text);
+		snprintf(c->info.problem, sizeof(c->info.problem), "%s", err.text);
+		daemon_note_error(&c->note, err.text);
 		calibration_identity(&cal);
 	} else {
-		info_from_meta(&d->calibration, &cal, &meta, site_inclination_deg(d));
-		log_info("calibration %s: %s, residual %.2f %%", path, meta.method, d->calibration.residual_pct);
+		info_from_meta(&c->info, &cal, &meta, site_inclination_deg(c->engine));
+		log_info("calibration %s: %s, residual %.2f %%", path, meta.method, c->info.residual_pct);
 	}
-	heading_engine_set_calibration(&d->engine, &cal);
+	heading_engine_set_calibration(c->engine, &cal);
 }
 
 /* --- recalibration --- */
@@ -94,9 +98,9 @@ static void recal_reset(struct daemon_recalibration *r)
 
 /* Every CALIBRATE object names the action it answers ("progress" for the pushed updates),
  * so a client can tell its reply from the progress stream. */
-static json_t *progress_object(const struct daemon_state *d, const char *action, const char *state)
+static json_t *progress_object(const struct daemon_recalibration *r, const char *action, const char *state,
+			       double now_s)
 {
-	const struct daemon_recalibration *r = &d->recal;
 	char guidance[384];
 
 	calib_session_guidance(&r->session, guidance, sizeof(guidance));
@@ -104,7 +108,7 @@ static json_t *progress_object(const struct daemon_state *d, const char *action,
 			 "state", state, "coverage",
 			 calib_session_coverage(&r->session), "goal", r->session.config.coverage_goal, "samples",
 			 (json_int_t)r->session.count, "offered", (json_int_t)r->session.seen, "guidance", guidance,
-			 "elapsed", clock_monotonic_s() - r->started_s, "timeout", r->timeout_s);
+			 "elapsed", now_s - r->started_s, "timeout", r->timeout_s);
 }
 
 static json_t *reply(const char *action, const char *state, const char *key, json_t *value)
@@ -118,46 +122,45 @@ static json_t *reply(const char *action, const char *state, const char *key, jso
 	return o;
 }
 
-static const char *recal_state(const struct daemon_state *d)
+static const char *recal_state(const struct daemon_recalibration *r, double now_s)
 {
-	const struct daemon_recalibration *r = &d->recal;
-
 	if (r->fitted)
 		return "fitted";
 	if (calib_session_goal_reached(&r->session))
 		return "ready";
-	if (r->timeout_s > 0.0 && clock_monotonic_s() - r->started_s >= r->timeout_s)
+	if (r->timeout_s > 0.0 && now_s - r->started_s >= r->timeout_s)
 		return "timeout";
 	return "collecting";
 }
 
-void daemon_calibration_offer(struct daemon_state *d, const struct sample *s)
+void daemon_calibration_offer(struct daemon_calibration *c, const struct sample *s, struct socket_server *server,
+			      double now_s)
 {
-	struct daemon_recalibration *r = &d->recal;
-	double t = clock_monotonic_s();
+	struct daemon_recalibration *r = &c->recal;
 	const char *state;
 	json_t *msg;
 
 	if (!r->active || r->fitted)
 		return;
-	if (strcmp(recal_state(d), "collecting") == 0)
+	if (strcmp(recal_state(r, now_s), "collecting") == 0)
 		calib_session_offer(&r->session, s);
-	if (t - r->last_progress_s < PROGRESS_INTERVAL_S)
+	if (now_s - r->last_progress_s < PROGRESS_INTERVAL_S)
 		return;
-	r->last_progress_s = t;
+	r->last_progress_s = now_s;
 	calib_session_refresh(&r->session);
-	state = recal_state(d);
-	msg = progress_object(d, "progress", state);
-	if (socket_server_send(d->server, r->client_id, msg) == -ENOENT) {
+	state = recal_state(r, now_s);
+	msg = progress_object(r, "progress", state, now_s);
+	if (socket_server_send(server, r->client_id, msg) == -ENOENT) {
 		log_info("calibration: the client went away; cancelled");
 		recal_reset(r);
 	}
 	json_decref(msg);
 }
 
-static json_t *action_start(struct daemon_state *d, const struct socket_command *cmd, const struct socket_peer *peer)
+static json_t *action_start(struct daemon_calibration *c, const struct socket_command *cmd,
+			    const struct socket_peer *peer, double now_s)
 {
-	struct daemon_recalibration *r = &d->recal;
+	struct daemon_recalibration *r = &c->recal;
 	struct calib_session_config cfg;
 	const char *method = json_string_value(json_object_get(cmd->args, "method"));
 	json_t *timeout = json_object_get(cmd->args, "timeout");
@@ -173,19 +176,19 @@ static json_t *action_start(struct daemon_state *d, const struct socket_command 
 	recal_reset(r);
 	calib_session_config_defaults(&cfg);
 	cfg.planar = parsed == CALIB_METHOD_PLANAR;
-	if (d->engine.reference.has_location)
-		cfg.field_radius_ut = d->engine.reference.total_field_ut;
+	if (c->engine->reference.has_location)
+		cfg.field_radius_ut = c->engine->reference.total_field_ut;
 	if (calib_session_init(&r->session, &cfg) < 0)
 		return socket_protocol_build_error("calibrate", "out of memory for the calibration samples");
 	r->active = true;
 	r->client_id = peer->client_id;
 	r->accel = json_is_true(json_object_get(cmd->args, "accel"));
 	snprintf(r->method, sizeof(r->method), "%s", method);
-	r->started_s = clock_monotonic_s();
+	r->started_s = now_s;
 	r->timeout_s = json_is_number(timeout) ? json_number_value(timeout) : 0.0;
 	log_info("calibration: started by uid %u (method %s%s)", (unsigned)peer->uid, method,
 		 r->accel ? ", with accelerometer" : "");
-	return progress_object(d, "start", "collecting");
+	return progress_object(r, "start", "collecting", now_s);
 }
 
 /* Up to max raw magnetometer samples, evenly strided, for the client's SVG report. */
@@ -202,9 +205,10 @@ static json_t *samples_json(const struct calib_session *session, size_t max)
 	return arr;
 }
 
-static json_t *action_fit(struct daemon_state *d, const struct socket_command *cmd)
+static json_t *action_fit(struct daemon_calibration *c, const struct config_calibration *cfg,
+			  const char *sensor_part, const struct socket_command *cmd)
 {
-	struct daemon_recalibration *r = &d->recal;
+	struct daemon_recalibration *r = &c->recal;
 	struct calib_pipeline_options opt;
 	struct calib_pipeline_result *res = calloc(1, sizeof(*res));
 	struct error_info err;
@@ -218,11 +222,11 @@ static json_t *action_fit(struct daemon_state *d, const struct socket_command *c
 	calib_pipeline_options_defaults(&opt);
 	calib_method_parse(r->method, &opt.method);
 	opt.accel = r->accel;
-	opt.max_residual_pct = d->cfg.calibration.max_residual_pct;
-	opt.sensor_part = d->sensor.dev.part ? d->sensor.dev.part->name : "";
-	if (d->engine.reference.has_location) {
-		opt.expected_field_ut = d->engine.reference.total_field_ut;
-		opt.inclination_deg = d->engine.reference.inclination_deg;
+	opt.max_residual_pct = cfg->max_residual_pct;
+	opt.sensor_part = sensor_part;
+	if (c->engine->reference.has_location) {
+		opt.expected_field_ut = c->engine->reference.total_field_ut;
+		opt.inclination_deg = c->engine->reference.inclination_deg;
 	}
 	if (calib_pipeline_run(r->session.samples, r->session.count, &opt, res, &err) < 0) {
 		free(res);
@@ -259,11 +263,10 @@ static json_t *action_fit(struct daemon_state *d, const struct socket_command *c
 	return out;
 }
 
-static json_t *action_apply(struct daemon_state *d)
+static json_t *action_apply(struct daemon_calibration *c, const char *path)
 {
-	struct daemon_recalibration *r = &d->recal;
+	struct daemon_recalibration *r = &c->recal;
 	struct error_info err;
-	const char *path = d->cfg.calibration.file;
 
 	if (!r->fitted || !r->candidate_json)
 		return socket_protocol_build_error("calibrate", "nothing to apply: run the fit first, and only an "
@@ -272,37 +275,37 @@ static json_t *action_apply(struct daemon_state *d)
 		return socket_protocol_build_error("calibrate", err.text);
 	log_info("calibration: saved to %s (previous kept as %s.bak) and applied", path, path);
 	recal_reset(r);
-	daemon_calibration_load(d);
+	daemon_calibration_load(c, path);
 	return reply("apply", "applied", "path", json_string(path));
 }
 
-static json_t *action_rollback(struct daemon_state *d)
+static json_t *action_rollback(struct daemon_calibration *c, const char *path)
 {
 	struct error_info err;
-	const char *path = d->cfg.calibration.file;
 
 	if (atomic_file_restore_backup(path, &err) < 0)
 		return socket_protocol_build_error("calibrate", err.text);
 	log_info("calibration: rolled back to the previous file");
-	daemon_calibration_load(d);
-	if (!d->calibration.loaded)
-		return socket_protocol_build_error("calibrate", d->calibration.problem[0]
-									? d->calibration.problem
+	daemon_calibration_load(c, path);
+	if (!c->info.loaded)
+		return socket_protocol_build_error("calibrate", c->info.problem[0]
+									? c->info.problem
 									: "the restored calibration could not be loaded");
 	return reply("rollback", "rolled-back", "path", json_string(path));
 }
 
-json_t *daemon_calibration_command(struct daemon_state *d, const struct socket_command *cmd,
-				   const struct socket_peer *peer)
+json_t *daemon_calibration_command(struct daemon_calibration *c, const struct config_calibration *cfg,
+				   const char *sensor_part, const struct socket_command *cmd,
+				   const struct socket_peer *peer, double now_s)
 {
 	const char *action = cmd->action ? cmd->action : "";
-	struct daemon_recalibration *r = &d->recal;
+	struct daemon_recalibration *r = &c->recal;
 
 	if (!strcmp(action, "start"))
-		return action_start(d, cmd, peer);
+		return action_start(c, cmd, peer, now_s);
 	if (!strcmp(action, "rollback")) {
 		recal_reset(r);
-		return action_rollback(d);
+		return action_rollback(c, cfg->file);
 	}
 	if (!r->active)
 		return socket_protocol_build_error("calibrate", "no calibration in progress: start one first");
@@ -310,7 +313,7 @@ json_t *daemon_calibration_command(struct daemon_state *d, const struct socket_c
 		return socket_protocol_build_error("calibrate", "another client is calibrating");
 	if (!strcmp(action, "progress")) {
 		calib_session_refresh(&r->session);
-		return progress_object(d, "progress", recal_state(d));
+		return progress_object(r, "progress", recal_state(r, now_s), now_s);
 	}
 	if (!strcmp(action, "cancel")) {
 		recal_reset(r);
@@ -318,21 +321,21 @@ json_t *daemon_calibration_command(struct daemon_state *d, const struct socket_c
 		return reply("cancel", "cancelled", NULL, NULL);
 	}
 	if (!strcmp(action, "fit"))
-		return action_fit(d, cmd);
+		return action_fit(c, cfg, sensor_part, cmd);
 	if (!strcmp(action, "apply"))
-		return action_apply(d);
+		return action_apply(c, cfg->file);
 	return socket_protocol_build_error("calibrate", "unknown action: start, progress, fit, apply, cancel, rollback");
 }
 
-void daemon_calibration_client_gone(struct daemon_state *d, uint64_t client_id)
+void daemon_calibration_client_gone(struct daemon_calibration *c, uint64_t client_id)
 {
-	if (d->recal.active && d->recal.client_id == client_id) {
+	if (c->recal.active && c->recal.client_id == client_id) {
 		log_info("calibration: the client went away; cancelled");
-		recal_reset(&d->recal);
+		recal_reset(&c->recal);
 	}
 }
 
-void daemon_calibration_free(struct daemon_state *d)
+void daemon_calibration_free(struct daemon_calibration *c)
 {
-	recal_reset(&d->recal);
+	recal_reset(&c->recal);
 }

@@ -2,27 +2,74 @@
  * start-up (a corrupt file is refused with a clear message and the daemon runs uncalibrated,
  * its headings flagged), and recalibration through the socket: collect samples while the
  * user tumbles the robot, fit with the heading engine's ladder, save atomically and apply at
- * once, or roll back to the previous file. */
+ * once, or roll back to the previous file.
+ *
+ * A leaf of the daemon: it is given the engine its calibrations go to and a note for the
+ * problems it finds; the time, the file's settings and the socket server come with each call. */
 #ifndef HEADINGD_DAEMON_CALIBRATION_H
 #define HEADINGD_DAEMON_CALIBRATION_H
 
 #include <jansson.h>
+#include <stdbool.h>
+#include <stdint.h>
 
+#include "headingd/base/error_info.h"
 #include "headingd/base/sample.h"
+#include "headingd/calib/calib_session.h"
+#include "headingd/config/config.h"
+#include "headingd/daemon/daemon_note.h"
+#include "headingd/engine/heading_engine.h"
 #include "headingd/publish/socket/socket_protocol.h"
 #include "headingd/publish/socket/socket_server.h"
 
-struct daemon_state;
+/* The calibration in force and where it came from (status, rollback). */
+struct daemon_calibration_info {
+	bool loaded;
+	char method[32];
+	char saved_at[40];
+	double residual_pct;
+	double expected_error_deg;
+	bool has_accel;
+	char problem[ERROR_INFO_TEXT_MAX];   /* why the file was refused at start-up, "" if fine */
+};
 
-/* Load cfg.calibration.file into d->engine (identity when absent or refused). */
-void daemon_calibration_load(struct daemon_state *d);
-/* Feed a sample to a recalibration in progress (no-op otherwise); sends progress. */
-void daemon_calibration_offer(struct daemon_state *d, const struct sample *s);
-/* {"cmd":"calibrate","action":...}: start, progress, cancel, fit, apply, rollback. */
-json_t *daemon_calibration_command(struct daemon_state *d, const struct socket_command *cmd,
-				   const struct socket_peer *peer);
+/* A recalibration in progress (issue: recalibration). */
+struct daemon_recalibration {
+	bool active;
+	uint64_t client_id;          /* who started it: progress goes there */
+	bool accel;                  /* also fit the accelerometer */
+	char method[16];             /* auto, ellipsoid, minmax, planar */
+	double started_s;
+	double timeout_s;
+	double last_progress_s;
+	struct calib_session session;
+	bool fitted;                 /* a fit is ready to apply */
+	struct calibration candidate;
+	char *candidate_json;        /* the file text to save on apply */
+};
+
+struct daemon_calibration {
+	struct daemon_calibration_info info;
+	struct daemon_recalibration recal;
+	struct heading_engine *engine;   /* where a loaded calibration goes; its site reference */
+	struct daemon_note note;         /* a refused file is noted here */
+};
+
+/* Before the first load. Nothing to undo but daemon_calibration_free. */
+void daemon_calibration_init(struct daemon_calibration *c, struct heading_engine *engine, struct daemon_note note);
+/* Load the file at path into the engine (identity when absent or refused). */
+void daemon_calibration_load(struct daemon_calibration *c, const char *path);
+/* Feed a sample taken at monotonic now_s to a recalibration in progress (no-op otherwise);
+ * sends progress to its client through server. */
+void daemon_calibration_offer(struct daemon_calibration *c, const struct sample *s, struct socket_server *server,
+			      double now_s);
+/* {"cmd":"calibrate","action":...}: start, progress, cancel, fit, apply, rollback. cfg gives
+ * the file and the fit's limit, sensor_part the part's name for the file ("" = unknown). */
+json_t *daemon_calibration_command(struct daemon_calibration *c, const struct config_calibration *cfg,
+				   const char *sensor_part, const struct socket_command *cmd,
+				   const struct socket_peer *peer, double now_s);
 /* The client that started a recalibration went away: cancel it. */
-void daemon_calibration_client_gone(struct daemon_state *d, uint64_t client_id);
-void daemon_calibration_free(struct daemon_state *d);
+void daemon_calibration_client_gone(struct daemon_calibration *c, uint64_t client_id);
+void daemon_calibration_free(struct daemon_calibration *c);
 
 #endif
