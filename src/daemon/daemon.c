@@ -620,7 +620,7 @@ static int daemon_open(struct daemon *d, struct error_info *err)
 
 	rc = event_loop_init(&d->loop);
 	if (rc < 0)
-		return error_info_set(err, rc, "cannot create the event loop: %s", strerror(errno));
+		return error_info_set(err, rc, "cannot create the event loop: %s", strerror(-rc));
 	rc = sensor_link_init(&d->sensor, &d->cfg.sensor, &d->cfg.sim);
 	if (rc < 0)
 		return error_info_set(err, rc, "cannot set up the sensor: %s", strerror(-rc));
@@ -779,7 +779,7 @@ int daemon_run(const struct daemon_options *opts)
 	while (!d.loop.stop) {
 		rc = event_loop_run_once(&d.loop, 1000);
 		if (rc < 0) {
-			log_error("event loop: %s", strerror(errno));
+			log_error("event loop: %s", strerror(-rc));
 			goto out;
 		}
 	}
