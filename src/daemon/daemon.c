@@ -282,6 +282,20 @@ static int timer_set_period(int fd, double period_s)
 	return timerfd_settime(fd, 0, &its, NULL) < 0 ? -errno : 0;
 }
 
+/* Watch a descriptor just created for the loop; fd < 0 means its creation failed and errno
+ * says why. */
+static int fd_watch(struct daemon *d, int fd, event_handler_fn handler, struct error_info *err)
+{
+	int rc;
+
+	if (fd < 0)
+		return error_info_set(err, -errno, "cannot create timer/signal fds: %s", strerror(errno));
+	rc = event_loop_add(&d->loop, fd, EPOLLIN, handler, d);
+	if (rc < 0)
+		return error_info_set(err, rc, "cannot set up the event loop: %s", strerror(-rc));
+	return 0;
+}
+
 /* Stop watching *fd and close it (nothing when it was never opened). */
 static void fd_close(struct event_loop *loop, int *fd)
 {
@@ -341,7 +355,6 @@ static int socket_open(struct daemon *d, struct error_info *err)
 	struct socket_server_callbacks cb = {
 		.user = d, .status = on_status, .control = on_control, .disconnected = on_disconnected,
 	};
-	int rc;
 
 	socket_server_config_defaults(&sc);
 	sc.path = d->cfg.socket.path;
@@ -353,10 +366,7 @@ static int socket_open(struct daemon *d, struct error_info *err)
 	d->server = socket_server_open(&sc, &cb, err);
 	if (!d->server)
 		return err->code;
-	rc = event_loop_add(&d->loop, socket_server_fd(d->server), EPOLLIN, on_socket, d);
-	if (rc < 0)
-		return error_info_set(err, rc, "cannot set up the event loop: %s", strerror(-rc));
-	return 0;
+	return fd_watch(d, socket_server_fd(d->server), on_socket, err);
 }
 
 static void socket_close(struct daemon *d)
@@ -460,7 +470,6 @@ static void on_signal(void *ctx, int fd, uint32_t events)
 static int signals_open(struct daemon *d, struct error_info *err)
 {
 	sigset_t mask;
-	int rc;
 
 	sigemptyset(&mask);
 	sigaddset(&mask, SIGHUP);
@@ -469,12 +478,7 @@ static int signals_open(struct daemon *d, struct error_info *err)
 	sigprocmask(SIG_BLOCK, &mask, NULL);
 	signal(SIGPIPE, SIG_IGN);
 	d->signal_fd = signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC);
-	if (d->signal_fd < 0)
-		return error_info_set(err, -errno, "cannot create timer/signal fds: %s", strerror(errno));
-	rc = event_loop_add(&d->loop, d->signal_fd, EPOLLIN, on_signal, d);
-	if (rc < 0)
-		return error_info_set(err, rc, "cannot set up the event loop: %s", strerror(-rc));
-	return 0;
+	return fd_watch(d, d->signal_fd, on_signal, err);
 }
 
 /* --- sampling: the sample timer and the data-ready line --- */
@@ -552,11 +556,10 @@ static int sampling_open(struct daemon *d, struct error_info *err)
 	int rc;
 
 	d->timer_fd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
-	if (d->timer_fd < 0)
-		return error_info_set(err, -errno, "cannot create timer/signal fds: %s", strerror(errno));
+	rc = fd_watch(d, d->timer_fd, on_sample_timer, err);
+	if (rc < 0)
+		return rc;
 	rc = sampling_reset(d);
-	if (rc == 0)
-		rc = event_loop_add(&d->loop, d->timer_fd, EPOLLIN, on_sample_timer, d);
 	if (rc < 0)
 		return error_info_set(err, rc, "cannot set up the event loop: %s", strerror(-rc));
 	return 0;
@@ -595,14 +598,13 @@ static int watchdog_open(struct daemon *d, struct error_info *err)
 	uint64_t wd_us = notify_watchdog_interval_us(&d->notify);
 	int rc;
 
-	d->watchdog_fd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
-	if (d->watchdog_fd < 0)
-		return error_info_set(err, -errno, "cannot create timer/signal fds: %s", strerror(errno));
 	if (wd_us > 0 && (double)wd_us / 1e6 < period_s)
 		period_s = (double)wd_us / 1e6;
+	d->watchdog_fd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+	rc = fd_watch(d, d->watchdog_fd, on_watchdog, err);
+	if (rc < 0)
+		return rc;
 	rc = timer_set_period(d->watchdog_fd, period_s);
-	if (rc == 0)
-		rc = event_loop_add(&d->loop, d->watchdog_fd, EPOLLIN, on_watchdog, d);
 	if (rc < 0)
 		return error_info_set(err, rc, "cannot set up the event loop: %s", strerror(-rc));
 	return 0;
