@@ -32,32 +32,6 @@
 #define MAX_AXIS_RATIO 3.0
 #define MAX_CONDITION 1e9
 
-/* `fit --method`, the daemon's calibrate request and calibration files name the methods
- * by these, so the ladder that chooses between the methods owns them. */
-static const char *const method_names[] = {
-	[CALIB_METHOD_AUTO] = "auto",         [CALIB_METHOD_ELLIPSOID] = "ellipsoid",
-	[CALIB_METHOD_DIAGONAL] = "diagonal", [CALIB_METHOD_SPHERE] = "sphere",
-	[CALIB_METHOD_PLANAR] = "planar",     [CALIB_METHOD_MINMAX] = "minmax",
-};
-
-const char *calib_method_name(enum calib_method method)
-{
-	if ((unsigned)method < sizeof(method_names) / sizeof(method_names[0]))
-		return method_names[method];
-	return "unknown";
-}
-
-int calib_method_parse(const char *name, enum calib_method *out)
-{
-	for (unsigned i = 0; i < sizeof(method_names) / sizeof(method_names[0]); i++) {
-		if (name && strcmp(name, method_names[i]) == 0) {
-			*out = (enum calib_method)i;
-			return 0;
-		}
-	}
-	return -EINVAL;
-}
-
 size_t calib_fit_rows_mag(const struct sample *samples, size_t n, double (*rows)[3])
 {
 	size_t k = 0;

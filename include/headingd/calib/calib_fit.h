@@ -40,7 +40,7 @@ enum calib_method {
 	CALIB_METHOD_MINMAX,
 };
 
-/* "auto", "ellipsoid", "diagonal", "sphere", "planar", "minmax" (calib_ladder.c); parse
+/* "auto", "ellipsoid", "diagonal", "sphere", "planar", "minmax" (calib_method.c); parse
  * returns 0 or -EINVAL. */
 const char *calib_method_name(enum calib_method method);
 int calib_method_parse(const char *name, enum calib_method *out);
