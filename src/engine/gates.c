@@ -1,5 +1,6 @@
 /* gates: per-sample trust checks and the hold-off after them (gates.h). */
 #include "headingd/engine/gates.h"
+#include "headingd/engine/gate_noise.h"
 #include "headingd/engine/tilt.h"
 
 #include <math.h>
@@ -42,7 +43,15 @@ void gate_config_defaults(struct gate_config *cfg)
 	cfg->max_turn_rate_dps = 180.0;
 	/* per-sample heading noise at datasheet noise is ~1 deg; 5 deg keeps clean data quiet */
 	cfg->rate_allowance_deg = 5.0;
+	/* A firing of a sample or two (a blip of noise, a spike) costs 0.1 s; a disturbance
+	 * costs twice its own length, up to 0.5 s: after a magnet passed, the field settles
+	 * (eddy currents, a motor spinning down) for about as long as it was there. */
 	cfg->holdoff_s = 0.5;
+	cfg->holdoff_floor_s = 0.1;
+	cfg->holdoff_ratio = 2.0;
+	/* 5 sigma: a Gaussian sample passes with probability 1 - 6e-7, so four gates at 400 Hz
+	 * fire on noise about once an hour. Below 5 sigma the configured tolerances stand. */
+	cfg->noise_sigmas = 5.0;
 	/* Against the local averages, datasheet noise (0.3 uT, 0.35 deg of dip per sample) leaves
 	 * 4 % and 2 deg at about 7 and 6 sigma; a 5 uT disturbance is 10 % at most, and across
 	 * the field it turns the dip by ~0.6 deg only where it also turns the heading little
@@ -146,9 +155,40 @@ bool gate_tilt_fires(const struct gate_config *cfg, double shift_deg)
 	return !(shift_deg <= cfg->tilt_heading_tolerance_deg);
 }
 
-unsigned gate_evaluate_all(const struct gate_config *cfg, const struct gate_inputs *in)
+/* tolerance raised to k sigma, never lowered */
+static double at_least(double tolerance, double k_sigma)
 {
+	return isfinite(k_sigma) && k_sigma > tolerance ? k_sigma : tolerance;
+}
+
+void gate_config_for_noise(const struct gate_config *cfg, const struct gate_inputs *in, struct gate_config *out)
+{
+	double k = cfg->noise_sigmas, field_ut, dip_deg, heading_sigma_deg;
+
+	*out = *cfg;
+	if (!in->has_noise || !(k > 0.0))
+		return;
+	field_ut = in->has_local && in->local_field_ut > 0.0 ? in->local_field_ut : in->expected_field_ut;
+	if (field_ut > 0.0) {
+		double pct = 100.0 * k * in->field_sigma_ut / field_ut;
+
+		out->field_tolerance_pct = at_least(cfg->field_tolerance_pct, pct);
+		out->local_field_tolerance_pct = at_least(cfg->local_field_tolerance_pct, pct);
+	}
+	out->dip_tolerance_deg = at_least(cfg->dip_tolerance_deg, k * in->dip_sigma_deg);
+	out->local_dip_tolerance_deg = at_least(cfg->local_dip_tolerance_deg, k * in->dip_sigma_deg);
+	dip_deg = in->has_local ? in->local_dip_deg : in->has_expected_dip ? in->expected_dip_deg : NAN;
+	heading_sigma_deg = gate_noise_heading_sigma_deg(in->dip_sigma_deg, dip_deg);
+	out->rate_allowance_deg = at_least(cfg->rate_allowance_deg, k * M_SQRT2 * heading_sigma_deg);
+}
+
+unsigned gate_evaluate_all(const struct gate_config *configured, const struct gate_inputs *in)
+{
+	struct gate_config eff;
+	const struct gate_config *cfg = &eff;
 	unsigned fired = 0;
+
+	gate_config_for_noise(configured, in, &eff);
 
 	if (gate_field_fires(cfg, in->field_ut, in->expected_field_ut) ||
 	    gate_local_field_fires(cfg, in->field_ut, in->has_local, in->local_field_ut))
@@ -175,9 +215,20 @@ void gate_holdoff_reset(struct gate_holdoff *h)
 	memset(h, 0, sizeof(*h));
 }
 
-bool gate_holdoff_update(struct gate_holdoff *h, double holdoff_s, double t_s, unsigned fired)
+double gate_holdoff_required_s(const struct gate_config *cfg, double duration_s)
+{
+	double d = duration_s > 0.0 ? cfg->holdoff_ratio * duration_s : 0.0;
+
+	if (d < cfg->holdoff_floor_s)
+		d = cfg->holdoff_floor_s;
+	return d < cfg->holdoff_s ? d : cfg->holdoff_s;
+}
+
+bool gate_holdoff_update(struct gate_holdoff *h, const struct gate_config *cfg, double t_s, unsigned fired)
 {
 	if (fired) {
+		if (!h->pending || t_s < h->fired_since_s)
+			h->fired_since_s = t_s;
 		h->pending = true;
 		h->have_clean = false;
 		return false;
@@ -185,10 +236,13 @@ bool gate_holdoff_update(struct gate_holdoff *h, double holdoff_s, double t_s, u
 	if (!h->pending)
 		return true;
 	if (!h->have_clean || t_s < h->clean_since_s) {
+		/* the firing lasted from its first sample to this first clean one: one sample's
+		 * period for a blip, whatever the rate */
 		h->have_clean = true;
 		h->clean_since_s = t_s;
+		h->required_s = gate_holdoff_required_s(cfg, t_s - h->fired_since_s);
 	}
-	if (t_s - h->clean_since_s + GATE_TIME_EPS_S >= holdoff_s) {
+	if (t_s - h->clean_since_s + GATE_TIME_EPS_S >= h->required_s) {
 		h->pending = false;
 		h->have_clean = false;
 		return true;

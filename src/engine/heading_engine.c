@@ -59,6 +59,7 @@ void heading_engine_init(struct heading_engine *engine, const struct heading_eng
 	gate_holdoff_reset(&engine->holdoff);
 	gate_tilt_reset(&engine->tilt);
 	gate_local_reset(&engine->local);
+	gate_noise_reset(&engine->noise);
 	motion_state_reset(&engine->motion);
 	engine->have_good = false;
 	engine->good_raw_heading_deg = NAN;
@@ -77,6 +78,7 @@ void heading_engine_set_calibration(struct heading_engine *engine, const struct 
 	heading_filter_lowpass_reset(&engine->accel_lowpass);
 	gate_tilt_reset(&engine->tilt);
 	gate_local_reset(&engine->local);
+	gate_noise_reset(&engine->noise);
 }
 
 void heading_engine_set_config(struct heading_engine *engine, const struct heading_engine_config *cfg)
@@ -199,6 +201,7 @@ void heading_engine_sensor_restarted(struct heading_engine *engine)
 	heading_filter_lowpass_reset(&engine->accel_lowpass);
 	gate_tilt_reset(&engine->tilt);
 	gate_local_reset(&engine->local);
+	gate_noise_reset(&engine->noise);
 }
 
 int heading_engine_set_motion(struct heading_engine *engine, const struct motion_input *in)
@@ -222,7 +225,7 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 		/* The driver withholds a clipped reading (lsm303.h): no heading comes from it, but it
 		 * is a disturbance like any other gate, so the hold-off runs from it too. */
 		output_clear(out, s->t_s);
-		gate_holdoff_update(&engine->holdoff, cfg->gates.holdoff_s, s->t_s, HEADING_REJECT_SATURATED);
+		gate_holdoff_update(&engine->holdoff, &cfg->gates, s->t_s, HEADING_REJECT_SATURATED);
 		output_hold(engine, out);
 		out->reject = HEADING_REJECT_SATURATED;
 		finish_output(engine, out);
@@ -261,6 +264,7 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 	in.dip_deg = tilt.dip_deg;
 	in.has_expected_dip = expected_dip_deg(engine, &in.expected_dip_deg);
 	in.has_local = gate_local_judging(&engine->local, &in.local_field_ut, &in.local_dip_deg);
+	in.has_noise = gate_noise_sigma(&engine->noise, &in.field_sigma_ut, &in.dip_sigma_deg);
 	/* the filtered vector is the one the tilt used, so its norm is what matters */
 	in.gravity_mps2 = tilt.gravity_mps2;
 	in.heading_deg = tilt.heading_deg;
@@ -282,7 +286,15 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 		output_hold(engine, out);
 		out->reject = HEADING_REJECT_SENSOR;
 	} else {
-		trusted = gate_holdoff_update(&engine->holdoff, cfg->gates.holdoff_s, s->t_s, fired);
+		trusted = gate_holdoff_update(&engine->holdoff, &cfg->gates, s->t_s, fired);
+		/* the noise from fresh magnetometer readings only: a repeated one (mag ODR below
+		 * the poll rate) would look noiseless. Held-off samples count: were they left out,
+		 * a sensor whose noise fires the configured tolerances before the estimate is
+		 * ready would hold itself off and never learn it (0.3 % valid at 400 Hz). */
+		if (memcmp(s->mag_ut, engine->last_mag_raw_ut, sizeof(s->mag_ut)) != 0)
+			gate_noise_update(&engine->noise, cfg->gates.local_time_constant_s, s->t_s, tilt.field_ut,
+					  tilt.dip_deg, !fired && rc == 0);
+		memcpy(engine->last_mag_raw_ut, s->mag_ut, sizeof(engine->last_mag_raw_ut));
 		gate_local_update(&engine->local, &cfg->gates, s->t_s, tilt.field_ut, tilt.dip_deg, trusted && rc == 0,
 				  gate_local_field_fires(&cfg->gates, in.field_ut, in.has_local, in.local_field_ut) ||
 					  gate_local_dip_fires(&cfg->gates, in.dip_deg, in.has_local, in.local_dip_deg));

@@ -118,37 +118,79 @@ static void test_gate_functions(void)
 	}
 }
 
-static void test_holdoff_timing(void)
+/* A firing of fire_s (samples at rate_hz from t = 1 s on), then clean samples: how long
+ * after the first clean sample the first trusted one comes, seconds (-1: none in 2 s). */
+static double holdoff_held_s(const struct gate_config *cfg, double rate_hz, double fire_s)
 {
 	struct gate_holdoff h;
-	int first_trusted = -1;
+	long n_fire = lround(fire_s * rate_hz), n = n_fire + lround(2.0 * rate_hz);
+	double first_clean = -1.0;
 
+	if (n_fire < 1)
+		n_fire = 1;
 	gate_holdoff_reset(&h);
-	CHECK(gate_holdoff_update(&h, 0.5, 0.99, 0));            /* nothing fired yet: trusted */
-	CHECK(!gate_holdoff_update(&h, 0.5, 1.00, HEADING_REJECT_FIELD));
-	for (int i = 1; i <= 80; i++) {
-		if (gate_holdoff_update(&h, 0.5, 1.00 + i * 0.01, 0)) {
-			first_trusted = i;
-			break;
+	for (long i = 0; i < n; i++) {
+		double t = 1.0 + (double)i / rate_hz;
+		bool trusted = gate_holdoff_update(&h, cfg, t, i < n_fire ? HEADING_REJECT_FIELD : 0);
+
+		if (i < n_fire) {
+			CHECK(!trusted);
+			continue;
 		}
+		if (first_clean < 0.0)
+			first_clean = t;
+		if (trusted)
+			return t - first_clean;
 	}
-	/* first clean sample at 1.01, 0.5 s of clean samples later: 1.51 */
-	CHECK_INT_EQ(first_trusted, 51);
+	return -1.0;
+}
 
-	/* a gate inside the hold-off starts it again */
+static void test_holdoff_timing(void)
+{
+	static const double rates_hz[] = { 50.0, 100.0, 400.0 };
+	struct gate_config cfg, fixed;
+	struct gate_holdoff h;
+
+	gate_config_defaults(&cfg);
+	/* the old fixed hold-off is floor = cap: first clean sample at 1.01, trusted 0.5 s later */
+	fixed = cfg;
+	fixed.holdoff_floor_s = fixed.holdoff_s;
+	CHECK_NEAR(holdoff_held_s(&fixed, 100.0, 0.01), 0.5, 1e-9);
+
+	/* In proportion, the same in seconds at every rate (to one sample period): a blip of one
+	 * sample costs the 0.1 s floor, a 0.1 s firing 2 x 0.1 s, one of 0.2 s 0.4 s, a long one
+	 * (1 s, 3 s) the full 0.5 s. */
+	for (size_t r = 0; r < sizeof(rates_hz) / sizeof(rates_hz[0]); r++) {
+		double period = 1.0 / rates_hz[r];
+
+		CHECK_NEAR(holdoff_held_s(&cfg, rates_hz[r], period), 0.1, period);
+		CHECK_NEAR(holdoff_held_s(&cfg, rates_hz[r], 2.0 * period), 0.1, period);
+		CHECK_NEAR(holdoff_held_s(&cfg, rates_hz[r], 0.1), 0.2, 2.0 * period + 1e-9);
+		CHECK_NEAR(holdoff_held_s(&cfg, rates_hz[r], 0.2), 0.4, 2.0 * period + 1e-9);
+		CHECK_NEAR(holdoff_held_s(&cfg, rates_hz[r], 1.0), 0.5, period);
+		CHECK_NEAR(holdoff_held_s(&cfg, rates_hz[r], 3.0), 0.5, period);
+	}
+	CHECK_NEAR(gate_holdoff_required_s(&cfg, 0.0), 0.1, 1e-12);
+	CHECK_NEAR(gate_holdoff_required_s(&cfg, 0.15), 0.3, 1e-12);
+	CHECK_NEAR(gate_holdoff_required_s(&cfg, 10.0), 0.5, 1e-12);
+
+	/* a gate inside the hold-off extends the same firing: fired at 0.0 and 0.4, clean from
+	 * 0.5, so it lasted 0.5 s and earns the full 0.5 s: trusted at 1.0 */
 	gate_holdoff_reset(&h);
-	CHECK(!gate_holdoff_update(&h, 0.5, 0.0, HEADING_REJECT_DIP));
-	CHECK(!gate_holdoff_update(&h, 0.5, 0.3, 0));
-	CHECK(!gate_holdoff_update(&h, 0.5, 0.4, HEADING_REJECT_DIP));
-	CHECK(!gate_holdoff_update(&h, 0.5, 0.5, 0));
-	CHECK(!gate_holdoff_update(&h, 0.5, 0.9, 0));
-	CHECK(gate_holdoff_update(&h, 0.5, 1.0, 0));
-	CHECK(gate_holdoff_update(&h, 0.5, 1.01, 0));
+	CHECK(!gate_holdoff_update(&h, &cfg, 0.0, HEADING_REJECT_DIP));
+	CHECK(!gate_holdoff_update(&h, &cfg, 0.3, 0));
+	CHECK(!gate_holdoff_update(&h, &cfg, 0.4, HEADING_REJECT_DIP));
+	CHECK(!gate_holdoff_update(&h, &cfg, 0.5, 0));
+	CHECK(!gate_holdoff_update(&h, &cfg, 0.9, 0));
+	CHECK(gate_holdoff_update(&h, &cfg, 1.0, 0));
+	CHECK(gate_holdoff_update(&h, &cfg, 1.01, 0));
 
 	/* zero hold-off: trusted on the first clean sample */
+	cfg.holdoff_s = 0.0;
 	gate_holdoff_reset(&h);
-	CHECK(!gate_holdoff_update(&h, 0.0, 0.0, HEADING_REJECT_RATE));
-	CHECK(gate_holdoff_update(&h, 0.0, 0.01, 0));
+	CHECK(gate_holdoff_update(&h, &cfg, 0.99, 0));            /* nothing fired yet: trusted */
+	CHECK(!gate_holdoff_update(&h, &cfg, 1.0, HEADING_REJECT_RATE));
+	CHECK(gate_holdoff_update(&h, &cfg, 1.01, 0));
 }
 
 enum disturbance { D_FIELD, D_DIP, D_GRAVITY, D_DISRUPTOR, D_SAT_MAG, D_SAT_ACCEL };
@@ -752,12 +794,13 @@ static void test_local_small_disturbance(void)
 	CHECK_MSG(caught_site < moved_site * 90 / 100, "site gates alone caught %ld of %ld", caught_site, moved_site);
 
 	/* Across the field the change is inside the noise of one sample: the local gates add
-	 * what they can see (measured 91 % against 71 %), the rest is for a flagged line. */
+	 * what they can see (measured 82 % against 38 %; 91 % with the old fixed 0.5 s hold-off,
+	 * whose tail after an unrelated firing caught the rest), the rest is for a flagged line. */
 	local_pulse_run(across_ut, true, true, &moved, &caught, &rejected);
 	local_pulse_run(across_ut, false, true, &moved_site, &caught_site, &rejected);
 	printf("5 uT across the field: %ld samples moved > 2 deg; caught %.1f %% with the local gates, %.1f %% "
 	       "by the site gates alone\n", moved, 100.0 * caught / moved, 100.0 * caught_site / moved_site);
-	CHECK_MSG(caught >= moved * 85 / 100 && caught >= caught_site + moved / 10,
+	CHECK_MSG(caught >= moved * 80 / 100 && caught >= caught_site + moved / 10,
 		  "across the field: local %ld, site alone %ld of %ld", caught, caught_site, moved);
 
 	local_pulse_run(motor_ut, true, false, &moved, &caught, &rejected);

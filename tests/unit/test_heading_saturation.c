@@ -50,8 +50,9 @@ int main(void)
 	}
 	CHECK(engine.counters.rejected[5] >= 10); /* bit 5 = saturated */
 
-	/* Clean again: held for the hold-off (0.5 s default), then trusted. */
-	double clean_start = t;
+	/* Clean again: held for the hold-off the 0.1 s of clipping earned (2 x 0.1 s with the
+	 * defaults, gates.h), then trusted. */
+	double clean_start = t, holdoff_s = gate_holdoff_required_s(&cfg.gates, 0.1);
 	double first_valid = -1.0;
 
 	for (int i = 0; i < 100; i++, t += 0.01) {
@@ -63,8 +64,8 @@ int main(void)
 		if (!out.valid)
 			CHECK_INT_EQ(out.reject, HEADING_REJECT_HOLDOFF);
 	}
-	CHECK_MSG(first_valid - clean_start >= cfg.gates.holdoff_s - 0.011 &&
-			  first_valid - clean_start <= cfg.gates.holdoff_s + 0.02,
-		  "trusted again after %.3f s, hold-off %.3f s", first_valid - clean_start, cfg.gates.holdoff_s);
+	CHECK_NEAR(holdoff_s, 0.2, 1e-9);
+	CHECK_MSG(first_valid - clean_start >= holdoff_s - 0.011 && first_valid - clean_start <= holdoff_s + 0.02,
+		  "trusted again after %.3f s, hold-off %.3f s", first_valid - clean_start, holdoff_s);
 	return check_exit();
 }

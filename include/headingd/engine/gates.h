@@ -1,6 +1,7 @@
 /* gates: the checks that decide whether one sample's heading can be trusted. Each gate is
  * a pure function that names itself (its HEADING_REJECT_* bit in heading_engine.h); the
- * hold-off keeps the magnetometer distrusted for a while after any gate fired.
+ * hold-off keeps the magnetometer distrusted for a while after any gate fired, in
+ * proportion to how long it fired.
  *
  *   field      |m| vs the expected total field (WMM at the site, or the calibration's
  *              reference) +- percent: iron nearby, a motor, a bad calibration.
@@ -27,6 +28,10 @@
  *              tilt error x tan(inclination). At one instant such an acceleration looks
  *              like a rotation about the field axis; a robot on a floor cannot pitch or
  *              roll quickly, so a fast change of the tilt is taken as acceleration.
+ * noise      (part of field, dip and rate) each tolerance is at least noise_sigmas times the
+ *            noise this sensor shows here (gate_noise.h): the configured values are floors.
+ *            At 25 uT and 0.6 uT of noise |m| scatters by 2.4 %, the dip by 1.4 deg and the
+ *            heading by 3 deg; the fixed 4 % / 2 deg / 5 deg fired on that noise alone.
  * No I/O, no globals. */
 #ifndef HEADINGD_GATES_H
 #define HEADINGD_GATES_H
@@ -43,7 +48,10 @@ struct gate_config {
 	bool rate_enabled;
 	double max_turn_rate_dps;         /* faster heading change than this is not the robot */
 	double rate_allowance_deg;        /* heading noise allowed on top of max rate * elapsed */
-	double holdoff_s;                 /* clean time needed after a gate before trusting again */
+	double holdoff_s;                 /* the longest hold-off: clean time needed after a gate */
+	double holdoff_floor_s;           /* the shortest, after a one-sample firing */
+	double holdoff_ratio;             /* hold-off = ratio x the firing's duration, within the two */
+	double noise_sigmas;              /* tolerances >= this many sigma of the noise; 0 = off */
 	bool local_enabled;               /* field and dip also against their slow local averages */
 	double local_field_tolerance_pct; /* |m| vs its local average, +- percent */
 	double local_dip_tolerance_deg;   /* dip vs its local average, +- degrees */
@@ -54,8 +62,9 @@ struct gate_config {
 	double tilt_time_constant_s;      /* of the slow average (slopes adapt at this pace) */
 };
 
-/* field 15 %, dip 5 deg, gravity 0.6 m/s^2, rate 180 deg/s + 5 deg, hold-off 0.5 s;
- * local on (4 %, 2 deg, 20 s); tilt off (2 deg of heading, 1 s when enabled). */
+/* field 15 %, dip 5 deg, gravity 0.6 m/s^2, rate 180 deg/s + 5 deg, hold-off 2 x the
+ * firing within 0.1..0.5 s; local on (4 %, 2 deg, 20 s); tolerances >= 5 sigma of the
+ * noise; tilt off (2 deg of heading, 1 s when enabled). */
 void gate_config_defaults(struct gate_config *cfg);
 
 /* expected_ut <= 0 or non-finite means "unknown": the gate cannot judge and stays quiet. */
@@ -92,24 +101,44 @@ struct gate_inputs {
 	bool disruptor_active;
 	unsigned saturated_bits;
 	double tilt_heading_shift_deg; /* gate_tilt_heading_shift_deg; NaN: not judged */
+	bool has_noise;                /* gate_noise_sigma is ready */
+	double field_sigma_ut;         /* 1-sigma scatter of |m| about its local average */
+	double dip_sigma_deg;          /* and of the dip */
 };
 
-/* All enabled gates; returns the HEADING_REJECT_* bits that fired (0 = clean). */
+/* The tolerances gate_evaluate_all applies to in: cfg's, each raised to noise_sigmas times
+ * the noise where that is larger. |m|'s sigma as a percentage of the field expected (the
+ * local average, else the site's); the rate allowance from the heading noise
+ * (gate_noise_heading_sigma_deg at the local, else the expected, dip), times sqrt(2): the
+ * gate compares two noisy headings. Without in->has_noise, or with noise_sigmas 0: cfg. */
+void gate_config_for_noise(const struct gate_config *cfg, const struct gate_inputs *in, struct gate_config *out);
+
+/* All enabled gates (at gate_config_for_noise's tolerances); returns the HEADING_REJECT_*
+ * bits that fired (0 = clean). */
 unsigned gate_evaluate_all(const struct gate_config *cfg, const struct gate_inputs *in);
 
-/* Hold-off after a gate: the magnetometer is trusted again only after holdoff_s of clean
- * samples (measured from the first clean one). */
+/* Hold-off after a gate, in proportion to what fired: after a firing that began at t0 and
+ * whose first clean sample came at t1, the magnetometer is trusted again after
+ * min(holdoff_s, max(holdoff_floor_s, holdoff_ratio * (t1 - t0))) of clean samples
+ * (measured from the first clean one). A gate that fires again before that extends the same
+ * firing, so a disturbance that comes and goes earns the full hold-off. In seconds, not
+ * samples: the same at 50, 100 and 400 Hz. */
 struct gate_holdoff {
 	bool pending;          /* a gate fired and the hold-off has not yet run out */
+	double fired_since_s;  /* t0: the first firing sample of this firing */
 	bool have_clean;
 	double clean_since_s;  /* time of the first clean sample of the current clean run */
+	double required_s;     /* the hold-off this firing earned (set at its first clean sample) */
 };
 
 void gate_holdoff_reset(struct gate_holdoff *h);
 
+/* The hold-off a firing of duration_s earns under cfg. */
+double gate_holdoff_required_s(const struct gate_config *cfg, double duration_s);
+
 /* Feed one sample's gate bits at t_s. Returns true when the sample can be trusted, false
  * when it is gated or (fired == 0) still inside the hold-off. */
-bool gate_holdoff_update(struct gate_holdoff *h, double holdoff_s, double t_s, unsigned fired);
+bool gate_holdoff_update(struct gate_holdoff *h, const struct gate_config *cfg, double t_s, unsigned fired);
 
 /* The local field: slow averages of |m| and of the dip over trusted samples (no gate fired,
  * hold-off over), a cumulative mean until local_time_constant_s of data. They judge only

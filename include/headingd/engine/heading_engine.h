@@ -16,6 +16,7 @@
 #include "headingd/engine/calib_model.h"
 #include "headingd/engine/heading.h"
 #include "headingd/engine/gates.h"
+#include "headingd/engine/gate_noise.h"
 #include "headingd/engine/motion.h"
 #include "headingd/engine/heading_filter.h"
 #include "headingd/engine/mount.h"
@@ -43,6 +44,8 @@ struct heading_engine {
 	struct gate_holdoff holdoff;
 	struct gate_tilt tilt;         /* the tilt gate's slow average (gates.h) */
 	struct gate_local local;       /* the local field and dip averages (gates.h) */
+	struct gate_noise noise;       /* the sensor's noise here (gate_noise.h) */
+	double last_mag_raw_ut[3];     /* the last reading, to tell a fresh one from a repeat */
 	struct motion_state motion;    /* the robot's odometry, when it sends any (motion.h) */
 	bool have_good;
 	double good_raw_heading_deg;   /* last trusted tilt heading (the rate gate's reference) */
@@ -52,8 +55,10 @@ struct heading_engine {
 
 /* How a sample is treated (heading_engine.c):
  * - reject bits FIELD..SATURATED and TILT are gates: the output holds the last good heading
- *   (NaN before the first), valid = false, and a hold-off of holdoff_s clean samples
- *   (HOLDOFF) follows before the magnetometer is trusted again.
+ *   (NaN before the first), valid = false, and a hold-off in proportion to the firing
+ *   (HOLDOFF; gate_holdoff_update: 2 x its duration, 0.1 to 0.5 s by default) follows
+ *   before the magnetometer is trusted again. The tolerances follow the noise learnt from
+ *   the readings (gate_noise.h).
  * - SENSOR: no accel or mag in the sample, or no heading exists (zero vector, field along
  *   gravity, x axis vertical): held like a gate, but no hold-off of its own.
  * - UNCALIBRATED (require_calibration and no magnetometer calibration) is a flag, not a
@@ -61,7 +66,8 @@ struct heading_engine {
  * pitch, roll, field and dip always describe the current sample (NaN when missing). */
 
 /* Sensible defaults: identity mount, gates on (field 15 %, dip 5 deg, gravity 0.6 m/s^2,
- * rate 180 deg/s + 5 deg, hold-off 0.5 s) except tilt (ground robots; off), accel low-pass
+ * rate 180 deg/s + 5 deg, each at least 5 sigma of the noise; hold-off 2 x the firing
+ * within 0.1..0.5 s) except tilt (ground robots; off), accel low-pass
  * 5 Hz, smoothing off, calibration not required. (mount_config_parse_remap is in mount.h.) */
 void heading_engine_config_defaults(struct heading_engine_config *cfg);
 
