@@ -227,7 +227,11 @@ double gate_holdoff_required_s(const struct gate_config *cfg, double duration_s)
 bool gate_holdoff_update(struct gate_holdoff *h, const struct gate_config *cfg, double t_s, unsigned fired)
 {
 	if (fired) {
-		if (!h->pending || t_s < h->fired_since_s)
+		/* A firing soon after the last hold-off ran out (within holdoff_s) continues that
+		 * firing: a disturbance that flickers across the tolerances is one disturbance. */
+		if ((!h->pending && !(h->have_released && t_s >= h->released_s &&
+				      t_s - h->released_s <= cfg->holdoff_s + GATE_TIME_EPS_S)) ||
+		    t_s < h->fired_since_s)
 			h->fired_since_s = t_s;
 		h->pending = true;
 		h->have_clean = false;
@@ -245,6 +249,8 @@ bool gate_holdoff_update(struct gate_holdoff *h, const struct gate_config *cfg, 
 	if (t_s - h->clean_since_s + GATE_TIME_EPS_S >= h->required_s) {
 		h->pending = false;
 		h->have_clean = false;
+		h->have_released = true;
+		h->released_s = t_s;
 		return true;
 	}
 	return false;

@@ -185,6 +185,22 @@ static void test_holdoff_timing(void)
 	CHECK(gate_holdoff_update(&h, &cfg, 1.0, 0));
 	CHECK(gate_holdoff_update(&h, &cfg, 1.01, 0));
 
+	/* A firing soon after a hold-off ran out continues it: a blip at 1.00 (trusted again at
+	 * 1.11), another at 1.20, clean from 1.21: one firing of 0.21 s, held 0.42 s, trusted
+	 * at 1.63. A blip 0.6 s after the release (more than holdoff_s) is a firing of its own. */
+	gate_holdoff_reset(&h);
+	CHECK(!gate_holdoff_update(&h, &cfg, 1.00, HEADING_REJECT_FIELD));
+	for (int i = 1; i <= 10; i++)
+		CHECK(!gate_holdoff_update(&h, &cfg, 1.00 + 0.01 * i, 0));
+	CHECK(gate_holdoff_update(&h, &cfg, 1.11, 0));
+	CHECK(!gate_holdoff_update(&h, &cfg, 1.20, HEADING_REJECT_FIELD));
+	CHECK(!gate_holdoff_update(&h, &cfg, 1.21, 0));
+	CHECK(!gate_holdoff_update(&h, &cfg, 1.62, 0));
+	CHECK(gate_holdoff_update(&h, &cfg, 1.63, 0));
+	CHECK(!gate_holdoff_update(&h, &cfg, 2.24, HEADING_REJECT_FIELD));
+	CHECK(!gate_holdoff_update(&h, &cfg, 2.25, 0));
+	CHECK(gate_holdoff_update(&h, &cfg, 2.35, 0));
+
 	/* zero hold-off: trusted on the first clean sample */
 	cfg.holdoff_s = 0.0;
 	gate_holdoff_reset(&h);

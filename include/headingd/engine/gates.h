@@ -120,15 +120,18 @@ unsigned gate_evaluate_all(const struct gate_config *cfg, const struct gate_inpu
 /* Hold-off after a gate, in proportion to what fired: after a firing that began at t0 and
  * whose first clean sample came at t1, the magnetometer is trusted again after
  * min(holdoff_s, max(holdoff_floor_s, holdoff_ratio * (t1 - t0))) of clean samples
- * (measured from the first clean one). A gate that fires again before that extends the same
- * firing, so a disturbance that comes and goes earns the full hold-off. In seconds, not
- * samples: the same at 50, 100 and 400 Hz. */
+ * (measured from the first clean one). A gate that fires again before that, or within
+ * holdoff_s after it ran out, extends the same firing (t0 stays), so a disturbance that
+ * flickers across the tolerances earns the full hold-off. In seconds, not samples: the same
+ * at 50, 100 and 400 Hz. */
 struct gate_holdoff {
 	bool pending;          /* a gate fired and the hold-off has not yet run out */
 	double fired_since_s;  /* t0: the first firing sample of this firing */
 	bool have_clean;
 	double clean_since_s;  /* time of the first clean sample of the current clean run */
 	double required_s;     /* the hold-off this firing earned (set at its first clean sample) */
+	bool have_released;
+	double released_s;     /* when the last hold-off ran out */
 };
 
 void gate_holdoff_reset(struct gate_holdoff *h);
