@@ -311,6 +311,9 @@ static const struct config_key keys[] = {
 	K_STRING("socket", "admin_group", socket.admin_group, false, "a group name, or empty"),
 	K_INT("socket", "max_clients", socket.max_clients, 1, 1024),
 	K_INT("socket", "max_line_bytes", socket.max_line_bytes, 256, 65536),
+	K_DOUBLE("socket", "idle_timeout_s", socket.idle_timeout_s, 0, 86400),
+	K_INT("socket", "max_clients_per_uid", socket.max_clients_per_uid, 0, 1024),
+	K_INT("socket", "reserved_clients", socket.reserved_clients, 0, 1023),
 
 	/* [log] */
 	K_CUSTOM("log", "level", log_level, parse_log_level, "error, warning, info or debug"),

@@ -50,6 +50,9 @@ void config_defaults(struct headingd_config *cfg)
 	cfg->socket.mode = 0660;
 	cfg->socket.max_clients = 16;
 	cfg->socket.max_line_bytes = 4096;
+	cfg->socket.idle_timeout_s = 60.0;
+	cfg->socket.max_clients_per_uid = 8;
+	cfg->socket.reserved_clients = 2;
 
 	cfg->log_level = LOG_LEVEL_INFO;
 }

@@ -339,12 +339,18 @@ static void on_disconnected(void *user, uint64_t client_id)
 	daemon_calibration_client_gone(&d->calibration, client_id);
 }
 
+static void on_sample_timer(void *ctx, int fd, uint32_t events);
+
+/* Sampling and publishing come first: a sample due while clients kept the loop busy is taken
+ * before their requests (the timer fd is non-blocking; nothing due, nothing read). */
 static void on_socket(void *ctx, int fd, uint32_t events)
 {
 	struct daemon *d = ctx;
 
 	(void)fd;
 	(void)events;
+	if (d->timer_fd >= 0)
+		on_sample_timer(d, d->timer_fd, 0);
 	socket_server_dispatch(d->server);
 }
 
@@ -363,6 +369,9 @@ static int socket_open(struct daemon *d, struct error_info *err)
 	sc.admin_group = d->cfg.socket.admin_group[0] ? d->cfg.socket.admin_group : NULL;
 	sc.max_clients = (unsigned)d->cfg.socket.max_clients;
 	sc.max_line_bytes = (size_t)d->cfg.socket.max_line_bytes;
+	sc.idle_timeout_s = d->cfg.socket.idle_timeout_s;
+	sc.max_clients_per_uid = (unsigned)d->cfg.socket.max_clients_per_uid;
+	sc.reserved_clients = (unsigned)d->cfg.socket.reserved_clients;
 	d->server = socket_server_open(&sc, &cb, err);
 	if (!d->server)
 		return err->code;

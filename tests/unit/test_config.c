@@ -98,6 +98,9 @@ static const struct {
 	{ "socket", "admin_group", "wheel" },
 	{ "socket", "max_clients", "4" },
 	{ "socket", "max_line_bytes", "1024" },
+	{ "socket", "idle_timeout_s", "30" },
+	{ "socket", "max_clients_per_uid", "3" },
+	{ "socket", "reserved_clients", "1" },
 	{ "log", "level", "debug" },
 };
 #define TEST_VALUE_COUNT (sizeof(test_values) / sizeof(test_values[0]))
@@ -139,6 +142,9 @@ static void test_defaults(void)
 	CHECK_INT_EQ(cfg.socket.mode, 0660);
 	CHECK_INT_EQ(cfg.socket.max_clients, 16);
 	CHECK_INT_EQ(cfg.socket.max_line_bytes, 4096);
+	CHECK_NEAR(cfg.socket.idle_timeout_s, 60, 0);
+	CHECK_INT_EQ(cfg.socket.max_clients_per_uid, 8);
+	CHECK_INT_EQ(cfg.socket.reserved_clients, 2);
 	CHECK(!strcmp(cfg.calibration.file, "/var/lib/headingd/calibration.json"));
 	CHECK_INT_EQ(cfg.disruptor_count, 0);
 	CHECK_INT_EQ(cfg.log_level, LOG_LEVEL_INFO);

@@ -176,20 +176,32 @@ static json_t *request(struct socket_server *srv, struct tclient *c, const char 
 	return tclient_next(srv, c, 2000);
 }
 
+static void test_config(struct socket_server_config *cfg, const char *group, unsigned mode)
+{
+	socket_server_config_defaults(cfg);
+	cfg->path = sock_path;
+	cfg->mode = mode;
+	cfg->group = group;
+	cfg->max_clients = 4;
+	cfg->max_line_bytes = LINE_MAX_BYTES;
+	cfg->max_output_bytes = QUEUE_BYTES;
+}
+
+static struct socket_server *open_server_with(struct fake_daemon *d, const struct socket_server_config *cfg,
+					      struct error_info *err)
+{
+	struct socket_server_callbacks cb = { d, fake_status, fake_control, fake_disconnected };
+
+	return socket_server_open(cfg, &cb, err);
+}
+
 static struct socket_server *open_server(struct fake_daemon *d, const char *group, unsigned mode,
 					 struct error_info *err)
 {
 	struct socket_server_config cfg;
-	struct socket_server_callbacks cb = { d, fake_status, fake_control, fake_disconnected };
 
-	socket_server_config_defaults(&cfg);
-	cfg.path = sock_path;
-	cfg.mode = mode;
-	cfg.group = group;
-	cfg.max_clients = 4;
-	cfg.max_line_bytes = LINE_MAX_BYTES;
-	cfg.max_output_bytes = QUEUE_BYTES;
-	return socket_server_open(&cfg, &cb, err);
+	test_config(&cfg, group, mode);
+	return open_server_with(d, &cfg, err);
 }
 
 static void test_socket_file(void)
@@ -510,7 +522,7 @@ static void test_limits_and_half_close(void)
 	CHECK_INT_EQ(tclient_connect(&c[4]), 0);
 	obj = tclient_next(srv, &c[4], 2000);
 	CHECK(is_class(obj, "ERROR"));
-	CHECK(obj && strstr(json_string_value(json_object_get(obj, "message")), "too many clients") != NULL);
+	CHECK(obj && strstr(json_string_value(json_object_get(obj, "message")), "no free client slot") != NULL);
 	json_decref(obj);
 	obj = tclient_next(srv, &c[4], 500);
 	CHECK(obj == NULL && c[4].eof);
@@ -702,6 +714,283 @@ static void test_authorisation(void)
 	chmod(dir, 0700);
 }
 
+
+static bool message_has(const json_t *obj, const char *text)
+{
+	const char *m = json_string_value(json_object_get(obj, "message"));
+
+	return m && strstr(m, text) != NULL;
+}
+
+/* A pipelined burst is throttled, not dropped: 500 polls sent at once into a queue that holds
+ * about 20 replies all get their reply, in order, while the client reads slowly; and one
+ * dispatch answers at most the per-turn budget (4 requests) of one client. */
+static void test_pipelined_burst(void)
+{
+	enum { N = 500 };
+	struct fake_daemon d = { 0 };
+	struct error_info err;
+	struct socket_server *srv = open_server(&d, NULL, 0660, &err);
+	struct socket_server_stats stats;
+	struct heading_output h;
+	struct pollfd p;
+	struct tclient c;
+	static char burst[N * 16];
+	json_t *obj;
+	int i, got = 0, wrong = 0, after_one = 0, sndbuf = 4096;
+	double end;
+
+	CHECK_MSG(srv != NULL, "%s", err.text);
+	if (!srv)
+		return;
+	memset(&h, 0, sizeof(h));
+	h.valid = true;
+	h.heading_mag_deg = 123.0;
+	socket_server_broadcast_heading(srv, &h, 1);
+	CHECK_INT_EQ(tclient_connect(&c), 0);
+	obj = tclient_next(srv, &c, 2000);
+	CHECK(is_class(obj, "VERSION"));
+	json_decref(obj);
+	/* the budget: 100 status requests, one dispatch, at most 4 replies */
+	for (i = 0; i < 100; i++)
+		tclient_send(&c, "{\"cmd\":\"status\"}\n");
+	p = (struct pollfd){ .fd = socket_server_fd(srv), .events = POLLIN };
+	CHECK(poll(&p, 1, 1000) == 1);
+	socket_server_dispatch(srv);
+	usleep(20000);
+	tclient_fill(&c);
+	while ((obj = tclient_take(&c)) != NULL) {
+		after_one += is_class(obj, "STATUS");
+		json_decref(obj);
+	}
+	CHECK_MSG(after_one >= 1 && after_one <= 4, "%d replies after one dispatch, budget 4", after_one);
+	for (i = after_one; i < 100; i++) {
+		obj = tclient_next(srv, &c, 2000);
+		wrong += !is_class(obj, "STATUS");
+		json_decref(obj);
+	}
+	CHECK_INT_EQ(wrong, 0);
+	/* the burst: the kernel buffers on the client's side are small, so the server's queue
+	 * (QUEUE_BYTES) is what fills */
+	setsockopt(c.fd, SOL_SOCKET, SO_RCVBUF, &sndbuf, sizeof(sndbuf));
+	burst[0] = '\0';
+	for (i = 0; i < N; i++)
+		strcat(burst, "{\"cmd\":\"poll\"}\n");
+	tclient_send(&c, burst);
+	pump(srv, 200);   /* the client reads nothing meanwhile */
+	socket_server_get_stats(srv, &stats);
+	CHECK_INT_EQ(stats.dropped_slow, 0);
+	end = now_s() + 10.0;
+	while (got + wrong < N && now_s() < end && !c.eof) {
+		obj = tclient_next(srv, &c, 100);
+		if (!obj)
+			continue;
+		if (is_class(obj, "HEADING"))
+			got++;
+		else
+			wrong++;
+		json_decref(obj);
+	}
+	CHECK_MSG(got == N, "%d of %d poll replies (%d other)", got, N, wrong);
+	CHECK(!c.eof);
+	socket_server_get_stats(srv, &stats);
+	CHECK_INT_EQ(stats.dropped_slow, 0);
+	printf("pipelined burst: %d of %d replies through a %d-byte queue, %d after one dispatch\n", got, N,
+	       QUEUE_BYTES, after_one);
+	close(c.fd);
+	pump(srv, 5);
+	socket_server_close(srv);
+}
+
+/* Idle: a connection that neither watches nor sends is told why and closed after
+ * idle_timeout_s; a watcher and a client that keeps asking stay. */
+static void test_idle_timeout(void)
+{
+	struct fake_daemon d = { 0 };
+	struct socket_server_config cfg;
+	struct socket_server_stats stats;
+	struct error_info err;
+	struct socket_server *srv;
+	struct tclient idle, watcher, asker;
+	json_t *obj;
+	double end;
+	bool idle_told = false;
+	int asked = 0;
+
+	test_config(&cfg, NULL, 0660);
+	cfg.idle_timeout_s = 0.3;
+	srv = open_server_with(&d, &cfg, &err);
+	CHECK_MSG(srv != NULL, "%s", err.text);
+	if (!srv)
+		return;
+	CHECK_INT_EQ(tclient_connect(&idle), 0);
+	CHECK_INT_EQ(tclient_connect(&watcher), 0);
+	CHECK_INT_EQ(tclient_connect(&asker), 0);
+	obj = request(srv, &watcher, "{\"cmd\":\"watch\"}\n");   /* VERSION */
+	json_decref(obj);
+	obj = tclient_next(srv, &watcher, 1000);                 /* WATCH */
+	CHECK(is_class(obj, "WATCH"));
+	json_decref(obj);
+	obj = tclient_next(srv, &idle, 1000);
+	CHECK(is_class(obj, "VERSION"));
+	json_decref(obj);
+	end = now_s() + 1.2;   /* four idle timeouts */
+	while (now_s() < end) {
+		tclient_send(&asker, "{\"cmd\":\"version\"}\n");
+		asked++;
+		pump(srv, 100);
+		tclient_fill(&asker);
+		while ((obj = tclient_take(&asker)) != NULL)
+			json_decref(obj);
+		tclient_fill(&watcher);
+		while ((obj = tclient_take(&watcher)) != NULL)
+			json_decref(obj);
+	}
+	obj = tclient_next(srv, &idle, 500);
+	idle_told = is_class(obj, "ERROR") && message_has(obj, "idle_timeout_s");
+	json_decref(obj);
+	CHECK(idle_told);
+	obj = tclient_next(srv, &idle, 500);
+	CHECK(obj == NULL && idle.eof);
+	CHECK(!watcher.eof && !asker.eof);
+	socket_server_get_stats(srv, &stats);
+	CHECK_INT_EQ(stats.idle_closed, 1);
+	CHECK_INT_EQ(stats.clients, 2);
+	printf("idle timeout 0.3 s: the idle client closed, the watcher and the asker (%d requests) kept\n", asked);
+	close(idle.fd);
+	close(watcher.fd);
+	close(asker.fd);
+	pump(srv, 5);
+	socket_server_close(srv);
+}
+
+/* Child as nobody: open n connections, report each greeting on report_fd ('V' VERSION, 'S' an
+ * ERROR saying there is no free client slot, 'E' anything else), hold them until hold_fd
+ * closes. */
+static int child_connect_many(int n, int report_fd, int hold_fd)
+{
+	static struct tclient c[8];
+	char byte;
+	int i;
+
+	if (setgroups(0, NULL) < 0 || setgid(65534) < 0 || setuid(65534) < 0)
+		return 10;
+	for (i = 0; i < n && i < 8; i++) {
+		struct pollfd p;
+		json_t *obj = NULL;
+		char r = 'E';
+
+		if (tclient_connect(&c[i]) < 0)
+			return 11;
+		p = (struct pollfd){ .fd = c[i].fd, .events = POLLIN };
+		while (!obj && !c[i].eof && poll(&p, 1, 3000) > 0) {
+			tclient_fill(&c[i]);
+			obj = tclient_take(&c[i]);
+		}
+		if (is_class(obj, "VERSION"))
+			r = 'V';
+		else if (is_class(obj, "ERROR") && message_has(obj, "no free client slot"))
+			r = 'S';
+		json_decref(obj);
+		if (write(report_fd, &r, 1) != 1)
+			return 12;
+	}
+	while (read(hold_fd, &byte, 1) > 0) {
+	}
+	return 0;
+}
+
+/* Run child_connect_many as nobody; the greetings it saw into out (n + 1 bytes). Then, while
+ * nobody holds its connections, connect as the test's user (root): *root_ok tells whether
+ * that got VERSION. */
+static int nobody_holds(struct socket_server *srv, int n, char *out, bool *root_ok)
+{
+	int report[2], hold[2], status = -1, got = 0;
+	struct tclient mine;
+	json_t *obj;
+	double end;
+	pid_t pid;
+
+	if (pipe(report) < 0 || pipe(hold) < 0)
+		return -1;
+	pid = fork();
+	if (pid == 0) {
+		close(report[0]);
+		close(hold[1]);
+		_exit(child_connect_many(n, report[1], hold[0]));
+	}
+	close(report[1]);
+	close(hold[0]);
+	fcntl(report[0], F_SETFL, O_NONBLOCK);
+	end = now_s() + 10.0;
+	while (got < n && now_s() < end) {
+		pump(srv, 2);
+		if (read(report[0], out + got, 1) == 1)
+			got++;
+	}
+	out[got] = '\0';
+	*root_ok = false;
+	if (tclient_connect(&mine) == 0) {
+		obj = tclient_next(srv, &mine, 2000);
+		*root_ok = is_class(obj, "VERSION");
+		json_decref(obj);
+		close(mine.fd);
+	}
+	close(hold[1]);
+	end = now_s() + 5.0;
+	while (waitpid(pid, &status, WNOHANG) == 0 && now_s() < end)
+		pump(srv, 2);
+	close(report[0]);
+	pump(srv, 10);
+	return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+/* An unprivileged user cannot take the slots kept for root, the daemon's user and the admin
+ * group, nor more than max_clients_per_uid. */
+static void test_slots_for_privileged(void)
+{
+	struct fake_daemon d = { 0 };
+	struct socket_server_config cfg;
+	struct socket_server_stats stats;
+	struct error_info err;
+	struct socket_server *srv;
+	char seen[16];
+	bool root_ok;
+
+	if (geteuid() != 0 || !getgrnam("nogroup")) {
+		printf("SKIP slots: needs root (to run a client as nobody) and group nogroup\n");
+		return;
+	}
+	chmod(dir, 0755);
+	/* 6 slots, 2 kept: nobody gets 4; root still gets in */
+	test_config(&cfg, "nogroup", 0660);
+	cfg.max_clients = 6;
+	cfg.reserved_clients = 2;
+	cfg.max_clients_per_uid = 0;
+	srv = open_server_with(&d, &cfg, &err);
+	CHECK_MSG(srv != NULL, "%s", err.text);
+	if (!srv)
+		return;
+	CHECK_INT_EQ(nobody_holds(srv, 6, seen, &root_ok), 0);
+	CHECK_MSG(strcmp(seen, "VVVVSS") == 0, "nobody's 6 connections: %s (want VVVVSS)", seen);
+	CHECK(root_ok);
+	socket_server_get_stats(srv, &stats);
+	CHECK_INT_EQ(stats.refused_full, 2);
+	socket_server_close(srv);
+	/* 3 per uid of 8: nobody gets 3; root still gets in */
+	cfg.max_clients = 8;
+	cfg.max_clients_per_uid = 3;
+	srv = open_server_with(&d, &cfg, &err);
+	CHECK_MSG(srv != NULL, "%s", err.text);
+	if (!srv)
+		return;
+	CHECK_INT_EQ(nobody_holds(srv, 5, seen, &root_ok), 0);
+	CHECK_MSG(strcmp(seen, "VVVSS") == 0, "nobody's 5 connections: %s (want VVVSS)", seen);
+	CHECK(root_ok);
+	socket_server_close(srv);
+	chmod(dir, 0700);
+}
+
 int main(void)
 {
 	signal(SIGPIPE, SIG_IGN);
@@ -715,6 +1004,9 @@ int main(void)
 	test_watchers_and_stuck_client();
 	test_limits_and_half_close();
 	test_authorisation();
+	test_pipelined_burst();
+	test_idle_timeout();
+	test_slots_for_privileged();
 	unlink(sock_path);
 	rmdir(dir);
 	return check_exit();

@@ -92,6 +92,9 @@ struct config_socket {
 	char admin_group[CONFIG_NAME_MAX]; /* "" = only root and the daemon's user may change state */
 	int max_clients;
 	int max_line_bytes;
+	double idle_timeout_s;        /* close connections neither watching nor asking; 0 = never */
+	int max_clients_per_uid;      /* per user (root, the daemon's user, admin_group excepted); 0 = no limit */
+	int reserved_clients;         /* of max_clients, kept for root, the daemon's user and admin_group */
 };
 
 struct headingd_config {

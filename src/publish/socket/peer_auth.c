@@ -56,6 +56,16 @@ bool peer_auth_decide(const struct peer_auth_policy *policy, const struct peer_i
 	return false;
 }
 
+bool peer_auth_check(const struct peer_auth_policy *policy, const struct peer_identity *peer,
+		     char *message, size_t message_size)
+{
+	struct peer_identity id = *peer;
+
+	if (id.uid != 0 && id.uid != policy->daemon_uid && policy->has_admin_group)
+		peer_auth_lookup_groups(&id, NULL);
+	return peer_auth_decide(policy, &id, message, message_size);
+}
+
 int peer_auth_lookup_groups(struct peer_identity *peer, struct error_info *err)
 {
 	struct passwd pw, *found = NULL;

@@ -45,6 +45,14 @@ int socket_client_connect(struct socket_client *client, const char *path, struct
 		socket_client_close(client);
 		return error_info_prefix(err, "no greeting from headingd at %s", path);
 	}
+	if (strcmp(json_string_value(json_object_get(greeting, "class")) ?: "", "ERROR") == 0) {
+		/* Turned away (no free client slot, out of descriptors, ...): the daemon says why. */
+		rc = error_info_set(err, -ECONNREFUSED, "headingd at %s turned the connection away: %s", path,
+				    json_string_value(json_object_get(greeting, "message")) ?: "(no reason given)");
+		json_decref(greeting);
+		socket_client_close(client);
+		return rc;
+	}
 	if (strcmp(json_string_value(json_object_get(greeting, "class")) ?: "", "VERSION") != 0) {
 		json_decref(greeting);
 		socket_client_close(client);

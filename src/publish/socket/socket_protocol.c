@@ -409,6 +409,8 @@ json_t *socket_protocol_build_status(const struct socket_status *st)
 	f |= json_object_set_new(obj, "watchers", json_integer(st->watchers));
 	f |= json_object_set_new(obj, "clients_dropped", json_integer((json_int_t)st->clients_dropped));
 	f |= json_object_set_new(obj, "clients_refused", json_integer((json_int_t)st->clients_refused));
+	f |= json_object_set_new(obj, "clients_idle_closed", json_integer((json_int_t)st->clients_idle_closed));
+	f |= json_object_set_new(obj, "commands_denied", json_integer((json_int_t)st->commands_denied));
 	if (json_is_object(st->extra)) {
 		const char *key;
 		json_t *value;

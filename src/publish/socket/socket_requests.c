@@ -10,16 +10,6 @@
 #include "headingd/publish/socket/peer_auth.h"
 #include "headingd/publish/socket/socket_protocol.h"
 
-static bool authorise(const struct socket_request_context *ctx, char *message, size_t size)
-{
-	struct peer_identity id = ctx->peer;
-
-	/* Only needed (and only looked up) when the quick checks do not decide. */
-	if (id.uid != 0 && id.uid != ctx->policy->daemon_uid && ctx->policy->has_admin_group)
-		peer_auth_lookup_groups(&id, NULL);
-	return peer_auth_decide(ctx->policy, &id, message, size);
-}
-
 static bool send_json(const struct socket_request_context *ctx, json_t *obj)
 {
 	size_t len;
@@ -50,7 +40,7 @@ static enum socket_request_outcome handle_control(const struct socket_request_co
 	if (cmd->requires_auth) {
 		char message[ERROR_INFO_TEXT_MAX];
 
-		if (!authorise(ctx, message, sizeof(message))) {
+		if (!peer_auth_check(ctx->policy, &ctx->peer, message, sizeof(message))) {
 			send_error(ctx, cmd->name, message);
 			return SOCKET_REQUEST_DENIED;
 		}
@@ -64,7 +54,7 @@ static enum socket_request_outcome handle_control(const struct socket_request_co
 		send_error(ctx, cmd->name, "the daemon failed to handle the command; see its log");
 	else
 		send_json(ctx, reply);
-	return SOCKET_REQUEST_DONE;
+	return cmd->requires_auth ? SOCKET_REQUEST_CONTROLLED : SOCKET_REQUEST_DONE;
 }
 
 enum socket_request_outcome socket_requests_handle_line(const struct socket_request_context *ctx, const char *line,

@@ -12,23 +12,33 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/epoll.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
+#include <sys/timerfd.h>
 #include <unistd.h>
 
 #include "headingd/base/byte_queue.h"
+#include "headingd/base/clock.h"
 #include "headingd/base/line_buffer.h"
+#include "headingd/base/rate_limit.h"
 #include "headingd/publish/socket/peer_auth.h"
 #include "headingd/publish/socket/socket_listen.h"
 #include "headingd/publish/socket/socket_requests.h"
 
-/* Work done per dispatch is bounded so that one busy client cannot starve the loop: epoll is
- * level-triggered, so whatever is left is picked up on the next call. */
+/* Work done per dispatch is bounded so that a flood of requests cannot starve the loop (the
+ * sample timer waits behind each dispatch): a client gets at most SERVER_REQUESTS_PER_TURN
+ * lines out of at most SERVER_READ_CHUNK bytes per event. What is left stays in its socket,
+ * which keeps it readable (epoll is level-triggered): the next dispatch picks it up, after
+ * the loop has served its timers. 15 clients pipelining 100 status requests each cost 32 x 4
+ * replies per dispatch at most instead of all 1500 at once. */
 #define SERVER_EVENTS_PER_DISPATCH 32
 #define SERVER_READ_CHUNK 4096
-#define SERVER_READS_PER_EVENT 4
+#define SERVER_REQUESTS_PER_TURN 4
 #define SERVER_ACCEPTS_PER_EVENT 16
 #define SERVER_LISTEN_BACKLOG 16
 #define SERVER_LISTEN_TAG 0
+#define SERVER_TIMER_TAG UINT64_MAX  /* never a client's: slots stop at 4096 */
+#define SERVER_LOG_INTERVAL_S 10.0  /* refusals and denials a client can provoke at will */
 
 struct socket_server_client {
 	int fd;                 /* -1: free slot */
@@ -36,6 +46,9 @@ struct socket_server_client {
 	struct socket_peer peer;
 	bool read_closed;       /* peer shut down its writing side */
 	bool out_armed;         /* EPOLLOUT registered */
+	bool throttled;         /* not read until its output queue has drained */
+	bool in_control;        /* gave an authorised control command: may wait without sending */
+	double last_active_s;   /* connected, sent a line or was sent a reply to a command */
 	struct line_buffer in;  /* bounded at max_line_bytes */
 	struct byte_queue out;  /* bounded at max_output_bytes */
 	struct socket_server *srv;
@@ -51,6 +64,9 @@ struct socket_server {
 	int epoll_fd;
 	int listen_fd;
 	int spare_fd;           /* reserve for turning clients away when out of descriptors */
+	int timer_fd;           /* the idle sweep, -1 without idle_timeout_s */
+	struct rate_limit refusal_log;
+	struct rate_limit denied_log;
 	struct socket_listen_file file;
 	struct socket_server_client *clients; /* max_clients slots */
 	uint64_t next_client_id;
@@ -81,6 +97,10 @@ void socket_server_config_defaults(struct socket_server_config *cfg)
 	cfg->max_clients = 16;
 	cfg->max_line_bytes = 4096;
 	cfg->max_output_bytes = 65536;
+	cfg->idle_timeout_s = 60.0;
+	cfg->max_clients_per_uid = 8;
+	cfg->reserved_clients = 2;
+	cfg->reserved_fds = 32;
 }
 
 static uint64_t event_tag(const struct socket_server *srv, const struct socket_server_client *c)
@@ -92,7 +112,8 @@ static int client_update_events(struct socket_server *srv, struct socket_server_
 {
 	struct epoll_event ev = { 0 };
 
-	ev.events = (c->read_closed ? 0u : (uint32_t)EPOLLIN) | (c->out_armed ? (uint32_t)EPOLLOUT : 0u);
+	ev.events = (c->read_closed || c->throttled ? 0u : (uint32_t)EPOLLIN) |
+		    (c->out_armed ? (uint32_t)EPOLLOUT : 0u);
 	ev.data.u64 = event_tag(srv, c);
 	return epoll_ctl(srv->epoll_fd, EPOLL_CTL_MOD, c->fd, &ev);
 }
@@ -179,6 +200,7 @@ static void client_flush(struct socket_server *srv, struct socket_server_client 
 		byte_queue_consume(&c->out, (size_t)n);
 	}
 	c->out_armed = false;
+	c->throttled = false;   /* all it asked for is out: read its next requests */
 	if (c->read_closed && !c->peer.watching) {
 		/* Said everything it asked for and hung up its side: done. */
 		client_close(srv, c, true);
@@ -245,6 +267,8 @@ static void origin_status(void *user, struct socket_status *st)
 	st->watchers = srv->stats.watchers;
 	st->clients_dropped = srv->stats.dropped_slow;
 	st->clients_refused = srv->stats.refused_full;
+	st->clients_idle_closed = srv->stats.idle_closed;
+	st->commands_denied = srv->stats.denied;
 }
 
 static json_t *origin_control(void *user, const struct socket_command *cmd)
@@ -280,12 +304,21 @@ static void request_context_init(struct socket_request_context *ctx, struct requ
 	ctx->user = o;
 }
 
-static void request_count(struct socket_server *srv, enum socket_request_outcome outcome)
+static void request_count(struct socket_server *srv, const struct socket_peer *peer,
+			  enum socket_request_outcome outcome)
 {
+	unsigned long held_back;
+
 	if (outcome == SOCKET_REQUEST_MALFORMED)
 		srv->stats.malformed++;
-	else if (outcome == SOCKET_REQUEST_DENIED)
-		srv->stats.denied++;
+	if (outcome != SOCKET_REQUEST_DENIED)
+		return;
+	srv->stats.denied++;
+	if (rate_limit_allow(&srv->denied_log, clock_monotonic_s(), &held_back))
+		log_warning("socket: denied a state-changing command to client %llu (uid %ld, pid %ld): not root, "
+			    "the daemon's user or in [socket] admin_group (%lu more denials not logged; "
+			    "%lu in all)", (unsigned long long)peer->client_id, (long)peer->uid, (long)peer->pid,
+			    held_back, srv->stats.denied);
 }
 
 /* line_buffer sink: the client is alive while these return true. */
@@ -294,10 +327,17 @@ static bool client_on_line(void *user, const char *line, size_t len)
 	struct socket_server_client *c = user;
 	struct request_origin origin = { c->srv, c, c->generation };
 	struct socket_request_context ctx;
+	struct socket_peer peer = c->peer;   /* a copy: the line may close the connection */
+	enum socket_request_outcome outcome;
 
 	request_context_init(&ctx, &origin);
-	request_count(c->srv, socket_requests_handle_line(&ctx, line, len));
-	return client_alive(c, origin.generation);
+	outcome = socket_requests_handle_line(&ctx, line, len);
+	request_count(c->srv, &peer, outcome);
+	if (!client_alive(c, origin.generation))
+		return false;
+	if (outcome == SOCKET_REQUEST_CONTROLLED)
+		c->in_control = true;
+	return true;
 }
 
 /* An over-long line gets one ERROR and is skipped up to its newline; the connection stays. */
@@ -308,45 +348,83 @@ static bool client_on_overflow(void *user)
 	struct socket_request_context ctx;
 
 	request_context_init(&ctx, &origin);
-	request_count(c->srv, socket_requests_handle_overflow(&ctx, c->srv->cfg.max_line_bytes));
+	request_count(c->srv, &c->peer, socket_requests_handle_overflow(&ctx, c->srv->cfg.max_line_bytes));
 	return client_alive(c, origin.generation);
 }
 
+/* Bytes of buf up to and including its first newline, or all of them. */
+static size_t first_line_bytes(const char *buf, size_t n)
+{
+	const char *nl = memchr(buf, '\n', n);
+
+	return nl ? (size_t)(nl - buf) + 1 : n;
+}
+
+static void client_read_eof(struct socket_server *srv, struct socket_server_client *c)
+{
+	const struct line_buffer_sink sink = { client_on_line, client_on_overflow, c };
+
+	/* Half-close: a last line without newline still counts, replies still go out; watchers
+	 * keep streaming until their socket fails. */
+	if (!line_buffer_finish(&c->in, &sink))
+		return;
+	c->read_closed = true;
+	if (byte_queue_size(&c->out) == 0 && !c->peer.watching)
+		client_close(srv, c, true);
+	else if (client_update_events(srv, c) < 0)
+		client_close(srv, c, true);
+}
+
+/* One turn of a client: peek at what it sent and take it off the socket one line at a time,
+ * at most SERVER_REQUESTS_PER_TURN lines, and none while its output queue is half full (then
+ * it is not read again until the queue has drained: throttled, not dropped; what it sent
+ * waits in its socket, and once that is full its writes block, which is the back-pressure a
+ * pipelining client should feel). */
 static void client_read(struct socket_server *srv, struct socket_server_client *c)
 {
 	const struct line_buffer_sink sink = { client_on_line, client_on_overflow, c };
 	char buf[SERVER_READ_CHUNK];
-	int round;
+	size_t have, off = 0;
+	int lines;
+	ssize_t n = recv(c->fd, buf, sizeof(buf), MSG_PEEK | MSG_DONTWAIT);
 
-	for (round = 0; round < SERVER_READS_PER_EVENT; round++) {
-		ssize_t n = recv(c->fd, buf, sizeof(buf), MSG_DONTWAIT);
+	if (n < 0) {
+		if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)
+			client_close(srv, c, true);
+		return;
+	}
+	if (n == 0) {
+		client_read_eof(srv, c);
+		return;
+	}
+	have = (size_t)n;
+	c->last_active_s = clock_monotonic_s();
+	for (lines = 0; lines < SERVER_REQUESTS_PER_TURN && off < have; lines++) {
+		size_t len = first_line_bytes(buf + off, have - off);
 
-		if (n < 0) {
-			if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)
-				return;
+		if (byte_queue_size(&c->out) >= srv->cfg.max_output_bytes / 2) {
+			c->throttled = true;
+			if (client_update_events(srv, c) < 0)
+				client_close(srv, c, true);
+			return;
+		}
+		/* The bytes just peeked, taken for real into the same place. */
+		if (recv(c->fd, buf + off, len, MSG_DONTWAIT) != (ssize_t)len) {
 			client_close(srv, c, true);
 			return;
 		}
-		if (n == 0) {
-			/* Half-close: a last line without newline still counts, replies still go out;
-			 * watchers keep streaming until their socket fails. */
-			if (!line_buffer_finish(&c->in, &sink))
-				return;
-			c->read_closed = true;
-			if (byte_queue_size(&c->out) == 0 && !c->peer.watching)
-				client_close(srv, c, true);
-			else if (client_update_events(srv, c) < 0)
-				client_close(srv, c, true);
+		if (!line_buffer_feed(&c->in, buf + off, len, &sink))
 			return;
-		}
-		if (!line_buffer_feed(&c->in, buf, (size_t)n, &sink))
-			return;
+		off += len;
 	}
 }
 
-static void refuse(struct socket_server *srv, int fd, const char *message)
+/* Tell a connection we cannot take why, close it, count it and log it (rate-limited: a client
+ * can provoke this at will). The client's message says "see its log": here it is. */
+static void refuse(struct socket_server *srv, int fd, const struct ucred *cred, const char *message)
 {
-	char line[256];
+	char line[320];
+	unsigned long held_back;
 	int len = snprintf(line, sizeof(line), "{\"class\":\"ERROR\",\"message\":\"%s\"}\n", message);
 
 	/* Best effort: a fresh socket buffer always has room for one short line. */
@@ -355,6 +433,83 @@ static void refuse(struct socket_server *srv, int fd, const char *message)
 	}
 	close(fd);
 	srv->stats.refused_full++;
+	if (rate_limit_allow(&srv->refusal_log, clock_monotonic_s(), &held_back)) {
+		if (cred)
+			log_warning("socket: refused a connection from uid %ld (pid %ld): %s (%lu more refusals "
+				    "not logged; %lu in all)", (long)cred->uid, (long)cred->pid, message, held_back,
+				    srv->stats.refused_full);
+		else
+			log_warning("socket: refused a connection: %s (%lu more refusals not logged; %lu in all)",
+				    message, held_back, srv->stats.refused_full);
+	}
+}
+
+/* Out of descriptors: a pending connection would keep the level-triggered listener readable
+ * forever. Free the spare, take the connection, say why and close it, take the spare back. */
+static void refuse_without_descriptor(struct socket_server *srv)
+{
+	int fd;
+
+	close(srv->spare_fd);
+	fd = accept4(srv->listen_fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
+	if (fd >= 0)
+		refuse(srv, fd, NULL, "the daemon has no free client slot: it is out of file descriptors; see its log");
+	srv->spare_fd = open("/dev/null", O_RDONLY | O_CLOEXEC);
+}
+
+static unsigned clients_of_uid(const struct socket_server *srv, uid_t uid)
+{
+	unsigned i, count = 0;
+
+	for (i = 0; i < srv->cfg.max_clients; i++)
+		if (srv->clients[i].fd >= 0 && srv->clients[i].peer.uid == uid)
+			count++;
+	return count;
+}
+
+/* Whether a new connection may have a slot, and when not, the sentence that says why. The
+ * top descriptors, the last slots and more than max_clients_per_uid connections of one user
+ * are only for root, the daemon's user and the admin group, so no member of the socket group
+ * can lock them out or leave the daemon without descriptors of its own. */
+static struct socket_server_client *admit(struct socket_server *srv, int fd, const struct ucred *cred,
+					  char *why, size_t why_size)
+{
+	struct peer_identity id = { .pid = cred->pid, .uid = cred->uid, .gid = cred->gid };
+	struct socket_server_client *slot = NULL;
+	unsigned i, free_slots = 0, of_uid;
+	struct rlimit lim;
+	bool fd_high = false;
+
+	for (i = 0; i < srv->cfg.max_clients; i++)
+		if (srv->clients[i].fd < 0 && free_slots++ == 0)
+			slot = &srv->clients[i];
+	if (!slot) {
+		snprintf(why, why_size, "the daemon has no free client slot: all %u are in use; try again later "
+			 "or raise [socket] max_clients", srv->cfg.max_clients);
+		return NULL;
+	}
+	/* Descriptors come lowest first: a client's above the line means nearly all are taken. */
+	if (getrlimit(RLIMIT_NOFILE, &lim) == 0 && lim.rlim_cur != RLIM_INFINITY)
+		fd_high = (rlim_t)fd + srv->cfg.reserved_fds >= lim.rlim_cur;
+	if (fd_high) {
+		snprintf(why, why_size, "the daemon has no free client slot: it is keeping its last %u file "
+			 "descriptors for itself (limit %llu); raise LimitNOFILE or lower [socket] max_clients",
+			 srv->cfg.reserved_fds, (unsigned long long)lim.rlim_cur);
+		return NULL;
+	}
+	of_uid = clients_of_uid(srv, cred->uid);
+	if (free_slots > srv->cfg.reserved_clients &&
+	    (srv->cfg.max_clients_per_uid == 0 || of_uid < srv->cfg.max_clients_per_uid))
+		return slot;
+	if (peer_auth_check(&srv->policy, &id, NULL, 0))
+		return slot;
+	if (free_slots <= srv->cfg.reserved_clients)
+		snprintf(why, why_size, "the daemon has no free client slot: the last %u are kept for root, the "
+			 "daemon's user and [socket] admin_group; try again later", srv->cfg.reserved_clients);
+	else
+		snprintf(why, why_size, "the daemon has no free client slot for uid %ld: it holds %u connections, "
+			 "the most [socket] max_clients_per_uid allows; close one", (long)cred->uid, of_uid);
+	return NULL;
 }
 
 static void accept_clients(struct socket_server *srv)
@@ -365,39 +520,25 @@ static void accept_clients(struct socket_server *srv)
 		struct epoll_event ev = { 0 };
 		struct ucred cred;
 		socklen_t cred_len = sizeof(cred);
-		struct socket_server_client *c = NULL;
-		unsigned i;
+		struct socket_server_client *c;
+		char why[256];
 		int fd = accept4(srv->listen_fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
 
 		if (fd < 0) {
-			if ((errno == EMFILE || errno == ENFILE) && srv->spare_fd >= 0) {
-				/* Out of descriptors: a pending connection would keep the level-triggered
-				 * listener readable forever. Free the spare, take the connection, say why
-				 * and close it, then take the spare back. */
-				close(srv->spare_fd);
-				fd = accept4(srv->listen_fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
-				if (fd >= 0)
-					refuse(srv, fd, "the daemon is out of file descriptors: see its log");
-				srv->spare_fd = open("/dev/null", O_RDONLY | O_CLOEXEC);
-			}
+			if ((errno == EMFILE || errno == ENFILE) && srv->spare_fd >= 0)
+				refuse_without_descriptor(srv);
 			return;
-		}
-		for (i = 0; i < srv->cfg.max_clients && !c; i++)
-			if (srv->clients[i].fd < 0)
-				c = &srv->clients[i];
-		if (!c) {
-			char message[160];
-
-			snprintf(message, sizeof(message), "too many clients (max %u): try again later or raise "
-				 "max_clients in the daemon's config", srv->cfg.max_clients);
-			refuse(srv, fd, message);
-			continue;
 		}
 		if (getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &cred_len) < 0) {
 			/* Unknown peer: never authorised, so record "nobody". */
 			cred.pid = 0;
 			cred.uid = (uid_t)-1;
 			cred.gid = (gid_t)-1;
+		}
+		c = admit(srv, fd, &cred, why, sizeof(why));
+		if (!c) {
+			refuse(srv, fd, &cred, why);
+			continue;
 		}
 		if (line_buffer_init(&c->in, srv->cfg.max_line_bytes) < 0) {
 			close(fd);
@@ -406,7 +547,8 @@ static void accept_clients(struct socket_server *srv)
 		byte_queue_init(&c->out, srv->cfg.max_output_bytes);
 		c->srv = srv;
 		c->fd = fd;
-		c->read_closed = c->out_armed = false;
+		c->read_closed = c->out_armed = c->throttled = c->in_control = false;
+		c->last_active_s = clock_monotonic_s();
 		c->peer.client_id = srv->next_client_id++;
 		c->peer.pid = cred.pid;
 		c->peer.uid = cred.uid;
@@ -422,6 +564,36 @@ static void accept_clients(struct socket_server *srv)
 		srv->stats.clients++;
 		srv->stats.accepted++;
 		client_send(srv, c, srv->version_line, srv->version_len);
+	}
+}
+
+/* Close the connections that neither watch, nor wait on a command they gave, nor sent
+ * anything for idle_timeout_s, after saying why: each holds a slot someone else may need. */
+static void close_idle(struct socket_server *srv)
+{
+	uint64_t expirations;
+	double now = clock_monotonic_s();
+	unsigned i;
+
+	if (read(srv->timer_fd, &expirations, sizeof(expirations)) < 0) {
+		/* spurious wake-up: sweep anyway */
+	}
+	for (i = 0; i < srv->cfg.max_clients; i++) {
+		struct socket_server_client *c = &srv->clients[i];
+		char line[256];
+		int len;
+
+		if (c->fd < 0 || c->peer.watching || c->in_control || byte_queue_size(&c->out) > 0 ||
+		    now - c->last_active_s < srv->cfg.idle_timeout_s)
+			continue;
+		len = snprintf(line, sizeof(line), "{\"class\":\"ERROR\",\"message\":\"closing this connection: idle "
+			       "for %.0f s, neither watching nor asking ([socket] idle_timeout_s)\"}\n",
+			       srv->cfg.idle_timeout_s);
+		if (send(c->fd, line, (size_t)len, MSG_NOSIGNAL | MSG_DONTWAIT) < 0) {
+			/* closing it either way */
+		}
+		srv->stats.idle_closed++;
+		client_close(srv, c, true);
 	}
 }
 
@@ -441,6 +613,10 @@ int socket_server_dispatch(struct socket_server *srv)
 
 		if (tag == SERVER_LISTEN_TAG) {
 			accept_clients(srv);
+			continue;
+		}
+		if (tag == SERVER_TIMER_TAG) {
+			close_idle(srv);
 			continue;
 		}
 		if (slot == 0 || slot > srv->cfg.max_clients)
@@ -521,6 +697,7 @@ int socket_server_send(struct socket_server *srv, uint64_t client_id, const json
 
 			if (!line)
 				return -ENOMEM;
+			c->last_active_s = clock_monotonic_s();
 			ok = client_send(srv, c, line, len);
 			free(line);
 			return ok ? 0 : -ENOENT;
@@ -595,6 +772,27 @@ int socket_server_set_admin_group(struct socket_server *srv, const char *admin_g
 	return 0;
 }
 
+/* The idle sweep runs a few times per idle_timeout_s, at most once a second. */
+static int idle_timer_open(struct socket_server *srv, struct error_info *err)
+{
+	double period_s = srv->cfg.idle_timeout_s / 4.0;
+	struct itimerspec its = { 0 };
+	struct epoll_event ev = { .events = EPOLLIN, .data.u64 = SERVER_TIMER_TAG };
+
+	if (period_s > 1.0)
+		period_s = 1.0;
+	if (period_s < 0.01)
+		period_s = 0.01;
+	its.it_interval.tv_sec = (time_t)period_s;
+	its.it_interval.tv_nsec = (long)((period_s - (double)(time_t)period_s) * 1e9);
+	its.it_value = its.it_interval;
+	srv->timer_fd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+	if (srv->timer_fd < 0 || timerfd_settime(srv->timer_fd, 0, &its, NULL) < 0 ||
+	    epoll_ctl(srv->epoll_fd, EPOLL_CTL_ADD, srv->timer_fd, &ev) < 0)
+		return error_info_set(err, -errno, "cannot set up the idle timer: %s", strerror(errno));
+	return 0;
+}
+
 struct socket_server *socket_server_open(const struct socket_server_config *cfg,
 					 const struct socket_server_callbacks *cb, struct error_info *err)
 {
@@ -605,9 +803,11 @@ struct socket_server *socket_server_open(const struct socket_server_config *cfg,
 	int rc;
 
 	if (cfg->max_clients == 0 || cfg->max_clients > 4096 || cfg->max_line_bytes < 64 ||
-	    cfg->max_output_bytes < cfg->max_line_bytes) {
+	    cfg->max_output_bytes < cfg->max_line_bytes || cfg->reserved_clients >= cfg->max_clients ||
+	    !(cfg->idle_timeout_s >= 0.0)) {
 		error_info_set(err, -EINVAL, "socket limits out of range: max_clients 1..4096, max_line_bytes >= 64, "
-			       "max_output_bytes >= max_line_bytes");
+			       "max_output_bytes >= max_line_bytes, reserved_clients < max_clients, "
+			       "idle_timeout_s >= 0");
 		return NULL;
 	}
 	srv = calloc(1, sizeof(*srv));
@@ -616,7 +816,9 @@ struct socket_server *socket_server_open(const struct socket_server_config *cfg,
 		return NULL;
 	}
 	srv->cfg = *cfg;
-	srv->epoll_fd = srv->listen_fd = -1;
+	srv->epoll_fd = srv->listen_fd = srv->timer_fd = -1;
+	rate_limit_init(&srv->refusal_log, SERVER_LOG_INTERVAL_S);
+	rate_limit_init(&srv->denied_log, SERVER_LOG_INTERVAL_S);
 	srv->spare_fd = open("/dev/null", O_RDONLY | O_CLOEXEC);
 	srv->next_client_id = 1;
 	srv->path = strdup(cfg->path ? cfg->path : SOCKET_SERVER_DEFAULT_PATH);
@@ -654,6 +856,8 @@ struct socket_server *socket_server_open(const struct socket_server_config *cfg,
 		error_info_set(err, -errno, "epoll_ctl: %s", strerror(errno));
 		goto fail;
 	}
+	if (cfg->idle_timeout_s > 0.0 && idle_timer_open(srv, err) < 0)
+		goto fail;
 	return srv;
 fail:
 	socket_server_close(srv);
@@ -676,6 +880,8 @@ void socket_server_close(struct socket_server *srv)
 		close(srv->epoll_fd);
 	if (srv->spare_fd >= 0)
 		close(srv->spare_fd);
+	if (srv->timer_fd >= 0)
+		close(srv->timer_fd);
 	free(srv->clients);
 	free(srv->path);
 	free(srv->group);

@@ -39,6 +39,12 @@ struct peer_auth_policy {
 bool peer_auth_decide(const struct peer_auth_policy *policy, const struct peer_identity *peer,
 		      char *message, size_t message_size);
 
+/* peer_auth_decide on a peer known only by its SO_PEERCRED (groups not looked up): the
+ * groups are looked up only when the quick checks (root, the daemon's user) do not decide
+ * and an admin group is configured. message may be NULL. */
+bool peer_auth_check(const struct peer_auth_policy *policy, const struct peer_identity *peer,
+		     char *message, size_t message_size);
+
 /* Fill peer->groups with the supplementary groups of peer->uid from the user database
  * (getpwuid_r + getgrouplist). On failure groups_known stays false and the decision falls
  * back to uid/primary gid only. Returns 0 or a negative errno. */

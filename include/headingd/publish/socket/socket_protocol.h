@@ -117,7 +117,9 @@ struct socket_status {
 	unsigned clients;
 	unsigned watchers;
 	unsigned long clients_dropped;     /* slow readers dropped */
-	unsigned long clients_refused;     /* over max_clients */
+	unsigned long clients_refused;     /* turned away: no free slot, per-uid limit, descriptors */
+	unsigned long clients_idle_closed; /* closed after idle_timeout_s neither watching nor asking */
+	unsigned long commands_denied;     /* control commands refused by peer_auth */
 	/* anything else the daemon wants to add (calibration in progress, ...): its keys are
 	 * merged into the object; borrowed, may be NULL. */
 	const json_t *extra;

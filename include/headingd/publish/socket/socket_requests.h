@@ -48,6 +48,8 @@ enum socket_request_outcome {
 	SOCKET_REQUEST_DONE,        /* answered or acted on (an empty line needs neither) */
 	SOCKET_REQUEST_MALFORMED,   /* not a request: an ERROR went back */
 	SOCKET_REQUEST_DENIED,      /* a control command the peer may not give: an ERROR went back */
+	SOCKET_REQUEST_CONTROLLED,  /* an authorised state-changing command ran (the client may now
+				     * wait on the daemon, e.g. a calibration, without sending) */
 };
 
 /* One complete request line: parse it, answer or act. */

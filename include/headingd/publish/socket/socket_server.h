@@ -7,8 +7,13 @@
  * non-blocking, each client has a bounded input line (max_line_bytes) and a bounded output
  * queue (max_output_bytes); a client whose queue would overflow (a slow or stuck reader) is
  * dropped at once, so it never delays the loop or the other clients. EPOLLOUT is armed only
- * while a client's queue is non-empty. Connections beyond max_clients get one ERROR line and
- * are closed. The peer's uid/gid/pid are taken with SO_PEERCRED on accept; state-changing
+ * while a client's queue is non-empty. Requests are throttled, not dropped: each client gets
+ * a budget per dispatch (SERVER_REQUESTS_PER_TURN lines, SERVER_READ_CHUNK bytes; the rest
+ * waits in its socket), and a client whose queue is half full is not read until the queue has
+ * drained, so a pipelined burst is answered in full at the pace the client reads. A connection
+ * that cannot be taken (no free slot, the slots kept for root, the daemon's user and the
+ * admin group, max_clients_per_uid, the descriptors kept for the daemon) gets one ERROR line
+ * saying why and is closed; so does one idle for idle_timeout_s. The peer's uid/gid/pid are taken with SO_PEERCRED on accept; state-changing
  * commands are authorised with peer_auth before they reach the control callback.
  *
  * Callbacks are invoked from inside socket_server_dispatch() only; they may call
@@ -37,6 +42,13 @@ struct socket_server_config {
 	unsigned max_clients;       /* default 16 */
 	size_t max_line_bytes;      /* longest accepted command line, default 4096 */
 	size_t max_output_bytes;    /* per-client output queue bound, default 65536 */
+	double idle_timeout_s;      /* close a connection that neither watches nor sends for this
+				     * long (after saying why); 0 = never; default 60 */
+	unsigned max_clients_per_uid; /* connections one uid may hold; 0 = no limit; default 8 */
+	unsigned reserved_clients;  /* of max_clients, the slots only root, the daemon's user and
+				     * the admin group may take; default 2 */
+	unsigned reserved_fds;      /* descriptors below RLIMIT_NOFILE that clients never take, kept
+				     * for the daemon (reload, rollback, calibration save); default 32 */
 };
 
 void socket_server_config_defaults(struct socket_server_config *cfg);
@@ -68,7 +80,9 @@ struct socket_server_stats {
 	unsigned raw_watchers;
 	unsigned long accepted;
 	unsigned long dropped_slow;     /* output queue overflowed */
-	unsigned long refused_full;     /* turned away: over max_clients or out of descriptors */
+	unsigned long refused_full;     /* turned away: no free slot (max_clients, the reserved slots,
+					 * max_clients_per_uid) or out of descriptors */
+	unsigned long idle_closed;      /* closed after idle_timeout_s */
 	unsigned long closed;           /* every client that went away, for any reason */
 	unsigned long malformed;        /* ERROR replies to bad input */
 	unsigned long denied;           /* refused by peer_auth */
