@@ -120,6 +120,31 @@ static void test_malformed_commands(void)
 	CHECK(strstr(err.text, "enable") != NULL);
 	CHECK_INT_EQ(parse("{\"cmd\":\"rm -rf\"}", &cmd, &err), -EINVAL);
 	CHECK(cmd.name == NULL && strstr(err.text, "rm -rf") == NULL);
+	/* calibrate fields of the wrong type are refused, naming the field (not defaulted) */
+	{
+		static const struct { const char *line, *field; } wrong[] = {
+			{ "{\"cmd\":\"calibrate\",\"action\":\"start\",\"method\":7}", "\"method\"" },
+			{ "{\"cmd\":\"calibrate\",\"action\":\"start\",\"method\":null}", "\"method\"" },
+			{ "{\"cmd\":\"calibrate\",\"action\":\"start\",\"timeout\":\"x\"}", "\"timeout\"" },
+			{ "{\"cmd\":\"calibrate\",\"action\":\"start\",\"timeout\":-5}", "\"timeout\"" },
+			{ "{\"cmd\":\"calibrate\",\"action\":\"start\",\"accel\":\"yes\"}", "\"accel\"" },
+			{ "{\"cmd\":\"calibrate\",\"action\":\"start\",\"accel\":1}", "\"accel\"" },
+			{ "{\"cmd\":\"calibrate\",\"action\":\"fit\",\"samples\":\"true\"}", "\"samples\"" },
+		};
+
+		for (i = 0; i < sizeof(wrong) / sizeof(wrong[0]); i++) {
+			CHECK_MSG(parse(wrong[i].line, &cmd, &err) == -EINVAL, "%s accepted", wrong[i].line);
+			CHECK_MSG(cmd.name && strcmp(cmd.name, "calibrate") == 0, "%s", wrong[i].line);
+			CHECK_MSG(strstr(err.text, wrong[i].field) != NULL, "%s: \"%s\" does not name %s",
+				  wrong[i].line, err.text, wrong[i].field);
+		}
+		/* the right types still pass */
+		CHECK_INT_EQ(parse("{\"cmd\":\"calibrate\",\"action\":\"start\",\"method\":\"planar\","
+				   "\"timeout\":0,\"accel\":true}", &cmd, &err), 0);
+		socket_command_release(&cmd);
+		CHECK_INT_EQ(parse("{\"cmd\":\"calibrate\",\"action\":\"start\",\"timeout\":2.5}", &cmd, &err), 0);
+		socket_command_release(&cmd);
+	}
 	/* an embedded NUL byte is not JSON */
 	CHECK_INT_EQ(socket_protocol_parse_command("{\"cmd\":\"po\0ll\"}", 15, &cmd, &err), -EINVAL);
 }

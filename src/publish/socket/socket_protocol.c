@@ -83,6 +83,32 @@ static int optional_bool(json_t *obj, const char *key, bool default_value, bool 
 	return 0;
 }
 
+/* The calibrate fields the daemon reads, of the wrong type, would otherwise be taken for
+ * their defaults (method 7 for auto, timeout "x" for never, accel "yes" for false): refuse
+ * them, naming the field. Other fields are the daemon's to ignore. */
+static int check_calibrate_fields(json_t *root, struct error_info *err)
+{
+	static const char *const bool_fields[] = { "accel", "samples" };
+	json_t *method = json_object_get(root, "method");
+	json_t *timeout = json_object_get(root, "timeout");
+	size_t i;
+
+	if (method && !json_is_string(method))
+		return error_info_set(err, -EINVAL, "calibrate: \"method\" must be a string: auto, ellipsoid, "
+				      "diagonal, sphere, planar or minmax");
+	if (timeout && (!json_is_number(timeout) || !(json_number_value(timeout) >= 0.0)))
+		return error_info_set(err, -EINVAL, "calibrate: \"timeout\" must be a number of seconds >= 0 "
+				      "(0 = none)");
+	for (i = 0; i < sizeof(bool_fields) / sizeof(bool_fields[0]); i++) {
+		json_t *v = json_object_get(root, bool_fields[i]);
+
+		if (v && !json_is_boolean(v))
+			return error_info_set(err, -EINVAL, "calibrate: \"%s\" must be true or false",
+					      bool_fields[i]);
+	}
+	return 0;
+}
+
 int socket_protocol_parse_command(const char *line, size_t len, struct socket_command *out,
 				  struct error_info *err)
 {
@@ -160,6 +186,10 @@ int socket_protocol_parse_command(const char *line, size_t len, struct socket_co
 			json_decref(root);
 			return error_info_set(err, -EINVAL, "calibrate: \"action\" must be one of start, progress, "
 					      "cancel, fit, apply, rollback");
+		}
+		if (check_calibrate_fields(root, err) < 0) {
+			json_decref(root);
+			return -EINVAL;
 		}
 		out->action = json_string_value(action);
 		/* Reading progress changes nothing; everything else does. */
