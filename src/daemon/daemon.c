@@ -74,20 +74,33 @@ static int daemon_reload(struct daemon *d);
 
 /* --- the configuration --- */
 
-/* Apply command-line overrides on top of a freshly loaded config. */
-static void apply_overrides(const struct daemon_options *opts, struct headingd_config *cfg)
+/* Apply command-line overrides on top of a freshly loaded config. A path that does not fit
+ * is refused as the config loader refuses one, naming the limit: cut short, it would bind
+ * or write somewhere else. */
+static int apply_overrides(const struct daemon_options *opts, struct headingd_config *cfg, struct error_info *err)
 {
-	if (opts->socket_path)
+	if (opts->socket_path) {
+		if (strlen(opts->socket_path) >= sizeof(cfg->socket.path))
+			return error_info_set(err, -ENAMETOOLONG, "--socket %s: longer than %zu characters (the most "
+					      "a Unix socket path holds); use a shorter path", opts->socket_path,
+					      sizeof(cfg->socket.path) - 1);
 		snprintf(cfg->socket.path, sizeof(cfg->socket.path), "%s", opts->socket_path);
+	}
 	if (opts->lcm_url)
 		snprintf(cfg->lcm.url, sizeof(cfg->lcm.url), "%s", opts->lcm_url);
 	if (opts->state_dir) {
 		char name[sizeof(cfg->calibration.file)];
 		const char *base = strrchr(cfg->calibration.file, '/');
+		int n;
 
 		snprintf(name, sizeof(name), "%s", base ? base + 1 : cfg->calibration.file);
-		snprintf(cfg->calibration.file, sizeof(cfg->calibration.file), "%s/%s", opts->state_dir, name);
+		n = snprintf(cfg->calibration.file, sizeof(cfg->calibration.file), "%s/%s", opts->state_dir, name);
+		if (n < 0 || (size_t)n >= sizeof(cfg->calibration.file))
+			return error_info_set(err, -ENAMETOOLONG, "--state-dir: %s in it would be longer than %zu "
+					      "characters (the most [calibration] file holds); use a shorter directory "
+					      "than %s", name, sizeof(cfg->calibration.file) - 1, opts->state_dir);
 	}
+	return 0;
 }
 
 /* The simulator's Earth field follows the configured site unless [sim] sets one. */
@@ -117,7 +130,9 @@ static int config_read(const struct daemon_options *opts, struct headingd_config
 
 	if (rc < 0)
 		return rc;
-	apply_overrides(opts, cfg);
+	rc = apply_overrides(opts, cfg, err);
+	if (rc < 0)
+		return rc;
 	sim_field_from_location(cfg);
 	return 0;
 }
