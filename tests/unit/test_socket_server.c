@@ -991,6 +991,50 @@ static void test_slots_for_privileged(void)
 	chmod(dir, 0700);
 }
 
+/* The top reserved_fds descriptors are the daemon's: a connection whose accepted descriptor
+ * would fall among them is refused with the reason, one just below is taken. The client's
+ * own socket takes the lowest free descriptor p, so the server's accept gets p + 1. */
+static void test_descriptor_reserve(void)
+{
+	struct fake_daemon d = { 0 };
+	struct socket_server_config cfg;
+	struct error_info err;
+	struct socket_server *srv;
+	struct rlimit old, low;
+	struct tclient c;
+	json_t *obj;
+	int p, limit, i;
+
+	test_config(&cfg, NULL, 0660);
+	cfg.reserved_fds = 8;
+	srv = open_server_with(&d, &cfg, &err);
+	CHECK_MSG(srv != NULL, "%s", err.text);
+	if (!srv)
+		return;
+	getrlimit(RLIMIT_NOFILE, &old);
+	for (i = 0; i < 2; i++) {
+		p = dup(0);
+		close(p);
+		/* i = 0: accept gets p + 1 and p + 1 + 8 = limit: refused; i = 1: one more allowed */
+		limit = p + 1 + 8 + i;
+		low = old;
+		low.rlim_cur = (rlim_t)limit;
+		CHECK(setrlimit(RLIMIT_NOFILE, &low) == 0);
+		CHECK_INT_EQ(tclient_connect(&c), 0);
+		obj = tclient_next(srv, &c, 2000);
+		setrlimit(RLIMIT_NOFILE, &old);
+		if (i == 0)
+			CHECK_MSG(is_class(obj, "ERROR") && message_has(obj, "keeping its last 8 file descriptors"),
+				  "descriptor %d of %d: not refused", p + 1, limit);
+		else
+			CHECK_MSG(is_class(obj, "VERSION"), "descriptor %d of %d: refused", p + 1, limit);
+		json_decref(obj);
+		close(c.fd);
+		pump(srv, 5);
+	}
+	socket_server_close(srv);
+}
+
 int main(void)
 {
 	signal(SIGPIPE, SIG_IGN);
@@ -1007,6 +1051,7 @@ int main(void)
 	test_pipelined_burst();
 	test_idle_timeout();
 	test_slots_for_privileged();
+	test_descriptor_reserve();
 	unlink(sock_path);
 	rmdir(dir);
 	return check_exit();
