@@ -696,6 +696,20 @@ static void test_authorisation(void)
 	CHECK(strcmp(d.last_control, "progress") == 0);
 	socket_server_get_stats(srv, &stats);
 	CHECK_INT_EQ(stats.denied, 2);
+	{
+		struct tclient me;
+		json_t *obj;
+
+		CHECK_INT_EQ(tclient_connect(&me), 0);
+		obj = request(srv, &me, "{\"cmd\":\"status\"}\n");   /* VERSION */
+		json_decref(obj);
+		obj = tclient_next(srv, &me, 2000);
+		CHECK(is_class(obj, "STATUS"));
+		CHECK_INT_EQ(json_integer_value(json_object_get(obj, "commands_denied")), 2);
+		json_decref(obj);
+		close(me.fd);
+		pump(srv, 5);
+	}
 
 	/* the admin group (here nobody's primary group) opens the state-changing commands */
 	CHECK_INT_EQ(socket_server_set_admin_group(srv, "nogroup", &err), 0);
@@ -811,7 +825,7 @@ static void test_idle_timeout(void)
 	struct socket_server_stats stats;
 	struct error_info err;
 	struct socket_server *srv;
-	struct tclient idle, watcher, asker;
+	struct tclient idle, watcher, asker, calibrating;
 	json_t *obj;
 	double end;
 	bool idle_told = false;
@@ -834,6 +848,13 @@ static void test_idle_timeout(void)
 	obj = tclient_next(srv, &idle, 1000);
 	CHECK(is_class(obj, "VERSION"));
 	json_decref(obj);
+	/* waits on a calibration it started (the user turning the sensor): not idle */
+	CHECK_INT_EQ(tclient_connect(&calibrating), 0);
+	obj = request(srv, &calibrating, "{\"cmd\":\"calibrate\",\"action\":\"start\"}\n");
+	json_decref(obj);
+	obj = tclient_next(srv, &calibrating, 1000);
+	CHECK(is_class(obj, "CONTROL"));
+	json_decref(obj);
 	end = now_s() + 1.2;   /* four idle timeouts */
 	while (now_s() < end) {
 		tclient_send(&asker, "{\"cmd\":\"version\"}\n");
@@ -852,14 +873,16 @@ static void test_idle_timeout(void)
 	CHECK(idle_told);
 	obj = tclient_next(srv, &idle, 500);
 	CHECK(obj == NULL && idle.eof);
-	CHECK(!watcher.eof && !asker.eof);
+	tclient_fill(&calibrating);
+	CHECK(!watcher.eof && !asker.eof && !calibrating.eof);
 	socket_server_get_stats(srv, &stats);
 	CHECK_INT_EQ(stats.idle_closed, 1);
-	CHECK_INT_EQ(stats.clients, 2);
+	CHECK_INT_EQ(stats.clients, 3);
 	printf("idle timeout 0.3 s: the idle client closed, the watcher and the asker (%d requests) kept\n", asked);
 	close(idle.fd);
 	close(watcher.fd);
 	close(asker.fd);
+	close(calibrating.fd);
 	pump(srv, 5);
 	socket_server_close(srv);
 }
