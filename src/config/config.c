@@ -241,6 +241,14 @@ static void check_whole(struct load_state *st)
 	if (cfg->socket.path[0] != '/')
 		fail(st, seen(st, "socket", "path"), "[socket] path = %s: must be an absolute path",
 		     cfg->socket.path);
+	/* The default reserve shrinks with a small max_clients (an old config keeps loading); one
+	 * given that leaves nothing for the socket group is a mistake. */
+	if (cfg->socket.reserved_clients >= cfg->socket.max_clients && !seen(st, "socket", "reserved_clients"))
+		cfg->socket.reserved_clients = cfg->socket.max_clients - 1;
+	if (cfg->socket.reserved_clients >= cfg->socket.max_clients)
+		fail(st, seen(st, "socket", "reserved_clients"), "[socket] reserved_clients = %d leaves none of "
+		     "max_clients = %d for the socket group; keep it below max_clients", cfg->socket.reserved_clients,
+		     cfg->socket.max_clients);
 
 	int rpy = seen(st, "mount", "boresight_rpy_deg"), quat = seen(st, "mount", "boresight_quaternion");
 	if (rpy && quat)

@@ -322,6 +322,20 @@ static void test_errors(void)
 	expect_error("[socket]\nmode = 01777\n", "out of range; valid: an octal mode from 0000 to 0777");
 	expect_error("[socket]\nmax_clients = 0\n", "valid: an integer from 1 to 1024");
 	expect_error("[socket]\npath = relative.sock\n", "must be an absolute path");
+	expect_error("[socket]\nmax_clients = 2\nreserved_clients = 2\n",
+		     "x.conf:3: [socket] reserved_clients = 2 leaves none of max_clients = 2 for the socket group");
+	{
+		struct headingd_config small;
+		struct error_info small_err;
+
+		/* the default reserve shrinks with max_clients: an old config still loads */
+		CHECK_INT_EQ(load("[socket]\nmax_clients = 1\n", &small, &small_err), 0);
+		CHECK_INT_EQ(small.socket.reserved_clients, 0);
+		CHECK_INT_EQ(load("[socket]\nmax_clients = 2\n", &small, &small_err), 0);
+		CHECK_INT_EQ(small.socket.reserved_clients, 1);
+	}
+	expect_error("[socket]\nidle_timeout_s = -1\n", "x.conf:2: [socket] idle_timeout_s = -1");
+	expect_error("[socket]\nmax_clients_per_uid = -1\n", "x.conf:2: [socket] max_clients_per_uid = -1");
 	expect_error("[log]\nlevel = loud\n", "'loud' is not a log level; valid: error, warning, info or debug");
 	expect_error("[mount]\naxis_remap = x, x, z\n", "not three distinct signed axes");
 	expect_error("[mount]\naxis_remap = -x, y, z\n", "no mirror");
