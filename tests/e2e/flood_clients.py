@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
 """A request flood against a running daemon, measured by a watcher on the same loop.
 
-usage: flood_clients.py SOCKET RATE_HZ CLIENTS REQUESTS ROUNDS
+usage: flood_clients.py SOCKET RATE_HZ CLIENTS REQUESTS SECONDS
 
 One watcher sends {"cmd":"watch"}; after 1 s, CLIENTS clients each send REQUESTS
-{"cmd":"status"} in one write ("at once"), read all their replies, and do it again, ROUNDS
-times. The watcher's headings are counted over the flood (from its first write to its last
+{"cmd":"status"} in one write ("at once"), read all their replies, and do it again until
+SECONDS have passed (then each finishes the round it is in). The watcher's headings are counted over the flood (from its first write to its last
 reply) against RATE_HZ x that span, and the largest step in their utime (the daemon's
 publish time) is taken. Prints one JSON line: received, expected, share, max_gap_ms, replies,
 replies_expected, flood_s. Bounded: gives up after 60 s."""
@@ -15,7 +15,7 @@ import socket
 import sys
 import time
 
-path, rate, n_clients, n_req, rounds = sys.argv[1], float(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4]), int(sys.argv[5])
+path, rate, n_clients, n_req, seconds = sys.argv[1], float(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4]), float(sys.argv[5])
 sel = selectors.DefaultSelector()
 deadline = time.monotonic() + 60.0
 
@@ -51,9 +51,9 @@ while time.monotonic() < deadline:
         flood_start = now
         for i in range(n_clients):
             c = connect()
-            clients[c] = {"buf": b"", "got": 0, "round": 0, "greeted": False, "out": burst}
+            clients[c] = {"buf": b"", "got": 0, "sent": n_req, "greeted": False, "out": burst, "done": False}
             sel.register(c, selectors.EVENT_READ | selectors.EVENT_WRITE, "c")
-    if flood_start is not None and clients and all(st["round"] >= rounds for st in clients.values()):
+    if flood_start is not None and clients and all(st["done"] for st in clients.values()):
         flood_end = time.monotonic()
         break
     for key, ev in sel.select(0.05):
@@ -94,11 +94,13 @@ while time.monotonic() < deadline:
                     print(json.dumps({"error": "a flooding client got " + line.decode()[:200]}))
                     sys.exit(1)
                 st["got"] += 1
-                if st["got"] % n_req == 0:
-                    st["round"] += 1
-                    if st["round"] < rounds:
+                if st["got"] == st["sent"]:
+                    if time.monotonic() - flood_start < seconds:
                         st["out"] = burst
+                        st["sent"] += n_req
                         sel.modify(s, selectors.EVENT_READ | selectors.EVENT_WRITE, "c")
+                    else:
+                        st["done"] = True
 if flood_end is None:
     print(json.dumps({"error": "the flood did not finish within 60 s"}))
     sys.exit(1)
@@ -109,5 +111,5 @@ expected = rate * span
 print(json.dumps({
     "received": len(during), "expected": round(expected, 1), "share": round(len(during) / expected, 4),
     "max_gap_ms": round(max(gaps) / 1000.0, 1) if gaps else None,
-    "replies": sum(st["got"] for st in clients.values()), "replies_expected": n_clients * n_req * rounds,
+    "replies": sum(st["got"] for st in clients.values()), "replies_expected": sum(st["sent"] for st in clients.values()),
     "flood_s": round(span, 3)}))

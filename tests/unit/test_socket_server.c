@@ -40,6 +40,7 @@ struct fake_daemon {
 	char last_control[32];
 	unsigned disconnects;
 	uint64_t last_disconnected;
+	unsigned status_calls;
 };
 
 static char dir[40];
@@ -55,7 +56,7 @@ static double now_s(void)
 
 static void fake_status(void *user, struct socket_status *st)
 {
-	(void)user;
+	((struct fake_daemon *)user)->status_calls++;
 	st->part = "simulator";
 	st->sensor_state = "ok";
 	st->rate_configured_hz = 100.0;
@@ -778,12 +779,29 @@ static void test_pipelined_burst(void)
 		json_decref(obj);
 	}
 	CHECK_MSG(after_one >= 1 && after_one <= 4, "%d replies after one dispatch, budget 4", after_one);
+	/* ...and the status was built once for them all */
+	CHECK_INT_EQ(d.status_calls, 1);
 	for (i = after_one; i < 100; i++) {
 		obj = tclient_next(srv, &c, 2000);
 		wrong += !is_class(obj, "STATUS");
 		json_decref(obj);
 	}
 	CHECK_INT_EQ(wrong, 0);
+	CHECK_MSG(d.status_calls >= 25 && d.status_calls <= 50, "status built %u times for 100 requests",
+		  d.status_calls);
+	/* a later dispatch builds it afresh: a second client shows */
+	{
+		struct tclient other;
+
+		CHECK_INT_EQ(tclient_connect(&other), 0);
+		pump(srv, 5);
+		obj = request(srv, &c, "{\"cmd\":\"status\"}\n");
+		CHECK(is_class(obj, "STATUS"));
+		CHECK_INT_EQ(json_integer_value(json_object_get(obj, "clients")), 2);
+		json_decref(obj);
+		close(other.fd);
+		pump(srv, 5);
+	}
 	/* the burst: the kernel buffers on the client's side are small, so the server's queue
 	 * (QUEUE_BYTES) is what fills */
 	setsockopt(c.fd, SOL_SOCKET, SO_RCVBUF, &sndbuf, sizeof(sndbuf));
@@ -809,8 +827,8 @@ static void test_pipelined_burst(void)
 	CHECK(!c.eof);
 	socket_server_get_stats(srv, &stats);
 	CHECK_INT_EQ(stats.dropped_slow, 0);
-	printf("pipelined burst: %d of %d replies through a %d-byte queue, %d after one dispatch\n", got, N,
-	       QUEUE_BYTES, after_one);
+	printf("pipelined burst: %d of %d replies through a %d-byte queue, %d after one dispatch; "
+	       "100 status requests built the status %u times\n", got, N, QUEUE_BYTES, after_one, d.status_calls);
 	close(c.fd);
 	pump(srv, 5);
 	socket_server_close(srv);

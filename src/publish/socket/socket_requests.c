@@ -64,7 +64,8 @@ enum socket_request_outcome socket_requests_handle_line(const struct socket_requ
 	const struct socket_heading_line *latest;
 	struct socket_command cmd;
 	struct error_info err;
-	struct socket_status st;
+	const char *status;
+	size_t status_len;
 
 	if (socket_protocol_parse_command(line, len, &cmd, &err) < 0) {
 		send_error(ctx, cmd.name, err.text);
@@ -86,9 +87,11 @@ enum socket_request_outcome socket_requests_handle_line(const struct socket_requ
 				   "see {\"cmd\":\"status\"} for why");
 		break;
 	case SOCKET_CMD_STATUS:
-		socket_status_init(&st);
-		ctx->ops->status(ctx->user, &st);
-		send_json(ctx, socket_protocol_build_status(&st));
+		status = ctx->ops->status_line(ctx->user, &status_len);
+		if (status)
+			ctx->ops->send(ctx->user, status, status_len);
+		else
+			send_error(ctx, "status", "out of memory in the daemon");
 		break;
 	case SOCKET_CMD_VERSION:
 		ctx->ops->send(ctx->user, ctx->version_line, ctx->version_len);

@@ -29,9 +29,9 @@
  * sample timer waits behind each dispatch): a client gets at most SERVER_REQUESTS_PER_TURN
  * lines out of at most SERVER_READ_CHUNK bytes per event. What is left stays in its socket,
  * which keeps it readable (epoll is level-triggered): the next dispatch picks it up, after
- * the loop has served its timers. 15 clients pipelining 100 status requests each cost 32 x 4
+ * the loop has served its timers. 15 clients pipelining 100 status requests each cost 16 x 4
  * replies per dispatch at most instead of all 1500 at once. */
-#define SERVER_EVENTS_PER_DISPATCH 32
+#define SERVER_EVENTS_PER_DISPATCH 16
 #define SERVER_READ_CHUNK 4096
 #define SERVER_REQUESTS_PER_TURN 4
 #define SERVER_ACCEPTS_PER_EVENT 16
@@ -77,6 +77,8 @@ struct socket_server {
 	bool have_latest;       /* the latest heading, kept as a struct so that nobody watching */
 	struct heading_output latest; /* costs no JSON formatting (most of the per-sample CPU) */
 	int64_t latest_utime_us;
+	char *status_text;      /* the STATUS line of this dispatch, NULL until asked */
+	size_t status_len;
 	struct socket_server_stats stats;
 };
 
@@ -257,18 +259,35 @@ static const struct socket_heading_line *origin_latest(void *user)
 	return o->srv->have_latest && latest_line(o->srv) ? &o->srv->heading_line : NULL;
 }
 
-static void origin_status(void *user, struct socket_status *st)
+/* Forget the STATUS line: a new dispatch, a new sample or a command that changed state. */
+static void status_line_forget(struct socket_server *srv)
+{
+	free(srv->status_text);
+	srv->status_text = NULL;
+}
+
+static const char *origin_status_line(void *user, size_t *len)
 {
 	struct socket_server *srv = ((struct request_origin *)user)->srv;
+	struct socket_status st;
+	json_t *obj;
 
-	if (srv->cb.status)
-		srv->cb.status(srv->cb.user, st);
-	st->clients = srv->stats.clients;
-	st->watchers = srv->stats.watchers;
-	st->clients_dropped = srv->stats.dropped_slow;
-	st->clients_refused = srv->stats.refused_full;
-	st->clients_idle_closed = srv->stats.idle_closed;
-	st->commands_denied = srv->stats.denied;
+	if (!srv->status_text) {
+		socket_status_init(&st);
+		if (srv->cb.status)
+			srv->cb.status(srv->cb.user, &st);
+		st.clients = srv->stats.clients;
+		st.watchers = srv->stats.watchers;
+		st.clients_dropped = srv->stats.dropped_slow;
+		st.clients_refused = srv->stats.refused_full;
+		st.clients_idle_closed = srv->stats.idle_closed;
+		st.commands_denied = srv->stats.denied;
+		obj = socket_protocol_build_status(&st);
+		srv->status_text = obj ? socket_protocol_serialize(obj, &srv->status_len) : NULL;
+		json_decref(obj);
+	}
+	*len = srv->status_len;
+	return srv->status_text;
 }
 
 static json_t *origin_control(void *user, const struct socket_command *cmd)
@@ -276,15 +295,17 @@ static json_t *origin_control(void *user, const struct socket_command *cmd)
 	struct request_origin *o = user;
 	/* a copy: the callback may close the connection */
 	struct socket_peer peer = o->c->peer;
+	json_t *reply = o->srv->cb.control(o->srv->cb.user, cmd, &peer);
 
-	return o->srv->cb.control(o->srv->cb.user, cmd, &peer);
+	status_line_forget(o->srv);
+	return reply;
 }
 
 static const struct socket_request_ops request_ops = {
 	.send = origin_send,
 	.set_watch = origin_set_watch,
 	.latest = origin_latest,
-	.status = origin_status,
+	.status_line = origin_status_line,
 	.control = origin_control,
 };
 
@@ -602,6 +623,7 @@ int socket_server_dispatch(struct socket_server *srv)
 	struct epoll_event events[SERVER_EVENTS_PER_DISPATCH];
 	int n, i;
 
+	status_line_forget(srv);
 	n = epoll_wait(srv->epoll_fd, events, SERVER_EVENTS_PER_DISPATCH, 0);
 	if (n < 0)
 		return errno == EINTR ? 0 : -errno;
@@ -655,6 +677,7 @@ void socket_server_broadcast_heading(struct socket_server *srv, const struct hea
 	srv->latest_utime_us = utime_us;
 	srv->have_latest = true;
 	srv->latest_serialised = false;
+	status_line_forget(srv);
 	if (srv->stats.watchers == 0)
 		return; /* serialised on demand if someone polls */
 	if (latest_line(srv))
@@ -887,6 +910,7 @@ void socket_server_close(struct socket_server *srv)
 	free(srv->group);
 	free(srv->admin_group);
 	free(srv->version_line);
+	free(srv->status_text);
 	socket_heading_line_free(&srv->heading_line);
 	free(srv);
 }

@@ -24,8 +24,10 @@ struct socket_request_ops {
 	void (*set_watch)(void *user, bool enable, bool raw);
 	/* The latest HEADING line; NULL before the first heading, or when out of memory. */
 	const struct socket_heading_line *(*latest)(void *user);
-	/* Fill st (initialised) with the daemon's status and the server's client counters. */
-	void (*status)(void *user, struct socket_status *st);
+	/* The STATUS line (with its newline): the daemon's status and the server's client
+	 * counters, built at most once per dispatch of the server (a flood of status requests
+	 * costs one build per turn, not one each). NULL when out of memory. */
+	const char *(*status_line)(void *user, size_t *len);
 	/* Run an authorised control command: the reply object (a new reference, sent and
 	 * released here) or NULL for an internal-error reply. Only called when the context
 	 * says the server takes control commands. */
