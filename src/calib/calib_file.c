@@ -10,6 +10,9 @@
 #include <string.h>
 #include <time.h>
 
+#include "headingd/base/atomic_file.h"
+#include "headingd/calib/calib_plausible.h"
+
 #define FIX_HINT "run `headingd fit` (or `headingd calibrate`) again to make a new one"
 
 struct fnv {
@@ -230,16 +233,22 @@ static int parse_root(json_t *root, const char *name, struct calibration *cal, s
 {
 	json_t *fmt = json_object_get(root, "format"), *ver = json_object_get(root, "version");
 	json_t *mag, *accel, *sum, *method;
-	char expect[32];
+	char expect[32], why[200];
 
 	if (!json_is_string(fmt) || strcmp(json_string_value(fmt), CALIB_FILE_FORMAT) != 0)
 		return error_info_set(err, -EINVAL, "%s is not a headingd calibration file (no \"format\": \"%s\"): "
 				      "point the configuration at the file written by `headingd fit`", name,
 				      CALIB_FILE_FORMAT);
-	if (!json_is_integer(ver) || json_integer_value(ver) != CALIB_FILE_VERSION)
-		return error_info_set(err, -EINVAL, "%s has calibration format version %s, this headingd reads "
-				      "version %d: " FIX_HINT, name,
-				      json_is_integer(ver) ? "other than 1" : "missing", CALIB_FILE_VERSION);
+	if (!ver)
+		return error_info_set(err, -EINVAL, "%s has no calibration format \"version\"; this headingd reads "
+				      "version %d: " FIX_HINT, name, CALIB_FILE_VERSION);
+	if (!json_is_integer(ver))
+		return error_info_set(err, -EINVAL, "%s: \"version\" must be an integer (this headingd reads version "
+				      "%d): " FIX_HINT, name, CALIB_FILE_VERSION);
+	if (json_integer_value(ver) != CALIB_FILE_VERSION)
+		return error_info_set(err, -EINVAL, "%s has calibration format version %" JSON_INTEGER_FORMAT ", this "
+				      "headingd reads version %d: " FIX_HINT, name, json_integer_value(ver),
+				      CALIB_FILE_VERSION);
 	meta->version = (int)json_integer_value(ver);
 	method = json_object_get(root, "method");
 	if (!json_is_string(method))
@@ -284,14 +293,14 @@ static int parse_root(json_t *root, const char *name, struct calibration *cal, s
 	}
 	sum = json_object_get(root, "checksum");
 	calib_file_checksum(cal, meta->method, expect);
+	/* The file's own checksum is not quoted: a message never repeats what a file holds (it
+	 * may be any file, and the message reaches every status client). */
 	if (!json_is_string(sum) || strcmp(json_string_value(sum), expect) != 0)
-		return error_info_set(err, -EINVAL, "%s is damaged: its checksum %s does not match the parameters "
-				      "(%s); it was edited or corrupted. " FIX_HINT, name,
-				      json_is_string(sum) ? json_string_value(sum) : "(missing)", expect);
-	for (int r = 0; r < 3; r++)
-		for (int c = 0; c < 3; c++)
-			if (!isfinite(cal->mag.matrix[r][c]) || !isfinite(cal->accel.matrix[r][c]))
-				return error_info_set(err, -EINVAL, "%s holds a non-finite parameter: " FIX_HINT, name);
+		return error_info_set(err, -EINVAL, "%s is damaged: its checksum %s the parameters; it was edited "
+				      "or corrupted. " FIX_HINT, name,
+				      json_is_string(sum) ? "does not match" : "is missing, so nothing vouches for");
+	if (calib_plausible_check(cal, strcmp(meta->method, "planar") == 0, why, sizeof(why)) < 0)
+		return error_info_set(err, -EINVAL, "%s is not a plausible calibration: %s. " FIX_HINT, name, why);
 	return 0;
 }
 
@@ -306,9 +315,15 @@ int calib_file_parse(const char *text, size_t len, const char *name, struct cali
 	if (!meta)
 		meta = &scratch;
 	memset(meta, 0, sizeof(*meta));
-	if (!root)
-		return error_info_set(err, -EINVAL, "%s is not valid JSON (line %d: %s): the file is damaged; " FIX_HINT,
-				      name, jerr.line, jerr.text);
+	if (!root) {
+		/* jansson's text ends "near '<token>'": cut it, the token is the file's content */
+		char *near = strstr(jerr.text, " near ");
+
+		if (near)
+			*near = '\0';
+		return error_info_set(err, -EINVAL, "%s is not valid JSON (line %d, column %d: %s): the file is damaged; "
+				      FIX_HINT, name, jerr.line, jerr.column, jerr.text);
+	}
 	if (!json_is_object(root)) {
 		json_decref(root);
 		return error_info_set(err, -EINVAL, "%s is not a headingd calibration file (top level is not an "
@@ -324,34 +339,16 @@ int calib_file_parse(const char *text, size_t len, const char *name, struct cali
 int calib_file_read_path(const char *path, struct calibration *cal, struct calib_file_meta *meta,
 			 struct error_info *err)
 {
-	FILE *f = fopen(path, "rb");
 	char *text = NULL;
-	size_t len = 0, cap = 0;
-	int rc;
+	size_t len = 0;
+	int rc = atomic_file_read(path, ATOMIC_FILE_STATE_MAX_BYTES, &text, &len, err);
 
-	if (!f)
-		return error_info_set(err, -errno, "cannot open calibration %s: %s; run `headingd fit` or fix the path",
-				      path, strerror(errno));
-	for (;;) {
-		size_t got;
-
-		if (len + 4096 > cap) {
-			char *grown = realloc(text, cap = cap * 2 + 8192);
-
-			if (!grown) {
-				free(text);
-				fclose(f);
-				return error_info_set(err, -ENOMEM, "out of memory reading %s", path);
-			}
-			text = grown;
-		}
-		got = fread(text + len, 1, cap - len, f);
-		len += got;
-		if (got == 0 || len > (1u << 24))
-			break;
-	}
-	fclose(f);
-	rc = calib_file_parse(text ? text : "", len, path, cal, meta, err);
+	if (rc == -ENOENT || rc == -EACCES)
+		return error_info_set(err, rc, "cannot open calibration %s: %s; run `headingd fit` or fix the path",
+				      path, strerror(-rc));
+	if (rc < 0)
+		return rc;
+	rc = calib_file_parse(text, len, path, cal, meta, err);
 	free(text);
 	return rc;
 }

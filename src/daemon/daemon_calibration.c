@@ -26,7 +26,6 @@
 #include "headingd/base/log.h"
 
 #define PROGRESS_INTERVAL_S 0.5
-#define CALIBRATION_FILE_MAX_BYTES (1u << 20)
 
 static void info_from_meta(struct daemon_calibration_info *info, const struct calibration *cal,
 			   const struct calib_file_meta *meta, double inclination_deg)
@@ -56,6 +55,30 @@ void daemon_calibration_init(struct daemon_calibration *c, struct heading_engine
 	c->note = note;
 }
 
+/* A damaged file (rc < 0, not -ENOENT): with a good calibration in force (a reload, an
+ * apply or a rollback) that one stays, since a damaged file on disk says nothing against
+ * it; with none (start-up) the daemon runs uncalibrated and every heading is flagged
+ * "calibration" until a good one is applied. Either way the refusal is logged, noted and
+ * counted for status. */
+static void refuse_file(struct daemon_calibration *c, const struct error_info *err)
+{
+	struct calibration none;
+
+	c->files_refused++;
+	daemon_note_error(&c->note, err->text);
+	if (c->info.loaded) {
+		log_error("calibration refused: %s; keeping the calibration in force (%s, saved %s)", err->text,
+			  c->info.method, c->info.saved_at[0] ? c->info.saved_at : "at an unknown time");
+		return;
+	}
+	log_error("calibration refused: %s; running uncalibrated (headings flagged \"calibration\") until "
+		  "`headingd calibrate` or `headingd calibrate --rollback`", err->text);
+	snprintf(c->info.problem, sizeof(c->info.problem), "%s", err->text);
+	calibration_identity(&none);
+	heading_engine_set_calibration(c->engine, &none);
+	heading_engine_set_calibration_refused(c->engine, true);
+}
+
 void daemon_calibration_load(struct daemon_calibration *c, const char *path)
 {
 	struct calibration cal;
@@ -64,26 +87,24 @@ void daemon_calibration_load(struct daemon_calibration *c, const char *path)
 	int rc;
 
 	calibration_identity(&cal);
-	memset(&c->info, 0, sizeof(c->info));
 	rc = atomic_file_clean_stale(path);
 	if (rc > 0)
 		log_info("removed %d temporary file(s) a save interrupted by a crash left beside %s", rc, path);
 	rc = calib_file_read_path(path, &cal, &meta, &err);
+	if (rc < 0 && rc != -ENOENT) {
+		refuse_file(c, &err);
+		return;
+	}
+	memset(&c->info, 0, sizeof(c->info));
 	if (rc == -ENOENT) {
 		log_warning("no calibration at %s: headings are uncalibrated; run `headingd calibrate`", path);
-		calibration_identity(&cal);
-	} else if (rc < 0) {
-		/* Refuse, say why, and keep running uncalibrated with headings flagged. */
-		log_error("calibration refused: %s; running uncalibrated (headings flagged) until "
-			  "`headingd calibrate` or `headingd calibrate --rollback`", err.text);
-		snprintf(c->info.problem, sizeof(c->info.problem), "%s", err.text);
-		daemon_note_error(&c->note, err.text);
 		calibration_identity(&cal);
 	} else {
 		info_from_meta(&c->info, &cal, &meta, site_inclination_deg(c->engine));
 		log_info("calibration %s: %s, residual %.2f %%", path, meta.method, c->info.residual_pct);
 	}
 	heading_engine_set_calibration(c->engine, &cal);
+	heading_engine_set_calibration_refused(c->engine, false);
 }
 
 /* --- recalibration --- */
@@ -279,12 +300,23 @@ static json_t *action_apply(struct daemon_calibration *c, const char *path)
 	return reply("apply", "applied", "path", json_string(path));
 }
 
+/* The backup must be a calibration this daemon would load, before it is swapped in. */
+static int backup_validate(const char *data, size_t len, const char *name, void *user, struct error_info *err)
+{
+	struct calibration cal;
+
+	(void)user;
+	return calib_file_parse(data, len, name, &cal, NULL, err);
+}
+
 static json_t *action_rollback(struct daemon_calibration *c, const char *path)
 {
 	struct error_info err;
 
-	if (atomic_file_restore_backup(path, &err) < 0)
+	if (atomic_file_restore_backup(path, backup_validate, NULL, &err) < 0) {
+		log_warning("calibration: rollback refused: %s", err.text);
 		return socket_protocol_build_error("calibrate", err.text);
+	}
 	log_info("calibration: rolled back to the previous file");
 	daemon_calibration_load(c, path);
 	if (!c->info.loaded)

@@ -66,6 +66,11 @@ void heading_engine_init(struct heading_engine *engine, const struct heading_eng
 	engine->good_t_s = NAN;
 }
 
+void heading_engine_set_calibration_refused(struct heading_engine *engine, bool refused)
+{
+	engine->calibration_refused = refused;
+}
+
 void heading_engine_set_calibration(struct heading_engine *engine, const struct calibration *cal)
 {
 	if (cal)
@@ -188,6 +193,10 @@ static void finish_output(struct heading_engine *engine, struct heading_output *
 {
 	if (engine->config.require_calibration && !engine->calibration.has_mag) {
 		out->reject |= HEADING_REJECT_UNCALIBRATED;
+		out->valid = false;
+	}
+	if (engine->calibration_refused) {
+		out->reject |= HEADING_REJECT_CALIBRATION;
 		out->valid = false;
 	}
 	output_north_references(engine, out);

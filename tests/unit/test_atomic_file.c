@@ -8,6 +8,7 @@
 #include <signal.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -54,6 +55,83 @@ static int count_stale(const char *dir, const char *base)
 	return n;
 }
 
+static int refuse_all(const char *data, size_t len, const char *name, void *user, struct error_info *err)
+{
+	(void)data;
+	(void)len;
+	(void)user;
+	return error_info_set(err, -EINVAL, "%s: refused by the validator", name);
+}
+
+/* Issue 13 item 5: rollback validates and refuses what is not a plain file of its own; a
+ * kill at any instant of the swap leaves both generations. */
+static void test_restore(const char *dir)
+{
+	char path[256], bak[256], target[256];
+	struct error_info err;
+	struct stat st;
+
+	snprintf(path, sizeof(path), "%s/r.json", dir);
+	snprintf(bak, sizeof(bak), "%s/r.json.bak", dir);
+	snprintf(target, sizeof(target), "%s/foreign", dir);
+
+	/* the backup a symlink to another file: refused, nothing moved */
+	CHECK_INT_EQ(atomic_file_replace(path, "current", 7, 0600, false, &err), 0);
+	CHECK_INT_EQ(atomic_file_replace(target, "secret", 6, 0644, false, &err), 0);
+	CHECK_INT_EQ(symlink(target, bak), 0);
+	CHECK_INT_EQ(atomic_file_restore_backup(path, NULL, NULL, &err), -ELOOP);
+	CHECK_MSG(strstr(err.text, "is a symbolic link") && !strstr(err.text, "secret"), "%s", err.text);
+	CHECK(file_equals(path, "current"));
+	unlink(bak);
+	/* a FIFO: refused without blocking */
+	CHECK_INT_EQ(mkfifo(bak, 0600), 0);
+	CHECK_INT_EQ(atomic_file_restore_backup(path, NULL, NULL, &err), -EINVAL);
+	CHECK_MSG(strstr(err.text, "is a FIFO") != NULL, "%s", err.text);
+	unlink(bak);
+	/* the validator's refusal stops the swap */
+	CHECK_INT_EQ(atomic_file_replace(bak, "previous", 8, 0644, false, &err), 0);
+	CHECK_INT_EQ(atomic_file_restore_backup(path, refuse_all, NULL, &err), -EINVAL);
+	CHECK(strstr(err.text, "refused by the validator") != NULL);
+	CHECK(file_equals(path, "current") && file_equals(bak, "previous"));
+	/* accepted: swapped, and the restored file has the mode the current one had */
+	CHECK_INT_EQ(atomic_file_restore_backup(path, NULL, NULL, &err), 0);
+	CHECK(file_equals(path, "previous") && file_equals(bak, "current"));
+	CHECK_INT_EQ(stat(path, &st), 0);
+	CHECK_INT_EQ(st.st_mode & 07777, 0600);
+	/* the current file a symlink: refused too */
+	unlink(path);
+	CHECK_INT_EQ(symlink(target, path), 0);
+	CHECK_INT_EQ(atomic_file_restore_backup(path, NULL, NULL, &err), -EINVAL);
+	CHECK(strstr(err.text, "is a symbolic link") != NULL);
+	unlink(path);
+	CHECK(file_equals(target, "secret"));
+
+	/* kill -9 during rollbacks: the two names always hold the two generations. */
+	CHECK_INT_EQ(atomic_file_replace(path, "generation-A", 12, 0644, false, &err), 0);
+	CHECK_INT_EQ(atomic_file_replace(bak, "generation-B", 12, 0644, false, &err), 0);
+	int lost = 0;
+	srand(11);
+	for (int i = 0; i < 120; i++) {
+		pid_t pid = fork();
+
+		if (pid == 0)
+			for (;;)
+				atomic_file_restore_backup(path, NULL, NULL, NULL);
+		struct timespec ts = { 0, (long)(rand() % 2000) * 1000L };
+		nanosleep(&ts, NULL);
+		kill(pid, SIGKILL);
+		waitpid(pid, NULL, 0);
+		atomic_file_clean_stale(path);
+		if (!((file_equals(path, "generation-A") && file_equals(bak, "generation-B")) ||
+		      (file_equals(path, "generation-B") && file_equals(bak, "generation-A"))))
+			lost++;
+	}
+	CHECK_INT_EQ(lost, 0);
+	unlink(path);
+	unlink(bak);
+	unlink(target);
+}
+
 int main(void)
 {
 	char path[256], bak[256];
@@ -71,7 +149,7 @@ int main(void)
 	CHECK_INT_EQ(atomic_file_replace(path, "two", 3, 0644, true, &err), 0);
 	CHECK(file_equals(path, "two"));
 	CHECK(file_equals(bak, "one"));
-	CHECK_INT_EQ(atomic_file_restore_backup(path, &err), 0);
+	CHECK_INT_EQ(atomic_file_restore_backup(path, NULL, NULL, &err), 0);
 	CHECK(file_equals(path, "one"));
 	CHECK(file_equals(bak, "two"));
 	CHECK_INT_EQ(atomic_file_replace("/nonexistent-dir/x.json", "x", 1, 0644, true, &err), -ENOENT);
@@ -129,5 +207,6 @@ int main(void)
 		unlink(other);
 		CHECK_INT_EQ(atomic_file_clean_stale("/nonexistent-dir/calibration.json"), -ENOENT);
 	}
+	test_restore(dir);
 	return check_exit();
 }

@@ -4,10 +4,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "check.h"
 #include "headingd/calib/calib_file.h"
+#include "headingd/calib/calib_plausible.h"
 
 static void sample_calibration(struct calibration *cal, struct calib_file_meta *meta)
 {
@@ -55,6 +57,140 @@ static int patch(char *text, const char *from, const char *to)
 		return -1;
 	memcpy(p, to, strlen(to));
 	return 0;
+}
+
+/* A well-formed, correctly checksummed file of cal: refused at parse with the reason. */
+static void expect_implausible(const struct calibration *cal, const struct calib_file_meta *meta, const char *reason)
+{
+	struct calibration back;
+	struct error_info err;
+	size_t len = 0;
+	char *text = to_text(cal, meta, &len);
+
+	CHECK_MSG(calib_file_parse(text, len, "absurd.json", &back, NULL, &err) == -EINVAL, "accepted (%s)", reason);
+	CHECK_MSG(strstr(err.text, "not a plausible calibration") && strstr(err.text, reason), "'%s' lacks '%s'",
+		  err.text, reason);
+	CHECK(!back.has_mag); /* identity after a refusal */
+	free(text);
+}
+
+/* Issue 13 item 6: the fit's physical limits at load, not only at accept time. */
+static void test_implausible(void)
+{
+	struct calibration good, cal;
+	struct calib_file_meta meta;
+
+	sample_calibration(&good, &meta);
+	cal = good;
+	memset(cal.mag.matrix, 0, sizeof(cal.mag.matrix));
+	expect_implausible(&cal, &meta, "magnetometer matrix scales by 0..0");
+	cal = good;
+	cal.mag.matrix[0][0] = -1.0; /* a mirror: singular values fine, det < 0 */
+	expect_implausible(&cal, &meta, "magnetometer matrix is a mirror");
+	cal = good;
+	cal.mag.matrix[1][1] = 1e300;
+	expect_implausible(&cal, &meta, "outside the fit's [0.2, 5.0]");
+	cal = good;
+	cal.mag.offset[2] = 1e308;
+	expect_implausible(&cal, &meta, "magnetometer offset 1e+308 uT is beyond the sensor's full scale");
+	cal = good;
+	cal.field_reference_ut = 0.0;
+	expect_implausible(&cal, &meta, "field_reference_ut 0 is outside");
+	cal.field_reference_ut = -50.0;
+	expect_implausible(&cal, &meta, "field_reference_ut -50 is outside");
+	cal = good;
+	cal.dip_reference_deg = 1e308;
+	expect_implausible(&cal, &meta, "dip_reference_deg 1e+308 is not an angle");
+	cal = good;
+	memset(cal.mag_alignment, 0, sizeof(cal.mag_alignment));
+	expect_implausible(&cal, &meta, "alignment is not a rotation");
+	cal = good;
+	cal.mag_alignment[2][2] = -1.0; /* orthonormal but a mirror */
+	expect_implausible(&cal, &meta, "alignment is a mirror");
+	cal = good;
+	memset(cal.accel.matrix, 0, sizeof(cal.accel.matrix));
+	expect_implausible(&cal, &meta, "accelerometer matrix scales by 0..0");
+	cal = good;
+	cal.accel.offset[0] = 1e308;
+	expect_implausible(&cal, &meta, "accelerometer offset");
+
+	/* At the limits the fit accepts, still loaded: W eigenvalues 0.2 and 5, an offset of
+	 * the AGR's full scale, a planar fit's small horizontal field. */
+	struct calibration back;
+	struct error_info err;
+	size_t len;
+	char *text;
+
+	cal = good;
+	memset(cal.mag.matrix, 0, sizeof(cal.mag.matrix));
+	cal.mag.matrix[0][0] = 0.2;
+	cal.mag.matrix[1][1] = 5.0;
+	cal.mag.matrix[2][2] = 1.0;
+	cal.mag.offset[0] = -CALIB_PLAUSIBLE_MAX_MAG_OFFSET_UT;
+	text = to_text(&cal, &meta, &len);
+	CHECK_MSG(calib_file_parse(text, len, "edge.json", &back, NULL, &err) == 0, "%s", err.text);
+	free(text);
+	cal = good;
+	cal.field_reference_ut = 5.0;
+	text = to_text(&cal, &meta, &len);
+	CHECK(calib_file_parse(text, len, "low.json", &back, NULL, &err) == -EINVAL);
+	free(text);
+	snprintf(meta.method, sizeof(meta.method), "planar");
+	text = to_text(&cal, &meta, &len);
+	CHECK_MSG(calib_file_parse(text, len, "planar.json", &back, NULL, &err) == 0, "%s", err.text);
+	free(text);
+}
+
+/* Issue 13 "also" and item 5: what the message says about a file, never what it holds. */
+static void test_messages(void)
+{
+	struct calibration cal, back;
+	struct calib_file_meta meta;
+	struct error_info err;
+	size_t len = 0;
+	char *text;
+
+	sample_calibration(&cal, &meta);
+	text = to_text(&cal, &meta, &len);
+	CHECK(patch(text, "\"version\": 1,", "\"version\": 1.0,") == -1); /* lengths differ: rebuild */
+	{
+		char *p = strstr(text, "\"version\": 1,");
+		size_t n = strlen(text) + 3;
+		char *copy = malloc(n);
+
+		CHECK(p != NULL);
+		snprintf(copy, n, "%.*s\"version\": 1.0,%s", (int)(p - text), text, p + strlen("\"version\": 1,"));
+		CHECK(calib_file_parse(copy, strlen(copy), "v.json", &back, NULL, &err) == -EINVAL);
+		CHECK_MSG(strstr(err.text, "\"version\" must be an integer") != NULL, "%s", err.text);
+		free(copy);
+	}
+	free(text);
+
+	/* Not JSON: jansson's "near '<token>'" quotes the file; the message must not. */
+	const char *secret = "root:x:0:0:root:/root:/bin/bash\n";
+	CHECK(calib_file_parse(secret, strlen(secret), "passwd", &back, NULL, &err) == -EINVAL);
+	CHECK_MSG(strstr(err.text, "not valid JSON") && !strstr(err.text, "root"), "%s", err.text);
+	/* A wrong checksum is not quoted either. */
+	text = to_text(&cal, &meta, &len);
+	char *sum = strstr(text, "fnv1a64:");
+	CHECK(sum != NULL);
+	memcpy(sum + 8, "deadbeefdeadbeef", 16);
+	CHECK(calib_file_parse(text, len, "sum.json", &back, NULL, &err) == -EINVAL);
+	CHECK_MSG(strstr(err.text, "checksum does not match") && !strstr(err.text, "deadbeef"), "%s", err.text);
+	free(text);
+
+	/* A directory and a FIFO given as the file: said what they are, and the FIFO does not
+	 * block (no writer ever opens it). */
+	char dir[] = "/tmp/test_calib_file.XXXXXX", fifo[64];
+	CHECK(mkdtemp(dir) != NULL);
+	CHECK_INT_EQ(calib_file_read_path(dir, &back, NULL, &err), -EISDIR);
+	CHECK_MSG(strstr(err.text, "is a directory, not a file") != NULL, "%s", err.text);
+	snprintf(fifo, sizeof(fifo), "%s/fifo", dir);
+	CHECK_INT_EQ(mkfifo(fifo, 0600), 0);
+	CHECK_INT_EQ(calib_file_read_path(fifo, &back, NULL, &err), -EINVAL);
+	CHECK_MSG(strstr(err.text, "is a FIFO, not a regular file") != NULL, "%s", err.text);
+	unlink(fifo);
+	rmdir(dir);
 }
 
 int main(void)
@@ -114,5 +250,7 @@ int main(void)
 	unlink(path);
 	CHECK(calib_file_read_path(path, &back, NULL, &err) == -ENOENT);
 	CHECK(strstr(err.text, path) != NULL);
+	test_implausible();
+	test_messages();
 	return check_exit();
 }

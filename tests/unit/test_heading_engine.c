@@ -58,6 +58,7 @@ static void test_reject_bits_match_lcm(void)
 	CHECK_INT_EQ(HEADING_REJECT_SENSOR, HEADINGD_HEADING_T_REJECT_SENSOR);
 	CHECK_INT_EQ(HEADING_REJECT_UNCALIBRATED, HEADINGD_HEADING_T_REJECT_UNCALIBRATED);
 	CHECK_INT_EQ(HEADING_REJECT_TILT, HEADINGD_HEADING_T_REJECT_TILT);
+	CHECK_INT_EQ(HEADING_REJECT_CALIBRATION, HEADINGD_HEADING_T_REJECT_CALIBRATION);
 	CHECK(strcmp(heading_reject_name(0), "field") == 0);
 	CHECK(strcmp(heading_reject_name(1), "dip") == 0);
 	CHECK(strcmp(heading_reject_name(2), "gravity") == 0);
@@ -68,7 +69,8 @@ static void test_reject_bits_match_lcm(void)
 	CHECK(strcmp(heading_reject_name(7), "sensor") == 0);
 	CHECK(strcmp(heading_reject_name(8), "uncalibrated") == 0);
 	CHECK(strcmp(heading_reject_name(9), "tilt") == 0);
-	CHECK(strcmp(heading_reject_name(10), "unknown") == 0);
+	CHECK(strcmp(heading_reject_name(10), "calibration") == 0);
+	CHECK(strcmp(heading_reject_name(11), "unknown") == 0);
 }
 
 /* A calibration with hard/soft iron, accel bias/scale and a mag->accel rotation; the raw
@@ -358,6 +360,22 @@ static void test_missing_and_flags(void)
 	CHECK_NEAR(o.heading_mag_deg, 200.0, 1e-9);
 	cal.has_mag = true;
 	heading_engine_set_calibration(&e, &cal);
+	pose_sample(&s, 0.01, 200.0, 0.0, 0.0);
+	heading_engine_step(&e, &s, false, &o);
+	CHECK(o.valid);
+	CHECK_INT_EQ(o.reject, 0);
+
+	/* a refused stored calibration flags every heading, require or not, until cleared */
+	cfg.require_calibration = false;
+	heading_engine_init(&e, &cfg, NULL, NULL);
+	heading_engine_set_calibration_refused(&e, true);
+	pose_sample(&s, 0.0, 200.0, 0.0, 0.0);
+	heading_engine_step(&e, &s, false, &o);
+	CHECK(!o.valid);
+	CHECK_INT_EQ(o.reject, HEADING_REJECT_CALIBRATION);
+	CHECK_NEAR(o.heading_mag_deg, 200.0, 1e-9);
+	CHECK_INT_EQ(e.counters.rejected[10], 1);
+	heading_engine_set_calibration_refused(&e, false);
 	pose_sample(&s, 0.01, 200.0, 0.0, 0.0);
 	heading_engine_step(&e, &s, false, &o);
 	CHECK(o.valid);

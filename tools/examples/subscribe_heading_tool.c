@@ -35,7 +35,7 @@ static void on_signal(int sig)
 }
 
 static const char *const reject_names[] = { "field", "dip", "gravity", "rate", "disruptor",
-					    "saturated", "holdoff", "sensor", "uncalibrated", "tilt" };
+					    "saturated", "holdoff", "sensor", "uncalibrated", "tilt", "calibration" };
 
 static void print_number(const char *key, double v)
 {

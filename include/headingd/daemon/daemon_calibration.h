@@ -53,11 +53,14 @@ struct daemon_calibration {
 	struct daemon_recalibration recal;
 	struct heading_engine *engine;   /* where a loaded calibration goes; its site reference */
 	struct daemon_note note;         /* a refused file is noted here */
+	unsigned long files_refused;     /* damaged or implausible files refused (start, reload, apply) */
 };
 
 /* Before the first load. Nothing to undo but daemon_calibration_free. */
 void daemon_calibration_init(struct daemon_calibration *c, struct heading_engine *engine, struct daemon_note note);
-/* Load the file at path into the engine (identity when absent or refused). */
+/* Load the file at path into the engine: identity when absent; when damaged, the
+ * calibration in force stays if there is one, else identity with every heading flagged
+ * "calibration" (HEADING_REJECT_CALIBRATION). */
 void daemon_calibration_load(struct daemon_calibration *c, const char *path);
 /* Feed a sample taken at monotonic now_s to a recalibration in progress (no-op otherwise);
  * sends progress to its client through server. */

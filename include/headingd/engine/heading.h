@@ -19,11 +19,14 @@ enum heading_reject {
 	HEADING_REJECT_SENSOR = 1u << 7,
 	HEADING_REJECT_UNCALIBRATED = 1u << 8,
 	HEADING_REJECT_TILT = 1u << 9,
+	/* the stored calibration was refused (damaged, implausible) and none is in force: a
+	 * heading through no calibration at all must not pass as a calibrated one */
+	HEADING_REJECT_CALIBRATION = 1u << 10,
 };
-#define HEADING_REJECT_COUNT 10
+#define HEADING_REJECT_COUNT 11
 
 /* "field", "dip", "gravity", "rate", "disruptor", "saturated", "holdoff", "sensor",
- * "uncalibrated", "tilt": the names replay and the socket use. bit_index 0..9. */
+ * "uncalibrated", "tilt", "calibration": the names replay and the socket use. bit_index 0..10. */
 const char *heading_reject_name(unsigned bit_index);
 
 /* The geomagnetic reference at the configured site, from geomag (shell) or absent. */

@@ -35,6 +35,7 @@ struct heading_engine_config {
 struct heading_engine {
 	struct heading_engine_config config;
 	struct calibration calibration;
+	bool calibration_refused;      /* the stored one was refused and none is in force */
 	struct heading_reference reference;
 	struct heading_engine_counters counters;
 
@@ -58,6 +59,8 @@ struct heading_engine {
  *   gravity, x axis vertical): held like a gate, but no hold-off of its own.
  * - UNCALIBRATED (require_calibration and no magnetometer calibration) is a flag, not a
  *   gate: the computed heading is reported, but valid stays false.
+ * - CALIBRATION (the stored calibration was refused: heading_engine_set_calibration_refused)
+ *   is a flag like UNCALIBRATED, whatever require_calibration says.
  * pitch, roll, field and dip always describe the current sample (NaN when missing). */
 
 /* Sensible defaults: identity mount, gates on (field 15 %, dip 5 deg, gravity 0.6 m/s^2,
@@ -71,6 +74,8 @@ void heading_engine_init(struct heading_engine *engine, const struct heading_eng
 /* Live changes without losing the last good heading. */
 void heading_engine_set_calibration(struct heading_engine *engine, const struct calibration *cal);
 void heading_engine_set_reference(struct heading_engine *engine, const struct heading_reference *ref);
+/* The stored calibration was refused and none is in force (true) / a good one is (false). */
+void heading_engine_set_calibration_refused(struct heading_engine *engine, bool refused);
 /* A reloaded configuration (gates, filters, mount). */
 void heading_engine_set_config(struct heading_engine *engine, const struct heading_engine_config *cfg);
 

@@ -25,7 +25,8 @@ _Static_assert(HEADING_REJECT_SENSOR == HEADINGD_HEADING_T_REJECT_SENSOR, "rejec
 _Static_assert(HEADING_REJECT_UNCALIBRATED == HEADINGD_HEADING_T_REJECT_UNCALIBRATED,
 	       "reject bit uncalibrated");
 _Static_assert(HEADING_REJECT_TILT == HEADINGD_HEADING_T_REJECT_TILT, "reject bit tilt");
-_Static_assert(HEADING_REJECT_COUNT == 10, "a new reject bit needs a REJECT_* constant in heading_t.lcm");
+_Static_assert(HEADING_REJECT_CALIBRATION == HEADINGD_HEADING_T_REJECT_CALIBRATION, "reject bit calibration");
+_Static_assert(HEADING_REJECT_COUNT == 11, "a new reject bit needs a REJECT_* constant in heading_t.lcm");
 
 void lcm_publisher_config_defaults(struct lcm_publisher_config *cfg)
 {

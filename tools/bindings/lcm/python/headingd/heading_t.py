@@ -22,6 +22,7 @@ class heading_t(object):
     REJECT_SENSOR = 128
     REJECT_UNCALIBRATED = 256
     REJECT_TILT = 512
+    REJECT_CALIBRATION = 1024
 
     def __init__(self):
         self.utime = 0
