@@ -14,6 +14,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "headingd/base/atomic_file.h"
+
 #define CONFIG_KEYS_MAX 128
 #define LOCATION_KEYS 5
 
@@ -115,8 +117,11 @@ static char *reader(char *str, int num, void *stream)
 	size_t n = nl ? (size_t)(nl - s) + 1 : strlen(s);
 	st->lineno++;
 	st->pos += n;
-	if (n + 1 > (size_t)num) {
-		fail(st, st->lineno, "line longer than %d characters; shorten it", num - 2);
+	size_t content = n;
+	while (content > 0 && (s[content - 1] == '\n' || s[content - 1] == '\r'))
+		content--;
+	if (content > CONFIG_LINE_MAX || n + 1 > (size_t)num) {
+		fail(st, st->lineno, "line longer than %d characters; shorten it", CONFIG_LINE_MAX);
 		return NULL;
 	}
 	memcpy(str, s, n);
@@ -261,6 +266,8 @@ static void check_whole(struct load_state *st)
 		     !lat && !lon ? "latitude_deg and longitude_deg" : !lat ? "latitude_deg" : "longitude_deg");
 	cfg->location.has_location = lat && lon;
 	cfg->sim_earth_field_set = seen(st, "sim", "earth_field_ut") != 0;
+	cfg->lcm.url_line = seen(st, "lcm", "url");
+	cfg->motion.url_line = seen(st, "motion", "url");
 }
 
 int config_load_string(const char *text, const char *name, struct headingd_config *cfg,
@@ -286,6 +293,11 @@ int config_load_string(const char *text, const char *name, struct headingd_confi
 		return error_info_set(err, -EINVAL, "config: key table larger than CONFIG_KEYS_MAX");
 	}
 
+	/* Debian's inih takes its line buffer size at run time: a heap buffer that holds
+	 * CONFIG_LINE_MAX characters, newline and NUL (its compiled-in 200 would cut a path). */
+	ini_use_stack = false;
+	ini_allow_realloc = false;
+	ini_max_line = ini_initial_alloc = CONFIG_LINE_MAX + 3;
 	int rc = ini_parse_stream(reader, st, handler, st);
 	if (!st->failed && rc > 0)
 		fail(st, rc, "not 'key = value', '[section]' or a comment ('#' or ';' at the start of a line)");
@@ -300,33 +312,17 @@ int config_load_string(const char *text, const char *name, struct headingd_confi
 
 int config_load_file(const char *path, struct headingd_config *cfg, struct error_info *err)
 {
-	FILE *f = fopen(path, "r");
-	int rc;
+	char *buf = NULL;
+	size_t len = 0;
+	/* never blocks: a FIFO, a directory or a device is refused for what it is */
+	int rc = atomic_file_read(path, CONFIG_FILE_MAX_BYTES, &buf, &len, err);
 
 	config_defaults(cfg);
-	if (!f) {
-		rc = -errno;
+	if (rc == -ENOENT || rc == -EACCES || rc == -ENOTDIR)
 		return error_info_set(err, rc, "cannot read config %s: %s; check the path (the packaged one is "
 				      "/etc/headingd/headingd.conf) and its permissions", path, strerror(-rc));
-	}
-	char *buf = malloc(CONFIG_FILE_MAX_BYTES + 1);
-	if (!buf) {
-		fclose(f);
-		return error_info_set(err, -ENOMEM, "%s: out of memory", path);
-	}
-	size_t len = fread(buf, 1, CONFIG_FILE_MAX_BYTES + 1, f);
-	bool bad = ferror(f) != 0;
-	fclose(f);
-	if (bad) {
-		free(buf);
-		return error_info_set(err, -EIO, "error reading config %s; check the file system", path);
-	}
-	if (len > CONFIG_FILE_MAX_BYTES) {
-		free(buf);
-		return error_info_set(err, -EFBIG, "config %s is larger than %d bytes: is it the right file?", path,
-				      CONFIG_FILE_MAX_BYTES);
-	}
-	buf[len] = '\0';
+	if (rc < 0)
+		return error_info_prefix(err, "config");
 	if (strlen(buf) != len) {
 		free(buf);
 		return error_info_set(err, -EINVAL, "config %s contains a NUL byte: it is not a text file", path);

@@ -20,18 +20,44 @@
 
 /* --- custom parsers --- */
 
-/* Exactly count finite numbers separated by commas and/or blanks. 0 or -EINVAL with a
- * reason in why. */
+/* Skip blanks and at most one comma between numbers: false when a field is empty
+ * ("1,,0", a leading or trailing comma), which is a typo, not a list. */
+static bool skip_separator(const char **p, bool first)
+{
+	bool comma = false;
+
+	for (;; (*p)++) {
+		if (**p == ' ' || **p == '\t')
+			continue;
+		if (**p != ',')
+			break;
+		if (comma || first)
+			return false;
+		comma = true;
+	}
+	return !(comma && **p == '\0');
+}
+
+/* Exactly count finite decimal numbers separated by commas and/or blanks. strtod also reads
+ * hex floats (0x1p5), "inf" and "nan": only decimal digits, sign, point and exponent are
+ * taken. 0 or -EINVAL with a reason in why. */
 static int parse_numbers(const char *text, double *out, size_t count, char *why, size_t why_len)
 {
 	const char *p = text;
 	size_t found = 0;
 
 	for (;;) {
-		while (*p == ' ' || *p == '\t' || *p == ',')
-			p++;
+		if (!skip_separator(&p, found == 0)) {
+			snprintf(why, why_len, "field %zu of the list is empty", found + 1);
+			return -EINVAL;
+		}
 		if (*p == '\0')
 			break;
+		size_t token = strcspn(p, ", \t");
+		if (strspn(p, "0123456789+-.eE") < token) {
+			snprintf(why, why_len, "'%.*s' is not a number (decimal digits only)", (int)token, p);
+			return -EINVAL;
+		}
 		char *end;
 		double v = strtod(p, &end);
 		if (end == p || (*end != '\0' && *end != ',' && *end != ' ' && *end != '\t')) {

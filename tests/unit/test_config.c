@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "check.h"
@@ -336,8 +337,8 @@ static void test_errors(void)
 		     "x.conf:10: [disruptors] more than 8 disruptors");
 
 	/* A line longer than inih's buffer is refused rather than split into two lines. */
-	char long_text[512];
-	snprintf(long_text, sizeof(long_text), "[lcm]\nurl = udpm://%0300d\n", 0);
+	char long_text[600];
+	snprintf(long_text, sizeof(long_text), "[lcm]\nurl = udpm://%0400d\n", 0);
 	expect_error(long_text, "x.conf:2: line longer than");
 	/* Strings longer than their buffer. */
 	char long_name[256];
@@ -417,6 +418,9 @@ static void test_shipped_headingd_conf(void)
 			CHECK_NEAR(all.engine.mount.boresight[i][j], defaults.engine.mount.boresight[i][j], 0);
 			all.engine.mount.boresight[i][j] = defaults.engine.mount.boresight[i][j];
 		}
+	/* where the urls were given is not a setting */
+	CHECK(all.lcm.url_line > 0);
+	all.lcm.url_line = all.motion.url_line = 0;
 	CHECK_MSG(memcmp(&all, &defaults, sizeof(all)) == 0, "documented defaults differ from config_defaults()");
 	/* all keys but [sim], [location] (no default location) and the quaternion alternative */
 	size_t expected = 0;
@@ -514,6 +518,64 @@ static void test_mutations(void)
 	CHECK(accepted > 100 && refused > 100);
 }
 
+/* Issue 13 "also": hex floats and empty list fields are refused; every string key takes a
+ * value as long as its buffer allows on one line, and the line limit is the one named. */
+static void test_hostile_values(void)
+{
+	struct headingd_config cfg;
+	struct error_info err;
+
+	expect_error("[sensor]\nrate_hz = 0x1p5\n", "x.conf:2: [sensor] rate_hz = 0x1p5: '0x1p5' is not a number");
+	expect_error("[sim]\nhard_iron_ut = 0x10, 0, 0\n", "'0x10' is not a number (decimal digits only)");
+	expect_error("[sim]\nhard_iron_ut = 1, 2, infinity\n", "'infinity' is not a number");
+	expect_error("[sim]\nsoft_iron = 1,,,,0,0,0,1,0,0,0,1\n", "x.conf:2: [sim] soft_iron = 1,,,,0,0,0,1,0,0,0,1: field 2 of the list is empty");
+	expect_error("[sim]\nhard_iron_ut = ,1, 2, 3\n", "field 1 of the list is empty");
+	expect_error("[sim]\nhard_iron_ut = 1, 2, 3,\n", "field 4 of the list is empty");
+	expect_error("[sim]\nhard_iron_ut = 1, 2 ,, 3\n", "field 3 of the list is empty");
+	CHECK_INT_EQ(load("[sim]\nhard_iron_ut = 1, 2 , 3\nsoft_iron = 1 0 0 0 1 0 0 0 1\n", &cfg, &err), 0);
+	CHECK_NEAR(cfg.sim.hard_iron_ut[2], 3.0, 0.0);
+	CHECK_INT_EQ(load("[sensor]\nrate_hz = 2.5e1\n", &cfg, &err), 0);
+	CHECK_NEAR(cfg.sensor.rate_hz, 25.0, 0.0);
+
+	char text[CONFIG_LINE_MAX + 64], value[CONFIG_PATH_MAX + 2];
+	for (size_t i = 0; i < config_key_count(); i++) {
+		const struct config_key *k = config_key_at(i);
+
+		if (k->type != CONFIG_TYPE_STRING || k->size < CONFIG_PATH_MAX)
+			continue;
+		/* a value of exactly size - 1 characters fits; one more is refused for its length */
+		memset(value, 'a', k->size - 1);
+		value[0] = '/';
+		value[k->size - 1] = '\0';
+		snprintf(text, sizeof(text), "[%s]\n%s = %s\n", k->section, k->name, value);
+		int rc = load(text, &cfg, &err);
+		CHECK_MSG(rc == 0 || !strstr(err.text, "line longer"), "[%s] %s of %zu characters: %s", k->section,
+			  k->name, k->size - 1, err.text);
+		value[k->size - 1] = 'a';
+		value[k->size] = '\0';
+		snprintf(text, sizeof(text), "[%s]\n%s = %s\n", k->section, k->name, value);
+		CHECK_INT_EQ(load(text, &cfg, &err), -EINVAL);
+		CHECK_MSG(strstr(err.text, "characters; valid:") != NULL, "%s", err.text);
+	}
+	memset(text, 'a', sizeof(text));
+	memcpy(text, "[sensor]\n#", 10);
+	text[CONFIG_LINE_MAX + 9] = '\n';
+	text[CONFIG_LINE_MAX + 10] = '\0';
+	CHECK_INT_EQ(load(text, &cfg, &err), 0); /* a comment of exactly CONFIG_LINE_MAX characters */
+	text[CONFIG_LINE_MAX + 9] = 'a';
+	text[CONFIG_LINE_MAX + 10] = '\n';
+	text[CONFIG_LINE_MAX + 11] = '\0';
+	CHECK_INT_EQ(load(text, &cfg, &err), -EINVAL);
+	char want[64];
+	snprintf(want, sizeof(want), "x.conf:2: line longer than %d characters", CONFIG_LINE_MAX);
+	CHECK_MSG(strstr(err.text, want) != NULL, "%s", err.text);
+
+	/* the line each LCM url came from, for the daemon's check (daemon_lcm_urls.h) */
+	CHECK_INT_EQ(load("[lcm]\nchannel = H\nurl = memq://\n[motion]\nurl = memq://\n", &cfg, &err), 0);
+	CHECK_INT_EQ(cfg.lcm.url_line, 3);
+	CHECK_INT_EQ(cfg.motion.url_line, 5);
+}
+
 static void test_file_errors(void)
 {
 	struct headingd_config cfg;
@@ -532,6 +594,18 @@ static void test_file_errors(void)
 	snprintf(want, sizeof(want), "%s:5: [gates] holdoff_s = 99", path);
 	CHECK_MSG(strstr(err.text, want) != NULL, "'%s' lacks '%s'", err.text, want);
 	unlink(path);
+
+	/* A directory or a FIFO as the config: said what it is, and the FIFO never blocks. */
+	char dir[] = "/tmp/test_config_dir_XXXXXX", fifo[64];
+	CHECK(mkdtemp(dir) != NULL);
+	CHECK_INT_EQ(config_load_file(dir, &cfg, &err), -EISDIR);
+	CHECK_MSG(strstr(err.text, "is a directory, not a file") != NULL, "%s", err.text);
+	snprintf(fifo, sizeof(fifo), "%s/fifo.conf", dir);
+	CHECK_INT_EQ(mkfifo(fifo, 0600), 0);
+	CHECK_INT_EQ(config_load_file(fifo, &cfg, &err), -EINVAL);
+	CHECK_MSG(strstr(err.text, "is a FIFO, not a regular file") != NULL, "%s", err.text);
+	unlink(fifo);
+	rmdir(dir);
 }
 
 int main(void)
@@ -545,5 +619,6 @@ int main(void)
 	test_shipped_sim_conf();
 	test_mutations();
 	test_file_errors();
+	test_hostile_values();
 	return check_exit();
 }

@@ -17,6 +17,11 @@
 
 /* Config files are small; anything bigger is not one. */
 #define CONFIG_FILE_MAX_BYTES (256 * 1024)
+/* The longest line (without its newline): room for the longest key name (CONFIG_NAME_MAX - 1),
+ * " = " and the longest value (CONFIG_PATH_MAX - 1 or CONFIG_URL_MAX - 1 characters), so
+ * that every value a key allows can be written, and the line limit is never the one hit. */
+#define CONFIG_LINE_MAX (CONFIG_NAME_MAX - 1 + 3 + CONFIG_PATH_MAX - 1)
+_Static_assert(CONFIG_URL_MAX <= CONFIG_PATH_MAX, "the longest value is a path");
 
 /* Parse text (NUL-terminated) named name in messages, on top of config_defaults().
  * Returns 0, or -EINVAL with err = "name:line: what; valid: ...". cfg is always

@@ -75,6 +75,9 @@ struct config_calibration {
 
 struct config_lcm {
 	char url[CONFIG_URL_MAX];
+	int url_line;                        /* where the file set url (0 = default): its checker,
+	                                      * publish's lcm_url_check, is not the config's to
+	                                      * call (see daemon_lcm_urls.h) */
 	char channel[CONFIG_NAME_MAX];
 	char raw_channel[CONFIG_NAME_MAX];   /* "" = raw samples not published */
 };
@@ -82,6 +85,7 @@ struct config_lcm {
 struct config_motion {
 	char channel[CONFIG_NAME_MAX];       /* "" = no odometry taken */
 	char url[CONFIG_URL_MAX];            /* "" = [lcm] url */
+	int url_line;                        /* as config_lcm's */
 	/* max_age_s lands in engine.motion_max_age_s */
 };
 
