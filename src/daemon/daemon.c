@@ -24,6 +24,7 @@
 #include "headingd/config/config.h"
 #include "headingd/config/site_reference.h"
 #include "headingd/daemon/daemon_calibration.h"
+#include "headingd/daemon/daemon_lcm_urls.h"
 #include "headingd/daemon/daemon_motion.h"
 #include "headingd/daemon/daemon_note.h"
 #include "headingd/daemon/daemon_status.h"
@@ -118,6 +119,10 @@ static int config_read(const struct daemon_options *opts, struct headingd_config
 	if (rc < 0)
 		return rc;
 	apply_overrides(opts, cfg);
+	/* before anything opens them: an LCM URL can name a file to write (file://) */
+	rc = daemon_lcm_urls_check(cfg, opts->lcm_url != NULL, err);
+	if (rc < 0)
+		return rc;
 	sim_field_from_location(cfg);
 	return 0;
 }

@@ -20,8 +20,53 @@ static void test_diagnose(void)
 	CHECK_MSG(strstr(err.text, "'zmq'") != NULL, "%s", err.text);
 }
 
+static void expect_refused(const char *url, const char *fragment)
+{
+	char why[256] = "";
+
+	CHECK_MSG(lcm_url_check(url, why, sizeof(why)) == -EINVAL, "'%s' accepted", url);
+	CHECK_MSG(strstr(why, fragment) != NULL, "'%s': '%s' lacks '%s'", url, why, fragment);
+}
+
+/* Issue 13 item 1: only udpm, memq and tcpq, with the options LCM reads for them. */
+static void test_check(void)
+{
+	static const char *const good[] = {
+		"udpm://239.255.76.67:7667?ttl=0", "udpm://239.255.76.67:7667", "udpm://", "udpm://224.0.0.1:1?ttl=255",
+		"udpm://239.255.76.67:7668?ttl=1&recv_buf_size=2097152&transmit_only=true", "memq://",
+		"tcpq://localhost:7700", "tcpq://10.0.0.2:7700", "tcpq://",
+	};
+	char why[256];
+
+	for (size_t i = 0; i < sizeof(good) / sizeof(good[0]); i++)
+		CHECK_MSG(lcm_url_check(good[i], why, sizeof(why)) == 0, "'%s' refused: %s", good[i], why);
+	expect_refused("file:///etc/passwd?mode=w", "provider 'file' is not allowed (LCM's file provider writes");
+	expect_refused("file://x.log", "provider 'file' is not allowed");
+	expect_refused("garbage", "'garbage' names no provider");
+	expect_refused("", "names no provider");
+	expect_refused("zmq://x", "provider 'zmq' is not allowed");
+	expect_refused("udpm://10.0.0.1:7667", "IPv4 multicast group");
+	expect_refused("udpm://239.255.76.67:0", "IPv4 multicast group");
+	expect_refused("udpm://239.255.76.67:70000", "IPv4 multicast group");
+	expect_refused("udpm://239.255.76.67:7667?ttl=256", "ttl = '256' is invalid");
+	expect_refused("udpm://239.255.76.67:7667?ttl=-1", "ttl = '-1' is invalid");
+	expect_refused("udpm://239.255.76.67:7667?ttl", "ttl = '' is invalid");
+	expect_refused("udpm://239.255.76.67:7667?ttl=0&ttl=1", "ttl is given twice");
+	expect_refused("udpm://239.255.76.67:7667?mode=w", "udpm option 'mode' is unknown");
+	expect_refused("udpm://239.255.76.67:7667?ttl=0&", "end with '&'");
+	expect_refused("udpm://239.255.76.67:7667?recv_buf_size=0", "recv_buf_size = '0' is invalid");
+	expect_refused("udpm://239.255.76.67:7667?transmit_only=yes", "transmit_only = 'yes' is invalid");
+	expect_refused("memq://x", "memq takes no address or options");
+	expect_refused("memq://?x=1", "memq takes no address or options");
+	expect_refused("tcpq://host:7700?x=1", "tcpq takes no options");
+	expect_refused("tcpq://ho/st:7700", "is not a host name");
+	expect_refused("tcpq://host:0", "not a port from 1 to 65535");
+	expect_refused("udpm://239.255.76.67:7667?ttl=0 ", "no blanks");
+}
+
 int main(void)
 {
 	test_diagnose();
+	test_check();
 	return check_exit();
 }

@@ -5,6 +5,7 @@
 #include <arpa/inet.h>
 #include <errno.h>
 #include <netinet/in.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -50,6 +51,134 @@ int lcm_url_udpm_target(const char *url, struct sockaddr_in *addr)
 	if (strncmp(url, "udpm://", 7) != 0)
 		return -EINVAL;
 	return udpm_parse_target(url + 7, addr);
+}
+
+#define LCM_URL_ALLOWED "udpm://GROUP:PORT?ttl=0, memq:// or tcpq://HOST:PORT"
+/* SO_RCVBUF beyond this is not a receive buffer but a typo (the kernel caps it anyway). */
+#define LCM_URL_RECV_BUF_MAX (1L << 30)
+
+/* A decimal integer from lo to hi, the whole of text[0..len). */
+static bool integer_in(const char *text, size_t len, long lo, long hi)
+{
+	long v = 0;
+
+	if (len == 0 || len > 10 || strspn(text, "0123456789") < len)
+		return false;
+	for (size_t i = 0; i < len; i++)
+		v = v * 10 + (text[i] - '0');
+	return v >= lo && v <= hi;
+}
+
+static bool word_is(const char *text, size_t len, const char *word)
+{
+	return strlen(word) == len && strncmp(text, word, len) == 0;
+}
+
+/* udpm's "?opt=v&opt=v" (LCM 1.3.1 lcm_udpm.c reads ttl, recv_buf_size, transmit_only). */
+static int udpm_check_options(const char *opts, char *why, size_t why_len)
+{
+	static const char *const names[] = { "ttl", "recv_buf_size", "transmit_only" };
+	bool seen[3] = { false, false, false };
+
+	while (*opts) {
+		size_t len = strcspn(opts, "&");
+		const char *eq = memchr(opts, '=', len);
+		size_t nlen = eq ? (size_t)(eq - opts) : len;
+		const char *val = eq ? eq + 1 : opts + len;
+		size_t vlen = (size_t)(opts + len - val);
+		int which = -1;
+
+		for (int i = 0; i < 3; i++)
+			if (word_is(opts, nlen, names[i]))
+				which = i;
+		if (which < 0) {
+			snprintf(why, why_len, "udpm option '%.*s' is unknown; valid: ttl, recv_buf_size, transmit_only",
+				 (int)nlen, opts);
+			return -EINVAL;
+		}
+		if (seen[which]) {
+			snprintf(why, why_len, "udpm option %s is given twice", names[which]);
+			return -EINVAL;
+		}
+		seen[which] = true;
+		bool ok = eq && (which == 0   ? integer_in(val, vlen, 0, 255)
+				 : which == 1 ? integer_in(val, vlen, 1, LCM_URL_RECV_BUF_MAX)
+					      : word_is(val, vlen, "true") || word_is(val, vlen, "false"));
+		if (!ok) {
+			snprintf(why, why_len, "udpm option %s = '%.*s' is invalid; valid: %s", names[which], (int)vlen, val,
+				 which == 0 ? "an integer from 0 to 255" : which == 1 ? "bytes, from 1 to 1073741824"
+										 : "true or false");
+			return -EINVAL;
+		}
+		opts += len;
+		if (*opts == '&' && *++opts == '\0') {
+			snprintf(why, why_len, "the udpm options end with '&'");
+			return -EINVAL;
+		}
+	}
+	return 0;
+}
+
+/* tcpq://[HOST][:PORT]: a host name or IPv4 address (letters, digits, '.', '-'). */
+static int tcpq_check(const char *network, char *why, size_t why_len)
+{
+	size_t len = strlen(network);
+	const char *colon = strchr(network, ':');
+	size_t hlen = colon ? (size_t)(colon - network) : len;
+
+	if (strcspn(network, "?") != len) {
+		snprintf(why, why_len, "tcpq takes no options; valid: tcpq://HOST:PORT");
+		return -EINVAL;
+	}
+	if (strspn(network, "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789.-") != hlen) {
+		snprintf(why, why_len, "tcpq host '%.*s' is not a host name or IPv4 address", (int)hlen, network);
+		return -EINVAL;
+	}
+	if (colon && !integer_in(colon + 1, strlen(colon + 1), 1, 65535)) {
+		snprintf(why, why_len, "tcpq port '%s' is not a port from 1 to 65535", colon + 1);
+		return -EINVAL;
+	}
+	return 0;
+}
+
+int lcm_url_check(const char *url, char *why, size_t why_len)
+{
+	const char *sep = strstr(url, "://");
+	size_t plen = sep ? (size_t)(sep - url) : 0;
+	const char *network = sep ? sep + 3 : "";
+	struct sockaddr_in target;
+
+	if (!sep) {
+		snprintf(why, why_len, "'%s' names no provider; valid: %s", url, LCM_URL_ALLOWED);
+		return -EINVAL;
+	}
+	for (const char *c = url; *c; c++)
+		if ((unsigned char)*c <= ' ' || (unsigned char)*c >= 0x7f) {
+			snprintf(why, why_len, "an LCM URL holds no blanks, control or non-ASCII characters");
+			return -EINVAL;
+		}
+	if (word_is(url, plen, "memq")) {
+		if (*network) {
+			snprintf(why, why_len, "memq takes no address or options; valid: memq://");
+			return -EINVAL;
+		}
+		return 0;
+	}
+	if (word_is(url, plen, "tcpq"))
+		return tcpq_check(network, why, why_len);
+	if (!word_is(url, plen, "udpm")) {
+		snprintf(why, why_len, "provider '%.*s' is not allowed%s; valid: %s", (int)plen, url,
+			 word_is(url, plen, "file") ? " (LCM's file provider writes the file it names)" : "",
+			 LCM_URL_ALLOWED);
+		return -EINVAL;
+	}
+	if (udpm_parse_target(network, &target) < 0 || !IN_MULTICAST(ntohl(target.sin_addr.s_addr))) {
+		snprintf(why, why_len, "expected udpm://GROUP:PORT with an IPv4 multicast group (224.0.0.0/4) and a "
+			 "port from 1 to 65535, e.g. %s", LCM_URL_DEFAULT);
+		return -EINVAL;
+	}
+	const char *q = strchr(network, '?');
+	return q ? udpm_check_options(q + 1, why, why_len) : 0;
 }
 
 /* Why did lcm_create fail? LCM 1.3.1 only returns NULL (and prints to stderr), so ask the

@@ -19,6 +19,20 @@
  * memq://). */
 int lcm_url_diagnose(const char *url, const char *fallback, struct error_info *err);
 
+/* Whether url may be handed to lcm_create: only the providers the README documents, with
+ * the options LCM 1.3.1 reads for them:
+ *   udpm://[GROUP][:PORT][?OPT=V&...]  GROUP an IPv4 multicast address; OPT ttl (0-255),
+ *                                      recv_buf_size (1 to 2^30 bytes), transmit_only
+ *                                      (true/false), each once
+ *   memq://                            no address, no options
+ *   tcpq://[HOST][:PORT]               HOST a name or IPv4 address, no options
+ * Everything else is refused: file:// above all (LCM's log provider creates or overwrites
+ * the file it names, as the daemon's user: root outside systemd), unknown providers and
+ * unknown or repeated options (LCM would only print them to stderr). Pure: no I/O, nothing
+ * is resolved or opened. 0, or -EINVAL with the reason in why ("provider 'file' is not
+ * allowed: ..."). */
+int lcm_url_check(const char *url, char *why, size_t why_len);
+
 /* For a udpm:// URL, the multicast group and port it names (LCM's defaults fill gaps):
  * 0, or -EINVAL for another provider or a malformed address. */
 struct sockaddr_in;
