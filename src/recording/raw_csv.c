@@ -347,9 +347,16 @@ fail:
 
 int raw_csv_read_file(const char *path, struct raw_recording *out, struct error_info *err)
 {
+	return raw_csv_read_file_max(path, RAW_CSV_MAX_FILE_BYTES, out, err);
+}
+
+int raw_csv_read_file_max(const char *path, size_t max_bytes, struct raw_recording *out, struct error_info *err)
+{
 	FILE *f = fopen(path, "rb");
 	char *buf = NULL;
 	size_t len = 0, cap = 0, hint = 65536;
+	/* max_bytes of data, one more byte to see a file that is longer than it said, and a NUL */
+	size_t limit = max_bytes + 2;
 	int rc;
 
 	memset(out, 0, sizeof(*out));
@@ -359,19 +366,25 @@ int raw_csv_read_file(const char *path, struct raw_recording *out, struct error_
 				      strerror(-rc));
 	}
 	struct stat st;
-	if (fstat(fileno(f), &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0)
+	if (fstat(fileno(f), &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
+		/* too large is known from its size: refuse before reading a byte */
+		if ((uintmax_t)st.st_size > max_bytes) {
+			rc = error_info_set(err, -EFBIG, "%s is larger than %zu bytes; split the recording", path,
+					    max_bytes);
+			goto out;
+		}
 		hint = (size_t)st.st_size + 2; /* +1 for the probe read that sees EOF */
+	}
 	for (;;) {
 		if (len + 1 >= cap) {
 			size_t ncap = cap ? cap * 2 : hint;
-			if (ncap > RAW_CSV_MAX_FILE_BYTES + 1) {
-				if (cap >= RAW_CSV_MAX_FILE_BYTES + 1) {
-					rc = error_info_set(err, -EFBIG, "%s is larger than %lu bytes; split "
-							    "the recording", path,
-							    (unsigned long)RAW_CSV_MAX_FILE_BYTES);
+			if (ncap > limit) {
+				if (cap >= limit) {
+					rc = error_info_set(err, -EFBIG, "%s is larger than %zu bytes; split "
+							    "the recording", path, max_bytes);
 					goto out;
 				}
-				ncap = RAW_CSV_MAX_FILE_BYTES + 1;
+				ncap = limit;
 			}
 			char *nbuf = realloc(buf, ncap);
 			if (!nbuf) {
@@ -388,6 +401,10 @@ int raw_csv_read_file(const char *path, struct raw_recording *out, struct error_
 	}
 	if (ferror(f)) {
 		rc = error_info_set(err, -EIO, "error reading %s; check the file system", path);
+		goto out;
+	}
+	if (len > max_bytes) {
+		rc = error_info_set(err, -EFBIG, "%s is larger than %zu bytes; split the recording", path, max_bytes);
 		goto out;
 	}
 	rc = raw_csv_parse(buf, len, path, out, err);

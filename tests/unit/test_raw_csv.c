@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include "check.h"
@@ -320,6 +321,38 @@ static void test_odometry_columns(void)
 	raw_recording_free(&rec);
 }
 
+/* Issue 13 item 7: a file over the bound is refused from its size, at once (a sparse file
+ * of 1 GiB + 1 byte must not be read: max RSS stays far below it); one of exactly the
+ * bound is read. */
+static void test_size_bound(void)
+{
+	const char *text = "t,ax,ay,az,mx,my,mz\n0,0,0,9.8,20,0,-45\n";
+	size_t n = strlen(text);
+	char path[] = "/tmp/test_raw_csv_size_XXXXXX";
+	int fd = mkstemp(path);
+	struct raw_recording rec;
+	struct error_info err;
+	struct rusage before, after;
+
+	CHECK(fd >= 0);
+	CHECK_INT_EQ(write(fd, text, n), (long long)n);
+	CHECK_INT_EQ(raw_csv_read_file_max(path, n, &rec, &err), 0);
+	CHECK_INT_EQ(rec.count, 1);
+	raw_recording_free(&rec);
+	CHECK_INT_EQ(raw_csv_read_file_max(path, n - 1, &rec, &err), -EFBIG);
+	CHECK_MSG(strstr(err.text, "is larger than") != NULL, "%s", err.text);
+
+	CHECK_INT_EQ(ftruncate(fd, (off_t)RAW_CSV_MAX_FILE_BYTES + 1), 0);
+	getrusage(RUSAGE_SELF, &before);
+	CHECK_INT_EQ(raw_csv_read_file(path, &rec, &err), -EFBIG);
+	getrusage(RUSAGE_SELF, &after);
+	long grown_kib = after.ru_maxrss - before.ru_maxrss;
+	printf("1 GiB + 1 sparse file: refused, max RSS grew by %ld KiB\n", grown_kib);
+	CHECK_MSG(grown_kib < 16 * 1024, "max RSS grew by %ld KiB refusing a 1 GiB file", grown_kib);
+	close(fd);
+	unlink(path);
+}
+
 int main(void)
 {
 	test_full_header();
@@ -333,5 +366,6 @@ int main(void)
 	test_mutations();
 	test_write_read_roundtrip();
 	test_shared_recordings();
+	test_size_bound();
 	return check_exit();
 }

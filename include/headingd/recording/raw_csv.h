@@ -45,7 +45,11 @@ struct raw_recording {
  * get t = row index / 100 (and has_time false). */
 int raw_csv_parse(const char *text, size_t len, const char *name, struct raw_recording *out,
 		  struct error_info *err);
+/* Read and parse a file of at most RAW_CSV_MAX_FILE_BYTES (exactly that is allowed): a
+ * regular file larger than that is refused (-EFBIG) from its size, before it is read. */
 int raw_csv_read_file(const char *path, struct raw_recording *out, struct error_info *err);
+/* The same with another bound (tests: the boundary without a 1 GiB file). */
+int raw_csv_read_file_max(const char *path, size_t max_bytes, struct raw_recording *out, struct error_info *err);
 void raw_recording_free(struct raw_recording *rec);
 
 /* Writer: header line (t,ax,ay,az,mx,my,mz plus the truth columns when with_truth), then one
