@@ -247,8 +247,9 @@ static void process_sample(struct daemon *d)
 	daemon_motion_tick(&d->motion, now);
 	rc = sensor_link_poll(&d->sensor, now, &s, &truth, &has_truth);
 	if (rc == -EAGAIN) {
-		/* No new data yet; after a full second without any, say so on the outputs. */
-		if (d->sensor.last_sample_s > 0.0 && now - d->sensor.last_sample_s > 1.0) {
+		/* No new data yet; once it is overdue (a brown-out reset the part and the link has
+		 * not yet noticed), say so on the outputs rather than go silent. */
+		if (sensor_link_data_overdue(&d->sensor, now)) {
 			heading_engine_step_missing(&d->engine, now, &out);
 			publish(d, &out, NULL, NULL, false);
 		}
@@ -482,6 +483,11 @@ static int signals_open(struct daemon *d, struct error_info *err)
 	sigaddset(&mask, SIGINT);
 	sigprocmask(SIG_BLOCK, &mask, NULL);
 	signal(SIGPIPE, SIG_IGN);
+	/* Their default action ends the process without daemon_close, leaving a stale socket
+	 * behind; the daemon gives them no meaning. */
+	signal(SIGUSR1, SIG_IGN);
+	signal(SIGUSR2, SIG_IGN);
+	signal(SIGALRM, SIG_IGN);
 	d->signal_fd = signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC);
 	return fd_watch(d, d->signal_fd, on_signal, err);
 }
@@ -674,6 +680,23 @@ static void daemon_close(struct daemon *d)
 	daemon_status_free(&d->status);
 }
 
+static bool location_equal(const struct config_location *a, const struct config_location *b)
+{
+	return a->has_location == b->has_location && a->latitude_deg == b->latitude_deg &&
+	       a->longitude_deg == b->longitude_deg && a->height_m == b->height_m && !strcmp(a->model, b->model) &&
+	       !strcmp(a->model_dir, b->model_dir);
+}
+
+/* The simulator's field follows the site through the WMM at today's date: at the same site
+ * the model's drift since the last load is not a change of settings (it reopened the
+ * simulated sensor on every SIGHUP). */
+static void sim_field_keep(struct headingd_config *fresh, const struct headingd_config *old)
+{
+	if (fresh->sensor.sim && !fresh->sim_earth_field_set && !old->sim_earth_field_set &&
+	    location_equal(&fresh->location, &old->location))
+		memcpy(fresh->sim.earth_field_ned_ut, old->sim.earth_field_ned_ut, sizeof(fresh->sim.earth_field_ned_ut));
+}
+
 static bool sensor_config_equal(const struct headingd_config *a, const struct headingd_config *b)
 {
 	return !memcmp(&a->sensor, &b->sensor, sizeof(a->sensor)) && !memcmp(&a->sim, &b->sim, sizeof(a->sim));
@@ -718,6 +741,7 @@ static int daemon_reload(struct daemon *d)
 		return rc;
 	}
 
+	sim_field_keep(&fresh, &d->cfg);
 	if (!sensor_config_equal(&fresh, &d->cfg)) {
 		struct sensor_link replacement;
 

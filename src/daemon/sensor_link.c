@@ -2,6 +2,7 @@
 #include "headingd/daemon/sensor_link.h"
 
 #include <errno.h>
+#include <math.h>
 #include <string.h>
 
 #include "headingd/sensor/bus_linux.h"
@@ -200,6 +201,20 @@ int sensor_link_poll(struct sensor_link *link, double now_s, struct sample *out,
 		*has_truth = true;
 	}
 	return 0;
+}
+
+/* 3 periods: a poll that lands just before a conversion misses at most one; more is a
+ * sensor that stopped producing, not jitter. */
+bool sensor_link_data_overdue(const struct sensor_link *link, double now_s)
+{
+	double data_hz = fmax(link->dev.chosen.accel_odr_hz, link->dev.chosen.mag_odr_hz);
+	double period_s = 1.0 / link->config.rate_hz;
+
+	if (link->last_sample_s <= 0.0)
+		return false;
+	if (data_hz > 0.0)
+		period_s = fmax(period_s, 1.0 / data_hz);
+	return now_s - link->last_sample_s > SENSOR_LINK_OVERDUE_PERIODS * period_s;
 }
 
 const char *sensor_link_state_name(enum sensor_link_state state)

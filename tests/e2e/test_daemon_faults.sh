@@ -9,7 +9,8 @@
 #  reset (a brown-out: the part loses its control registers and stops converting): the
 #   daemon notices the silence, re-initialises the part and headings return: the longest
 #   stretch without a valid heading is under 2 s; log and status last_error name the lost
-#   configuration.
+#   configuration; while it recovers the daemon keeps publishing headings flagged "sensor"
+#   (no step between headings over 150 ms, 80 ms measured: before, ~540 ms of silence).
 # shellcheck source=e2e/lib.sh
 . "$(dirname "$0")/lib.sh"
 
@@ -43,6 +44,16 @@ for fault in absent nack eio reset; do
 		grep -q "lost its configuration" "$E2E_WORK/daemon.log" || fail "$fault: the log does not say the part was reset"
 		case $last_error in *"lost its configuration"*) ;; *) fail "$fault: status last_error does not name the reset" ;; esac
 		grep -q "re-initialising" "$E2E_WORK/daemon.log" || fail "$fault: the log does not say it re-initialised the part"
+		# the recovery is not silent: headings flagged "sensor" keep coming, no step over 150 ms
+		python3 - "$E2E_WORK/$fault.jsonl" <<'PY' || fail "$fault: the outputs went silent during the recovery"
+import json, sys
+msgs = [m for m in map(json.loads, open(sys.argv[1])) if m.get("class") == "HEADING"]
+ts = [m["t"] for m in msgs]
+step = max(y - x for x, y in zip(ts, ts[1:]))
+flagged = sum(1 for m in msgs if "sensor" in m["reject"] and not m["valid"])
+print(f"reset: {len(msgs)} headings, {flagged} flagged 'sensor', largest step {1000 * step:.0f} ms (bound 150 ms)")
+sys.exit(0 if step <= 0.15 and flagged >= 5 else 1)
+PY
 		continue
 	fi
 	python3 "$E2E_CHECK" fault --duration-s $DUR --rate-hz $RATE --recover-s 2.0 --truth 77 "$E2E_WORK/$fault.jsonl" ||

@@ -54,6 +54,12 @@ void sensor_link_close(struct sensor_link *link);
 int sensor_link_poll(struct sensor_link *link, double now_s, struct sample *out, struct raw_truth *truth,
 		     bool *has_truth);
 
+/* True when a working link has had no new sample for SENSOR_LINK_OVERDUE_PERIODS periods of
+ * its data (the faster of the chosen accel and mag rates, or the poll period when slower):
+ * the data stopped (a brown-out reset the part) and the outputs should say so. */
+#define SENSOR_LINK_OVERDUE_PERIODS 3.0
+bool sensor_link_data_overdue(const struct sensor_link *link, double now_s);
+
 const char *sensor_link_state_name(enum sensor_link_state state);
 /* "LSM303DLHC"/"LSM303AGR" once detected, else NULL. */
 const char *sensor_link_part_name(const struct sensor_link *link);
