@@ -399,10 +399,32 @@ static void test_udpm_netns(void)
 	CHECK_MSG(code == 0, "udpm child exit status %d", code);
 }
 
+/* Issue 13 item 1: whatever URL it is handed, the publisher never lets LCM open a file. */
+static void test_file_url_refused(void)
+{
+	char dir[] = "/tmp/test_lcm_publisher.XXXXXX", url[128], path[96];
+	struct lcm_publisher_config cfg;
+	struct lcm_publisher pub;
+	struct error_info err;
+
+	CHECK(mkdtemp(dir) != NULL);
+	snprintf(path, sizeof(path), "%s/written", dir);
+	snprintf(url, sizeof(url), "file://%s?mode=w", path);
+	lcm_publisher_config_defaults(&cfg);
+	snprintf(cfg.url, sizeof(cfg.url), "%s", url);
+	CHECK(lcm_publisher_init(&pub, &cfg, 0.0, &err) < 0);
+	CHECK(!lcm_publisher_connected(&pub));
+	CHECK_MSG(access(path, F_OK) != 0, "%s was created by the file:// provider", path);
+	CHECK_MSG(strstr(err.text, "refused") != NULL, "err: %s", err.text);
+	lcm_publisher_close(&pub);
+	rmdir(dir);
+}
+
 int main(void)
 {
 	test_udpm_netns(); /* first: fork before this process has LCM threads */
 	test_memq_round_trip();
 	test_reconnect_backoff();
+	test_file_url_refused();
 	return check_exit();
 }

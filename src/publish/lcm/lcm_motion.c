@@ -134,7 +134,10 @@ static int motion_connect(struct lcm_motion *m, double now_s)
 	lcm_t *lcm = NULL;
 	int probe = udpm_loopback_probe(m->config.url);
 
-	if (probe == 0)
+	char why[256];
+
+	/* as the publisher: never a URL lcm_url_check refuses (file:// would open a file) */
+	if (probe == 0 && lcm_url_check(m->config.url, why, sizeof(why)) == 0)
 		lcm = lcm_create(m->config.url);
 	if (lcm) {
 		int fd = lcm_subscribe(lcm, m->config.channel, on_message, m) ? lcm_get_fileno(lcm) : -1;

@@ -46,8 +46,12 @@ static const char *publisher_url(const struct lcm_publisher *pub)
 
 static int publisher_connect(struct lcm_publisher *pub, double now_s)
 {
+	char why[256];
+
 	pub->counters.connect_attempts++;
-	lcm_t *lcm = lcm_create(publisher_url(pub));
+	/* The daemon checks its URLs at load; checking here too means no caller of this module
+	 * can make LCM open a file (file://), whatever it is handed. */
+	lcm_t *lcm = lcm_url_check(publisher_url(pub), why, sizeof(why)) == 0 ? lcm_create(publisher_url(pub)) : NULL;
 	if (lcm) {
 		pub->lcm = lcm;
 		pub->retry_delay_s = pub->config.retry_initial_s;

@@ -192,12 +192,16 @@ int lcm_url_diagnose(const char *url, const char *fallback, struct error_info *e
 				      "LCM URL '%s' has no provider: use udpm://GROUP:PORT?ttl=0 or memq://", url);
 	size_t plen = (size_t)(sep - url);
 	const char *network = sep + 3;
+	char why[256];
+	bool memq_or_tcpq = plen == 4 && (strncmp(url, "memq", 4) == 0 || strncmp(url, "tcpq", 4) == 0);
+	if (memq_or_tcpq && lcm_url_check(url, why, sizeof(why)) < 0)
+		return error_info_set(err, -EINVAL, "LCM URL '%s': %s", url, why);
 	if (plen == 4 && strncmp(url, "memq", 4) == 0)
 		return error_info_set(err, -ENOMEM, "lcm_create(%s) failed: out of memory?", url);
 	if (plen == 4 && strncmp(url, "file", 4) == 0)
-		return error_info_set(err, -EIO,
-				      "lcm_create(%s) failed: cannot open the log file: check the path and "
-				      "that the daemon may write there", url);
+		return error_info_set(err, -EPROTONOSUPPORT,
+				      "LCM URL '%s' is refused: the file provider writes the file it names; use "
+				      "udpm:// or memq://", url);
 	if (plen == 4 && strncmp(url, "tcpq", 4) == 0)
 		return error_info_set(err, -ECONNREFUSED,
 				      "lcm_create(%s) failed: no tcpq server answering: start lcm-server or "
@@ -218,6 +222,8 @@ int lcm_url_diagnose(const char *url, const char *fallback, struct error_info *e
 		return error_info_set(err, -EINVAL,
 				      "LCM URL '%s': %s is not a multicast address (224.0.0.0/4): use e.g. %s",
 				      url, group, LCM_URL_DEFAULT);
+	if (lcm_url_check(url, why, sizeof(why)) < 0)
+		return error_info_set(err, -EINVAL, "LCM URL '%s': %s", url, why);
 	int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
 	if (fd < 0)
 		return error_info_set(err, -errno, "LCM: cannot create a UDP socket: %s", strerror(errno));
