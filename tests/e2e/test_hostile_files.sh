@@ -8,7 +8,10 @@
 #     "calibration" and invalid; after a good file and SIGHUP they are valid; a damaged file
 #     on the next SIGHUP keeps the good one in force (valid headings), the log says why and
 #     status counts it.
-#  4. The config and the calibration replaced by FIFOs, then SIGHUP: the daemon never blocks
+#  4. `headingd calibrate --rollback` onto a .bak that is a symlink to a foreign file, or a
+#     regular file that is not a calibration: refused, calibration.json unchanged, the
+#     foreign content quoted neither in the reply nor in status last_error.
+#  5. The config and the calibration replaced by FIFOs, then SIGHUP: the daemon never blocks
 #     (status answers within 2 s, headings keep coming) and says what the file is.
 # shellcheck source=e2e/lib.sh
 . "$(dirname "$0")/lib.sh"
@@ -122,7 +125,25 @@ echo "damaged file on SIGHUP: $n headings, $valid valid, $flagged flagged; refus
 [ "$flagged" = 0 ] && [ "$valid" -ge $((n * 9 / 10)) ] || fail "kept calibration: $valid of $n valid, $flagged flagged"
 [ "$(e2e_status_field calibration.calibrated)" = true ] || fail "status says uncalibrated after a damaged file on SIGHUP"
 
-echo "== 4. FIFOs as the calibration and the config on SIGHUP"
+echo "== 4. rollback onto a hostile .bak: refused, nothing swapped, no content quoted"
+printf 'root:SECRET-TOKEN:0:0:root:/root:/bin/bash\n' >"$E2E_WORK/foreign"
+write_calibration "$cal"
+kill -HUP "$daemon_pid"
+for _ in $(seq 30); do [ "$(e2e_status_field calibration.calibrated)" = true ] && break; sleep 0.1; done
+sum_before=$(sha256sum <"$cal")
+for kind in symlink garbage; do
+	rm -f "$cal.bak"
+	if [ "$kind" = symlink ]; then ln -s "$E2E_WORK/foreign" "$cal.bak"; else cp "$E2E_WORK/foreign" "$cal.bak"; fi
+	out=$(timeout 10 "$HEADINGD_BIN" calibrate --rollback --socket "$E2E_SOCK" 2>&1) && fail "rollback onto a $kind .bak succeeded"
+	echo "rollback onto a $kind .bak: $out"
+	[ "$(sha256sum <"$cal")" = "$sum_before" ] || fail "rollback onto a $kind .bak changed calibration.json"
+	case "$out$(e2e_status_field last_error)" in *SECRET*|*root:*) fail "the $kind .bak's content is quoted" ;; esac
+	[ "$(e2e_status_field calibration.calibrated)" = true ] || fail "a refused rollback ($kind) dropped the calibration"
+done
+[ -L "$cal.bak" ] || [ -f "$cal.bak" ] || fail "the .bak disappeared"
+[ "$(cat "$E2E_WORK/foreign")" = 'root:SECRET-TOKEN:0:0:root:/root:/bin/bash' ] || fail "the foreign file was changed"
+
+echo "== 5. FIFOs as the calibration and the config on SIGHUP"
 rm -f "$cal"
 mkfifo "$cal"
 kill -HUP "$daemon_pid"
