@@ -4,7 +4,7 @@
 #   calib      engine, base               (fits, sessions, calibration files, reports)
 #   geo        base                       (World Magnetic Model, grid convergence)
 #   sensor     base                       (the bus, the LSM303 driver, GPIO lines)
-#   recording  base                       (the raw-sample CSV)
+#   recording  base                       (the raw-sample CSV, raw samples from LCM logs)
 #   sim        base, the sensor bus interface (sensor/bus.h) only
 #   publish    the engine's face (engine/heading.h, engine/motion_input.h), base
 #   config     engine, sensor, sim, geo, base
@@ -52,7 +52,8 @@ target_compile_definitions(headingd_geo PRIVATE
   HEADINGD_DATADIR="${HEADINGD_DATADIR}"
   HEADINGD_BUILD_DATADIR="${CMAKE_BINARY_DIR}/data")
 add_subdirectory(sensor)
-headingd_layer(recording recording LINKS headingd_base)
+# recording reads LCM event logs with liblcm and the generated raw_sample_t (raw_lcmlog.c).
+headingd_layer(recording recording LINKS headingd_base headingd_lcmtypes PkgConfig::LCM)
 headingd_layer(sim sim LINKS headingd_sensor_bus headingd_base)
 headingd_layer(publish_socket publish/socket LINKS headingd_engine_face headingd_base PkgConfig::JANSSON)
 headingd_layer(publish_lcm publish/lcm LINKS headingd_engine_face headingd_base headingd_lcmtypes

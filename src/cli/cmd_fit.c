@@ -1,7 +1,8 @@
-/* cmd_fit: `headingd fit` - calibrate offline from a raw CSV recording.
+/* cmd_fit: `headingd fit` - calibrate offline from a raw CSV recording or an LCM log.
  *
- *   headingd fit --input RAW.csv --output CAL.json [--method auto|ellipsoid|diagonal|sphere|
- *                planar|minmax] [--expected-field UT] [--range UT] [--max-residual PCT]
+ *   headingd fit --input RAW.csv|LOG.lcmlog [--channel NAME] --output CAL.json
+ *                [--method auto|ellipsoid|diagonal|sphere|planar|minmax] [--expected-field UT]
+ *                [--range UT] [--max-residual PCT]
  *                [--sensor-part NAME] [--accel] [--no-align] [--force] [--json]
  *
  * Imperative shell over the pure fits: read, fit, judge, align, write, report. A rejected fit
@@ -22,12 +23,14 @@
 #include "headingd/config/config.h"
 #include "headingd/geo/geomag.h"
 #include "headingd/config/site_reference.h"
+#include "headingd/cli/raw_input.h"
 #include "headingd/recording/raw_csv.h"
 #include "headingd/calib/sphere_coverage.h"
 #include "headingd/base/vec3.h"
 
 struct fit_args {
 	const char *input, *output, *sensor_part, *config, *date;
+	const char *channel;   /* --channel: the raw samples' channel in an LCM log */
 	enum calib_method method;
 	double expected_field_ut, range_ut, max_residual_pct;
 	bool json, accel, align, force;
@@ -36,9 +39,13 @@ struct fit_args {
 static void usage(FILE *out)
 {
 	fprintf(out,
-		"usage: headingd fit --input RAW.csv --output CAL.json [--method auto|ellipsoid|diagonal|sphere|planar|minmax]\n"
+		"usage: headingd fit --input RAW.csv|LOG.lcmlog [--channel NAME] --output CAL.json\n"
+		"                    [--method auto|ellipsoid|diagonal|sphere|planar|minmax]\n"
 		"                    [--expected-field UT] [--range UT] [--max-residual PCT] [--sensor-part NAME]\n"
 		"                    [--accel] [--no-align] [--force] [--json] [--config CONF [--date YYYY-MM-DD]]\n"
+		"  --input           a raw CSV (headingd record) or an LCM log (lcm-logger), told apart by content\n"
+		"  --channel         the log's channel of headingd.raw_sample_t (default: CONF's [lcm] raw_channel,\n"
+		"                    else HEADING_RAW)\n"
 		"  --expected-field  WMM total field at the site (see `headingd declination`); 0 = use the fitted radius\n"
 		"  --config          take the site from CONF's [location]: the WMM total field (scale and check) and\n"
 		"                    inclination (expected heading error) at --date (default today)\n"
@@ -71,6 +78,7 @@ static int parse_args(int argc, char **argv, struct fit_args *a)
 		{"no-align", no_argument, NULL, 'n'},         {"force", no_argument, NULL, 'f'},
 		{"json", no_argument, NULL, 'j'},             {"help", no_argument, NULL, 'h'},
 		{"config", required_argument, NULL, 'c'},     {"date", required_argument, NULL, 'd'},
+		{"channel", required_argument, NULL, 'C'},
 		{NULL, 0, NULL, 0},
 	};
 	int c;
@@ -81,7 +89,7 @@ static int parse_args(int argc, char **argv, struct fit_args *a)
 	a->align = true;
 	a->sensor_part = "";
 	optind = 1;
-	while ((c = getopt_long(argc, argv, "i:o:m:e:r:R:p:anfjhc:d:", opts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "i:o:m:e:r:R:p:anfjhc:d:C:", opts, NULL)) != -1) {
 		switch (c) {
 		case 'i': a->input = optarg; break;
 		case 'o': a->output = optarg; break;
@@ -102,6 +110,7 @@ static int parse_args(int argc, char **argv, struct fit_args *a)
 		case 'j': a->json = true; break;
 		case 'c': a->config = optarg; break;
 		case 'd': a->date = optarg; break;
+		case 'C': a->channel = optarg; break;
 		case 'h': usage(stdout); return 1;
 		default: usage(stderr); return -EINVAL;
 		}
@@ -197,7 +206,7 @@ int cmd_fit_main(int argc, char **argv)
 
 	if (rc)
 		return rc > 0 ? 0 : 1;
-	if (raw_csv_read_file(a.input, &rec, &err) != 0) {
+	if (raw_input_read(a.input, a.channel, a.config, &rec, NULL, &err) != 0) {
 		fprintf(stderr, "headingd fit: %s\n", err.text);
 		return 1;
 	}

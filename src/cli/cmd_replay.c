@@ -1,6 +1,9 @@
-/* cmd_replay: `headingd replay --input RAW.csv [--calibration CAL.json] [--config CONF]
- * [--date YYYY-MM-DD]`: run a raw recording through the same heading engine the daemon uses
- * and print one compact JSON object per sample, in input order.
+/* cmd_replay: `headingd replay --input RAW.csv|LOG.lcmlog [--channel NAME] [--output OUT.lcmlog]
+ * [--calibration CAL.json] [--config CONF] [--date YYYY-MM-DD]`: run a raw recording through
+ * the same heading engine the daemon uses and print one compact JSON object per sample, in
+ * input order. --output also writes each heading as a headingd.heading_t event on [lcm]
+ * channel into an LCM log, with the original times (from a log: the raw sample's utime and
+ * the event's timestamp; from a CSV: t), for lcm-logplayer.
  *
  * Keys, in this order: t, heading_mag, heading_true, heading_grid, declination, convergence,
  * pitch, roll (deg), field (uT), dip (deg), valid, reject (gate names), age (s since the last
@@ -27,6 +30,8 @@
 #include "headingd/geo/geomag.h"
 #include "headingd/config/site_reference.h"
 #include "headingd/engine/heading_engine.h"
+#include "headingd/cli/raw_input.h"
+#include "headingd/publish/lcm/lcm_heading_log.h"
 #include "headingd/recording/raw_csv.h"
 
 struct replay_options {
@@ -34,16 +39,24 @@ struct replay_options {
 	const char *calibration;
 	const char *config;
 	const char *date;
+	const char *channel;   /* --channel: the raw samples' channel in an LCM log */
+	const char *output;    /* --output: an LCM log of heading_t */
 };
 
 static void usage(FILE *out)
 {
 	fprintf(out,
-		"usage: headingd replay --input RAW.csv [--calibration CAL.json] [--config CONF] [--date YYYY-MM-DD]\n"
+		"usage: headingd replay --input RAW.csv|LOG.lcmlog [--channel NAME] [--output OUT.lcmlog]\n"
+		"                       [--calibration CAL.json] [--config CONF] [--date YYYY-MM-DD]\n"
 		"\n"
-		"Compute headings for a raw CSV recording with the daemon's engine: one JSON object per\n"
+		"Compute headings for a raw recording with the daemon's engine: one JSON object per\n"
 		"sample that has accel and mag, in input order, on stdout.\n"
-		"  --input RAW.csv      the recording (t,ax,ay,az,mx,my,mz; see headingd record)\n"
+		"  --input FILE         the recording: a raw CSV (t,ax,ay,az,mx,my,mz; see headingd record)\n"
+		"                       or an LCM log (lcm-logger), told apart by content\n"
+		"  --channel NAME       the log's channel of headingd.raw_sample_t (default: CONF's\n"
+		"                       [lcm] raw_channel, else HEADING_RAW)\n"
+		"  --output OUT.lcmlog  also write the headings as headingd.heading_t on CONF's [lcm]\n"
+		"                       channel (default HEADING) into an LCM log, with the original times\n"
 		"  --calibration FILE   calibration JSON (headingd fit); default: uncalibrated\n"
 		"  --config CONF        mount, filter, gate and [location] settings (headingd.conf format)\n"
 		"  --date YYYY-MM-DD    date of the recording for the magnetic model (default: today)\n");
@@ -56,6 +69,8 @@ static int parse_args(int argc, char **argv, struct replay_options *opts)
 		{ "calibration", required_argument, NULL, 'c' },
 		{ "config", required_argument, NULL, 'C' },
 		{ "date", required_argument, NULL, 'd' },
+		{ "channel", required_argument, NULL, 'n' },
+		{ "output", required_argument, NULL, 'o' },
 		{ "help", no_argument, NULL, 'h' },
 		{ NULL, 0, NULL, 0 },
 	};
@@ -63,7 +78,7 @@ static int parse_args(int argc, char **argv, struct replay_options *opts)
 
 	memset(opts, 0, sizeof(*opts));
 	optind = 1;
-	while ((c = getopt_long(argc, argv, "i:c:C:d:h", long_opts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "i:c:C:d:n:o:h", long_opts, NULL)) != -1) {
 		switch (c) {
 		case 'i':
 			opts->input = optarg;
@@ -76,6 +91,12 @@ static int parse_args(int argc, char **argv, struct replay_options *opts)
 			break;
 		case 'd':
 			opts->date = optarg;
+			break;
+		case 'n':
+			opts->channel = optarg;
+			break;
+		case 'o':
+			opts->output = optarg;
 			break;
 		case 'h':
 			usage(stdout);
@@ -91,7 +112,7 @@ static int parse_args(int argc, char **argv, struct replay_options *opts)
 		return -1;
 	}
 	if (!opts->input) {
-		fprintf(stderr, "headingd replay: --input RAW.csv is required\n");
+		fprintf(stderr, "headingd replay: --input RAW.csv|LOG.lcmlog is required\n");
 		usage(stderr);
 		return -1;
 	}
@@ -169,11 +190,24 @@ static json_t *output_json(const struct heading_output *out, const struct raw_tr
 	return obj;
 }
 
+/* One heading into --output: a log's sample keeps its utime and event time; a CSV row has
+ * only t, which serves as both. */
+static int output_log_write(struct lcm_heading_log *log, const struct heading_output *out,
+			    const struct raw_lcmlog_times *times, size_t i, double t_s, struct error_info *err)
+{
+	int64_t utime_us = i < times->count ? times->utime_us[i] : (int64_t)llround(t_s * 1e6);
+	int64_t event_us = i < times->count ? times->event_us[i] : utime_us;
+
+	return lcm_heading_log_write(log, out, utime_us, event_us, err);
+}
+
 int cmd_replay_main(int argc, char **argv)
 {
 	struct replay_options opts;
 	struct headingd_config *cfg = NULL;
 	struct raw_recording rec = { 0 };
+	struct raw_lcmlog_times times = { 0 };
+	struct lcm_heading_log *log = NULL;
 	struct calibration cal;
 	struct heading_reference ref;
 	struct heading_engine engine;
@@ -219,7 +253,7 @@ int cmd_replay_main(int argc, char **argv)
 		goto out;
 	}
 
-	if (raw_csv_read_file(opts.input, &rec, &err) < 0) {
+	if (raw_input_read(opts.input, opts.channel, opts.config, &rec, &times, &err) < 0) {
 		fprintf(stderr, "headingd replay: %s\n", err.text);
 		goto out;
 	}
@@ -228,6 +262,11 @@ int cmd_replay_main(int argc, char **argv)
 			"headingd replay: %s has no %s columns: a tilt-compensated heading needs both the "
 			"accelerometer (ax,ay,az) and the magnetometer (mx,my,mz)\n",
 			opts.input, rec.has_accel ? "mx,my,mz" : "ax,ay,az");
+		goto out;
+	}
+
+	if (opts.output && !(log = lcm_heading_log_create(opts.output, cfg->lcm.channel, &err))) {
+		fprintf(stderr, "headingd replay: %s\n", err.text);
 		goto out;
 	}
 
@@ -241,6 +280,10 @@ int cmd_replay_main(int argc, char **argv)
 		if (!s->has_accel || !s->has_mag)
 			continue;
 		heading_engine_step(&engine, s, false, &out);
+		if (log && output_log_write(log, &out, &times, i, s->t_s, &err) < 0) {
+			fprintf(stderr, "headingd replay: %s\n", err.text);
+			goto out;
+		}
 		json_t *obj = output_json(&out, rec.has_truth ? &rec.truth[i] : NULL);
 		if (!obj) {
 			fprintf(stderr, "headingd replay: out of memory building JSON\n");
@@ -257,8 +300,16 @@ int cmd_replay_main(int argc, char **argv)
 		fprintf(stderr, "headingd replay: cannot write to stdout\n");
 		goto out;
 	}
+	if (lcm_heading_log_close(log, &err) < 0) {
+		log = NULL;
+		fprintf(stderr, "headingd replay: %s\n", err.text);
+		goto out;
+	}
+	log = NULL;
 	status = 0;
 out:
+	lcm_heading_log_close(log, NULL);
+	raw_lcmlog_times_free(&times);
 	raw_recording_free(&rec);
 	free(cfg);
 	return status;
