@@ -96,5 +96,7 @@ install(FILES tools/examples/subscribe_heading_tool.c tools/examples/publish_hea
 install(PROGRAMS tools/examples/subscribe_heading.py tools/examples/publish_motion.py DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
 install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR} RENAME copyright)
+# The manual pages headingd(8) and headingd.conf(5).
+add_subdirectory(tools/man)
 
 include(tools/packaging/cpack.cmake)

@@ -24,6 +24,10 @@ foreach(test_source ${HEADINGD_TEST_SOURCES})
   set_target_properties(${test_name} PROPERTIES LINKER_LANGUAGE CXX)
   # Tests may run the CLI and read the build-tree magnetic model.
   add_dependencies(${test_name} headingd headingd_magnetic_model)
+  # test_conf_man reads the generated manual page.
+  if(test_name STREQUAL "test_conf_man")
+    add_dependencies(${test_name} headingd_man_pages)
+  endif()
   add_test(NAME ${test_name} COMMAND ${test_name})
   set_tests_properties(${test_name} PROPERTIES TIMEOUT 300
     ENVIRONMENT "HEADINGD_BIN=$<TARGET_FILE:headingd>")

@@ -17,8 +17,8 @@ static const struct command commands[] = {
 	{ "status", cmd_status_main, "show the running daemon's status" },
 	{ "watch", cmd_watch_main, "live view of heading, pitch, roll, field and gates" },
 	{ "record", cmd_record_main, "record raw samples from the daemon to CSV" },
-	{ "fit", cmd_fit_main, "fit a calibration to a raw CSV recording" },
-	{ "replay", cmd_replay_main, "compute headings for a raw CSV recording, one JSON line per sample" },
+	{ "fit", cmd_fit_main, "fit a calibration to a raw recording (CSV or LCM log)" },
+	{ "replay", cmd_replay_main, "compute headings for a raw recording (CSV or LCM log), one JSON line per sample" },
 	{ "declination", cmd_declination_main, "magnetic declination, inclination, field and grid convergence" },
 };
 
@@ -28,6 +28,7 @@ static void usage(FILE *out)
 	for (size_t i = 0; i < sizeof(commands) / sizeof(commands[0]); i++)
 		fprintf(out, "  %-12s %s\n", commands[i].name, commands[i].summary);
 	fprintf(out, "  %-12s %s\n", "version", "print the version");
+	fprintf(out, "\nmanual pages: headingd(8) (every command and option), headingd.conf(5) (every key)\n");
 }
 
 int main(int argc, char **argv)
