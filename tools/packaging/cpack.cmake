@@ -6,14 +6,25 @@
 set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGE_NAME headingd)
 set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
-set(CPACK_PACKAGE_CONTACT "headingd developers <headingd@localhost>")
-set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "LSM303 tilt-compensated heading daemon (magnetic, true, grid) for the Raspberry Pi")
-# The synopsis is the summary above; this is the extended description (CPack indents it).
-set(CPACK_DEBIAN_PACKAGE_DESCRIPTION "headingd polls an ST LSM303DLHC or LSM303AGR accelerometer/magnetometer over
-/dev/i2c-N, applies its hard/soft-iron calibration and tilt compensation, gates
-disturbed readings and publishes magnetic, true and grid heading on LCM and on a
-Unix socket. It ships the World Magnetic Model 2025, the LCM message types with
-Python bindings, and example subscribers.")
+# The Maintainer field (and the changelog's signature): whoever builds the package for their
+# robots sets their own, e.g. -DHEADINGD_DEB_MAINTAINER="Ada Lovelace <ada@robots.example.net>".
+# The default is a placeholder at example.org (RFC 2606: reserved, never anyone's mail).
+set(HEADINGD_DEB_MAINTAINER "headingd packager <headingd-packager@example.org>" CACHE STRING
+  "Maintainer of the Debian package: Name <address>")
+if(NOT HEADINGD_DEB_MAINTAINER MATCHES "^[^<>]+ <[^<>@ ]+@[^<>@ ]+\\.[^<>@ ]+>$")
+  message(FATAL_ERROR "HEADINGD_DEB_MAINTAINER='${HEADINGD_DEB_MAINTAINER}' is not 'Name <user@domain.tld>'")
+endif()
+set(CPACK_PACKAGE_CONTACT "${HEADINGD_DEB_MAINTAINER}")
+set(CPACK_DEBIAN_PACKAGE_MAINTAINER "${HEADINGD_DEB_MAINTAINER}")
+# Debian policy 3.4.1: the synopsis is short (lintian: at most 80 characters), no article, no
+# full stop; the extended description's lines are wrapped below 80 (CPack indents each by one).
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "tilt-compensated compass heading daemon for the LSM303")
+set(CPACK_DEBIAN_PACKAGE_DESCRIPTION "headingd polls an ST LSM303DLHC or LSM303AGR accelerometer and
+magnetometer over /dev/i2c-N (a Raspberry Pi's header, for instance),
+applies its hard- and soft-iron calibration and tilt compensation, gates
+disturbed readings, and publishes the magnetic, true and grid heading on
+LCM and on a Unix socket. It ships the World Magnetic Model 2025, the LCM
+message types with Python bindings, and example subscribers.")
 # Installed binaries are stripped (the build tree keeps its debug information).
 set(CPACK_STRIP_FILES ON)
 # The package installs where the build was configured to (the paths compiled into the binary,
@@ -35,7 +46,18 @@ set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "systemd, i2c-tools")
 set(CPACK_DEBIAN_PACKAGE_SUGGESTS "gpiod, python3")
 set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
 # postinst.in: the sysusers path and unit name are filled in here.
+set(HEADINGD_UNIT headingd.service)
 configure_file(${CMAKE_CURRENT_LIST_DIR}/postinst.in ${CMAKE_BINARY_DIR}/packaging/postinst @ONLY)
+# The Debian changelog (policy 12.7: /usr/share/doc/PACKAGE/changelog.Debian.gz, gzip -9n).
+set(HEADINGD_DEB_VERSION ${PROJECT_VERSION}-${CPACK_DEBIAN_PACKAGE_RELEASE})
+configure_file(${CMAKE_CURRENT_LIST_DIR}/changelog.in ${CMAKE_BINARY_DIR}/packaging/changelog.Debian @ONLY)
+add_custom_command(
+  OUTPUT ${CMAKE_BINARY_DIR}/packaging/changelog.Debian.gz
+  COMMAND sh -c "gzip -9n -c '${CMAKE_BINARY_DIR}/packaging/changelog.Debian' > '${CMAKE_BINARY_DIR}/packaging/changelog.Debian.gz'"
+  DEPENDS ${CMAKE_BINARY_DIR}/packaging/changelog.Debian
+  VERBATIM)
+add_custom_target(headingd_deb_changelog ALL DEPENDS ${CMAKE_BINARY_DIR}/packaging/changelog.Debian.gz)
+install(FILES ${CMAKE_BINARY_DIR}/packaging/changelog.Debian.gz DESTINATION ${CMAKE_INSTALL_DOCDIR})
 configure_file(${CMAKE_CURRENT_LIST_DIR}/conffiles.in ${CMAKE_BINARY_DIR}/packaging/conffiles @ONLY)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
   ${CMAKE_BINARY_DIR}/packaging/postinst

@@ -6,9 +6,13 @@
 # ~1 min; kept as WORK_DIR/bookworm-minbase.tar) and the scratch roots. For each DEB a fresh
 # root is unpacked from the cache; apt-get installs the package there, so the dependencies that
 # dpkg-shlibdeps wrote must resolve from Debian's archive, then:
+#   - lintian (on this machine) reports no error or warning that tools/packaging/lintian-explained
+#     does not explain;
 #   - the files are where the unit and the README say; the config is a registered conffile;
 #   - the postinst made the headingd user and put it in the i2c group (created beforehand,
 #     as Raspberry Pi OS has it), and not in a gpio group the system does not have;
+#   - deb-systemd-helper knows the unit and it is not enabled; an admin's enablement survives
+#     dpkg -r and a reinstall, and purge takes it away;
 #   - `headingd probe --bus sim` and `headingd declination` (the installed WMM model) run;
 #   - dpkg -r keeps the edited conffile, dpkg --purge removes it, /etc/headingd and
 #     /var/lib/headingd, and every other file the package had; only the system user stays
@@ -41,10 +45,41 @@ if [ ! -f "$cache" ]; then
 	echo "test-deb: root cache made in $((SECONDS - start)) s"
 fi
 
+explained="$(dirname "$0")/lintian-explained"
+# lintian_check DEB: every E:/W: tag of lintian's report is one lintian-explained explains.
+lintian_check() {
+	local deb=$1 name report tag why line
+	name=$(basename "$deb")
+	command -v lintian >/dev/null || { bad "$name: lintian is not installed (tools/scripts/install-deps.sh)"; return; }
+	# --fail-on none: the verdict is ours (below); a non-zero exit is lintian itself failing.
+	local rc=0
+	report=$(lintian --allow-root --fail-on none "$deb" 2>&1) || rc=$?
+	check "$name: lintian ran (exit $rc)" test "$rc" = 0
+	[ "$rc" = 0 ] || printf '%s\n' "$report"
+	while read -r line; do
+		tag=${line%%#*}
+		tag=${tag//[[:space:]]/}
+		why=${line#*#}
+		[ -n "$tag" ] || continue
+		[ "$why" != "$line" ] && [ -n "${why// /}" ] || bad "lintian-explained: '$tag' has no reason after '#'"
+	done < <(grep -v '^#' "$explained")
+	local unexplained=""
+	while read -r line; do
+		tag=$(awk '{ print $3 }' <<<"$line")
+		if grep -qE "^$tag[[:space:]]+#" "$explained"; then
+			echo "lintian (explained in lintian-explained): $line"
+		else
+			unexplained="$unexplained"$'\n'"$line"
+		fi
+	done < <(grep -E '^[EW]: ' <<<"$report" || true)
+	check "$name: lintian reports no unexplained error or warning${unexplained:+:$unexplained}" test -z "$unexplained"
+}
+
 test_one() {
 	local deb=$1 arch name root run
 	arch=$(dpkg-deb -f "$deb" Architecture)
 	name=$(basename "$deb")
+	lintian_check "$deb"
 	root=$(mktemp -d "$work/root-$arch.XXXXXX")
 	echo "== package test: $name in a fresh bookworm root ($root)"
 	tar -C "$root" -xf "$cache"
@@ -81,7 +116,9 @@ test_one() {
 		/usr/share/headingd/lcm/heading_t.lcm /usr/share/headingd/lcm/raw_sample_t.lcm \
 		/usr/share/headingd/lcm/python/headingd/heading_t.py /usr/share/headingd/lcm/c/headingd_heading_t.h \
 		/usr/share/doc/headingd/examples/subscribe_heading.py /usr/share/doc/headingd/examples/subscribe_heading_tool.c \
-		/usr/share/doc/headingd/README.md /usr/share/doc/headingd/copyright; do
+		/usr/share/doc/headingd/README.md /usr/share/doc/headingd/copyright \
+		/usr/share/doc/headingd/changelog.Debian.gz /usr/share/man/man8/headingd.8.gz \
+		/usr/share/man/man5/headingd.conf.5.gz; do
 		check "$name: has $f" test -f "$root$f"
 	done
 	check "$name: /etc/headingd/headingd.conf is a conffile" sh -c \
@@ -91,6 +128,10 @@ test_one() {
 	check "$name: postinst created the headingd system user" sh -c "chroot '$root' getent passwd headingd | grep -q ':/usr/sbin/nologin$'"
 	check "$name: headingd is in group i2c" sh -c "chroot '$root' id -nG headingd | tr ' ' '\n' | grep -qx i2c"
 	check "$name: no gpio group was invented" sh -c "! chroot '$root' getent group gpio"
+	local wants=/etc/systemd/system/multi-user.target.wants/headingd.service
+	check "$name: deb-systemd-helper recorded the unit" \
+		test -f "$root/var/lib/systemd/deb-systemd-helper-enabled/headingd.service.dsh-also"
+	check "$name: the unit is not enabled on install" test ! -e "$root$wants" -a ! -L "$root$wants"
 
 	local out
 	out=$(chroot "$root" "${run[@]}" /usr/bin/headingd probe --bus sim 2>&1) && rc=0 || rc=$?
@@ -113,12 +154,19 @@ sys.exit(0 if good else 1)' "$out"
 	chroot "$root" dpkg-query -L headingd | sort >"$root.files"
 	echo "# local edit" >>"$root/etc/headingd/headingd.conf" || true
 	mkdir -p "$root/var/lib/headingd" && echo '{}' >"$root/var/lib/headingd/calibration.json"
+	# The admin enables the service: the link systemctl enable makes (no systemd in this root).
+	mkdir -p "$root$(dirname "$wants")"
+	ln -s /lib/systemd/system/headingd.service "$root$wants"
 	check "$name: dpkg -r" chroot "$root" dpkg -r headingd >/dev/null
 	check "$name: remove keeps the edited conffile" grep -q '^# local edit$' "$root/etc/headingd/headingd.conf"
 	check "$name: remove takes the binary" test ! -e "$root/usr/bin/headingd"
+	check "$name: reinstall" chroot "$root" dpkg -i "/tmp/$name" >/dev/null
+	check "$name: the admin's enablement survived remove and reinstall" test -L "$root$wants"
+	check "$name: dpkg -r again" chroot "$root" dpkg -r headingd >/dev/null
 	check "$name: dpkg --purge" chroot "$root" dpkg --purge headingd >/dev/null
 	check "$name: purge removes /etc/headingd" test ! -e "$root/etc/headingd"
 	check "$name: purge removes /var/lib/headingd" test ! -e "$root/var/lib/headingd"
+	check "$name: purge removes the enablement link" test ! -e "$root$wants" -a ! -L "$root$wants"
 	local left=""
 	while read -r f; do
 		[ -e "$root$f" ] || continue

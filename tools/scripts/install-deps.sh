@@ -23,6 +23,7 @@ packages=(
 	python3-pip python3-venv                     # the Python LCM subscriber test (pip lcm)
 	dpkg-dev file                                 # CPack DEB: dpkg-shlibdeps, file
 	debootstrap                                   # throwaway bookworm root for the package test
+	lintian groff-base                            # the package test's lintian run; man page checks (groff)
 )
 cross_arch=""
 cross_dir=""
