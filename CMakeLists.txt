@@ -98,5 +98,12 @@ install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR} RENAME copyright)
 # The manual pages headingd(8) and headingd.conf(5).
 add_subdirectory(tools/man)
+# Bash completion, where bash-completion loads it on first use (its pkg-config variable when
+# bash-completion is installed; the same directory otherwise).
+pkg_get_variable(HEADINGD_BASH_COMPLETIONSDIR bash-completion completionsdir)
+if(NOT HEADINGD_BASH_COMPLETIONSDIR)
+  set(HEADINGD_BASH_COMPLETIONSDIR ${CMAKE_INSTALL_DATADIR}/bash-completion/completions)
+endif()
+install(FILES tools/completion/headingd.bash DESTINATION ${HEADINGD_BASH_COMPLETIONSDIR} RENAME headingd)
 
 include(tools/packaging/cpack.cmake)

@@ -118,7 +118,7 @@ test_one() {
 		/usr/share/doc/headingd/examples/subscribe_heading.py /usr/share/doc/headingd/examples/subscribe_heading_tool.c \
 		/usr/share/doc/headingd/README.md /usr/share/doc/headingd/copyright \
 		/usr/share/doc/headingd/changelog.Debian.gz /usr/share/man/man8/headingd.8.gz \
-		/usr/share/man/man5/headingd.conf.5.gz; do
+		/usr/share/man/man5/headingd.conf.5.gz /usr/share/bash-completion/completions/headingd; do
 		check "$name: has $f" test -f "$root$f"
 	done
 	check "$name: /etc/headingd/headingd.conf is a conffile" sh -c \
@@ -132,6 +132,8 @@ test_one() {
 	check "$name: deb-systemd-helper recorded the unit" \
 		test -f "$root/var/lib/systemd/deb-systemd-helper-enabled/headingd.service.dsh-also"
 	check "$name: the unit is not enabled on install" test ! -e "$root$wants" -a ! -L "$root$wants"
+	check "$name: the installed bash completion registers for headingd" chroot "$root" bash -c \
+		'. /usr/share/bash-completion/completions/headingd && complete -p headingd | grep -q _headingd'
 
 	local out
 	out=$(chroot "$root" "${run[@]}" /usr/bin/headingd probe --bus sim 2>&1) && rc=0 || rc=$?
