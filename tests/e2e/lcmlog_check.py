@@ -8,9 +8,11 @@ reader, lcm.EventLog, and the generated Python types), independent of headingd's
                                     format's headers: sync word, eventnum, timestamp, lengths)
   same-json A B TOL                 two JSON files (one document, or one value per line) equal, numbers within TOL
                                     (relative above 1); keys naming files or times (SKIPPED_KEYS) are left out
-  heading-log OUT.lcmlog RAWLOG RAWCHANNEL REPLAY.jsonl CHANNEL TOL
+  heading-log OUT.lcmlog RAWLOG RAWCHANNEL REPLAY.jsonl CHANNEL TOL [from-csv]
                                     OUT's heading_t events: one per replayed sample, utime and event
                                     timestamp those of the raw sample, values those of the JSON lines
+                                    (from-csv: a replay of the CSV, whose t is both times: the event
+                                    timestamp is then the raw sample's utime too)
 """
 import json
 import math
@@ -95,8 +97,10 @@ def same_json(pa, pb, tol):
     return 0
 
 
-def heading_log(out, rawlog, rawchannel, replay, channel, tol):
+def heading_log(out, rawlog, rawchannel, replay, channel, tol, from_csv=False):
     raw = [(ev.timestamp, raw_sample_t.decode(ev.data).utime) for ev in events(rawlog) if ev.channel == rawchannel]
+    if from_csv:
+        raw = [(utime, utime) for _, utime in raw]
     lines = [json.loads(line) for line in open(replay) if line.strip()]
     got = [ev for ev in events(out)]
     if len(got) != len(lines) or len(got) != len(raw):
@@ -129,7 +133,8 @@ def main(argv):
     if cmd == "same-json":
         return same_json(argv[2], argv[3], float(argv[4]))
     if cmd == "heading-log":
-        return heading_log(argv[2], argv[3], argv[4], argv[5], argv[6], float(argv[7]))
+        return heading_log(argv[2], argv[3], argv[4], argv[5], argv[6], float(argv[7]),
+                           len(argv) > 8 and argv[8] == "from-csv")
     raise SystemExit("unknown command " + cmd)
 
 

@@ -9,7 +9,8 @@
 #     iron is the simulator's within 1 uT (its offset error is ~0.05 uT at this noise);
 #  2. `replay` of both with that calibration: the same JSON lines within 1e-9;
 #  3. `replay --output`: one heading_t per replayed sample on HEADING, with the raw sample's
-#     utime and the original event timestamp, and the JSON's values (1e-9);
+#     utime and the original event timestamp, and the JSON's values (1e-9); from the CSV,
+#     t (to the microsecond) as both times;
 #  4. the log cut inside its last event: an error naming the byte offset where that event
 #     starts (from the file format's headers) and the events and raw samples before it;
 #  5. --channel NOPE: an error listing the log's channels; a log named .csv and a CSV named
@@ -58,13 +59,15 @@ PY
 echo "== 2. replay: the log and the CSV route"
 timeout 60 "$HEADINGD_BIN" replay --input "$W/drive.lcmlog" --calibration "$W/cal_log.json" \
 	--output "$W/headings.lcmlog" >"$W/replay_log.jsonl" || fail "replay of the log failed"
-timeout 60 "$HEADINGD_BIN" replay --input "$W/drive.csv" --calibration "$W/cal_log.json" >"$W/replay_csv.jsonl" ||
-	fail "replay of the CSV failed"
+timeout 60 "$HEADINGD_BIN" replay --input "$W/drive.csv" --calibration "$W/cal_log.json" \
+	--output "$W/csv_headings.lcmlog" >"$W/replay_csv.jsonl" || fail "replay of the CSV failed"
 check same-json "$W/replay_log.jsonl" "$W/replay_csv.jsonl" $TOL || fail "replay of the log differs from the CSV route"
 
 echo "== 3. replay --output: heading_t with the original times"
 check heading-log "$W/headings.lcmlog" "$W/drive.lcmlog" HEADING_RAW "$W/replay_log.jsonl" HEADING $TOL ||
 	fail "the replayed log is not the replay's headings at the original times"
+check heading-log "$W/csv_headings.lcmlog" "$W/drive.lcmlog" HEADING_RAW "$W/replay_csv.jsonl" HEADING $TOL from-csv ||
+	fail "the log replayed from the CSV does not carry its t as the times"
 
 echo "== 4. a truncated log"
 check offsets "$W/drive.lcmlog" >"$W/offsets.txt"
