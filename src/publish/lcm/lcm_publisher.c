@@ -25,7 +25,8 @@ _Static_assert(HEADING_REJECT_SENSOR == HEADINGD_HEADING_T_REJECT_SENSOR, "rejec
 _Static_assert(HEADING_REJECT_UNCALIBRATED == HEADINGD_HEADING_T_REJECT_UNCALIBRATED,
 	       "reject bit uncalibrated");
 _Static_assert(HEADING_REJECT_TILT == HEADINGD_HEADING_T_REJECT_TILT, "reject bit tilt");
-_Static_assert(HEADING_REJECT_COUNT == 10, "a new reject bit needs a REJECT_* constant in heading_t.lcm");
+_Static_assert(HEADING_REJECT_CALIBRATION == HEADINGD_HEADING_T_REJECT_CALIBRATION, "reject bit calibration");
+_Static_assert(HEADING_REJECT_COUNT == 11, "a new reject bit needs a REJECT_* constant in heading_t.lcm");
 
 void lcm_publisher_config_defaults(struct lcm_publisher_config *cfg)
 {
@@ -45,8 +46,12 @@ static const char *publisher_url(const struct lcm_publisher *pub)
 
 static int publisher_connect(struct lcm_publisher *pub, double now_s)
 {
+	char why[256];
+
 	pub->counters.connect_attempts++;
-	lcm_t *lcm = lcm_create(publisher_url(pub));
+	/* The daemon checks its URLs at load; checking here too means no caller of this module
+	 * can make LCM open a file (file://), whatever it is handed. */
+	lcm_t *lcm = lcm_url_check(publisher_url(pub), why, sizeof(why)) == 0 ? lcm_create(publisher_url(pub)) : NULL;
 	if (lcm) {
 		pub->lcm = lcm;
 		pub->retry_delay_s = pub->config.retry_initial_s;
