@@ -10,6 +10,7 @@
 #include <errno.h>
 #include <lapacke.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -342,6 +343,49 @@ static int fit_one(enum calib_method method, const double (*raw)[3], size_t n,
 	}
 }
 
+int calib_fit_rung(enum calib_method method, const double (*raw)[3], size_t n,
+		   const struct calib_fit_options *opt, struct calib_fit_result *res, struct error_info *err)
+{
+	double ratio;
+	int rc = fit_one(method, raw, n, opt, res, err);
+
+	if (rc != 0 || method == CALIB_METHOD_PLANAR || method == CALIB_METHOD_MINMAX)
+		return rc;
+	ratio = axis_ratio(res->model.matrix);
+	if (ratio > MAX_AXIS_RATIO || !(res->condition_number < MAX_CONDITION))
+		return error_info_set(err, -EDOM, "implausible: soft-iron axis ratio %.2f (at most %.1f), "
+				      "condition %.2g (below %.0g)", ratio, MAX_AXIS_RATIO,
+				      res->condition_number, MAX_CONDITION);
+	return 0;
+}
+
+/* Planar is the ladder's last rung only for samples near a ring: on directions that span
+ * more than a thin band a planar model leaves the out-of-plane part uncorrected, and any
+ * richer model that fails there has told us the recording, not the model, is at fault. */
+enum calib_method calib_fit_rung_next(const struct calib_identifiability *id, enum calib_method method)
+{
+	switch (method) {
+	case CALIB_METHOD_ELLIPSOID: return CALIB_METHOD_DIAGONAL;
+	case CALIB_METHOD_DIAGONAL: return CALIB_METHOD_SPHERE;
+	case CALIB_METHOD_SPHERE:
+		return id->richest == CALIB_METHOD_PLANAR || id->direction_eig[0] < DIAGONAL_MIN_DIR_EIG
+			       ? CALIB_METHOD_PLANAR : CALIB_METHOD_AUTO;
+	default: return CALIB_METHOD_AUTO;
+	}
+}
+
+void calib_fit_reason_append(char *why, size_t size, const char *fmt, ...)
+{
+	size_t len = strnlen(why, size);
+	va_list ap;
+
+	if (len + 1 >= size)
+		return;
+	va_start(ap, fmt);
+	vsnprintf(why + len, size - len, fmt, ap);
+	va_end(ap);
+}
+
 int calib_fit_auto(const double (*raw)[3], size_t n, const struct calib_fit_options *opt,
 		   struct calib_fit_result *res, struct error_info *err)
 {
@@ -355,35 +399,20 @@ int calib_fit_auto(const double (*raw)[3], size_t n, const struct calib_fit_opti
 				      "rotating the sensor through all orientations", n);
 	calib_fit_identifiability(raw, n, &id);
 	snprintf(why, sizeof(why), "%.250s", id.reason);
-	for (method = id.richest;; method++) {
+	for (method = id.richest; method != CALIB_METHOD_AUTO; method = calib_fit_rung_next(&id, method)) {
 		struct error_info step_err;
-		size_t len = strlen(why);
 
 		error_info_clear(&step_err);
-		rc = fit_one(method, raw, n, opt, res, &step_err);
-		if (rc == 0 && method != CALIB_METHOD_PLANAR) {
-			double ratio = axis_ratio(res->model.matrix);
-
-			if (ratio > MAX_AXIS_RATIO || !(res->condition_number < MAX_CONDITION)) {
-				snprintf(why + len, sizeof(why) - len, "; %s rejected (axis ratio %.2f, condition %.2g)",
-					 calib_method_name(method), ratio, res->condition_number);
-				rc = -EDOM;
-			}
-		} else if (rc != 0) {
-			snprintf(why + len, sizeof(why) - len, "; %s failed (%.160s)", calib_method_name(method),
-				 step_err.text);
-		}
-		if (rc == 0 || method == CALIB_METHOD_PLANAR)
+		rc = calib_fit_rung(method, raw, n, opt, res, &step_err);
+		if (rc == 0)
 			break;
+		calib_fit_reason_append(why, sizeof(why), "; %s left: %.200s", calib_method_name(method),
+					step_err.text);
 	}
 	if (rc != 0)
-		return error_info_set(err, rc, "no calibration model fits these %zu samples (%s): record again, "
+		return error_info_set(err, rc, "no calibration model fits these %zu samples (%.700s): record again, "
 				      "rotating through every orientation the robot allows", n, why);
-	{
-		size_t len = strlen(why);
-
-		snprintf(why + len, sizeof(why) - len, "; used %s", calib_method_name(method));
-	}
+	calib_fit_reason_append(why, sizeof(why), "; used %s", calib_method_name(method));
 	memcpy(res->reason, why, sizeof(why));
 	return 0;
 }

@@ -63,11 +63,86 @@ static void align(const struct sample *samples, size_t n, struct calib_pipeline_
 	out->quality.dip_std_after_deg = out->alignment.dip_std_after_deg;
 }
 
+static void judge(const double (*mag)[3], size_t n, const struct calib_fit_result *fit,
+		  const struct calib_pipeline_options *opt, struct calib_quality *q)
+{
+	struct calib_quality_limits lim;
+
+	calib_quality_limits_defaults(&lim);
+	lim.expected_field = opt->expected_field_ut;
+	lim.range = opt->range_ut;
+	lim.max_residual_pct = opt->max_residual_pct;
+	/* A planar fit covers a ring by design: coverage of the sphere is not its measure. */
+	lim.min_coverage = fit->method == CALIB_METHOD_PLANAR ? 0.0 : opt->min_coverage;
+	calib_quality_evaluate(mag, n, fit, &lim, q);
+}
+
+/* The ladder with the verdict in the loop: a rung whose fit fails, is implausible or is
+ * rejected by the quality checks hands over to the next one, and the reason lists each rung
+ * tried and why it was left. When no rung is accepted, the first fit made is kept (with its
+ * rejection), so `fit --force` writes the richest model the data allowed. */
+static int fit_ladder(const double (*mag)[3], size_t n, const struct calib_fit_options *fopt,
+		      const struct calib_pipeline_options *opt, struct calib_pipeline_result *out,
+		      struct error_info *err)
+{
+	struct calib_identifiability id;
+	struct calib_fit_result *fit = malloc(sizeof(*fit));
+	struct calib_quality *q = malloc(sizeof(*q));
+	char *why = malloc(sizeof(out->fit.reason));
+	bool kept = false;
+	enum calib_method method;
+
+	if (!fit || !q || !why) {
+		free(fit), free(q), free(why);
+		return error_info_set(err, -ENOMEM, "out of memory for the calibration ladder");
+	}
+	if (n < 12) {
+		free(fit), free(q), free(why);
+		return error_info_set(err, -EINVAL, "only %zu samples: record at least a few hundred while "
+				      "rotating the sensor through all orientations", n);
+	}
+	calib_fit_identifiability(mag, n, &id);
+	snprintf(why, sizeof(out->fit.reason), "%.250s", id.reason);
+	for (method = id.richest; method != CALIB_METHOD_AUTO; method = calib_fit_rung_next(&id, method)) {
+		struct error_info step_err;
+
+		error_info_clear(&step_err);
+		if (calib_fit_rung(method, mag, n, fopt, fit, &step_err) != 0) {
+			calib_fit_reason_append(why, sizeof(out->fit.reason), "; %s failed: %.200s",
+						calib_method_name(method), step_err.text);
+			continue;
+		}
+		judge(mag, n, fit, opt, q);
+		if (q->accepted || !kept) {
+			out->fit = *fit;
+			out->quality = *q;
+			kept = true;
+		}
+		if (q->accepted)
+			break;
+		calib_fit_reason_append(why, sizeof(out->fit.reason), "; %s rejected: %.200s",
+					calib_method_name(method), q->reasons);
+	}
+	if (!kept) {
+		error_info_set(err, -EDOM, "no calibration model fits these %zu samples (%.400s): record again, "
+			       "rotating through every orientation the robot allows", n, why);
+		free(fit), free(q), free(why);
+		return -EDOM;
+	}
+	if (method != CALIB_METHOD_AUTO)
+		calib_fit_reason_append(why, sizeof(out->fit.reason), "; used %s", calib_method_name(method));
+	else
+		calib_fit_reason_append(why, sizeof(out->fit.reason), "; no rung accepted, kept %s",
+					calib_method_name(out->fit.method));
+	memcpy(out->fit.reason, why, sizeof(out->fit.reason));
+	free(fit), free(q), free(why);
+	return 0;
+}
+
 int calib_pipeline_run(const struct sample *samples, size_t n, const struct calib_pipeline_options *opt,
 		       struct calib_pipeline_result *out, struct error_info *err)
 {
 	struct calib_fit_options fopt;
-	struct calib_quality_limits lim;
 	double (*mag)[3] = malloc((n + 1) * sizeof(*mag));
 	double (*acc)[3] = malloc((n + 1) * sizeof(*acc));
 	bool has_accel = false;
@@ -83,16 +158,15 @@ int calib_pipeline_run(const struct sample *samples, size_t n, const struct cali
 	n_mag = calib_fit_rows_mag(samples, n, mag);
 	calib_fit_options_defaults(&fopt);
 	fopt.expected_field = opt->expected_field_ut;
-	rc = calib_fit_run(opt->method, (const double (*)[3])mag, n_mag, &fopt, &out->fit, err);
+	if (opt->method == CALIB_METHOD_AUTO) {
+		rc = fit_ladder((const double (*)[3])mag, n_mag, &fopt, opt, out, err);
+	} else {
+		rc = calib_fit_run(opt->method, (const double (*)[3])mag, n_mag, &fopt, &out->fit, err);
+		if (rc == 0)
+			judge((const double (*)[3])mag, n_mag, &out->fit, opt, &out->quality);
+	}
 	if (rc != 0)
 		goto done;
-	calib_quality_limits_defaults(&lim);
-	lim.expected_field = opt->expected_field_ut;
-	lim.range = opt->range_ut;
-	lim.max_residual_pct = opt->max_residual_pct;
-	/* A planar fit covers a ring by design: coverage of the sphere is not its measure. */
-	lim.min_coverage = out->fit.method == CALIB_METHOD_PLANAR ? 0.0 : opt->min_coverage;
-	calib_quality_evaluate((const double (*)[3])mag, n_mag, &out->fit, &lim, &out->quality);
 
 	calibration_identity(&out->calibration);
 	out->calibration.has_mag = true;

@@ -3,7 +3,11 @@
  * Ground truth here is the README's plain algebraic-fit spread, std|m|/mean|m| (population
  * std, all rows): the fits must do at least as well. PX4's own test asserts its centre.
  * The planar recordings must fall back (not fail), and their 2-D radial spread must beat
- * the README's circle fit. */
+ * the README's circle fit.
+ * The ladder falls through on real data: a 400-row stretch of the AstroPi tumble where the
+ * ellipsoid (chosen on the direction eigenvalue) diverges to a 91 uT field and is rejected;
+ * the next rung must be tried and must land on the field and offset that the whole
+ * 3034-row full-sphere recording gives (the ground truth for this sensor). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -11,6 +15,7 @@
 
 #include "check.h"
 #include "headingd/calib/calib_fit.h"
+#include "headingd/calib/calib_pipeline.h"
 #include "headingd/recording/raw_csv.h"
 #include "headingd/base/vec3.h"
 
@@ -127,8 +132,46 @@ static void check_planar(const char *name, double circle_pct)
 	free(m);
 }
 
+static void check_ladder_falls_through(void)
+{
+	char path[512];
+	struct raw_recording rec;
+	struct calib_pipeline_options opt;
+	struct calib_pipeline_result *whole = calloc(1, sizeof(*whole)), *part = calloc(1, sizeof(*part));
+	struct error_info err;
+
+	snprintf(path, sizeof(path), "%s/data/real/astropi_lsm9ds1_3034.csv", HEADINGD_SHARED_DIR);
+	CHECK_MSG(raw_csv_read_file(path, &rec, &err) == 0, "%s", err.text);
+	if (rec.count < 2025 || !whole || !part) {
+		free(whole), free(part);
+		return;
+	}
+	calib_pipeline_options_defaults(&opt);
+	opt.align = false;
+	CHECK(calib_pipeline_run(rec.samples, rec.count, &opt, whole, &err) == 0);
+	CHECK(whole->quality.accepted && whole->fit.method == CALIB_METHOD_ELLIPSOID);
+	CHECK(calib_pipeline_run(rec.samples + 1625, 400, &opt, part, &err) == 0);
+	printf("astropi rows 1625-2024: %s (%s), field %.2f uT vs %.2f, b = (%.2f, %.2f, %.2f) vs "
+	       "(%.2f, %.2f, %.2f)\n  %s\n", calib_method_name(part->fit.method),
+	       part->quality.accepted ? "accepted" : "rejected", part->quality.fitted_field,
+	       whole->quality.fitted_field, part->fit.model.offset[0], part->fit.model.offset[1],
+	       part->fit.model.offset[2], whole->fit.model.offset[0], whole->fit.model.offset[1],
+	       whole->fit.model.offset[2], part->fit.reason);
+	CHECK(strstr(part->fit.reason, "ellipsoid rejected: fitted field") != NULL);
+	CHECK(part->quality.accepted);
+	CHECK(part->fit.method == CALIB_METHOD_DIAGONAL || part->fit.method == CALIB_METHOD_SPHERE);
+	CHECK(strstr(part->fit.reason, "; used ") != NULL);
+	/* A third of the sphere against all of it: 3 % of the field, 3 uT per axis. */
+	CHECK_NEAR(part->quality.fitted_field, whole->quality.fitted_field, 0.03 * whole->quality.fitted_field);
+	for (int a = 0; a < 3; a++)
+		CHECK_NEAR(part->fit.model.offset[a], whole->fit.model.offset[a], 3.0);
+	raw_recording_free(&rec);
+	free(whole), free(part);
+}
+
 int main(void)
 {
+	check_ladder_falls_through();
 	check_full("ck_explorer_acc_mag.csv", 1.27, CALIB_METHOD_ELLIPSOID);
 	check_full("px4_mag_231.csv", 3.23, CALIB_METHOD_ELLIPSOID);
 	check_full("astropi_lsm9ds1_3034.csv", 3.80, CALIB_METHOD_ELLIPSOID);

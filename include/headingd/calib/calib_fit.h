@@ -78,7 +78,7 @@ struct calib_fit_result {
 	                                  units); large = poorly identified. 0 for minmax */
 	bool has_plane;                /* planar: plane_normal holds the unscaled axis */
 	double plane_normal[3];
-	char reason[384];              /* which method and why (the ladder fills it) */
+	char reason[1024];             /* which method and why: each rung tried and why it was left */
 };
 
 /* The individual fits. Each returns 0 or a negative errno (-EINVAL too few rows or
@@ -118,6 +118,18 @@ int calib_fit_run(enum calib_method method, const double (*raw)[3], size_t n,
 		  struct error_info *err);
 int calib_fit_auto(const double (*raw)[3], size_t n, const struct calib_fit_options *opt,
 		   struct calib_fit_result *res, struct error_info *err);
+
+/* One rung of the ladder: that method's fit, then (ellipsoid, diagonal, sphere) the
+ * plausibility check (soft-iron axis ratio at most 3, condition below 1e9); -EDOM with err
+ * saying which number failed. */
+int calib_fit_rung(enum calib_method method, const double (*raw)[3], size_t n,
+		   const struct calib_fit_options *opt, struct calib_fit_result *res, struct error_info *err);
+/* The rung below method (ellipsoid -> diagonal -> sphere -> planar, planar only when the
+ * directions are near a ring), or CALIB_METHOD_AUTO when the ladder ends. */
+enum calib_method calib_fit_rung_next(const struct calib_identifiability *id, enum calib_method method);
+/* printf-append to a reason text of size bytes, truncating. */
+void calib_fit_reason_append(char *why, size_t size, const char *fmt, ...)
+	__attribute__((format(printf, 3, 4)));
 
 /* Copy the mag (or accel) columns of samples into rows; returns how many were copied
  * (samples without that sensor, or with it saturated, are skipped). */
