@@ -31,6 +31,7 @@ struct fit_args {
 	enum calib_method method;
 	double expected_field_ut, range_ut, max_residual_pct;
 	bool json, accel, align, force;
+	bool max_residual_given;  /* --max-residual on the command line outranks --config's */
 };
 
 static void usage(FILE *out)
@@ -41,7 +42,10 @@ static void usage(FILE *out)
 		"                    [--accel] [--no-align] [--force] [--json] [--config CONF [--date YYYY-MM-DD]]\n"
 		"  --expected-field  WMM total field at the site (see `headingd declination`); 0 = use the fitted radius\n"
 		"  --config          take the site from CONF's [location]: the WMM total field (scale and check) and\n"
-		"                    inclination (expected heading error) at --date (default today)\n"
+		"                    inclination (expected heading error) at --date (default today), and the\n"
+		"                    residual limit from its [calibration] max_residual_pct (the daemon's)\n"
+		"  --max-residual    reject a fit whose residual RMS exceeds PCT %% of the field (default 5,\n"
+		"                    or CONF's max_residual_pct)\n"
 		"  --range           sensor full scale in uT (offsets beyond it are rejected)\n"
 		"  --accel           also calibrate the accelerometer (tumble or six-position data)\n"
 		"  --no-align        skip the magnetometer-to-accelerometer alignment\n"
@@ -94,7 +98,11 @@ static int parse_args(int argc, char **argv, struct fit_args *a)
 			break;
 		case 'e': if (parse_number(optarg, "--expected-field", &a->expected_field_ut)) return -EINVAL; break;
 		case 'r': if (parse_number(optarg, "--range", &a->range_ut)) return -EINVAL; break;
-		case 'R': if (parse_number(optarg, "--max-residual", &a->max_residual_pct)) return -EINVAL; break;
+		case 'R':
+			if (parse_number(optarg, "--max-residual", &a->max_residual_pct))
+				return -EINVAL;
+			a->max_residual_given = true;
+			break;
 		case 'p': a->sensor_part = optarg; break;
 		case 'a': a->accel = true; break;
 		case 'n': a->align = false; break;
@@ -150,7 +158,9 @@ static void print_human(const struct calib_pipeline_result *res, const char *wri
 		printf("written: %s\n", written);
 }
 
-/* --config: the site's WMM total field and inclination, unless --expected-field was given. */
+/* --config: the site's WMM total field and inclination, unless --expected-field was given,
+ * and the residual limit the daemon's `calibrate` applies, unless --max-residual was given:
+ * one limit for a calibration whichever way it is made. */
 static int site_options(const struct fit_args *a, struct calib_pipeline_options *opt)
 {
 	static struct headingd_config cfg;
@@ -164,6 +174,8 @@ static int site_options(const struct fit_args *a, struct calib_pipeline_options 
 		fprintf(stderr, "headingd fit: %s\n", err.text);
 		return -EINVAL;
 	}
+	if (!a->max_residual_given)
+		opt->max_residual_pct = cfg.calibration.max_residual_pct;
 	if (!cfg.location.has_location) {
 		fprintf(stderr, "headingd fit: %s has no [location]: the fitted radius sets the scale\n", a->config);
 		return 0;
@@ -205,6 +217,9 @@ int cmd_fit_main(int argc, char **argv)
 		fprintf(stderr, "headingd fit: %s has no mx,my,mz columns: record with `headingd record`\n", a.input);
 		goto out;
 	}
+	if (rec.rows_without_mag)
+		fprintf(stderr, "headingd fit: %s: skipped %zu of %zu rows without a magnetometer reading "
+			"(mx,my,mz empty)\n", a.input, rec.rows_without_mag, rec.count);
 	if (a.accel && !rec.has_accel)
 		fprintf(stderr, "headingd fit: %s has no ax,ay,az columns: accelerometer not calibrated\n", a.input);
 	res = calloc(1, sizeof(*res));

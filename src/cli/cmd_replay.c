@@ -7,8 +7,9 @@
  * good heading), declination_flagged, and true_heading_mag, true_pitch, true_roll when the
  * recording has ground-truth columns. Values that do not exist are null: true/grid/
  * declination/convergence without a [location], heading_mag before the first good sample.
- * Rows lacking accel or mag cannot give a tilt-compensated heading and are skipped; a file
- * without both column groups is an error. With a [location], the geomagnetic reference is
+ * Rows lacking accel or mag (their cells empty: a sensor read slower than the other) cannot
+ * give a tilt-compensated heading: they are skipped and counted on stderr. A file without
+ * both column groups is an error, and so is a malformed number (with its line). With a [location], the geomagnetic reference is
  * computed once, at the site and the recording's date (--date, default today). The
  * disruptor gate never fires here: a recording holds no GPIO state. */
 #include <errno.h>
@@ -42,7 +43,8 @@ static void usage(FILE *out)
 		"usage: headingd replay --input RAW.csv [--calibration CAL.json] [--config CONF] [--date YYYY-MM-DD]\n"
 		"\n"
 		"Compute headings for a raw CSV recording with the daemon's engine: one JSON object per\n"
-		"sample that has accel and mag, in input order, on stdout.\n"
+		"sample that has accel and mag, in input order, on stdout (rows with the mag or accel\n"
+		"cells empty are skipped and counted on stderr).\n"
 		"  --input RAW.csv      the recording (t,ax,ay,az,mx,my,mz; see headingd record)\n"
 		"  --calibration FILE   calibration JSON (headingd fit); default: uncalibrated\n"
 		"  --config CONF        mount, filter, gate and [location] settings (headingd.conf format)\n"
@@ -257,6 +259,10 @@ int cmd_replay_main(int argc, char **argv)
 		fprintf(stderr, "headingd replay: cannot write to stdout\n");
 		goto out;
 	}
+	if (rec.rows_without_mag || rec.rows_without_accel)
+		fprintf(stderr, "headingd replay: %s: skipped %zu of %zu rows: %zu without a magnetometer reading "
+			"(mx,my,mz empty), %zu without an accelerometer reading (ax,ay,az empty)\n", opts.input,
+			raw_recording_rows_incomplete(&rec), rec.count, rec.rows_without_mag, rec.rows_without_accel);
 	status = 0;
 out:
 	raw_recording_free(&rec);

@@ -166,15 +166,17 @@ static int parse_header(const char *s, size_t n, const char *name, unsigned long
 }
 
 /* Parse one numeric field. Ground-truth and odometry columns may be empty or "nan" (unknown
- * truth, no report on this row); sensor columns and t must be finite numbers. */
+ * truth, no report on this row). Sensor columns may be empty (NaN here; the row's group is
+ * judged whole in sensor_group_present); t must be a finite number. */
 static int parse_number(const char *field, size_t flen, int col, const char *name, unsigned long lineno,
 			double *value, struct error_info *err)
 {
 	char buf[RAW_CSV_MAX_FIELD + 1];
 	bool truth = col >= COL_TRUE_HEADING;
+	bool sensor = (col >= COL_AX && col <= COL_AZ) || (col >= COL_MX && col <= COL_MZ);
 
 	if (flen == 0) {
-		if (truth) {
+		if (truth || sensor) {
 			*value = NAN;
 			return 0;
 		}
@@ -257,6 +259,23 @@ static int parse_row(const char *s, size_t n, const char *name, unsigned long li
 	return 0;
 }
 
+/* A sensor read slower than the others leaves its cells empty on the rows between its
+ * readings: all three empty is "no reading on this row"; one or two empty is a damaged row. */
+static int sensor_group_present(const double *v, int first_col, const char *name, unsigned long lineno,
+				bool *present, struct error_info *err)
+{
+	int empty = isnan(v[0]) + isnan(v[1]) + isnan(v[2]), col = first_col;
+
+	*present = empty == 0;
+	if (empty == 0 || empty == 3)
+		return 0;
+	while (!isnan(v[col - first_col]))
+		col++;
+	return error_info_set(err, -EINVAL, "%s:%lu: column %s is empty while the other %s columns have "
+			      "numbers; a row has all three numbers or none (no reading)", name, lineno,
+			      column_names[col], first_col == COL_AX ? "accelerometer" : "magnetometer");
+}
+
 int raw_csv_parse(const char *text, size_t len, const char *name, struct raw_recording *out,
 		  struct error_info *err)
 {
@@ -294,9 +313,17 @@ int raw_csv_parse(const char *text, size_t len, const char *name, struct raw_rec
 		double values[COL_KNOWN_COUNT];
 		for (int i = 0; i < COL_KNOWN_COUNT; i++)
 			values[i] = NAN;
+		bool accel_here = false, mag_here = false;
+
 		rc = parse_row(line, n, name, cur.lineno, &h, values, err);
+		if (rc == 0 && out->has_accel)
+			rc = sensor_group_present(&values[COL_AX], COL_AX, name, cur.lineno, &accel_here, err);
+		if (rc == 0 && out->has_mag)
+			rc = sensor_group_present(&values[COL_MX], COL_MX, name, cur.lineno, &mag_here, err);
 		if (rc < 0)
 			goto fail;
+		out->rows_without_accel += out->has_accel && !accel_here;
+		out->rows_without_mag += out->has_mag && !mag_here;
 		if (out->count == capacity) {
 			if (capacity == RAW_CSV_MAX_ROWS) {
 				rc = error_info_set(err, -EFBIG,
@@ -311,11 +338,11 @@ int raw_csv_parse(const char *text, size_t len, const char *name, struct raw_rec
 		struct sample *s = &out->samples[out->count];
 		memset(s, 0, sizeof(*s));
 		s->t_s = out->has_time ? values[COL_T] : (double)out->count / 100.0;
-		s->has_accel = out->has_accel;
-		s->has_mag = out->has_mag;
+		s->has_accel = accel_here;
+		s->has_mag = mag_here;
 		for (int i = 0; i < 3; i++) {
-			s->accel_mps2[i] = out->has_accel ? values[COL_AX + i] : 0.0;
-			s->mag_ut[i] = out->has_mag ? values[COL_MX + i] : 0.0;
+			s->accel_mps2[i] = accel_here ? values[COL_AX + i] : 0.0;
+			s->mag_ut[i] = mag_here ? values[COL_MX + i] : 0.0;
 		}
 		if (out->has_truth) {
 			out->truth[out->count] = (struct raw_truth){
@@ -395,6 +422,15 @@ out:
 	free(buf);
 	fclose(f);
 	return rc;
+}
+
+size_t raw_recording_rows_incomplete(const struct raw_recording *rec)
+{
+	size_t n = 0;
+
+	for (size_t i = 0; i < rec->count; i++)
+		n += (rec->has_accel && !rec->samples[i].has_accel) || (rec->has_mag && !rec->samples[i].has_mag);
+	return n;
 }
 
 void raw_recording_free(struct raw_recording *rec)

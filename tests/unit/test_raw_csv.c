@@ -119,6 +119,45 @@ static void test_errors(void)
 	expect_error("mx,my,mz\r\n1,2,3\r\n1,2,oops\r\n", "x.csv:3: column mz: 'oops'");
 }
 
+/* A magnetometer read at half the accelerometer's rate: its cells are empty on every other
+ * row. Those rows carry accel only and are counted; an accel row that is empty is counted
+ * the same way; the numbers that are there come through exactly. */
+static void test_empty_sensor_cells(void)
+{
+	const char *text = "t,ax,ay,az,mx,my,mz\n"
+			   "0.00,0.1,0.2,9.8,20,1,-45\n"
+			   "0.01,0.1,0.2,9.8,,,\n"
+			   "0.02,0.3,0.2,9.8,21,2,-44\n"
+			   "0.03, , ,  ,22,3,-43\n"
+			   "0.04,0.1,0.2,9.8, , , \n";
+	struct raw_recording rec;
+	struct error_info err;
+
+	CHECK_MSG(parse(text, &rec, &err) == 0, "%s", err.text);
+	CHECK_INT_EQ(rec.count, 5);
+	CHECK_INT_EQ(rec.rows_without_mag, 2);
+	CHECK_INT_EQ(rec.rows_without_accel, 1);
+	if (rec.count == 5) {
+		static const bool mag_here[5] = {true, false, true, true, false};
+		static const bool accel_here[5] = {true, true, true, false, true};
+
+		for (int i = 0; i < 5; i++) {
+			CHECK_INT_EQ(rec.samples[i].has_mag, mag_here[i]);
+			CHECK_INT_EQ(rec.samples[i].has_accel, accel_here[i]);
+		}
+		CHECK_NEAR(rec.samples[2].mag_ut[0], 21, 0);
+		CHECK_NEAR(rec.samples[2].accel_mps2[0], 0.3, 0);
+		CHECK_NEAR(rec.samples[3].mag_ut[2], -43, 0);
+		CHECK_NEAR(rec.samples[1].t_s, 0.01, 0);
+	}
+	raw_recording_free(&rec);
+	/* Part of a group empty is a damaged row, and a bad number is still an error. */
+	expect_error("t,ax,ay,az,mx,my,mz\n0,0,0,9.8,20,0,45\n1,0,,9.8,,,\n",
+		     "x.csv:3: column ay is empty while the other accelerometer columns have numbers");
+	expect_error("t,ax,ay,az,mx,my,mz\n0,0,0,9.8,,,\n1,0,0,9.8,20,x,45\n", "x.csv:3: column my: 'x' is not a number");
+	expect_error("t,ax,ay,az,mx,my,mz\n,0,0,9.8,20,0,45\n", "x.csv:2: column t is empty");
+}
+
 static void test_not_nul_terminated(void)
 {
 	/* The parser must respect len: the digits after it are not part of the text. */
@@ -327,6 +366,7 @@ int main(void)
 	test_truth_columns();
 	test_odometry_columns();
 	test_errors();
+	test_empty_sensor_cells();
 	test_not_nul_terminated();
 	test_many_rows();
 	test_bom();

@@ -445,6 +445,46 @@ static void test_odometry_columns(const char *dir)
 	run_free(&r);
 }
 
+/* A magnetometer slower than the accelerometer: every level pose is followed by a row with
+ * the accel cells filled and the mag cells empty (and one row with accel empty). Those rows
+ * are skipped, not an error, stderr counts them, and the headings of the full rows are exact. */
+static void test_empty_sensor_rows(const char *dir)
+{
+	char csv[512], args[1024];
+	struct pose poses[12];
+	struct run r;
+	FILE *f;
+
+	snprintf(csv, sizeof(csv), "%s/slowmag.csv", dir);
+	f = fopen(csv, "w");
+	CHECK(f != NULL);
+	if (!f)
+		return;
+	fprintf(f, "t,ax,ay,az,mx,my,mz\n");
+	for (int i = 0; i < 12; i++) {
+		double a[3], m[3];
+
+		poses[i] = (struct pose){ 30.0 * i + 3.0, 0.0, 0.0 };
+		pose_readings(&poses[i], a, m);
+		fprintf(f, "%d.0,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g\n", i, a[0], a[1], a[2], m[0], m[1], m[2]);
+		fprintf(f, "%d.5,%.12g,%.12g,%.12g,,,\n", i, a[0], a[1], a[2]);
+	}
+	fprintf(f, "12.0,,,,20,0,-45\n");
+	fclose(f);
+	snprintf(args, sizeof(args), "--input '%s'", csv);
+	run_replay(args, &r);
+	CHECK_MSG(r.status == 0, "status %d: %s", r.status, r.err);
+	CHECK_INT_EQ(r.lines, 12);
+	CHECK_MSG(strstr(r.err, "skipped 13 of 25 rows: 12 without a magnetometer reading") != NULL, "stderr: %s",
+		  r.err);
+	CHECK_MSG(strstr(r.err, "1 without an accelerometer reading") != NULL, "stderr: %s", r.err);
+	for (size_t i = 0; i < r.lines && i < 12; i++) {
+		CHECK_NEAR(num(r.objs[i], "t"), (double)i, 1e-9);
+		CHECK(angle_err(num(r.objs[i], "heading_mag"), poses[i].heading_deg) <= TOL_DEG);
+	}
+	run_free(&r);
+}
+
 int main(void)
 {
 	char dir[] = "/tmp/test_replay_XXXXXX";
@@ -458,6 +498,7 @@ int main(void)
 	test_calibration(dir);
 	test_errors(dir);
 	test_odometry_columns(dir);
+	test_empty_sensor_rows(dir);
 
 	char cmd[600];
 	snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);

@@ -8,7 +8,10 @@
  * Any of the column groups may be absent (mag-only files have just mx,my,mz), but a group is
  * all three columns or none, and a file needs accel or mag. Blank lines are skipped, CRLF line
  * ends are accepted, fields may be padded with spaces. Ground-truth and odometry fields may be
- * empty or "nan" (unknown); every other known field must be a finite number. A bad line is an error
+ * empty or "nan" (unknown). A sensor read slower than the rest leaves its three cells empty on
+ * rows without a reading: that row's sample has has_mag (or has_accel) false and is counted
+ * in rows_without_mag (_accel); one or two empty cells of a group are an error. Every other
+ * known field must be a finite number. A bad line is an error
  * "FILE:LINE: what is wrong" (e.g. "run.csv:7: column mx: 'abc' is not a number").
  * Pure parsing over a string is available for fuzzing; the file reader is a thin shell over it.
  * Memory grows geometrically and is bounded by the limits below. */
@@ -33,7 +36,9 @@ struct raw_motion {
 struct raw_recording {
 	struct sample *samples;     /* count entries; has_accel/has_mag per the columns present */
 	size_t count;
-	bool has_time, has_accel, has_mag;
+	bool has_time, has_accel, has_mag;  /* the column groups in the header */
+	size_t rows_without_accel;  /* rows whose ax,ay,az cells are all empty (no reading) */
+	size_t rows_without_mag;    /* rows whose mx,my,mz cells are all empty */
 	bool has_truth;
 	struct raw_truth *truth;    /* count entries when has_truth, else NULL */
 	bool has_motion;            /* a speed_mps column */
@@ -47,6 +52,8 @@ int raw_csv_parse(const char *text, size_t len, const char *name, struct raw_rec
 		  struct error_info *err);
 int raw_csv_read_file(const char *path, struct raw_recording *out, struct error_info *err);
 void raw_recording_free(struct raw_recording *rec);
+/* Rows lacking a reading of a sensor whose columns the file has (either or both). */
+size_t raw_recording_rows_incomplete(const struct raw_recording *rec);
 
 /* Writer: header line (t,ax,ay,az,mx,my,mz plus the truth columns when with_truth), then one
  * row per sample (all seven values; pass truth non-NULL exactly when the header had truth).
