@@ -330,6 +330,59 @@ int calib_fit_planar(const double (*raw)[3], size_t n, const struct calib_fit_op
 	return 0;
 }
 
+/* A level robot turning: the plane normal is the vertical, so the field's component along it
+ * is the site's vertical field, which the WMM knows. That fixes the offset the ring cannot
+ * (a z hard iron left in flips the dip and holds every heading at a shallow site), and the
+ * in-plane scale goes to the horizontal field, so |B| and the dip the gates see are the
+ * site's. The up sense comes from gravity: the mean specific force points up. */
+#define PLANAR_LEVEL_MAX_DEG 15.0
+int calib_fit_planar_set_vertical(struct calib_fit_result *res, const double (*raw)[3], size_t n,
+				  const double up_mps2[3], double field_ut, double inclination_deg,
+				  struct error_info *err)
+{
+	const double *nrm = res->plane_normal;
+	double up[3], along = 0.0, cos_up, sense, vertical_up_ut, horizontal_ut, k, shift;
+
+	if (!res->has_plane || n == 0)
+		return error_info_set(err, -EINVAL, "not a planar fit");
+	if (!(field_ut > 0.0) || !isfinite(inclination_deg))
+		return error_info_set(err, -EINVAL, "no site field: give a [location]");
+	if (vec3_normalize(up_mps2, up) <= 0.0)
+		return error_info_set(err, -EINVAL, "no accelerometer data: up and down cannot be told apart");
+	cos_up = vec3_dot(up, nrm);
+	if (fabs(cos_up) < cos(PLANAR_LEVEL_MAX_DEG * RAD_PER_DEG))
+		return error_info_set(err, -EDOM, "gravity is %.0f deg from the turning axis (more than %.0f): the "
+				      "robot was not level while it turned", acos(fmin(1.0, fabs(cos_up))) * DEG_PER_RAD,
+				      PLANAR_LEVEL_MAX_DEG);
+	sense = cos_up > 0.0 ? 1.0 : -1.0;
+	/* Inclination is positive down; up is the opposite sense. */
+	vertical_up_ut = -field_ut * sin(inclination_deg * RAD_PER_DEG);
+	horizontal_ut = field_ut * cos(inclination_deg * RAD_PER_DEG);
+	for (size_t i = 0; i < n; i++) {
+		double d[3];
+
+		vec3_sub(raw[i], res->model.offset, d);
+		along += vec3_dot(d, nrm) / (double)n;
+	}
+	shift = along - sense * vertical_up_ut;
+	for (int a = 0; a < 3; a++)
+		res->model.offset[a] += shift * nrm[a];
+	k = res->radius > 0.0 ? horizontal_ut / res->radius : 1.0;
+	for (int r = 0; r < 3; r++)
+		for (int c = 0; c < 3; c++) {
+			double nn = nrm[r] * nrm[c];
+
+			res->model.matrix[r][c] = k * (res->model.matrix[r][c] - nn) + nn;
+		}
+	res->field_reference = field_ut;
+	calib_fit_reason_append(res->reason, sizeof(res->reason),
+				"; offset along the plane normal from the WMM vertical field (%.2f uT up at %.1f uT, "
+				"inclination %.1f deg): %.2f uT; in-plane scale x%.4f to the horizontal %.2f uT",
+				vertical_up_ut, field_ut, inclination_deg, vec3_dot(res->model.offset, nrm), k,
+				horizontal_ut);
+	return 0;
+}
+
 static int fit_one(enum calib_method method, const double (*raw)[3], size_t n,
 		   const struct calib_fit_options *opt, struct calib_fit_result *res, struct error_info *err)
 {

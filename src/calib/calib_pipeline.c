@@ -139,6 +139,78 @@ static int fit_ladder(const double (*mag)[3], size_t n, const struct calib_fit_o
 	return 0;
 }
 
+/* Mean specific force over the rows with an unsaturated accelerometer (zero when none). */
+static void mean_accel(const struct sample *samples, size_t n, double up[3])
+{
+	size_t k = 0;
+
+	up[0] = up[1] = up[2] = 0.0;
+	for (size_t i = 0; i < n; i++) {
+		if (!samples[i].has_accel || (samples[i].saturated & SAMPLE_SAT_ACCEL_ANY))
+			continue;
+		vec3_add(up, samples[i].accel_mps2, up);
+		k++;
+	}
+	if (k)
+		vec3_scale(up, 1.0 / (double)k, up);
+}
+
+/* Planar: with the site's field and inclination the offset along the plane normal comes from
+ * the WMM's vertical field; otherwise (or when the robot was not level) the gates' references
+ * are taken from the recording itself once the calibration is known (recording_reference). */
+static void planar_vertical(const double (*mag)[3], size_t n, const struct sample *samples, size_t n_samples,
+			    const struct calib_pipeline_options *opt, struct calib_pipeline_result *out)
+{
+	struct error_info verr;
+	double up[3];
+
+	mean_accel(samples, n_samples, up);
+	error_info_clear(&verr);
+	if (opt->expected_field_ut > 0.0 && isfinite(opt->inclination_deg) &&
+	    calib_fit_planar_set_vertical(&out->fit, mag, n, up, opt->expected_field_ut, opt->inclination_deg,
+					  &verr) == 0) {
+		out->planar_reference = "wmm";
+		return;
+	}
+	out->planar_reference = "recording";
+	calib_fit_reason_append(out->fit.reason, sizeof(out->fit.reason),
+				"; offset along the plane normal left at 0 (%s): the field and dip references for "
+				"the gates are taken from the recording",
+				verr.text[0] ? verr.text : "no [location]: the site's vertical field is unknown");
+}
+
+/* The recording's own gate references for a planar calibration: the mean |B| and mean dip of
+ * the calibrated samples, measured the way the engine measures them. */
+static void recording_reference(const struct sample *samples, size_t n, struct calib_pipeline_result *out)
+{
+	double dip_sum = 0.0, field_sum = 0.0;
+	size_t pairs = 0;
+
+	for (size_t i = 0; i < n; i++) {
+		const struct sample *s = &samples[i];
+		double m[3], a[3], dip;
+
+		if (!s->has_mag || !s->has_accel || s->saturated)
+			continue;
+		calibration_apply_mag(&out->calibration, s->mag_ut, m);
+		calibration_apply_accel(&out->calibration, s->accel_mps2, a);
+		dip = calib_dip_deg(m, a);
+		if (!isfinite(dip))
+			continue;
+		dip_sum += dip;
+		field_sum += vec3_norm(m);
+		pairs++;
+	}
+	if (!pairs)
+		return;
+	out->calibration.has_dip_reference = true;
+	out->calibration.dip_reference_deg = dip_sum / (double)pairs;
+	out->calibration.field_reference_ut = field_sum / (double)pairs;
+	calib_fit_reason_append(out->fit.reason, sizeof(out->fit.reason),
+				" (field %.2f uT, dip %.2f deg over %zu samples)", out->calibration.field_reference_ut,
+				out->calibration.dip_reference_deg, pairs);
+}
+
 int calib_pipeline_run(const struct sample *samples, size_t n, const struct calib_pipeline_options *opt,
 		       struct calib_pipeline_result *out, struct error_info *err)
 {
@@ -167,6 +239,10 @@ int calib_pipeline_run(const struct sample *samples, size_t n, const struct cali
 	}
 	if (rc != 0)
 		goto done;
+	if (out->fit.method == CALIB_METHOD_PLANAR) {
+		planar_vertical((const double (*)[3])mag, n_mag, samples, n, opt, out);
+		judge((const double (*)[3])mag, n_mag, &out->fit, opt, &out->quality);
+	}
 
 	calibration_identity(&out->calibration);
 	out->calibration.has_mag = true;
@@ -200,6 +276,8 @@ int calib_pipeline_run(const struct sample *samples, size_t n, const struct cali
 			 "planar data: without tilts the rotation is not observable");
 	else
 		align(samples, n, out, mag, acc);
+	if (out->planar_reference && !strcmp(out->planar_reference, "recording"))
+		recording_reference(samples, n, out);
 
 	out->expected_error_deg = expected_heading_error_deg(out->quality.residual_rms_pct, opt->inclination_deg);
 	snprintf(out->meta.method, sizeof(out->meta.method), "%s", calib_method_name(out->fit.method));
@@ -252,5 +330,7 @@ json_t *calib_pipeline_report_json(const struct calib_pipeline_result *res, cons
 					      res->accel_fit.residual_rms_pct));
 	else
 		json_object_set_new(o, "accel", json_pack("{s:s}", "skipped", res->accel_note));
+	if (res->planar_reference)
+		json_object_set_new(o, "planar_reference", json_string(res->planar_reference));
 	return o;
 }

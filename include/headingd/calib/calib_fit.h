@@ -95,6 +95,16 @@ int calib_fit_sphere(const double (*raw)[3], size_t n, const struct calib_fit_op
 int calib_fit_planar(const double (*raw)[3], size_t n, const struct calib_fit_options *opt,
 		     struct calib_fit_result *res, struct error_info *err);
 
+/* After a planar fit of a level robot turning: set the offset along the plane normal so the
+ * field's mean component along up is the site's vertical field (-field sin(inclination)),
+ * and scale the in-plane part to the horizontal field (field cos(inclination)); the reason
+ * says so. up_mps2: mean specific force while turning (sensor frame, up positive). Returns
+ * 0, -EINVAL (not planar, no field, no accelerometer) or -EDOM (gravity more than 15 deg
+ * from the turning axis), with err saying which; res is unchanged on error. */
+int calib_fit_planar_set_vertical(struct calib_fit_result *res, const double (*raw)[3], size_t n,
+				  const double up_mps2[3], double field_ut, double inclination_deg,
+				  struct error_info *err);
+
 /* How well the sample distribution identifies each model (calib_ladder.c). */
 struct calib_identifiability {
 	double spread_ratio;        /* sqrt(smallest / largest eigenvalue) of the raw covariance:

@@ -42,6 +42,9 @@ struct calib_pipeline_result {
 	struct calib_alignment alignment;
 	char align_note[ERROR_INFO_TEXT_MAX];  /* why no alignment was estimated */
 	double expected_error_deg;     /* heading error the residual implies (1 sigma) */
+	const char *planar_reference;  /* planar fits: "wmm" (offset along the normal from the
+	                                  site's vertical field) or "recording" (gate references
+	                                  from the recording); NULL otherwise */
 	struct calibration calibration;
 	struct calib_file_meta meta;
 };
