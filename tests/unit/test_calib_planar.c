@@ -6,10 +6,11 @@
  * drives level, turning at 10 deg/s, and the daemon's engine (default gates) runs on the
  * calibration. Ground truth: the iron put in, the site's field and inclination, the heading.
  *   With a [location]: the offset along the plane normal comes from the WMM's vertical field:
- *     z offset within 0.3 uT of -17, the calibrated dip within 0.5 deg of the inclination and
+ *     z offset within 0.3 uT of -17 + (z gain - 1) x the vertical field (a 4 % z gain the
+ *     ring cannot see is in the iron too), the calibrated dip within 0.5 deg of the inclination and
  *     |B| within 1 % of the field; driving: >= 99 % of the samples after the first 2 s valid,
  *     the field and dip gates on <= 0.5 % of them, the 1-s mean heading error p95 <= 1 deg.
- *     The report says "wmm".
+ *     The report says "wmm". On a 10 deg ramp the 1-s mean error p95 stays <= 2 deg.
  *   Without one: the gate references come from the recording ("recording" in the report):
  *     the field and dip gates fire no more than the noise predicts for the field they see
  *     (which keeps the z iron: there is no way to know it), and >= 99 % valid where the
@@ -29,7 +30,7 @@
 #define NOISE_UT 0.4
 
 static const double hard_iron_ut[3] = { 8.0, -5.0, -17.0 };
-static const double soft_iron_diag[3] = { 1.06, 0.95, 1.0 };
+static const double soft_iron_diag[3] = { 1.06, 0.95, 1.04 }; /* z: a gain the ring cannot see */
 
 static uint64_t rng = 0x2545F4914F6CDD1Dull;
 
@@ -46,20 +47,33 @@ static double gaussian(void)
 	return sqrt(-2.0 * log(u[0])) * cos(2.0 * M_PI * u[1]);
 }
 
-/* A level body (FLU) at this magnetic heading, through the host's iron, with noise. */
-static void level_sample(double t_s, double heading_deg, double field_ut, double incl_deg, struct sample *s)
+/* A body (FLU) at this magnetic heading and pitch (nose up), through the host's iron, with
+ * noise. */
+static void body_sample(double t_s, double heading_deg, double pitch_deg, double field_ut, double incl_deg,
+			struct sample *s)
 {
-	double h = field_ut * cos(incl_deg * RAD_PER_DEG), v_down = field_ut * sin(incl_deg * RAD_PER_DEG);
-	double psi = heading_deg * RAD_PER_DEG;
-	double body[3] = { h * cos(psi), h * sin(psi), -v_down };
+	double i_rad = incl_deg * RAD_PER_DEG, r[3][3], frd[3], up_frd[3];
+	double field_ned[3] = { field_ut * cos(i_rad), 0.0, field_ut * sin(i_rad) };
+	double up_ned[3] = { 0.0, 0.0, -STANDARD_GRAVITY_MPS2 };
 
+	/* R: body FRD -> NED; a reading is R^T times the world vector, then FRD -> FLU. */
+	mat3_from_euler_zyx(0.0, pitch_deg * RAD_PER_DEG, heading_deg * RAD_PER_DEG, r);
+	mat3_mul_vec_transposed(r, field_ned, frd);
+	mat3_mul_vec_transposed(r, up_ned, up_frd);
 	memset(s, 0, sizeof(*s));
 	s->t_s = t_s;
 	s->has_mag = s->has_accel = true;
 	for (int a = 0; a < 3; a++) {
-		s->mag_ut[a] = soft_iron_diag[a] * body[a] + hard_iron_ut[a] + NOISE_UT * gaussian();
-		s->accel_mps2[a] = (a == 2 ? STANDARD_GRAVITY_MPS2 : 0.0) + 0.01 * gaussian();
+		double sign = a == 0 ? 1.0 : -1.0;
+
+		s->mag_ut[a] = soft_iron_diag[a] * sign * frd[a] + hard_iron_ut[a] + NOISE_UT * gaussian();
+		s->accel_mps2[a] = sign * up_frd[a] + 0.01 * gaussian();
 	}
+}
+
+static void level_sample(double t_s, double heading_deg, double field_ut, double incl_deg, struct sample *s)
+{
+	body_sample(t_s, heading_deg, 0.0, field_ut, incl_deg, s);
 }
 
 static int cmp_double(const void *a, const void *b)
@@ -80,7 +94,7 @@ static double errors[DRIVE_N];
  * 1 and 2 of the same issue, not this test's subject). Errors are of 1-s means (50 samples): the calibration's
  * systematic error, not the per-sample noise (printed beside it). */
 static void drive(const struct calibration *cal, const struct heading_reference *ref, double field_ut,
-		  double incl_deg, const char *label)
+		  double incl_deg, double pitch_deg, double max_mean_err_deg, const char *label)
 {
 	struct heading_engine_config cfg;
 	struct heading_engine *engine = malloc(sizeof(*engine));
@@ -99,7 +113,7 @@ static void drive(const struct calibration *cal, const struct heading_reference 
 		struct sample s;
 		struct heading_output out;
 
-		level_sample(t, truth, field_ut, incl_deg, &s);
+		body_sample(t, truth, pitch_deg, field_ut, incl_deg, &s);
 		heading_engine_step(engine, &s, false, &out);
 		if (t < 2.0)
 			continue;
@@ -125,8 +139,8 @@ static void drive(const struct calibration *cal, const struct heading_reference 
 	double share = counted ? 100.0 * (double)valid / (double)counted : 0.0;
 	double fd_share = counted ? 100.0 * (double)field_dip / (double)counted : 100.0;
 
-	printf("  %s: driving %.2f %% valid, field/dip gates %.2f %%, 1-s mean error p95 %.3f deg "
-	       "(per sample %.3f deg)\n", label, share, fd_share, p95, raw_p95);
+	printf("  %s, pitch %.0f deg: driving %.2f %% valid, field/dip gates %.2f %%, 1-s mean error p95 %.3f deg "
+	       "(per sample %.3f deg)\n", label, pitch_deg, share, fd_share, p95, raw_p95);
 	/* The dip the gates see has noise NOISE_UT / |B seen| rad: they may fire as often as that
 	 * predicts for the 5 deg tolerance (twice it, plus 0.5 %), never more. Where the noise
 	 * cannot reach the tolerance, >= 99 % valid. Without a location a z hard iron stays in
@@ -140,7 +154,8 @@ static void drive(const struct calibration *cal, const struct heading_reference 
 		  fd_share);
 	if (predicted_pct < 0.01)
 		CHECK_MSG(share >= 99.0, "%s: %.2f %% valid", label, share);
-	CHECK_MSG(p95 <= 1.0, "%s: 1-s mean error p95 %.3f deg", label, p95);
+	CHECK_MSG(p95 <= max_mean_err_deg, "%s, pitch %.0f: 1-s mean error p95 %.3f deg > %.1f", label, pitch_deg,
+		  p95, max_mean_err_deg);
 	free(engine);
 }
 
@@ -171,7 +186,13 @@ static void site(double field_ut, double incl_deg)
 	printf("  wmm: offset (%.3f, %.3f, %.3f) uT (truth (%.1f, %.1f, %.1f))\n", res->calibration.mag.offset[0],
 	       res->calibration.mag.offset[1], res->calibration.mag.offset[2], hard_iron_ut[0], hard_iron_ut[1],
 	       hard_iron_ut[2]);
-	CHECK_NEAR(res->calibration.mag.offset[2], hard_iron_ut[2], 0.3);
+	/* The ring cannot see the z gain: the offset that makes the level vertical right is the
+	 * iron plus what the gain adds to the vertical field, h_z + (g_z - 1) v_z. */
+	double v_z_ut = -field_ut * sin(incl_deg * RAD_PER_DEG), want_z = hard_iron_ut[2] + (soft_iron_diag[2] - 1.0) * v_z_ut;
+
+	printf("  wmm: z offset %.3f uT, wanted %.3f (iron %.1f, z gain %.2f)\n", res->calibration.mag.offset[2], want_z,
+	       hard_iron_ut[2], soft_iron_diag[2]);
+	CHECK_NEAR(res->calibration.mag.offset[2], want_z, 0.3);
 	{
 		double dip_sum = 0.0, field_sum = 0.0;
 
@@ -185,7 +206,10 @@ static void site(double field_ut, double incl_deg)
 		CHECK_NEAR(dip_sum / TURN_N, incl_deg, 0.5);
 		CHECK_NEAR(field_sum / TURN_N, field_ut, 0.01 * field_ut);
 	}
-	drive(&res->calibration, &ref, field_ut, incl_deg, "wmm");
+	drive(&res->calibration, &ref, field_ut, incl_deg, 0.0, 1.0, "wmm");
+	/* On a 10 deg ramp the unscaled normal axis and the tilt see iron the ring could not:
+	 * bounded at 2 deg (README). */
+	drive(&res->calibration, &ref, field_ut, incl_deg, 10.0, 2.0, "wmm");
 
 	/* No [location]: the references come from the recording. */
 	calib_pipeline_options_defaults(&opt);
@@ -193,7 +217,7 @@ static void site(double field_ut, double incl_deg)
 	CHECK(res->planar_reference && !strcmp(res->planar_reference, "recording"));
 	CHECK(res->calibration.has_dip_reference);
 	CHECK(strstr(res->meta.method_reason, "taken from the recording") != NULL);
-	drive(&res->calibration, NULL, field_ut, incl_deg, "recording");
+	drive(&res->calibration, NULL, field_ut, incl_deg, 0.0, 1.0, "recording");
 	free(res);
 }
 
