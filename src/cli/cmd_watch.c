@@ -1,6 +1,11 @@
 /* cmd_watch: `headingd watch [--socket PATH] [--count N] [--json]`: a live view of the
  * daemon's headings. On a terminal one line is redrawn in place; otherwise one line per
- * message, so it can be piped or logged. */
+ * message, so it can be piped or logged.
+ *
+ * On the simulator the daemon's RAW messages carry the world model's true heading: watch
+ * asks for them and shows the truth and the error beside the estimate. A RAW follows the
+ * HEADING of the same sample (same "t"), so each HEADING waits for it and is shown when it
+ * comes, or as it is when the next HEADING comes first (a real sensor, or no sample). */
 #include <getopt.h>
 #include <jansson.h>
 #include <math.h>
@@ -9,6 +14,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "headingd/base/vec3.h"
 #include "headingd/cli/commands.h"
 #include "headingd/publish/socket/socket_client.h"
 
@@ -27,15 +33,17 @@ static void format_angle(char *buf, size_t len, double deg)
 		snprintf(buf, len, "%6.1f°", deg);
 }
 
-static void print_heading(json_t *msg, int on_tty)
+/* truth_deg: the simulator's true magnetic heading of this sample, NaN when there is none. */
+static void print_heading(json_t *msg, double truth_deg, int on_tty)
 {
 	char mag[16], tru[16], grid[16], gates[128] = "";
 	json_t *reject = json_object_get(msg, "reject");
 	int valid = json_is_true(json_object_get(msg, "valid"));
+	double heading_deg = number_or_nan(msg, "heading_mag"), age_s = number_or_nan(msg, "age");
 	size_t i;
 	json_t *name;
 
-	format_angle(mag, sizeof(mag), number_or_nan(msg, "heading_mag"));
+	format_angle(mag, sizeof(mag), heading_deg);
 	format_angle(tru, sizeof(tru), number_or_nan(msg, "heading_true"));
 	format_angle(grid, sizeof(grid), number_or_nan(msg, "heading_grid"));
 	json_array_foreach(reject, i, name) {
@@ -43,15 +51,41 @@ static void print_heading(json_t *msg, int on_tty)
 
 		snprintf(gates + used, sizeof(gates) - used, "%s%s", used ? "," : "", json_string_value(name));
 	}
-	printf("%smag %s  true %s  grid %s | pitch %6.1f° roll %6.1f° | field %5.1f µT dip %5.1f° | %s",
-	       on_tty ? "\r\033[K" : "", mag, tru, grid, number_or_nan(msg, "pitch"),
+	printf("%smag %s  true %s  grid %s", on_tty ? "\r\033[K" : "", mag, tru, grid);
+	if (isfinite(truth_deg)) {
+		char truth[16];
+
+		format_angle(truth, sizeof(truth), truth_deg);
+		if (isfinite(heading_deg))
+			printf(" | sim truth %s err %+5.1f°", truth, angle_diff_deg(heading_deg, truth_deg));
+		else
+			printf(" | sim truth %s err   --  ", truth);
+	}
+	printf(" | pitch %6.1f° roll %6.1f° | field %5.1f µT dip %5.1f° | %s", number_or_nan(msg, "pitch"),
 	       number_or_nan(msg, "roll"), number_or_nan(msg, "field"), number_or_nan(msg, "dip"),
 	       valid ? "OK" : "HELD");
-	if (!valid)
-		printf(" (%s) age %.1f s", gates[0] ? gates : "?", number_or_nan(msg, "age"));
+	/* age < 0: the engine has not had one good heading yet. */
+	if (!valid && !(age_s >= 0.0))
+		printf(" (%s) last good: never", gates[0] ? gates : "?");
+	else if (!valid)
+		printf(" (%s) last good %.1f s ago", gates[0] ? gates : "?", age_s);
 	if (!on_tty)
 		putchar('\n');
 	fflush(stdout);
+}
+
+/* A HEADING waiting for the RAW of its sample. */
+struct watch_pending {
+	json_t *heading;
+};
+
+static void pending_flush(struct watch_pending *p, double truth_deg, int on_tty)
+{
+	if (!p->heading)
+		return;
+	print_heading(p->heading, truth_deg, on_tty);
+	json_decref(p->heading);
+	p->heading = NULL;
 }
 
 int cmd_watch_main(int argc, char **argv)
@@ -92,7 +126,9 @@ int cmd_watch_main(int argc, char **argv)
 		fprintf(stderr, "headingd watch: %s\n", err.text);
 		return 1;
 	}
-	json_t *cmd = json_pack("{s:s}", "cmd", "watch");
+	/* The human view also asks for RAW, for the simulator's truth; --json stays HEADING only. */
+	json_t *cmd = json_pack("{s:s,s:b}", "cmd", "watch", "raw", !as_json);
+	struct watch_pending pending = { NULL };
 
 	rc = socket_client_send(&client, cmd, &err);
 	json_decref(cmd);
@@ -110,15 +146,31 @@ int cmd_watch_main(int argc, char **argv)
 				putchar('\n');
 				fflush(stdout);
 			} else {
-				print_heading(msg, on_tty);
+				pending_flush(&pending, NAN, on_tty);
+				pending.heading = json_incref(msg);
 			}
 			seen++;
+		} else if (cls && !strcmp(cls, "RAW")) {
+			if (pending.heading &&
+			    number_or_nan(msg, "t") == number_or_nan(pending.heading, "t"))
+				pending_flush(&pending, number_or_nan(msg, "true_heading_mag"), on_tty);
 		} else if (cls && !strcmp(cls, "ERROR")) {
 			fprintf(stderr, "headingd watch: %s\n", json_string_value(json_object_get(msg, "message")));
 			rc = -1;
 		}
 		json_decref(msg);
 	}
+	if (pending.heading && rc == 0) {
+		/* the last one: give its RAW a moment to arrive */
+		json_t *msg = NULL;
+
+		if (socket_client_receive(&client, 200, &msg, &err) == 0 &&
+		    !strcmp(json_string_value(json_object_get(msg, "class")) ?: "", "RAW") &&
+		    number_or_nan(msg, "t") == number_or_nan(pending.heading, "t"))
+			pending_flush(&pending, number_or_nan(msg, "true_heading_mag"), on_tty);
+		json_decref(msg);
+	}
+	pending_flush(&pending, NAN, on_tty);
 	if (on_tty && !as_json)
 		putchar('\n');
 	socket_client_close(&client);

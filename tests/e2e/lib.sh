@@ -131,20 +131,18 @@ e2e_lcm_python() {
 	echo "$v/bin/python"
 }
 
-# e2e_lcm_netns WHAT SCRIPT [ARGS]: the LCM udpm tests' start. Outside, find PyPI's lcm (E2E_PY;
-# PyPI is only reachable out here) and run SCRIPT again inside a private network namespace,
+# e2e_netns WHAT SCRIPT [ARGS]: outside, run SCRIPT again inside a private network namespace,
 # exiting with its status; inside, bring lo up with multicast and route 224.0.0.0/4 to it, so
-# nothing leaves. Skips (exit 0 with SKIP, naming WHAT) when either is unavailable.
-e2e_lcm_netns() {
+# nothing leaves. Skips (exit 0 with SKIP, naming WHAT) when unshare is not permitted. The run
+# is killed after E2E_NETNS_TIMEOUT_S (default 120) seconds.
+e2e_netns() {
 	local what=$1 ns status
 	shift
 	if [ -z "${E2E_IN_NETNS:-}" ]; then
-		E2E_PY=$(e2e_lcm_python) || { echo "SKIP: no Python lcm (pip install lcm==1.5.3 failed)"; exit 0; }
-		export E2E_PY
 		for ns in "unshare -n" "unshare -r -n"; do
 			if $ns true 2>/dev/null; then
 				status=0
-				timeout --signal=KILL 120 $ns env E2E_IN_NETNS=1 bash "$@" || status=$?
+				timeout --signal=KILL "${E2E_NETNS_TIMEOUT_S:-120}" $ns env E2E_IN_NETNS=1 bash "$@" || status=$?
 				exit $status
 			fi
 		done
@@ -153,4 +151,14 @@ e2e_lcm_netns() {
 	fi
 	ip link set lo up multicast on
 	ip route add 224.0.0.0/4 dev lo
+}
+
+# e2e_lcm_netns WHAT SCRIPT [ARGS]: the LCM udpm tests' start. Outside, find PyPI's lcm (E2E_PY;
+# PyPI is only reachable out here), then e2e_netns. Skips when either is unavailable.
+e2e_lcm_netns() {
+	if [ -z "${E2E_IN_NETNS:-}" ]; then
+		E2E_PY=$(e2e_lcm_python) || { echo "SKIP: no Python lcm (pip install lcm==1.5.3 failed)"; exit 0; }
+		export E2E_PY
+	fi
+	e2e_netns "$@"
 }
