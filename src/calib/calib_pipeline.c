@@ -53,14 +53,21 @@ static void align(const struct sample *samples, size_t n, struct calib_pipeline_
 		snprintf(out->align_note, sizeof(out->align_note), "%s", err.text);
 		return;
 	}
-	out->aligned = true;
-	memcpy(out->calibration.mag_alignment, out->alignment.matrix, sizeof(out->alignment.matrix));
+	/* Estimated: the dip reference (of quasi-static samples) holds either way; the rotation
+	 * only when it helped samples it was not fitted to. */
 	out->calibration.has_dip_reference = true;
 	out->calibration.dip_reference_deg = out->alignment.dip_reference_deg;
 	out->quality.has_alignment = true;
-	out->quality.alignment_deg = out->alignment.angle_deg;
-	out->quality.dip_std_before_deg = out->alignment.dip_std_before_deg;
-	out->quality.dip_std_after_deg = out->alignment.dip_std_after_deg;
+	out->quality.alignment_deg = out->alignment.apply ? out->alignment.angle_deg : 0.0;
+	out->quality.dip_std_before_deg = out->alignment.cv_dip_std_before_deg;
+	out->quality.dip_std_after_deg = out->alignment.apply ? out->alignment.cv_dip_std_after_deg
+							      : out->alignment.cv_dip_std_before_deg;
+	if (!out->alignment.apply) {
+		snprintf(out->align_note, sizeof(out->align_note), "%s", out->alignment.verdict);
+		return;
+	}
+	out->aligned = true;
+	memcpy(out->calibration.mag_alignment, out->alignment.matrix, sizeof(out->alignment.matrix));
 }
 
 static void judge(const double (*mag)[3], size_t n, const struct calib_fit_result *fit,
@@ -314,12 +321,15 @@ json_t *calib_pipeline_report_json(const struct calib_pipeline_result *res, cons
 
 	if (!o)
 		return NULL;
-	if (res->aligned)
+	if (res->quality.has_alignment)
 		json_object_set_new(o, "alignment",
-				    json_pack("{s:f,s:f,s:f,s:f}", "angle_deg", res->alignment.angle_deg,
+				    json_pack("{s:f,s:f,s:b,s:s,s:f,s:f,s:f,s:I}", "angle_deg", res->alignment.angle_deg,
+					      "uncertainty_deg", res->alignment.uncertainty_deg, "applied",
+					      res->alignment.apply, "verdict", res->alignment.verdict,
 					      "dip_reference_deg", res->alignment.dip_reference_deg,
-					      "dip_std_before_deg", res->alignment.dip_std_before_deg,
-					      "dip_std_after_deg", res->alignment.dip_std_after_deg));
+					      "dip_std_before_deg", res->alignment.cv_dip_std_before_deg,
+					      "dip_std_after_deg", res->alignment.cv_dip_std_after_deg, "samples",
+					      (json_int_t)res->alignment.used));
 	else
 		json_object_set_new(o, "alignment", json_pack("{s:s}", "skipped", res->align_note));
 	if (res->has_accel_fit)

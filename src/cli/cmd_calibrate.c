@@ -140,8 +140,10 @@ static void print_report(json_t *report)
 	       json_number_value(json_object_get(report, "largest_gap_deg")));
 	printf("field: fitted %.1f uT, expected %.1f uT\n", json_number_value(json_object_get(report, "fitted_field")),
 	       json_number_value(json_object_get(report, "expected_field")));
-	if (json_object_get(al, "angle_deg"))
-		printf("mag-to-accel alignment: %.2f deg\n", json_number_value(json_object_get(al, "angle_deg")));
+	if (json_object_get(al, "verdict"))
+		printf("mag-to-accel alignment: %s\n", json_string_value(json_object_get(al, "verdict")));
+	else if (json_object_get(al, "skipped"))
+		printf("mag-to-accel alignment: not estimated (%s)\n", json_string_value(json_object_get(al, "skipped")));
 	printf("expected heading error: about %.2f deg (1 sigma)\n",
 	       json_number_value(json_object_get(report, "expected_error_deg")));
 	printf("verdict: %s: %s\n", json_is_true(json_object_get(report, "accepted")) ? "ACCEPTED" : "REJECTED",
@@ -181,7 +183,8 @@ static int write_report_svg(const char *path, json_t *fitted, struct error_info 
 	sum.field_reference_ut = json_number_value(json_object_get(report, "field_reference"));
 	sum.fitted_field_ut = json_number_value(json_object_get(report, "fitted_field"));
 	sum.expected_field_ut = json_number_value(json_object_get(report, "expected_field"));
-	sum.alignment_deg = json_object_get(json_object_get(report, "alignment"), "angle_deg")
+	/* the rotation applied: an estimate left out is not in the calibration */
+	sum.alignment_deg = json_is_true(json_object_get(json_object_get(report, "alignment"), "applied"))
 		? json_number_value(json_object_get(json_object_get(report, "alignment"), "angle_deg"))
 		: NAN;
 	sum.accepted = json_is_true(json_object_get(report, "accepted"));

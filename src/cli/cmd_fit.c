@@ -143,9 +143,9 @@ static void print_human(const struct calib_pipeline_result *res, const char *wri
 	       SPHERE_COVERAGE_DEFAULT_CELLS, q->largest_gap_deg);
 	printf("conditioning: %.3g; W eigenvalues %.3f %.3f %.3f\n", q->condition_number, q->w_eigenvalues[0],
 	       q->w_eigenvalues[1], q->w_eigenvalues[2]);
-	if (res->aligned)
-		printf("alignment: %.3f deg (dip %.2f deg, dip spread %.3f -> %.3f deg over %zu samples)\n",
-		       al->angle_deg, al->dip_reference_deg, al->dip_std_before_deg, al->dip_std_after_deg, al->used);
+	if (res->quality.has_alignment)
+		printf("alignment: %s (dip %.2f deg over %zu quasi-static samples)\n", al->verdict,
+		       al->dip_reference_deg, al->used);
 	else
 		printf("alignment: not estimated (%s)\n", res->align_note);
 	if (res->has_accel_fit)

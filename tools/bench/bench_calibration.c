@@ -197,8 +197,13 @@ int main(void)
 				calib_align_options_defaults(&aopt);
 				if (calib_align_estimate((const double (*)[3])corr, (const double (*)[3])acc, FIT_SAMPLES,
 							 &aopt, &al, &err) == 0) {
-					memcpy(cal.mag_alignment, al.matrix, sizeof(al.matrix));
-					align_deg = al.angle_deg;
+					/* the estimator says whether its rotation is worth applying */
+					if (al.apply) {
+						memcpy(cal.mag_alignment, al.matrix, sizeof(al.matrix));
+						align_deg = al.angle_deg;
+					} else {
+						printf("  alignment: %s\n", al.verdict);
+					}
 				} else {
 					printf("  alignment failed: %s\n", err.text);
 				}

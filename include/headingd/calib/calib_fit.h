@@ -208,25 +208,35 @@ void calib_quality_evaluate(const double (*raw)[3], size_t n, const struct calib
 
 struct calib_align_options {
 	double gravity_tolerance_mps2; /* use rows with | |a| - 9.80665 | below this; default 0.5 */
-	double max_angle_deg;          /* larger estimates are refused (-EDOM); default 10 */
+	double steady_std_mps2;        /* ... and std of |a| over the 5 rows around below this; 0.1 */
+	double max_step_deg;           /* ... and a turning less than this between the rows either
+	                                  side; default 10 */
+	double max_angle_deg;          /* larger estimates are not applied; default 10 */
+	double min_improvement_pct;    /* apply only when the held-out dip spread drops by at
+	                                  least this much; default 5 */
 	int max_iterations;            /* Gauss-Newton iterations, default 10 */
 };
 void calib_align_options_defaults(struct calib_align_options *opt);
 
 struct calib_alignment {
-	double matrix[3][3];           /* A: rotation applied after W (mag frame -> accel frame) */
+	double matrix[3][3];           /* A: the estimated rotation (mag frame -> accel frame) */
 	double rotation_vector_rad[3]; /* axis * angle of A */
 	double angle_deg;
-	double dip_reference_deg;      /* mean dip of A m vs the plane normal to a, down positive */
-	double dip_std_before_deg, dip_std_after_deg;
-	size_t used;                   /* rows that passed the gravity test */
+	double uncertainty_deg;        /* 1 sigma of the angle (jackknife over 5 contiguous folds) */
+	double dip_reference_deg;      /* mean dip of the applied rotation (identity if not), down + */
+	double dip_std_before_deg, dip_std_after_deg;       /* on the samples A was fitted to */
+	double cv_dip_std_before_deg, cv_dip_std_after_deg; /* on held-out samples (the verdict's) */
+	bool apply;                    /* A lowers the held-out dip spread by the margin */
+	char verdict[256];             /* applied or why not, with the numbers */
+	size_t used;                   /* quasi-static rows */
 	int iterations;
 };
 
 /* m_corr: calibrated magnetometer rows (W (m - b)); a: accelerometer rows (specific force,
- * up positive), sampled together. Finds the small rotation A that makes the dip angle
- * between A m and a most constant over the tumble. Returns 0, -EINVAL (too few rows near
- * 1 g) or -EDOM (no stable solution / larger than max_angle_deg). */
+ * up positive), sampled together, in time order. Finds the small rotation A that makes the
+ * dip angle between A m and a most constant over the quasi-static rows, its uncertainty,
+ * and whether it is worth applying (out->apply, out->verdict). Returns 0 (estimated, applied
+ * or not), -EINVAL (too few quasi-static rows) or -EDOM (no stable solution). */
 int calib_align_estimate(const double (*m_corr)[3], const double (*a)[3], size_t n,
 			 const struct calib_align_options *opt, struct calib_alignment *out,
 			 struct error_info *err);
