@@ -325,8 +325,8 @@ int calib_fit_planar(const double (*raw)[3], size_t n, const struct calib_fit_op
 	res->has_plane = true;
 	memcpy(res->plane_normal, nrm, sizeof(nrm));
 	snprintf(res->reason, sizeof(res->reason),
-		 "planar fit requested: in-plane offset and scale; offset along the plane normal "
-		 "(%.2f, %.2f, %.2f) not identifiable, left at 0", nrm[0], nrm[1], nrm[2]);
+		 "planar fit requested: in-plane offset and scale; the offset along the plane normal "
+		 "(%.2f, %.2f, %.2f) is not in the data (0 here)", nrm[0], nrm[1], nrm[2]);
 	return 0;
 }
 
