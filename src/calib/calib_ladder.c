@@ -10,6 +10,7 @@
 #include <errno.h>
 #include <lapacke.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -324,8 +325,61 @@ int calib_fit_planar(const double (*raw)[3], size_t n, const struct calib_fit_op
 	res->has_plane = true;
 	memcpy(res->plane_normal, nrm, sizeof(nrm));
 	snprintf(res->reason, sizeof(res->reason),
-		 "planar fit requested: in-plane offset and scale; offset along the plane normal "
-		 "(%.2f, %.2f, %.2f) not identifiable, left at 0", nrm[0], nrm[1], nrm[2]);
+		 "planar fit requested: in-plane offset and scale; the offset along the plane normal "
+		 "(%.2f, %.2f, %.2f) is not in the data (0 here)", nrm[0], nrm[1], nrm[2]);
+	return 0;
+}
+
+/* A level robot turning: the plane normal is the vertical, so the field's component along it
+ * is the site's vertical field, which the WMM knows. That fixes the offset the ring cannot
+ * (a z hard iron left in flips the dip and holds every heading at a shallow site), and the
+ * in-plane scale goes to the horizontal field, so |B| and the dip the gates see are the
+ * site's. The up sense comes from gravity: the mean specific force points up. */
+#define PLANAR_LEVEL_MAX_DEG 15.0
+int calib_fit_planar_set_vertical(struct calib_fit_result *res, const double (*raw)[3], size_t n,
+				  const double up_mps2[3], double field_ut, double inclination_deg,
+				  struct error_info *err)
+{
+	const double *nrm = res->plane_normal;
+	double up[3], along = 0.0, cos_up, sense, vertical_up_ut, horizontal_ut, k, shift;
+
+	if (!res->has_plane || n == 0)
+		return error_info_set(err, -EINVAL, "not a planar fit");
+	if (!(field_ut > 0.0) || !isfinite(inclination_deg))
+		return error_info_set(err, -EINVAL, "no site field: give a [location]");
+	if (vec3_normalize(up_mps2, up) <= 0.0)
+		return error_info_set(err, -EINVAL, "no accelerometer data: up and down cannot be told apart");
+	cos_up = vec3_dot(up, nrm);
+	if (fabs(cos_up) < cos(PLANAR_LEVEL_MAX_DEG * RAD_PER_DEG))
+		return error_info_set(err, -EDOM, "gravity is %.0f deg from the turning axis (more than %.0f): the "
+				      "robot was not level while it turned", acos(fmin(1.0, fabs(cos_up))) * DEG_PER_RAD,
+				      PLANAR_LEVEL_MAX_DEG);
+	sense = cos_up > 0.0 ? 1.0 : -1.0;
+	/* Inclination is positive down; up is the opposite sense. */
+	vertical_up_ut = -field_ut * sin(inclination_deg * RAD_PER_DEG);
+	horizontal_ut = field_ut * cos(inclination_deg * RAD_PER_DEG);
+	for (size_t i = 0; i < n; i++) {
+		double d[3];
+
+		vec3_sub(raw[i], res->model.offset, d);
+		along += vec3_dot(d, nrm) / (double)n;
+	}
+	shift = along - sense * vertical_up_ut;
+	for (int a = 0; a < 3; a++)
+		res->model.offset[a] += shift * nrm[a];
+	k = res->radius > 0.0 ? horizontal_ut / res->radius : 1.0;
+	for (int r = 0; r < 3; r++)
+		for (int c = 0; c < 3; c++) {
+			double nn = nrm[r] * nrm[c];
+
+			res->model.matrix[r][c] = k * (res->model.matrix[r][c] - nn) + nn;
+		}
+	res->field_reference = field_ut;
+	calib_fit_reason_append(res->reason, sizeof(res->reason),
+				"; offset along the plane normal from the WMM vertical field (%.2f uT up at %.1f uT, "
+				"inclination %.1f deg): %.2f uT; in-plane scale x%.4f to the horizontal %.2f uT",
+				vertical_up_ut, field_ut, inclination_deg, vec3_dot(res->model.offset, nrm), k,
+				horizontal_ut);
 	return 0;
 }
 
@@ -342,6 +396,49 @@ static int fit_one(enum calib_method method, const double (*raw)[3], size_t n,
 	}
 }
 
+int calib_fit_rung(enum calib_method method, const double (*raw)[3], size_t n,
+		   const struct calib_fit_options *opt, struct calib_fit_result *res, struct error_info *err)
+{
+	double ratio;
+	int rc = fit_one(method, raw, n, opt, res, err);
+
+	if (rc != 0 || method == CALIB_METHOD_PLANAR || method == CALIB_METHOD_MINMAX)
+		return rc;
+	ratio = axis_ratio(res->model.matrix);
+	if (ratio > MAX_AXIS_RATIO || !(res->condition_number < MAX_CONDITION))
+		return error_info_set(err, -EDOM, "implausible: soft-iron axis ratio %.2f (at most %.1f), "
+				      "condition %.2g (below %.0g)", ratio, MAX_AXIS_RATIO,
+				      res->condition_number, MAX_CONDITION);
+	return 0;
+}
+
+/* Planar is the ladder's last rung only for samples near a ring: on directions that span
+ * more than a thin band a planar model leaves the out-of-plane part uncorrected, and any
+ * richer model that fails there has told us the recording, not the model, is at fault. */
+enum calib_method calib_fit_rung_next(const struct calib_identifiability *id, enum calib_method method)
+{
+	switch (method) {
+	case CALIB_METHOD_ELLIPSOID: return CALIB_METHOD_DIAGONAL;
+	case CALIB_METHOD_DIAGONAL: return CALIB_METHOD_SPHERE;
+	case CALIB_METHOD_SPHERE:
+		return id->richest == CALIB_METHOD_PLANAR || id->direction_eig[0] < DIAGONAL_MIN_DIR_EIG
+			       ? CALIB_METHOD_PLANAR : CALIB_METHOD_AUTO;
+	default: return CALIB_METHOD_AUTO;
+	}
+}
+
+void calib_fit_reason_append(char *why, size_t size, const char *fmt, ...)
+{
+	size_t len = strnlen(why, size);
+	va_list ap;
+
+	if (len + 1 >= size)
+		return;
+	va_start(ap, fmt);
+	vsnprintf(why + len, size - len, fmt, ap);
+	va_end(ap);
+}
+
 int calib_fit_auto(const double (*raw)[3], size_t n, const struct calib_fit_options *opt,
 		   struct calib_fit_result *res, struct error_info *err)
 {
@@ -355,35 +452,20 @@ int calib_fit_auto(const double (*raw)[3], size_t n, const struct calib_fit_opti
 				      "rotating the sensor through all orientations", n);
 	calib_fit_identifiability(raw, n, &id);
 	snprintf(why, sizeof(why), "%.250s", id.reason);
-	for (method = id.richest;; method++) {
+	for (method = id.richest; method != CALIB_METHOD_AUTO; method = calib_fit_rung_next(&id, method)) {
 		struct error_info step_err;
-		size_t len = strlen(why);
 
 		error_info_clear(&step_err);
-		rc = fit_one(method, raw, n, opt, res, &step_err);
-		if (rc == 0 && method != CALIB_METHOD_PLANAR) {
-			double ratio = axis_ratio(res->model.matrix);
-
-			if (ratio > MAX_AXIS_RATIO || !(res->condition_number < MAX_CONDITION)) {
-				snprintf(why + len, sizeof(why) - len, "; %s rejected (axis ratio %.2f, condition %.2g)",
-					 calib_method_name(method), ratio, res->condition_number);
-				rc = -EDOM;
-			}
-		} else if (rc != 0) {
-			snprintf(why + len, sizeof(why) - len, "; %s failed (%.160s)", calib_method_name(method),
-				 step_err.text);
-		}
-		if (rc == 0 || method == CALIB_METHOD_PLANAR)
+		rc = calib_fit_rung(method, raw, n, opt, res, &step_err);
+		if (rc == 0)
 			break;
+		calib_fit_reason_append(why, sizeof(why), "; %s left: %.200s", calib_method_name(method),
+					step_err.text);
 	}
 	if (rc != 0)
-		return error_info_set(err, rc, "no calibration model fits these %zu samples (%s): record again, "
+		return error_info_set(err, rc, "no calibration model fits these %zu samples (%.700s): record again, "
 				      "rotating through every orientation the robot allows", n, why);
-	{
-		size_t len = strlen(why);
-
-		snprintf(why + len, sizeof(why) - len, "; used %s", calib_method_name(method));
-	}
+	calib_fit_reason_append(why, sizeof(why), "; used %s", calib_method_name(method));
 	memcpy(res->reason, why, sizeof(why));
 	return 0;
 }

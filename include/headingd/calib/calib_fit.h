@@ -78,7 +78,7 @@ struct calib_fit_result {
 	                                  units); large = poorly identified. 0 for minmax */
 	bool has_plane;                /* planar: plane_normal holds the unscaled axis */
 	double plane_normal[3];
-	char reason[384];              /* which method and why (the ladder fills it) */
+	char reason[1024];             /* which method and why: each rung tried and why it was left */
 };
 
 /* The individual fits. Each returns 0 or a negative errno (-EINVAL too few rows or
@@ -94,6 +94,16 @@ int calib_fit_sphere(const double (*raw)[3], size_t n, const struct calib_fit_op
 		     struct calib_fit_result *res, struct error_info *err);
 int calib_fit_planar(const double (*raw)[3], size_t n, const struct calib_fit_options *opt,
 		     struct calib_fit_result *res, struct error_info *err);
+
+/* After a planar fit of a level robot turning: set the offset along the plane normal so the
+ * field's mean component along up is the site's vertical field (-field sin(inclination)),
+ * and scale the in-plane part to the horizontal field (field cos(inclination)); the reason
+ * says so. up_mps2: mean specific force while turning (sensor frame, up positive). Returns
+ * 0, -EINVAL (not planar, no field, no accelerometer) or -EDOM (gravity more than 15 deg
+ * from the turning axis), with err saying which; res is unchanged on error. */
+int calib_fit_planar_set_vertical(struct calib_fit_result *res, const double (*raw)[3], size_t n,
+				  const double up_mps2[3], double field_ut, double inclination_deg,
+				  struct error_info *err);
 
 /* How well the sample distribution identifies each model (calib_ladder.c). */
 struct calib_identifiability {
@@ -118,6 +128,18 @@ int calib_fit_run(enum calib_method method, const double (*raw)[3], size_t n,
 		  struct error_info *err);
 int calib_fit_auto(const double (*raw)[3], size_t n, const struct calib_fit_options *opt,
 		   struct calib_fit_result *res, struct error_info *err);
+
+/* One rung of the ladder: that method's fit, then (ellipsoid, diagonal, sphere) the
+ * plausibility check (soft-iron axis ratio at most 3, condition below 1e9); -EDOM with err
+ * saying which number failed. */
+int calib_fit_rung(enum calib_method method, const double (*raw)[3], size_t n,
+		   const struct calib_fit_options *opt, struct calib_fit_result *res, struct error_info *err);
+/* The rung below method (ellipsoid -> diagonal -> sphere -> planar, planar only when the
+ * directions are near a ring), or CALIB_METHOD_AUTO when the ladder ends. */
+enum calib_method calib_fit_rung_next(const struct calib_identifiability *id, enum calib_method method);
+/* printf-append to a reason text of size bytes, truncating. */
+void calib_fit_reason_append(char *why, size_t size, const char *fmt, ...)
+	__attribute__((format(printf, 3, 4)));
 
 /* Copy the mag (or accel) columns of samples into rows; returns how many were copied
  * (samples without that sensor, or with it saturated, are skipped). */
@@ -186,25 +208,35 @@ void calib_quality_evaluate(const double (*raw)[3], size_t n, const struct calib
 
 struct calib_align_options {
 	double gravity_tolerance_mps2; /* use rows with | |a| - 9.80665 | below this; default 0.5 */
-	double max_angle_deg;          /* larger estimates are refused (-EDOM); default 10 */
+	double steady_std_mps2;        /* ... and std of |a| over the 5 rows around below this; 0.1 */
+	double max_step_deg;           /* ... and a turning less than this between the rows either
+	                                  side; default 10 */
+	double max_angle_deg;          /* larger estimates are not applied; default 10 */
+	double min_improvement_pct;    /* apply only when the held-out dip spread drops by at
+	                                  least this much; default 5 */
 	int max_iterations;            /* Gauss-Newton iterations, default 10 */
 };
 void calib_align_options_defaults(struct calib_align_options *opt);
 
 struct calib_alignment {
-	double matrix[3][3];           /* A: rotation applied after W (mag frame -> accel frame) */
+	double matrix[3][3];           /* A: the estimated rotation (mag frame -> accel frame) */
 	double rotation_vector_rad[3]; /* axis * angle of A */
 	double angle_deg;
-	double dip_reference_deg;      /* mean dip of A m vs the plane normal to a, down positive */
-	double dip_std_before_deg, dip_std_after_deg;
-	size_t used;                   /* rows that passed the gravity test */
+	double uncertainty_deg;        /* 1 sigma of the angle (jackknife over 5 contiguous folds) */
+	double dip_reference_deg;      /* mean dip of the applied rotation (identity if not), down + */
+	double dip_std_before_deg, dip_std_after_deg;       /* on the samples A was fitted to */
+	double cv_dip_std_before_deg, cv_dip_std_after_deg; /* on held-out samples (the verdict's) */
+	bool apply;                    /* A lowers the held-out dip spread by the margin */
+	char verdict[256];             /* applied or why not, with the numbers */
+	size_t used;                   /* quasi-static rows */
 	int iterations;
 };
 
 /* m_corr: calibrated magnetometer rows (W (m - b)); a: accelerometer rows (specific force,
- * up positive), sampled together. Finds the small rotation A that makes the dip angle
- * between A m and a most constant over the tumble. Returns 0, -EINVAL (too few rows near
- * 1 g) or -EDOM (no stable solution / larger than max_angle_deg). */
+ * up positive), sampled together, in time order. Finds the small rotation A that makes the
+ * dip angle between A m and a most constant over the quasi-static rows, its uncertainty,
+ * and whether it is worth applying (out->apply, out->verdict). Returns 0 (estimated, applied
+ * or not), -EINVAL (too few quasi-static rows) or -EDOM (no stable solution). */
 int calib_align_estimate(const double (*m_corr)[3], const double (*a)[3], size_t n,
 			 const struct calib_align_options *opt, struct calib_alignment *out,
 			 struct error_info *err);
