@@ -53,21 +53,175 @@ static void align(const struct sample *samples, size_t n, struct calib_pipeline_
 		snprintf(out->align_note, sizeof(out->align_note), "%s", err.text);
 		return;
 	}
-	out->aligned = true;
-	memcpy(out->calibration.mag_alignment, out->alignment.matrix, sizeof(out->alignment.matrix));
+	/* Estimated: the dip reference (of quasi-static samples) holds either way; the rotation
+	 * only when it helped samples it was not fitted to. */
 	out->calibration.has_dip_reference = true;
 	out->calibration.dip_reference_deg = out->alignment.dip_reference_deg;
 	out->quality.has_alignment = true;
-	out->quality.alignment_deg = out->alignment.angle_deg;
-	out->quality.dip_std_before_deg = out->alignment.dip_std_before_deg;
-	out->quality.dip_std_after_deg = out->alignment.dip_std_after_deg;
+	out->quality.alignment_deg = out->alignment.apply ? out->alignment.angle_deg : 0.0;
+	out->quality.dip_std_before_deg = out->alignment.cv_dip_std_before_deg;
+	out->quality.dip_std_after_deg = out->alignment.apply ? out->alignment.cv_dip_std_after_deg
+							      : out->alignment.cv_dip_std_before_deg;
+	if (!out->alignment.apply) {
+		snprintf(out->align_note, sizeof(out->align_note), "%s", out->alignment.verdict);
+		return;
+	}
+	out->aligned = true;
+	memcpy(out->calibration.mag_alignment, out->alignment.matrix, sizeof(out->alignment.matrix));
+}
+
+static void judge(const double (*mag)[3], size_t n, const struct calib_fit_result *fit,
+		  const struct calib_pipeline_options *opt, struct calib_quality *q)
+{
+	struct calib_quality_limits lim;
+
+	calib_quality_limits_defaults(&lim);
+	lim.expected_field = opt->expected_field_ut;
+	lim.range = opt->range_ut;
+	lim.max_residual_pct = opt->max_residual_pct;
+	/* A planar fit covers a ring by design: coverage of the sphere is not its measure. */
+	lim.min_coverage = fit->method == CALIB_METHOD_PLANAR ? 0.0 : opt->min_coverage;
+	calib_quality_evaluate(mag, n, fit, &lim, q);
+}
+
+/* The ladder with the verdict in the loop: a rung whose fit fails, is implausible or is
+ * rejected by the quality checks hands over to the next one, and the reason lists each rung
+ * tried and why it was left. When no rung is accepted, the first fit made is kept (with its
+ * rejection), so `fit --force` writes the richest model the data allowed. */
+static int fit_ladder(const double (*mag)[3], size_t n, const struct calib_fit_options *fopt,
+		      const struct calib_pipeline_options *opt, struct calib_pipeline_result *out,
+		      struct error_info *err)
+{
+	struct calib_identifiability id;
+	struct calib_fit_result *fit = malloc(sizeof(*fit));
+	struct calib_quality *q = malloc(sizeof(*q));
+	char *why = malloc(sizeof(out->fit.reason));
+	bool kept = false;
+	enum calib_method method;
+
+	if (!fit || !q || !why) {
+		free(fit), free(q), free(why);
+		return error_info_set(err, -ENOMEM, "out of memory for the calibration ladder");
+	}
+	if (n < 12) {
+		free(fit), free(q), free(why);
+		return error_info_set(err, -EINVAL, "only %zu samples: record at least a few hundred while "
+				      "rotating the sensor through all orientations", n);
+	}
+	calib_fit_identifiability(mag, n, &id);
+	snprintf(why, sizeof(out->fit.reason), "%.250s", id.reason);
+	for (method = id.richest; method != CALIB_METHOD_AUTO; method = calib_fit_rung_next(&id, method)) {
+		struct error_info step_err;
+
+		error_info_clear(&step_err);
+		if (calib_fit_rung(method, mag, n, fopt, fit, &step_err) != 0) {
+			calib_fit_reason_append(why, sizeof(out->fit.reason), "; %s failed: %.200s",
+						calib_method_name(method), step_err.text);
+			continue;
+		}
+		judge(mag, n, fit, opt, q);
+		if (q->accepted || !kept) {
+			out->fit = *fit;
+			out->quality = *q;
+			kept = true;
+		}
+		if (q->accepted)
+			break;
+		calib_fit_reason_append(why, sizeof(out->fit.reason), "; %s rejected: %.200s",
+					calib_method_name(method), q->reasons);
+	}
+	if (!kept) {
+		error_info_set(err, -EDOM, "no calibration model fits these %zu samples (%.400s): record again, "
+			       "rotating through every orientation the robot allows", n, why);
+		free(fit), free(q), free(why);
+		return -EDOM;
+	}
+	if (method != CALIB_METHOD_AUTO)
+		calib_fit_reason_append(why, sizeof(out->fit.reason), "; used %s", calib_method_name(method));
+	else
+		calib_fit_reason_append(why, sizeof(out->fit.reason), "; no rung accepted, kept %s",
+					calib_method_name(out->fit.method));
+	memcpy(out->fit.reason, why, sizeof(out->fit.reason));
+	free(fit), free(q), free(why);
+	return 0;
+}
+
+/* Mean specific force over the rows with an unsaturated accelerometer (zero when none). */
+static void mean_accel(const struct sample *samples, size_t n, double up[3])
+{
+	size_t k = 0;
+
+	up[0] = up[1] = up[2] = 0.0;
+	for (size_t i = 0; i < n; i++) {
+		if (!samples[i].has_accel || (samples[i].saturated & SAMPLE_SAT_ACCEL_ANY))
+			continue;
+		vec3_add(up, samples[i].accel_mps2, up);
+		k++;
+	}
+	if (k)
+		vec3_scale(up, 1.0 / (double)k, up);
+}
+
+/* Planar: with the site's field and inclination the offset along the plane normal comes from
+ * the WMM's vertical field; otherwise (or when the robot was not level) the gates' references
+ * are taken from the recording itself once the calibration is known (recording_reference). */
+static void planar_vertical(const double (*mag)[3], size_t n, const struct sample *samples, size_t n_samples,
+			    const struct calib_pipeline_options *opt, struct calib_pipeline_result *out)
+{
+	struct error_info verr;
+	double up[3];
+
+	mean_accel(samples, n_samples, up);
+	error_info_clear(&verr);
+	if (opt->expected_field_ut > 0.0 && isfinite(opt->inclination_deg) &&
+	    calib_fit_planar_set_vertical(&out->fit, mag, n, up, opt->expected_field_ut, opt->inclination_deg,
+					  &verr) == 0) {
+		out->planar_reference = "wmm";
+		return;
+	}
+	out->planar_reference = "recording";
+	calib_fit_reason_append(out->fit.reason, sizeof(out->fit.reason),
+				"; offset along the plane normal left at 0 (%s): the field and dip references for "
+				"the gates are taken from the recording",
+				verr.text[0] ? verr.text : "no [location]: the site's vertical field is unknown");
+}
+
+/* The recording's own gate references for a planar calibration: the mean |B| and mean dip of
+ * the calibrated samples, measured the way the engine measures them. */
+static void recording_reference(const struct sample *samples, size_t n, struct calib_pipeline_result *out)
+{
+	double dip_sum = 0.0, field_sum = 0.0;
+	size_t pairs = 0;
+
+	for (size_t i = 0; i < n; i++) {
+		const struct sample *s = &samples[i];
+		double m[3], a[3], dip;
+
+		if (!s->has_mag || !s->has_accel || s->saturated)
+			continue;
+		calibration_apply_mag(&out->calibration, s->mag_ut, m);
+		calibration_apply_accel(&out->calibration, s->accel_mps2, a);
+		dip = calib_dip_deg(m, a);
+		if (!isfinite(dip))
+			continue;
+		dip_sum += dip;
+		field_sum += vec3_norm(m);
+		pairs++;
+	}
+	if (!pairs)
+		return;
+	out->calibration.has_dip_reference = true;
+	out->calibration.dip_reference_deg = dip_sum / (double)pairs;
+	out->calibration.field_reference_ut = field_sum / (double)pairs;
+	calib_fit_reason_append(out->fit.reason, sizeof(out->fit.reason),
+				" (field %.2f uT, dip %.2f deg over %zu samples)", out->calibration.field_reference_ut,
+				out->calibration.dip_reference_deg, pairs);
 }
 
 int calib_pipeline_run(const struct sample *samples, size_t n, const struct calib_pipeline_options *opt,
 		       struct calib_pipeline_result *out, struct error_info *err)
 {
 	struct calib_fit_options fopt;
-	struct calib_quality_limits lim;
 	double (*mag)[3] = malloc((n + 1) * sizeof(*mag));
 	double (*acc)[3] = malloc((n + 1) * sizeof(*acc));
 	bool has_accel = false;
@@ -83,16 +237,19 @@ int calib_pipeline_run(const struct sample *samples, size_t n, const struct cali
 	n_mag = calib_fit_rows_mag(samples, n, mag);
 	calib_fit_options_defaults(&fopt);
 	fopt.expected_field = opt->expected_field_ut;
-	rc = calib_fit_run(opt->method, (const double (*)[3])mag, n_mag, &fopt, &out->fit, err);
+	if (opt->method == CALIB_METHOD_AUTO) {
+		rc = fit_ladder((const double (*)[3])mag, n_mag, &fopt, opt, out, err);
+	} else {
+		rc = calib_fit_run(opt->method, (const double (*)[3])mag, n_mag, &fopt, &out->fit, err);
+		if (rc == 0)
+			judge((const double (*)[3])mag, n_mag, &out->fit, opt, &out->quality);
+	}
 	if (rc != 0)
 		goto done;
-	calib_quality_limits_defaults(&lim);
-	lim.expected_field = opt->expected_field_ut;
-	lim.range = opt->range_ut;
-	lim.max_residual_pct = opt->max_residual_pct;
-	/* A planar fit covers a ring by design: coverage of the sphere is not its measure. */
-	lim.min_coverage = out->fit.method == CALIB_METHOD_PLANAR ? 0.0 : opt->min_coverage;
-	calib_quality_evaluate((const double (*)[3])mag, n_mag, &out->fit, &lim, &out->quality);
+	if (out->fit.method == CALIB_METHOD_PLANAR) {
+		planar_vertical((const double (*)[3])mag, n_mag, samples, n, opt, out);
+		judge((const double (*)[3])mag, n_mag, &out->fit, opt, &out->quality);
+	}
 
 	calibration_identity(&out->calibration);
 	out->calibration.has_mag = true;
@@ -126,6 +283,8 @@ int calib_pipeline_run(const struct sample *samples, size_t n, const struct cali
 			 "planar data: without tilts the rotation is not observable");
 	else
 		align(samples, n, out, mag, acc);
+	if (out->planar_reference && !strcmp(out->planar_reference, "recording"))
+		recording_reference(samples, n, out);
 
 	out->expected_error_deg = expected_heading_error_deg(out->quality.residual_rms_pct, opt->inclination_deg);
 	snprintf(out->meta.method, sizeof(out->meta.method), "%s", calib_method_name(out->fit.method));
@@ -162,12 +321,15 @@ json_t *calib_pipeline_report_json(const struct calib_pipeline_result *res, cons
 
 	if (!o)
 		return NULL;
-	if (res->aligned)
+	if (res->quality.has_alignment)
 		json_object_set_new(o, "alignment",
-				    json_pack("{s:f,s:f,s:f,s:f}", "angle_deg", res->alignment.angle_deg,
+				    json_pack("{s:f,s:f,s:b,s:s,s:f,s:f,s:f,s:I}", "angle_deg", res->alignment.angle_deg,
+					      "uncertainty_deg", res->alignment.uncertainty_deg, "applied",
+					      res->alignment.apply, "verdict", res->alignment.verdict,
 					      "dip_reference_deg", res->alignment.dip_reference_deg,
-					      "dip_std_before_deg", res->alignment.dip_std_before_deg,
-					      "dip_std_after_deg", res->alignment.dip_std_after_deg));
+					      "dip_std_before_deg", res->alignment.cv_dip_std_before_deg,
+					      "dip_std_after_deg", res->alignment.cv_dip_std_after_deg, "samples",
+					      (json_int_t)res->alignment.used));
 	else
 		json_object_set_new(o, "alignment", json_pack("{s:s}", "skipped", res->align_note));
 	if (res->has_accel_fit)
@@ -178,5 +340,7 @@ json_t *calib_pipeline_report_json(const struct calib_pipeline_result *res, cons
 					      res->accel_fit.residual_rms_pct));
 	else
 		json_object_set_new(o, "accel", json_pack("{s:s}", "skipped", res->accel_note));
+	if (res->planar_reference)
+		json_object_set_new(o, "planar_reference", json_string(res->planar_reference));
 	return o;
 }

@@ -24,6 +24,7 @@
 #include "headingd/config/config.h"
 #include "headingd/config/site_reference.h"
 #include "headingd/daemon/daemon_calibration.h"
+#include "headingd/daemon/daemon_lcm_urls.h"
 #include "headingd/daemon/daemon_motion.h"
 #include "headingd/daemon/daemon_note.h"
 #include "headingd/daemon/daemon_status.h"
@@ -74,20 +75,33 @@ static int daemon_reload(struct daemon *d);
 
 /* --- the configuration --- */
 
-/* Apply command-line overrides on top of a freshly loaded config. */
-static void apply_overrides(const struct daemon_options *opts, struct headingd_config *cfg)
+/* Apply command-line overrides on top of a freshly loaded config. A path that does not fit
+ * is refused as the config loader refuses one, naming the limit: cut short, it would bind
+ * or write somewhere else. */
+static int apply_overrides(const struct daemon_options *opts, struct headingd_config *cfg, struct error_info *err)
 {
-	if (opts->socket_path)
+	if (opts->socket_path) {
+		if (strlen(opts->socket_path) >= sizeof(cfg->socket.path))
+			return error_info_set(err, -ENAMETOOLONG, "--socket %s: longer than %zu characters (the most "
+					      "a Unix socket path holds); use a shorter path", opts->socket_path,
+					      sizeof(cfg->socket.path) - 1);
 		snprintf(cfg->socket.path, sizeof(cfg->socket.path), "%s", opts->socket_path);
+	}
 	if (opts->lcm_url)
 		snprintf(cfg->lcm.url, sizeof(cfg->lcm.url), "%s", opts->lcm_url);
 	if (opts->state_dir) {
 		char name[sizeof(cfg->calibration.file)];
 		const char *base = strrchr(cfg->calibration.file, '/');
+		int n;
 
 		snprintf(name, sizeof(name), "%s", base ? base + 1 : cfg->calibration.file);
-		snprintf(cfg->calibration.file, sizeof(cfg->calibration.file), "%s/%s", opts->state_dir, name);
+		n = snprintf(cfg->calibration.file, sizeof(cfg->calibration.file), "%s/%s", opts->state_dir, name);
+		if (n < 0 || (size_t)n >= sizeof(cfg->calibration.file))
+			return error_info_set(err, -ENAMETOOLONG, "--state-dir: %s in it would be longer than %zu "
+					      "characters (the most [calibration] file holds); use a shorter directory "
+					      "than %s", name, sizeof(cfg->calibration.file) - 1, opts->state_dir);
 	}
+	return 0;
 }
 
 /* The simulator's Earth field follows the configured site unless [sim] sets one. */
@@ -117,7 +131,13 @@ static int config_read(const struct daemon_options *opts, struct headingd_config
 
 	if (rc < 0)
 		return rc;
-	apply_overrides(opts, cfg);
+	rc = apply_overrides(opts, cfg, err);
+	if (rc < 0)
+		return rc;
+	/* before anything opens them: an LCM URL can name a file to write (file://) */
+	rc = daemon_lcm_urls_check(cfg, opts->lcm_url != NULL, err);
+	if (rc < 0)
+		return rc;
 	sim_field_from_location(cfg);
 	return 0;
 }
@@ -242,8 +262,9 @@ static void process_sample(struct daemon *d)
 	daemon_motion_tick(&d->motion, now);
 	rc = sensor_link_poll(&d->sensor, now, &s, &truth, &has_truth);
 	if (rc == -EAGAIN) {
-		/* No new data yet; after a full second without any, say so on the outputs. */
-		if (d->sensor.last_sample_s > 0.0 && now - d->sensor.last_sample_s > 1.0) {
+		/* No new data yet; once it is overdue (a brown-out reset the part and the link has
+		 * not yet noticed), say so on the outputs rather than go silent. */
+		if (sensor_link_data_overdue(&d->sensor, now)) {
 			heading_engine_step_missing(&d->engine, now, &out);
 			publish(d, &out, NULL, NULL, false);
 		}
@@ -339,12 +360,18 @@ static void on_disconnected(void *user, uint64_t client_id)
 	daemon_calibration_client_gone(&d->calibration, client_id);
 }
 
+static void on_sample_timer(void *ctx, int fd, uint32_t events);
+
+/* Sampling and publishing come first: a sample due while clients kept the loop busy is taken
+ * before their requests (the timer fd is non-blocking; nothing due, nothing read). */
 static void on_socket(void *ctx, int fd, uint32_t events)
 {
 	struct daemon *d = ctx;
 
 	(void)fd;
 	(void)events;
+	if (d->timer_fd >= 0)
+		on_sample_timer(d, d->timer_fd, 0);
 	socket_server_dispatch(d->server);
 }
 
@@ -363,6 +390,9 @@ static int socket_open(struct daemon *d, struct error_info *err)
 	sc.admin_group = d->cfg.socket.admin_group[0] ? d->cfg.socket.admin_group : NULL;
 	sc.max_clients = (unsigned)d->cfg.socket.max_clients;
 	sc.max_line_bytes = (size_t)d->cfg.socket.max_line_bytes;
+	sc.idle_timeout_s = d->cfg.socket.idle_timeout_s;
+	sc.max_clients_per_uid = (unsigned)d->cfg.socket.max_clients_per_uid;
+	sc.reserved_clients = (unsigned)d->cfg.socket.reserved_clients;
 	d->server = socket_server_open(&sc, &cb, err);
 	if (!d->server)
 		return err->code;
@@ -477,6 +507,11 @@ static int signals_open(struct daemon *d, struct error_info *err)
 	sigaddset(&mask, SIGINT);
 	sigprocmask(SIG_BLOCK, &mask, NULL);
 	signal(SIGPIPE, SIG_IGN);
+	/* Their default action ends the process without daemon_close, leaving a stale socket
+	 * behind; the daemon gives them no meaning. */
+	signal(SIGUSR1, SIG_IGN);
+	signal(SIGUSR2, SIG_IGN);
+	signal(SIGALRM, SIG_IGN);
 	d->signal_fd = signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC);
 	return fd_watch(d, d->signal_fd, on_signal, err);
 }
@@ -669,6 +704,23 @@ static void daemon_close(struct daemon *d)
 	daemon_status_free(&d->status);
 }
 
+static bool location_equal(const struct config_location *a, const struct config_location *b)
+{
+	return a->has_location == b->has_location && a->latitude_deg == b->latitude_deg &&
+	       a->longitude_deg == b->longitude_deg && a->height_m == b->height_m && !strcmp(a->model, b->model) &&
+	       !strcmp(a->model_dir, b->model_dir);
+}
+
+/* The simulator's field follows the site through the WMM at today's date: at the same site
+ * the model's drift since the last load is not a change of settings (it reopened the
+ * simulated sensor on every SIGHUP). */
+static void sim_field_keep(struct headingd_config *fresh, const struct headingd_config *old)
+{
+	if (fresh->sensor.sim && !fresh->sim_earth_field_set && !old->sim_earth_field_set &&
+	    location_equal(&fresh->location, &old->location))
+		memcpy(fresh->sim.earth_field_ned_ut, old->sim.earth_field_ned_ut, sizeof(fresh->sim.earth_field_ned_ut));
+}
+
 static bool sensor_config_equal(const struct headingd_config *a, const struct headingd_config *b)
 {
 	return !memcmp(&a->sensor, &b->sensor, sizeof(a->sensor)) && !memcmp(&a->sim, &b->sim, sizeof(a->sim));
@@ -713,6 +765,7 @@ static int daemon_reload(struct daemon *d)
 		return rc;
 	}
 
+	sim_field_keep(&fresh, &d->cfg);
 	if (!sensor_config_equal(&fresh, &d->cfg)) {
 		struct sensor_link replacement;
 

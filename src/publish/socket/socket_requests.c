@@ -10,16 +10,6 @@
 #include "headingd/publish/socket/peer_auth.h"
 #include "headingd/publish/socket/socket_protocol.h"
 
-static bool authorise(const struct socket_request_context *ctx, char *message, size_t size)
-{
-	struct peer_identity id = ctx->peer;
-
-	/* Only needed (and only looked up) when the quick checks do not decide. */
-	if (id.uid != 0 && id.uid != ctx->policy->daemon_uid && ctx->policy->has_admin_group)
-		peer_auth_lookup_groups(&id, NULL);
-	return peer_auth_decide(ctx->policy, &id, message, size);
-}
-
 static bool send_json(const struct socket_request_context *ctx, json_t *obj)
 {
 	size_t len;
@@ -50,7 +40,7 @@ static enum socket_request_outcome handle_control(const struct socket_request_co
 	if (cmd->requires_auth) {
 		char message[ERROR_INFO_TEXT_MAX];
 
-		if (!authorise(ctx, message, sizeof(message))) {
+		if (!peer_auth_check(ctx->policy, &ctx->peer, message, sizeof(message))) {
 			send_error(ctx, cmd->name, message);
 			return SOCKET_REQUEST_DENIED;
 		}
@@ -64,7 +54,7 @@ static enum socket_request_outcome handle_control(const struct socket_request_co
 		send_error(ctx, cmd->name, "the daemon failed to handle the command; see its log");
 	else
 		send_json(ctx, reply);
-	return SOCKET_REQUEST_DONE;
+	return cmd->requires_auth ? SOCKET_REQUEST_CONTROLLED : SOCKET_REQUEST_DONE;
 }
 
 enum socket_request_outcome socket_requests_handle_line(const struct socket_request_context *ctx, const char *line,
@@ -74,7 +64,8 @@ enum socket_request_outcome socket_requests_handle_line(const struct socket_requ
 	const struct socket_heading_line *latest;
 	struct socket_command cmd;
 	struct error_info err;
-	struct socket_status st;
+	const char *status;
+	size_t status_len;
 
 	if (socket_protocol_parse_command(line, len, &cmd, &err) < 0) {
 		send_error(ctx, cmd.name, err.text);
@@ -96,9 +87,11 @@ enum socket_request_outcome socket_requests_handle_line(const struct socket_requ
 				   "see {\"cmd\":\"status\"} for why");
 		break;
 	case SOCKET_CMD_STATUS:
-		socket_status_init(&st);
-		ctx->ops->status(ctx->user, &st);
-		send_json(ctx, socket_protocol_build_status(&st));
+		status = ctx->ops->status_line(ctx->user, &status_len);
+		if (status)
+			ctx->ops->send(ctx->user, status, status_len);
+		else
+			send_error(ctx, "status", "out of memory in the daemon");
 		break;
 	case SOCKET_CMD_VERSION:
 		ctx->ops->send(ctx->user, ctx->version_line, ctx->version_len);
