@@ -25,7 +25,9 @@
  * scatters by ~1.6 deg), which no gate can remove. sys>2: share of 1-s windows (at least
  * half of them valid) whose mean error exceeds 2 deg: the systematic error, calibration's
  * and tilt's. What the gates let through wrong, against a clean twin with the same noise,
- * is bench_gates' "bad out" column. noise: per-sample heading scatter at rest (the
+ * is bench_gates' "bad out" column. heldok: share of the invalid samples whose own heading
+ * (calibrated, tilt-compensated, unfiltered) was within 2 deg of the truth: held back
+ * although right. noise: per-sample heading scatter at rest (the
  * standard deviation about its mean). lag: at 30 deg/s level, the mean of (truth at the
  * poll - published) over whole turns, divided by the rate: sample age + filtering.
  * The disturbance catch is bench_gates' table.
@@ -42,6 +44,7 @@
 #include "headingd/calib/calib_pipeline.h"
 #include "headingd/calib/calib_session.h"
 #include "headingd/engine/heading_engine.h"
+#include "headingd/engine/tilt.h"
 #include "headingd/sensor/lsm303.h"
 #include "headingd/sim/sim_lsm303.h"
 #include "headingd/base/vec3.h"
@@ -78,6 +81,7 @@ struct cell {
 struct tally {
 	long counted, valid, wrong;
 	long windows, windows_off;   /* 1-s windows with a mean; those > 2 deg off */
+	long held_right;             /* invalid samples whose own heading was within 2 deg */
 	long reject[HEADING_REJECT_COUNT];
 	double noise_deg;   /* static only */
 };
@@ -350,8 +354,17 @@ static void run_scenario(enum scenario_id sc, const struct cell *c, const struct
 		win_all++;
 		t->counted++;
 		if (!out.valid) {
+			double m_cal[3], a_cal[3];
+			struct tilt_solution own;
+
 			for (unsigned b = 0; b < HEADING_REJECT_COUNT; b++)
 				t->reject[b] += (out.reject >> b) & 1u;
+			/* what the sample itself would have said (calibrated, unfiltered accel) */
+			calibration_apply_mag(cal, s.mag_ut, m_cal);
+			calibration_apply_accel(cal, s.accel_mps2, a_cal);
+			if (tilt_compensate(m_cal, a_cal, &own) == 0 &&
+			    fabs(angle_diff_deg(own.heading_deg, truth.heading_deg)) <= BENCH_WRONG_DEG)
+				t->held_right++;
 			continue;
 		}
 		t->valid++;
@@ -494,7 +507,7 @@ int main(int argc, char **argv)
 	printf("%-6s %-4s %-3s %-6s %4s %-18s", "site", "part", "nx", "calib", "Hz", "fit");
 	for (int sc = 0; sc < SC_COUNT; sc++)
 		printf(" %7s", scenario_names[sc]);
-	printf(" %7s %7s %6s %6s  %s\n", "wrong", "sys>2", "noise", "lag_ms", "most invalid");
+	printf(" %7s %7s %6s %6s %7s  %s\n", "wrong", "sys>2", "noise", "lag_ms", "heldok", "most invalid");
 
 	for (size_t si = 0; si < sizeof(sites) / sizeof(sites[0]); si++)
 		for (size_t pi = 0; pi < 2; pi++)
@@ -542,6 +555,7 @@ int main(int argc, char **argv)
 							all.wrong += t.wrong;
 							all.windows += t.windows;
 							all.windows_off += t.windows_off;
+							all.held_right += t.held_right;
 							for (unsigned b = 0; b < HEADING_REJECT_COUNT; b++)
 								all.reject[b] += t.reject[b];
 						}
@@ -555,7 +569,10 @@ int main(int argc, char **argv)
 
 							if (off > worst_wrong)
 								worst_wrong = off;
-							printf(" %7.2f %7.2f %6.2f %6.1f  %s\n", wrong, off, noise_deg, lag_ms, top);
+							long held = all.counted - all.valid;
+
+							printf(" %7.2f %7.2f %6.2f %6.1f %7.1f  %s\n", wrong, off, noise_deg, lag_ms,
+							       held ? 100.0 * (double)all.held_right / (double)held : 0.0, top);
 						}
 						fflush(stdout);
 					}
