@@ -8,7 +8,8 @@
  * Keys, in this order: t, heading_mag, heading_true, heading_grid, declination, convergence,
  * pitch, roll (deg), field (uT), dip (deg), valid, reject (gate names), age (s since the last
  * good heading), declination_flagged, and true_heading_mag, true_pitch, true_roll when the
- * recording has ground-truth columns. Values that do not exist are null: true/grid/
+ * recording has ground-truth columns; numbers fixed-point at the decimals replay_output.h
+ * states (t, age: 6; angles, field: 9). Values that do not exist are null: true/grid/
  * declination/convergence without a [location], heading_mag before the first good sample.
  * Rows lacking accel or mag (their cells empty: a sensor read slower than the other) cannot
  * give a tilt-compensated heading: they are skipped and counted on stderr. A file without
@@ -23,8 +24,6 @@
 #include <string.h>
 #include <time.h>
 
-#include <jansson.h>
-
 #include "headingd/calib/calib_file.h"
 #include "headingd/cli/commands.h"
 #include "headingd/config/config.h"
@@ -32,6 +31,7 @@
 #include "headingd/config/site_reference.h"
 #include "headingd/engine/heading_engine.h"
 #include "headingd/cli/raw_input.h"
+#include "headingd/cli/replay_output.h"
 #include "headingd/publish/lcm/lcm_heading_log.h"
 #include "headingd/recording/raw_csv.h"
 
@@ -147,51 +147,6 @@ static int reference_compute(const struct config_location *loc, double year, str
 	return rc;
 }
 
-static int set_number(json_t *obj, const char *key, double v)
-{
-	return json_object_set_new(obj, key, isfinite(v) ? json_real(v) : json_null());
-}
-
-static json_t *output_json(const struct heading_output *out, const struct raw_truth *truth)
-{
-	json_t *obj = json_object();
-	json_t *reject = json_array();
-	int f = 0;
-
-	if (!obj || !reject) {
-		json_decref(obj);
-		json_decref(reject);
-		return NULL;
-	}
-	for (unsigned bit = 0; bit < HEADING_REJECT_COUNT; bit++)
-		if (out->reject & (1u << bit))
-			f |= json_array_append_new(reject, json_string(heading_reject_name(bit)));
-	f |= set_number(obj, "t", out->t_s);
-	f |= set_number(obj, "heading_mag", out->heading_mag_deg);
-	f |= set_number(obj, "heading_true", out->heading_true_deg);
-	f |= set_number(obj, "heading_grid", out->heading_grid_deg);
-	f |= set_number(obj, "declination", out->declination_deg);
-	f |= set_number(obj, "convergence", out->convergence_deg);
-	f |= set_number(obj, "pitch", out->pitch_deg);
-	f |= set_number(obj, "roll", out->roll_deg);
-	f |= set_number(obj, "field", out->field_ut);
-	f |= set_number(obj, "dip", out->dip_deg);
-	f |= json_object_set_new(obj, "valid", json_boolean(out->valid));
-	f |= json_object_set_new(obj, "reject", reject);
-	f |= set_number(obj, "age", out->age_s);
-	f |= json_object_set_new(obj, "declination_flagged", json_boolean(out->declination_flagged));
-	if (truth) {
-		f |= set_number(obj, "true_heading_mag", truth->heading_mag_deg);
-		f |= set_number(obj, "true_pitch", truth->pitch_deg);
-		f |= set_number(obj, "true_roll", truth->roll_deg);
-	}
-	if (f) {
-		json_decref(obj);
-		return NULL;
-	}
-	return obj;
-}
-
 /* One heading into --output: a log's sample keeps its utime and event time; a CSV row has
  * only t, which serves as both. */
 static int output_log_write(struct lcm_heading_log *log, const struct heading_output *out,
@@ -214,6 +169,7 @@ int cmd_replay_main(int argc, char **argv)
 	struct heading_reference ref;
 	struct heading_engine engine;
 	struct error_info err;
+	static char line[REPLAY_OUTPUT_LINE_MAX];
 	int status = 1;
 
 	int rc = parse_args(argc, argv, &opts);
@@ -286,14 +242,8 @@ int cmd_replay_main(int argc, char **argv)
 			fprintf(stderr, "headingd replay: %s\n", err.text);
 			goto out;
 		}
-		json_t *obj = output_json(&out, rec.has_truth ? &rec.truth[i] : NULL);
-		if (!obj) {
-			fprintf(stderr, "headingd replay: out of memory building JSON\n");
-			goto out;
-		}
-		int dump = json_dumpf(obj, stdout, JSON_COMPACT | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(12));
-		json_decref(obj);
-		if (dump < 0 || putchar('\n') == EOF) {
+		size_t len = replay_output_line(REPLAY_FORMAT_JSON, &out, rec.has_truth ? &rec.truth[i] : NULL, line);
+		if (fwrite(line, 1, len, stdout) != len) {
 			fprintf(stderr, "headingd replay: cannot write to stdout\n");
 			goto out;
 		}

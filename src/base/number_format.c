@@ -1,0 +1,94 @@
+/* number_format: doubles as fixed-point text (include/headingd/base/number_format.h).
+ *
+ * A finite double is m * 2^e with an integer m < 2^53. Its value times 10^d is then
+ * m * 10^d * 2^e: for e >= 0 an integer, for e < 0 the quotient and remainder of
+ * m * 10^d by 2^-e, both exact in 128-bit arithmetic (m * 10^17 < 2^110). The remainder
+ * against half the divisor decides the rounding, ties to the even digit as glibc's printf
+ * does in round-to-nearest. Only the quotient's digits are then written. */
+#include "headingd/base/number_format.h"
+
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+static const uint64_t pow10_u64[NUMBER_FORMAT_MAX_DECIMALS + 1] = {
+	1ull, 10ull, 100ull, 1000ull, 10000ull, 100000ull, 1000000ull, 10000000ull, 100000000ull,
+	1000000000ull, 10000000000ull, 100000000000ull, 1000000000000ull, 10000000000000ull,
+	100000000000000ull, 1000000000000000ull, 10000000000000000ull, 100000000000000000ull,
+};
+
+/* The fast path keeps |x| * 10^d below this, so the rounded quotient fits in 64 bits. */
+#define SCALED_LIMIT 1e18
+
+/* Decimal digits of v, most significant first, at least min_digits (zero-padded). */
+static size_t digits_write(uint64_t v, size_t min_digits, char *out)
+{
+	char tmp[24];
+	size_t n = 0;
+
+	do {
+		tmp[n++] = (char)('0' + v % 10u);
+		v /= 10u;
+	} while (v != 0);
+	while (n < min_digits)
+		tmp[n++] = '0';
+	for (size_t i = 0; i < n; i++)
+		out[i] = tmp[n - 1 - i];
+	return n;
+}
+
+/* round(|x| * 10^d) for a finite x with |x| * 10^d < SCALED_LIMIT. */
+static uint64_t scaled_round(uint64_t bits, int d)
+{
+	unsigned exp_bits = (unsigned)(bits >> 52) & 0x7ffu;
+	uint64_t m = bits & ((1ull << 52) - 1u);
+	int e;
+
+	if (exp_bits == 0) {
+		e = -1074;                 /* subnormal (or zero) */
+	} else {
+		m |= 1ull << 52;
+		e = (int)exp_bits - 1075;
+	}
+	if (e >= 0)                        /* an integer already; below the limit, so e is small */
+		return (m << e) * pow10_u64[d];
+
+	unsigned __int128 p = (unsigned __int128)m * pow10_u64[d];
+	int s = -e;
+	if (s >= 128)                      /* p < 2^110 < half of 2^s: rounds to 0 */
+		return 0;
+	uint64_t q = (uint64_t)(p >> s);
+	unsigned __int128 r = p & ((((unsigned __int128)1) << s) - 1u);
+	unsigned __int128 half = ((unsigned __int128)1) << (s - 1);
+	if (r > half || (r == half && (q & 1u)))
+		q++;
+	return q;
+}
+
+size_t number_format_fixed(double x, int decimals, char *buf)
+{
+	uint64_t bits;
+	size_t n = 0;
+
+	buf[0] = '\0';
+	if (decimals < 0 || decimals > NUMBER_FORMAT_MAX_DECIMALS)
+		return 0;
+	memcpy(&bits, &x, sizeof(bits));
+	if (((bits >> 52) & 0x7ffu) == 0x7ffu || !(x < SCALED_LIMIT / (double)pow10_u64[decimals] &&
+						   x > -SCALED_LIMIT / (double)pow10_u64[decimals])) {
+		int len = snprintf(buf, NUMBER_FORMAT_FIXED_SIZE, "%.*f", decimals, x);
+		return len > 0 ? (size_t)len : 0;
+	}
+	uint64_t q = scaled_round(bits, decimals);
+	uint64_t unit = pow10_u64[decimals];
+
+	if (bits >> 63)
+		buf[n++] = '-';
+	n += digits_write(q / unit, 1, buf + n);
+	if (decimals > 0) {
+		buf[n++] = '.';
+		n += digits_write(q % unit, (size_t)decimals, buf + n);
+	}
+	buf[n] = '\0';
+	return n;
+}

@@ -1,0 +1,134 @@
+/* replay_output: `headingd replay` lines (include/headingd/cli/replay_output.h).
+ *
+ * Written by hand rather than through jansson: building and dumping a JSON object per
+ * sample, with printf of every double, was most of replay's time. The keys and gate names
+ * are plain ASCII known here, so nothing needs escaping. */
+#include "headingd/cli/replay_output.h"
+
+#include <errno.h>
+#include <math.h>
+#include <string.h>
+
+struct line {
+	char *buf;
+	size_t len;
+	enum replay_format format;
+	bool first;
+};
+
+static void put(struct line *l, const char *s)
+{
+	size_t n = strlen(s);
+
+	memcpy(l->buf + l->len, s, n);
+	l->len += n;
+}
+
+/* The separator and, in JSON, the key. */
+static void key(struct line *l, const char *name)
+{
+	if (!l->first)
+		l->buf[l->len++] = ',';
+	l->first = false;
+	if (l->format == REPLAY_FORMAT_JSON) {
+		l->buf[l->len++] = '"';
+		put(l, name);
+		put(l, "\":");
+	}
+}
+
+static void number(struct line *l, const char *name, double v, int decimals)
+{
+	key(l, name);
+	if (isfinite(v))
+		l->len += number_format_fixed(v, decimals, l->buf + l->len);
+	else if (l->format == REPLAY_FORMAT_JSON)
+		put(l, "null");
+}
+
+static void boolean(struct line *l, const char *name, bool v)
+{
+	key(l, name);
+	put(l, v ? "true" : "false");
+}
+
+static void reject_list(struct line *l, unsigned reject)
+{
+	bool json = l->format == REPLAY_FORMAT_JSON, any = false;
+
+	key(l, "reject");
+	if (json)
+		l->buf[l->len++] = '[';
+	for (unsigned bit = 0; bit < HEADING_REJECT_COUNT; bit++) {
+		if (!(reject & (1u << bit)))
+			continue;
+		if (any)
+			l->buf[l->len++] = json ? ',' : '|';
+		any = true;
+		if (json)
+			l->buf[l->len++] = '"';
+		put(l, heading_reject_name(bit));
+		if (json)
+			l->buf[l->len++] = '"';
+	}
+	if (json)
+		l->buf[l->len++] = ']';
+}
+
+int replay_format_parse(const char *name, enum replay_format *out)
+{
+	if (!strcmp(name, "json"))
+		*out = REPLAY_FORMAT_JSON;
+	else if (!strcmp(name, "csv"))
+		*out = REPLAY_FORMAT_CSV;
+	else
+		return -EINVAL;
+	return 0;
+}
+
+size_t replay_output_header(enum replay_format format, bool with_truth, char *buf)
+{
+	const char *text = "";
+
+	if (format == REPLAY_FORMAT_CSV)
+		text = with_truth ? "t,heading_mag,heading_true,heading_grid,declination,convergence,pitch,roll,field,"
+				    "dip,valid,reject,age,declination_flagged,true_heading_mag,true_pitch,true_roll\n"
+				  : "t,heading_mag,heading_true,heading_grid,declination,convergence,pitch,roll,field,"
+				    "dip,valid,reject,age,declination_flagged\n";
+	size_t n = strlen(text);
+	memcpy(buf, text, n + 1);
+	return n;
+}
+
+size_t replay_output_line(enum replay_format format, const struct heading_output *out,
+			  const struct raw_truth *truth, char *buf)
+{
+	struct line l = { .buf = buf, .len = 0, .format = format, .first = true };
+
+	if (format == REPLAY_FORMAT_JSON)
+		buf[l.len++] = '{';
+	number(&l, "t", out->t_s, REPLAY_OUTPUT_TIME_DECIMALS);
+	number(&l, "heading_mag", out->heading_mag_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+	number(&l, "heading_true", out->heading_true_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+	number(&l, "heading_grid", out->heading_grid_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+	number(&l, "declination", out->declination_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+	number(&l, "convergence", out->convergence_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+	number(&l, "pitch", out->pitch_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+	number(&l, "roll", out->roll_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+	number(&l, "field", out->field_ut, REPLAY_OUTPUT_FIELD_DECIMALS);
+	number(&l, "dip", out->dip_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+	boolean(&l, "valid", out->valid);
+	reject_list(&l, out->reject);
+	number(&l, "age", out->age_s, REPLAY_OUTPUT_TIME_DECIMALS);
+	boolean(&l, "declination_flagged", out->declination_flagged);
+	if (truth) {
+		number(&l, "true_heading_mag", truth->heading_mag_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+		number(&l, "true_pitch", truth->pitch_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+		number(&l, "true_roll", truth->roll_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+	}
+	if (format == REPLAY_FORMAT_JSON)
+		buf[l.len++] = '}';
+	buf[l.len++] = '\n';
+	buf[l.len] = '\0';
+	return l.len;
+}
