@@ -20,21 +20,34 @@ static const uint64_t pow10_u64[NUMBER_FORMAT_MAX_DECIMALS + 1] = {
 /* The fast path keeps |x| * 10^d below this, so the rounded quotient fits in 64 bits. */
 #define SCALED_LIMIT 1e18
 
+/* "00" .. "99": two digits per division. */
+static const char digit_pairs[201] =
+	"00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+	"40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+	"8081828384858687888990919293949596979899";
+
 /* Decimal digits of v, most significant first, at least min_digits (zero-padded). */
 static size_t digits_write(uint64_t v, size_t min_digits, char *out)
 {
 	char tmp[24];
-	size_t n = 0;
+	size_t n = sizeof(tmp);
 
-	do {
-		tmp[n++] = (char)('0' + v % 10u);
-		v /= 10u;
-	} while (v != 0);
-	while (n < min_digits)
-		tmp[n++] = '0';
-	for (size_t i = 0; i < n; i++)
-		out[i] = tmp[n - 1 - i];
-	return n;
+	while (v >= 100u) {
+		unsigned pair = (unsigned)(v % 100u) * 2u;
+		v /= 100u;
+		tmp[--n] = digit_pairs[pair + 1];
+		tmp[--n] = digit_pairs[pair];
+	}
+	if (v >= 10u) {
+		tmp[--n] = digit_pairs[v * 2u + 1];
+		tmp[--n] = digit_pairs[v * 2u];
+	} else {
+		tmp[--n] = (char)('0' + v);
+	}
+	while (sizeof(tmp) - n < min_digits)
+		tmp[--n] = '0';
+	memcpy(out, tmp + n, sizeof(tmp) - n);
+	return sizeof(tmp) - n;
 }
 
 /* round(|x| * 10^d) for a finite x with |x| * 10^d < SCALED_LIMIT. */

@@ -13,6 +13,8 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "headingd/base/number_parse.h"
+
 /* Indices of the columns the format knows; everything else in a header is ignored. */
 enum raw_column {
 	COL_T,
@@ -186,6 +188,9 @@ static int parse_number(const char *field, size_t flen, int col, const char *nam
 	if (flen > RAW_CSV_MAX_FIELD)
 		return error_info_set(err, -EINVAL, "%s:%lu: column %s: '%.20s...' is not a number (too long)",
 				      name, lineno, column_names[col], field);
+	/* the recorder's plain decimals convert exactly without strtod (most of the parse time) */
+	if (number_parse_fast(field, flen, value))
+		return 0;
 	memcpy(buf, field, flen);
 	buf[flen] = '\0';
 	char *end = NULL;

@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "splitmix64.h"
 #include "headingd/base/number_format.h"
 
 static unsigned long mismatches;
@@ -30,11 +31,7 @@ static uint64_t rng_state = 0x9e3779b97f4a7c15ull;
 
 static uint64_t rng_next(void)
 {
-	/* splitmix64: a fixed seed, so a failure reproduces */
-	uint64_t z = (rng_state += 0x9e3779b97f4a7c15ull);
-	z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-	z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-	return z ^ (z >> 31);
+	return splitmix64_next(&rng_state);
 }
 
 int main(void)

@@ -1,0 +1,19 @@
+/* number_parse: the exact double of a plain decimal number, without strtod's cost.
+ *
+ * Accepts [-+]digits[.digits][(e|E)[-+]digits] and nothing else (no spaces, hex, inf, nan).
+ * When the digits without leading zeros fit in 2^53 and the power of ten that scales them is
+ * at most 22 (what `headingd record`'s %.9g and %.6f always give), both are exact doubles and
+ * one IEEE multiplication or division rounds correctly: the result is the one strtod
+ * returns (round to nearest). Anything else returns false and the caller falls back to
+ * strtod. Pure. */
+#ifndef HEADINGD_NUMBER_PARSE_H
+#define HEADINGD_NUMBER_PARSE_H
+
+#include <stdbool.h>
+#include <stddef.h>
+
+/* s[0..n) (need not be NUL-terminated) into *out: true when converted, false when the text
+ * is not a plain decimal in the exact range (then *out is untouched). */
+bool number_parse_fast(const char *s, size_t n, double *out);
+
+#endif
