@@ -1,7 +1,9 @@
 /* cmd_replay: `headingd replay --input RAW.csv|LOG.lcmlog [--channel NAME] [--output OUT.lcmlog]
- * [--calibration CAL.json] [--config CONF] [--date YYYY-MM-DD]`: run a raw recording through
- * the same heading engine the daemon uses and print one compact JSON object per sample, in
- * input order. --output also writes each heading as a headingd.heading_t event on [lcm]
+ * [--format json|csv] [--calibration CAL.json] [--config CONF] [--date YYYY-MM-DD]`: run a raw
+ * recording through the same heading engine the daemon uses and print one compact JSON object
+ * per sample (or, with --format csv, a header and one CSV row of the same fields), in input
+ * order. A CSV is streamed twice, a checking pass and the replay, in memory independent of
+ * its length. --output also writes each heading as a headingd.heading_t event on [lcm]
  * channel into an LCM log, with the original times (from a log: the raw sample's utime and
  * the event's timestamp; from a CSV: t), for lcm-logplayer.
  *
@@ -13,7 +15,8 @@
  * declination/convergence without a [location], heading_mag before the first good sample.
  * Rows lacking accel or mag (their cells empty: a sensor read slower than the other) cannot
  * give a tilt-compensated heading: they are skipped and counted on stderr. A file without
- * both column groups is an error, and so is a malformed number (with its line). With a [location], the geomagnetic reference is
+ * both column groups is an error, and so is a malformed number (with its line, before anything
+ * is printed). With a [location], the geomagnetic reference is
  * computed once, at the site and the recording's date (--date, default today). The
  * disruptor gate never fires here: a recording holds no GPIO state. */
 #include <errno.h>
@@ -42,13 +45,15 @@ struct replay_options {
 	const char *date;
 	const char *channel;   /* --channel: the raw samples' channel in an LCM log */
 	const char *output;    /* --output: an LCM log of heading_t */
+	enum replay_format format;  /* --format */
 };
 
 static void usage(FILE *out)
 {
 	fprintf(out,
 		"usage: headingd replay --input RAW.csv|LOG.lcmlog [--channel NAME] [--output OUT.lcmlog]\n"
-		"                       [--calibration CAL.json] [--config CONF] [--date YYYY-MM-DD]\n"
+		"                       [--format json|csv] [--calibration CAL.json] [--config CONF]\n"
+		"                       [--date YYYY-MM-DD]\n"
 		"\n"
 		"Compute headings for a raw recording with the daemon's engine: one JSON object per\n"
 		"sample that has accel and mag, in input order, on stdout (rows with the mag or accel\n"
@@ -59,6 +64,8 @@ static void usage(FILE *out)
 		"                       [lcm] raw_channel, else HEADING_RAW)\n"
 		"  --output OUT.lcmlog  also write the headings as headingd.heading_t on CONF's [lcm]\n"
 		"                       channel (default HEADING) into an LCM log, with the original times\n"
+		"  --format json|csv    JSON lines (default), or CSV with a header row of the same fields\n"
+		"                       (empty cells where JSON has null, reject names joined by '|')\n"
 		"  --calibration FILE   calibration JSON (headingd fit); default: uncalibrated\n"
 		"  --config CONF        mount, filter, gate and [location] settings (headingd.conf format)\n"
 		"  --date YYYY-MM-DD    date of the recording for the magnetic model (default: today)\n");
@@ -73,6 +80,7 @@ static int parse_args(int argc, char **argv, struct replay_options *opts)
 		{ "date", required_argument, NULL, 'd' },
 		{ "channel", required_argument, NULL, 'n' },
 		{ "output", required_argument, NULL, 'o' },
+		{ "format", required_argument, NULL, 'f' },
 		{ "help", no_argument, NULL, 'h' },
 		{ NULL, 0, NULL, 0 },
 	};
@@ -80,7 +88,7 @@ static int parse_args(int argc, char **argv, struct replay_options *opts)
 
 	memset(opts, 0, sizeof(*opts));
 	optind = 1;
-	while ((c = getopt_long(argc, argv, "i:c:C:d:n:o:h", long_opts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "i:c:C:d:n:o:f:h", long_opts, NULL)) != -1) {
 		switch (c) {
 		case 'i':
 			opts->input = optarg;
@@ -99,6 +107,12 @@ static int parse_args(int argc, char **argv, struct replay_options *opts)
 			break;
 		case 'o':
 			opts->output = optarg;
+			break;
+		case 'f':
+			if (replay_format_parse(optarg, &opts->format) < 0) {
+				fprintf(stderr, "headingd replay: --format %s: use json or csv\n", optarg);
+				return -1;
+			}
 			break;
 		case 'h':
 			usage(stdout);
@@ -150,20 +164,40 @@ static int reference_compute(const struct config_location *loc, double year, str
 /* One heading into --output: a log's sample keeps its utime and event time; a CSV row has
  * only t, which serves as both. */
 static int output_log_write(struct lcm_heading_log *log, const struct heading_output *out,
-			    const struct raw_lcmlog_times *times, size_t i, double t_s, struct error_info *err)
+			    const struct raw_input_row *row, struct error_info *err)
 {
-	int64_t utime_us = i < times->count ? times->utime_us[i] : (int64_t)llround(t_s * 1e6);
-	int64_t event_us = i < times->count ? times->event_us[i] : utime_us;
+	int64_t utime_us = row->has_times ? row->utime_us : (int64_t)llround(row->row.sample.t_s * 1e6);
+	int64_t event_us = row->has_times ? row->event_us : utime_us;
 
 	return lcm_heading_log_write(log, out, utime_us, event_us, err);
+}
+
+/* A first pass reads every row, so that a malformed line anywhere is an error before a
+ * single heading is printed (what a pipeline into a file relies on), in bounded memory. */
+static int input_check(struct raw_input *in, const char *path, struct error_info *err)
+{
+	struct raw_input_row row;
+	int rc;
+
+	while ((rc = raw_input_next(in, &row, err)) == 1)
+		;
+	return rc < 0 ? rc : raw_input_rewind(in, path, err);
+}
+
+static int stdout_write(const char *text, size_t len)
+{
+	if (fwrite(text, 1, len, stdout) != len) {
+		fprintf(stderr, "headingd replay: cannot write to stdout\n");
+		return -EIO;
+	}
+	return 0;
 }
 
 int cmd_replay_main(int argc, char **argv)
 {
 	struct replay_options opts;
 	struct headingd_config *cfg = NULL;
-	struct raw_recording rec = { 0 };
-	struct raw_lcmlog_times times = { 0 };
+	struct raw_input in = { 0 };
 	struct lcm_heading_log *log = NULL;
 	struct calibration cal;
 	struct heading_reference ref;
@@ -211,15 +245,17 @@ int cmd_replay_main(int argc, char **argv)
 		goto out;
 	}
 
-	if (raw_input_read(opts.input, opts.channel, opts.config, &rec, &times, &err) < 0) {
+	if (raw_input_open(opts.input, opts.channel, opts.config, &in, &err) < 0 ||
+	    input_check(&in, opts.input, &err) < 0) {
 		fprintf(stderr, "headingd replay: %s\n", err.text);
 		goto out;
 	}
-	if (!rec.has_accel || !rec.has_mag) {
+	const struct raw_csv_columns *cols = raw_input_columns(&in);
+	if (!cols->has_accel || !cols->has_mag) {
 		fprintf(stderr,
 			"headingd replay: %s has no %s columns: a tilt-compensated heading needs both the "
 			"accelerometer (ax,ay,az) and the magnetometer (mx,my,mz)\n",
-			opts.input, rec.has_accel ? "mx,my,mz" : "ax,ay,az");
+			opts.input, cols->has_accel ? "mx,my,mz" : "ax,ay,az");
 		goto out;
 	}
 
@@ -228,34 +264,42 @@ int cmd_replay_main(int argc, char **argv)
 		goto out;
 	}
 
+	static char stdout_buf[1 << 16];
+	setvbuf(stdout, stdout_buf, _IOFBF, sizeof(stdout_buf));
+	if (stdout_write(line, replay_output_header(opts.format, cols->has_truth, line)) < 0)
+		goto out;
 	heading_engine_init(&engine, &cfg->engine, opts.calibration ? &cal : NULL, &ref);
-	for (size_t i = 0; i < rec.count; i++) {
-		const struct sample *s = &rec.samples[i];
+	struct raw_input_row row;
+	while ((rc = raw_input_next(&in, &row, &err)) == 1) {
+		const struct sample *s = &row.row.sample;
 		struct heading_output out;
-		if (rec.has_motion && isfinite(rec.motion[i].speed_mps))
-			heading_engine_set_motion(&engine, &(struct motion_input){ s->t_s, rec.motion[i].speed_mps,
-										   rec.motion[i].yaw_rate_dps, s->t_s });
+		if (cols->has_motion && isfinite(row.row.motion.speed_mps))
+			heading_engine_set_motion(&engine, &(struct motion_input){ s->t_s, row.row.motion.speed_mps,
+										   row.row.motion.yaw_rate_dps, s->t_s });
 		if (!s->has_accel || !s->has_mag)
 			continue;
 		heading_engine_step(&engine, s, false, &out);
-		if (log && output_log_write(log, &out, &times, i, s->t_s, &err) < 0) {
+		if (log && output_log_write(log, &out, &row, &err) < 0) {
 			fprintf(stderr, "headingd replay: %s\n", err.text);
 			goto out;
 		}
-		size_t len = replay_output_line(REPLAY_FORMAT_JSON, &out, rec.has_truth ? &rec.truth[i] : NULL, line);
-		if (fwrite(line, 1, len, stdout) != len) {
-			fprintf(stderr, "headingd replay: cannot write to stdout\n");
+		if (stdout_write(line, replay_output_line(opts.format, &out, cols->has_truth ? &row.row.truth : NULL,
+							  line)) < 0)
 			goto out;
-		}
+	}
+	if (rc < 0) {   /* the file changed since the first pass */
+		fprintf(stderr, "headingd replay: %s\n", err.text);
+		goto out;
 	}
 	if (fflush(stdout) != 0) {
 		fprintf(stderr, "headingd replay: cannot write to stdout\n");
 		goto out;
 	}
-	if (rec.rows_without_mag || rec.rows_without_accel)
+	const struct raw_csv_counts *counts = raw_input_counts(&in);
+	if (counts->rows_without_mag || counts->rows_without_accel)
 		fprintf(stderr, "headingd replay: %s: skipped %zu of %zu rows: %zu without a magnetometer reading "
 			"(mx,my,mz empty), %zu without an accelerometer reading (ax,ay,az empty)\n", opts.input,
-			raw_recording_rows_incomplete(&rec), rec.count, rec.rows_without_mag, rec.rows_without_accel);
+			counts->rows_incomplete, counts->rows, counts->rows_without_mag, counts->rows_without_accel);
 	if (lcm_heading_log_close(log, &err) < 0) {
 		log = NULL;
 		fprintf(stderr, "headingd replay: %s\n", err.text);
@@ -265,8 +309,7 @@ int cmd_replay_main(int argc, char **argv)
 	status = 0;
 out:
 	lcm_heading_log_close(log, NULL);
-	raw_lcmlog_times_free(&times);
-	raw_recording_free(&rec);
+	raw_input_close(&in);
 	free(cfg);
 	return status;
 }

@@ -2,6 +2,7 @@
 #include "headingd/cli/raw_input.h"
 
 #include <errno.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -30,19 +31,80 @@ static int channel_choose(const char *channel, const char *config_path, char *ou
 	return rc;
 }
 
-int raw_input_read(const char *path, const char *channel, const char *config_path, struct raw_recording *rec,
-		   struct raw_lcmlog_times *times, struct error_info *err)
+int raw_input_open(const char *path, const char *channel, const char *config_path, struct raw_input *in,
+		   struct error_info *err)
 {
 	char chosen[CONFIG_NAME_MAX];
 
-	if (times)
-		memset(times, 0, sizeof(*times));
+	memset(in, 0, sizeof(*in));
 	int rc = raw_lcmlog_detect(path);
-	if (rc <= 0)   /* not a log, or unopenable: the CSV reader names the problem */
-		return raw_csv_read_file(path, rec, err);
-	memset(rec, 0, sizeof(*rec));
+	if (rc <= 0) {  /* not a log, or unopenable: the CSV reader names the problem */
+		rc = raw_csv_reader_open(path, &in->csv, err);
+		if (rc == 0)
+			in->columns = *raw_csv_reader_columns(in->csv);
+		return rc;
+	}
 	rc = channel_choose(channel, config_path, chosen, sizeof(chosen), err);
+	if (rc == 0)
+		rc = raw_lcmlog_read_file(path, chosen, &in->log, &in->times, err);
 	if (rc < 0)
 		return rc;
-	return raw_lcmlog_read_file(path, chosen, rec, times, err);
+	in->columns = (struct raw_csv_columns){ .has_time = true, .has_accel = in->log.has_accel,
+						.has_mag = in->log.has_mag };
+	return 0;
+}
+
+int raw_input_next(struct raw_input *in, struct raw_input_row *row, struct error_info *err)
+{
+	row->has_times = false;
+	if (in->csv)
+		return raw_csv_reader_next(in->csv, &row->row, err);
+
+	size_t i = in->counts.rows;
+	if (i == in->log.count)
+		return 0;
+	row->row.sample = in->log.samples[i];
+	row->row.truth = (struct raw_truth){ NAN, NAN, NAN };
+	row->row.motion = (struct raw_motion){ NAN, NAN };
+	row->has_times = i < in->times.count;
+	row->utime_us = row->has_times ? in->times.utime_us[i] : 0;
+	row->event_us = row->has_times ? in->times.event_us[i] : 0;
+	bool no_accel = in->columns.has_accel && !row->row.sample.has_accel;
+	bool no_mag = in->columns.has_mag && !row->row.sample.has_mag;
+	in->counts.rows_without_accel += no_accel;
+	in->counts.rows_without_mag += no_mag;
+	in->counts.rows_incomplete += no_accel || no_mag;
+	in->counts.rows++;
+	return 1;
+}
+
+int raw_input_rewind(struct raw_input *in, const char *path, struct error_info *err)
+{
+	memset(&in->counts, 0, sizeof(in->counts));
+	if (!in->csv)
+		return 0;
+	raw_csv_reader_close(in->csv);
+	in->csv = NULL;
+	int rc = raw_csv_reader_open(path, &in->csv, err);
+	if (rc == 0)
+		in->columns = *raw_csv_reader_columns(in->csv);
+	return rc;
+}
+
+const struct raw_csv_columns *raw_input_columns(const struct raw_input *in)
+{
+	return &in->columns;
+}
+
+const struct raw_csv_counts *raw_input_counts(const struct raw_input *in)
+{
+	return in->csv ? raw_csv_reader_counts(in->csv) : &in->counts;
+}
+
+void raw_input_close(struct raw_input *in)
+{
+	raw_csv_reader_close(in->csv);
+	raw_recording_free(&in->log);
+	raw_lcmlog_times_free(&in->times);
+	memset(in, 0, sizeof(*in));
 }

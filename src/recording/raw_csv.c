@@ -120,7 +120,7 @@ struct header {
 };
 
 static int parse_header(const char *s, size_t n, const char *name, unsigned long lineno,
-			struct header *h, struct raw_recording *out, struct error_info *err)
+			struct header *h, struct raw_csv_columns *out, struct error_info *err)
 {
 	const char *field;
 	size_t flen;
@@ -281,100 +281,260 @@ static int sensor_group_present(const double *v, int first_col, const char *name
 			      column_names[col], first_col == COL_AX ? "accelerometer" : "magnetometer");
 }
 
+/* What the line-by-line parse knows: the header, and the rows so far. Shared by the
+ * whole-text parser and the streaming reader, so that a line means the same to both. */
+struct csv_state {
+	const char *name;
+	struct header h;
+	bool have_header;
+	struct raw_csv_columns columns;
+	struct raw_csv_counts counts;
+};
+
+/* One line (without its terminator): 0 when it carries no row (comment, blank, the header),
+ * 1 with the row in *row, or a negative errno with err naming the line. */
+static int line_consume(struct csv_state *st, const char *line, size_t n, unsigned long lineno, struct raw_row *row,
+			struct error_info *err)
+{
+	if (line_is_skippable(line, n))
+		return 0;
+	if (memchr(line, '\0', n))
+		return error_info_set(err, -EINVAL, "%s:%lu: NUL byte in the line: this is not a text CSV", st->name,
+				      lineno);
+	if (!st->have_header) {
+		int rc = parse_header(line, n, st->name, lineno, &st->h, &st->columns, err);
+		st->have_header = rc == 0;
+		return rc;
+	}
+	double values[COL_KNOWN_COUNT];
+	for (int i = 0; i < COL_KNOWN_COUNT; i++)
+		values[i] = NAN;
+	bool accel_here = false, mag_here = false;
+
+	int rc = parse_row(line, n, st->name, lineno, &st->h, values, err);
+	if (rc == 0 && st->columns.has_accel)
+		rc = sensor_group_present(&values[COL_AX], COL_AX, st->name, lineno, &accel_here, err);
+	if (rc == 0 && st->columns.has_mag)
+		rc = sensor_group_present(&values[COL_MX], COL_MX, st->name, lineno, &mag_here, err);
+	if (rc < 0)
+		return rc;
+	bool no_accel = st->columns.has_accel && !accel_here, no_mag = st->columns.has_mag && !mag_here;
+	st->counts.rows_without_accel += no_accel;
+	st->counts.rows_without_mag += no_mag;
+	st->counts.rows_incomplete += no_accel || no_mag;
+
+	struct sample *s = &row->sample;
+	memset(s, 0, sizeof(*s));
+	s->t_s = st->columns.has_time ? values[COL_T] : (double)st->counts.rows / 100.0;
+	s->has_accel = accel_here;
+	s->has_mag = mag_here;
+	for (int i = 0; i < 3; i++) {
+		s->accel_mps2[i] = accel_here ? values[COL_AX + i] : 0.0;
+		s->mag_ut[i] = mag_here ? values[COL_MX + i] : 0.0;
+	}
+	row->truth = (struct raw_truth){
+		.heading_mag_deg = values[COL_TRUE_HEADING],
+		.pitch_deg = values[COL_TRUE_PITCH],
+		.roll_deg = values[COL_TRUE_ROLL],
+	};
+	row->motion = (struct raw_motion){
+		.speed_mps = values[COL_SPEED],
+		.yaw_rate_dps = values[COL_YAW_RATE],
+	};
+	st->counts.rows++;
+	return 1;
+}
+
+static int header_missing(const char *name, struct error_info *err)
+{
+	return error_info_set(err, -EINVAL,
+			      "%s: no header line: a raw CSV starts (after '#' comments) with a line "
+			      "naming its columns, e.g. t,ax,ay,az,mx,my,mz", name);
+}
+
+/* A UTF-8 byte-order mark (spreadsheet exports) would otherwise hide the first column name. */
+static size_t bom_length(const char *text, size_t len)
+{
+	return len >= 3 && !memcmp(text, "\xEF\xBB\xBF", 3) ? 3 : 0;
+}
+
 int raw_csv_parse(const char *text, size_t len, const char *name, struct raw_recording *out,
 		  struct error_info *err)
 {
 	struct line_cursor cur = { .text = text, .len = text ? len : 0, .pos = 0, .lineno = 0 };
-	struct header h;
-	bool have_header = false;
+	struct csv_state st = { .name = name ? name : "<csv>" };
 	size_t capacity = 0;
 	const char *line;
 	size_t n;
 	int rc;
 
-	if (!name)
-		name = "<csv>";
 	memset(out, 0, sizeof(*out));
 	error_info_clear(err);
-	/* A UTF-8 byte-order mark (spreadsheet exports) would otherwise hide the first column name. */
-	if (cur.len >= 3 && !memcmp(cur.text, "\xEF\xBB\xBF", 3))
-		cur.pos = 3;
+	cur.pos = bom_length(cur.text, cur.len);
 
 	while (next_line(&cur, &line, &n)) {
-		if (line_is_skippable(line, n))
-			continue;
-		if (memchr(line, '\0', n)) {
-			rc = error_info_set(err, -EINVAL, "%s:%lu: NUL byte in the line: this is not a text CSV",
-					    name, cur.lineno);
-			goto fail;
-		}
-		if (!have_header) {
-			rc = parse_header(line, n, name, cur.lineno, &h, out, err);
-			if (rc < 0)
-				goto fail;
-			have_header = true;
-			continue;
-		}
-		double values[COL_KNOWN_COUNT];
-		for (int i = 0; i < COL_KNOWN_COUNT; i++)
-			values[i] = NAN;
-		bool accel_here = false, mag_here = false;
+		struct raw_row row;
 
-		rc = parse_row(line, n, name, cur.lineno, &h, values, err);
-		if (rc == 0 && out->has_accel)
-			rc = sensor_group_present(&values[COL_AX], COL_AX, name, cur.lineno, &accel_here, err);
-		if (rc == 0 && out->has_mag)
-			rc = sensor_group_present(&values[COL_MX], COL_MX, name, cur.lineno, &mag_here, err);
+		rc = line_consume(&st, line, n, cur.lineno, &row, err);
 		if (rc < 0)
 			goto fail;
-		out->rows_without_accel += out->has_accel && !accel_here;
-		out->rows_without_mag += out->has_mag && !mag_here;
+		if (rc == 0) {
+			if (st.have_header) {
+				out->has_time = st.columns.has_time;
+				out->has_accel = st.columns.has_accel;
+				out->has_mag = st.columns.has_mag;
+				out->has_truth = st.columns.has_truth;
+				out->has_motion = st.columns.has_motion;
+			}
+			continue;
+		}
 		if (out->count == capacity) {
 			if (capacity == RAW_CSV_MAX_ROWS) {
 				rc = error_info_set(err, -EFBIG,
 						    "%s:%lu: more than %d rows; split the recording into "
-						    "smaller files", name, cur.lineno, RAW_CSV_MAX_ROWS);
+						    "smaller files", st.name, cur.lineno, RAW_CSV_MAX_ROWS);
 				goto fail;
 			}
-			rc = grow(out, &capacity, err, name);
+			rc = grow(out, &capacity, err, st.name);
 			if (rc < 0)
 				goto fail;
 		}
-		struct sample *s = &out->samples[out->count];
-		memset(s, 0, sizeof(*s));
-		s->t_s = out->has_time ? values[COL_T] : (double)out->count / 100.0;
-		s->has_accel = accel_here;
-		s->has_mag = mag_here;
-		for (int i = 0; i < 3; i++) {
-			s->accel_mps2[i] = accel_here ? values[COL_AX + i] : 0.0;
-			s->mag_ut[i] = mag_here ? values[COL_MX + i] : 0.0;
-		}
-		if (out->has_truth) {
-			out->truth[out->count] = (struct raw_truth){
-				.heading_mag_deg = values[COL_TRUE_HEADING],
-				.pitch_deg = values[COL_TRUE_PITCH],
-				.roll_deg = values[COL_TRUE_ROLL],
-			};
-		}
-		if (out->has_motion) {
-			out->motion[out->count] = (struct raw_motion){
-				.speed_mps = values[COL_SPEED],
-				.yaw_rate_dps = values[COL_YAW_RATE],
-			};
-		}
+		out->samples[out->count] = row.sample;
+		if (out->has_truth)
+			out->truth[out->count] = row.truth;
+		if (out->has_motion)
+			out->motion[out->count] = row.motion;
 		out->count++;
 	}
-	if (!have_header) {
-		rc = error_info_set(err, -EINVAL,
-				    "%s: no header line: a raw CSV starts (after '#' comments) with a line "
-				    "naming its columns, e.g. t,ax,ay,az,mx,my,mz", name);
+	if (!st.have_header) {
+		rc = header_missing(st.name, err);
 		goto fail;
 	}
+	out->rows_without_accel = st.counts.rows_without_accel;
+	out->rows_without_mag = st.counts.rows_without_mag;
 	return 0;
 
 fail:
 	raw_recording_free(out);
 	return rc;
+}
+
+/* The streaming reader: a fixed buffer of whole lines refilled from the file. */
+struct raw_csv_reader {
+	FILE *f;
+	char *name;
+	char *buf;
+	size_t start, end;       /* unconsumed bytes are buf[start, end) */
+	bool eof, started;
+	unsigned long lineno;
+	struct csv_state st;
+};
+
+/* The next line of the file into *line (valid until the next call): 1, 0 at its end, or a
+ * negative errno (a read error, a line that does not fit the buffer). */
+static int reader_line(struct raw_csv_reader *r, const char **line, size_t *n, struct error_info *err)
+{
+	for (;;) {
+		char *s = r->buf + r->start;
+		char *nl = memchr(s, '\n', r->end - r->start);
+
+		if (nl || (r->eof && r->end > r->start)) {
+			size_t len = nl ? (size_t)(nl - s) : r->end - r->start;
+			r->start += len + (nl ? 1 : 0);
+			r->lineno++;
+			if (len > 0 && s[len - 1] == '\r')
+				len--;
+			*line = s;
+			*n = len;
+			return 1;
+		}
+		if (r->eof)
+			return 0;
+		if (r->start == 0 && r->end == RAW_CSV_STREAM_BUFFER)
+			return error_info_set(err, -EINVAL, "%s:%lu: line longer than %d bytes: is this a "
+					      "raw-sample CSV?", r->name, r->lineno + 1, RAW_CSV_STREAM_BUFFER);
+		memmove(r->buf, s, r->end - r->start);
+		r->end -= r->start;
+		r->start = 0;
+		size_t got = fread(r->buf + r->end, 1, RAW_CSV_STREAM_BUFFER - r->end, r->f);
+		r->end += got;
+		if (got == 0) {
+			if (ferror(r->f))
+				return error_info_set(err, -EIO, "error reading %s; check the file system", r->name);
+			r->eof = true;
+		}
+		if (!r->started && (r->end >= 3 || r->eof)) {   /* nothing consumed yet */
+			r->started = true;
+			r->start = bom_length(r->buf, r->end);
+		}
+	}
+}
+
+int raw_csv_reader_next(struct raw_csv_reader *r, struct raw_row *row, struct error_info *err)
+{
+	const char *line = NULL;
+	size_t n = 0;
+	int rc;
+
+	while ((rc = reader_line(r, &line, &n, err)) == 1) {
+		rc = line_consume(&r->st, line, n, r->lineno, row, err);
+		if (rc != 0)
+			return rc;
+		if (r->st.have_header && !row)
+			return 0;   /* open: stop after the header */
+	}
+	if (rc == 0 && !r->st.have_header)
+		return header_missing(r->name, err);
+	return rc;
+}
+
+int raw_csv_reader_open(const char *path, struct raw_csv_reader **out, struct error_info *err)
+{
+	struct raw_csv_reader *r = calloc(1, sizeof(*r));
+	int rc;
+
+	*out = NULL;
+	error_info_clear(err);
+	if (!r || !(r->buf = malloc(RAW_CSV_STREAM_BUFFER)) || !(r->name = strdup(path))) {
+		rc = error_info_set(err, -ENOMEM, "out of memory opening %s", path);
+		goto fail;
+	}
+	r->st.name = r->name;
+	r->f = fopen(path, "rb");
+	if (!r->f) {
+		rc = -errno;
+		error_info_set(err, rc, "cannot open %s: %s; check the path and permissions", path, strerror(-rc));
+		goto fail;
+	}
+	rc = raw_csv_reader_next(r, NULL, err);
+	if (rc < 0)
+		goto fail;
+	*out = r;
+	return 0;
+fail:
+	raw_csv_reader_close(r);
+	return rc;
+}
+
+const struct raw_csv_columns *raw_csv_reader_columns(const struct raw_csv_reader *r)
+{
+	return &r->st.columns;
+}
+
+const struct raw_csv_counts *raw_csv_reader_counts(const struct raw_csv_reader *r)
+{
+	return &r->st.counts;
+}
+
+void raw_csv_reader_close(struct raw_csv_reader *r)
+{
+	if (!r)
+		return;
+	if (r->f)
+		fclose(r->f);
+	free(r->buf);
+	free(r->name);
+	free(r);
 }
 
 int raw_csv_read_file(const char *path, struct raw_recording *out, struct error_info *err)

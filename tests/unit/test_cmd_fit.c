@@ -92,6 +92,16 @@ static double uniform01(void)
 	return ((double)(rng >> 11) + 0.5) / 9007199254740992.0;
 }
 
+/* A uniformly random direction of a field_ut field, through iron_ut. */
+static void sphere_point(double field_ut, const double iron_ut[3], double m[3])
+{
+	double z = 2.0 * uniform01() - 1.0, phi = 2.0 * M_PI * uniform01(), rho = sqrt(1.0 - z * z);
+
+	m[0] = field_ut * rho * cos(phi) + iron_ut[0];
+	m[1] = field_ut * rho * sin(phi) + iron_ut[1];
+	m[2] = field_ut * z + iron_ut[2];
+}
+
 static void test_empty_mag_cells(void)
 {
 	static const double iron_ut[3] = { 12.0, -30.0, 21.0 };
@@ -108,13 +118,13 @@ static void test_empty_mag_cells(void)
 		return;
 	fprintf(f, "t,ax,ay,az,mx,my,mz\n");
 	for (int i = 0; i < 1200; i++) {
-		double z = 2.0 * uniform01() - 1.0, phi = 2.0 * M_PI * uniform01(), rho = sqrt(1.0 - z * z);
+		double m[3];
 
+		sphere_point(field_ut, iron_ut, m);
 		if (i % 2)
 			fprintf(f, "%.3f,0,0,9.80665,,,\n", i * 0.01);
 		else
-			fprintf(f, "%.3f,0,0,9.80665,%.6f,%.6f,%.6f\n", i * 0.01, field_ut * rho * cos(phi) + iron_ut[0],
-				field_ut * rho * sin(phi) + iron_ut[1], field_ut * z + iron_ut[2]);
+			fprintf(f, "%.3f,0,0,9.80665,%.6f,%.6f,%.6f\n", i * 0.01, m[0], m[1], m[2]);
 	}
 	fclose(f);
 	snprintf(args, sizeof(args), "--input '%s' --output '%s/t.json' --no-align --json", csv, dir);
@@ -139,6 +149,75 @@ static void test_empty_mag_cells(void)
 	CHECK_MSG(strstr(err_text, "tumble.csv:3: column my: '4o' is not a number") != NULL, "stderr: %s", err_text);
 }
 
+/* A recording longer than --max-samples: 60 000 rows of a field of 48 uT through a known hard
+ * iron, fitted with --max-samples 5000: the report says it subsampled (JSON "subsampled",
+ * "input_rows"; the human report's "subsampled:" line and stderr), the fit uses at most 5000
+ * samples and still recovers the iron (0.3 uT) and the field (0.5 %), and a second run
+ * writes the same calibration (the reservoir is seeded); with --max-samples 60000 all rows are
+ * fitted and "subsampled" is false. */
+static void test_subsampled(void)
+{
+	static const double iron_ut[3] = { -22.0, 8.0, 35.0 };
+	const double field_ut = 48.0;
+	char csv[600], args[1800], first[8192];
+	json_error_t jerr;
+	FILE *f;
+
+	snprintf(csv, sizeof(csv), "%s/long.csv", dir);
+	f = fopen(csv, "w");
+	CHECK(f != NULL);
+	if (!f)
+		return;
+	fprintf(f, "t,mx,my,mz\n");
+	for (int i = 0; i < 60000; i++) {
+		double m[3];
+
+		sphere_point(field_ut, iron_ut, m);
+		fprintf(f, "%.2f,%.6f,%.6f,%.6f\n", i * 0.01, m[0], m[1], m[2]);
+	}
+	fclose(f);
+	snprintf(args, sizeof(args), "--input '%s' --output '%s/s.json' --no-align --json --max-samples 5000", csv,
+		 dir);
+	CHECK_MSG(fit(args) == 0, "stderr: %s", err_text);
+	CHECK_MSG(strstr(err_text, "60000 rows, more than --max-samples 5000: fitting 5000 of them") != NULL,
+		  "stderr: %s", err_text);
+	json_t *rep = json_loads(out_text, 0, &jerr);
+	CHECK_MSG(rep != NULL, "not JSON: %s", out_text);
+	if (rep) {
+		json_t *off = json_object_get(rep, "offset");
+		CHECK(json_is_true(json_object_get(rep, "subsampled")));
+		CHECK_INT_EQ(json_integer_value(json_object_get(rep, "input_rows")), 60000);
+		CHECK_MSG(json_integer_value(json_object_get(rep, "samples")) <= 5000, "samples %lld",
+			  (long long)json_integer_value(json_object_get(rep, "samples")));
+		for (int a = 0; a < 3; a++)
+			CHECK_NEAR(json_number_value(json_array_get(off, a)), iron_ut[a], 0.3);
+		CHECK_NEAR(json_number_value(json_object_get(rep, "fitted_field")), field_ut, 0.005 * field_ut);
+		json_decref(rep);
+	}
+	snprintf(args, sizeof(args), "%s/s.json", dir);
+	slurp(args, first, sizeof(first));
+	snprintf(args, sizeof(args), "--input '%s' --output '%s/s2.json' --no-align --max-samples 5000", csv, dir);
+	CHECK_INT_EQ(fit(args), 0);
+	CHECK_MSG(strstr(out_text, "subsampled: 5000 of the 60000 rows") != NULL, "stdout: %s", out_text);
+	snprintf(args, sizeof(args), "%s/s2.json", dir);
+	char second[8192];
+	slurp(args, second, sizeof(second));
+	/* the files differ only in their creation time: compare from the calibration on */
+	const char *m1 = strstr(first, "\"mag\""), *m2 = strstr(second, "\"mag\"");
+	CHECK_MSG(m1 && m2 && !strcmp(m1, m2), "two fits of the same file differ:\n%s\n%s", first, second);
+
+	/* a recording no longer than --max-samples is kept whole, and the report says that too */
+	snprintf(args, sizeof(args), "--input '%s' --output '%s/s3.json' --no-align --json --max-samples 60000", csv,
+		 dir);
+	CHECK_INT_EQ(fit(args), 0);
+	rep = json_loads(out_text, 0, &jerr);
+	CHECK(rep && json_is_false(json_object_get(rep, "subsampled")) &&
+	      json_integer_value(json_object_get(rep, "samples")) == 60000);
+	json_decref(rep);
+	CHECK_INT_EQ(fit("--input x.csv --output y.json --max-samples 10"), 1);
+	CHECK_MSG(strstr(err_text, "--max-samples 10: give a whole number from 100") != NULL, "stderr: %s", err_text);
+}
+
 int main(void)
 {
 	char cmd[600];
@@ -149,6 +228,7 @@ int main(void)
 	}
 	test_residual_limit_from_config();
 	test_empty_mag_cells();
+	test_subsampled();
 	snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
 	if (system(cmd) != 0)
 		fprintf(stderr, "could not remove %s\n", dir);

@@ -10,7 +10,7 @@
 #include <string.h>
 
 #include "check.h"
-#include "splitmix64.h"
+#include "headingd/base/splitmix64.h"
 #include "headingd/base/number_format.h"
 
 static unsigned long mismatches;

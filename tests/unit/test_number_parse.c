@@ -11,7 +11,7 @@
 #include <string.h>
 
 #include "check.h"
-#include "splitmix64.h"
+#include "headingd/base/splitmix64.h"
 #include "headingd/base/number_parse.h"
 
 static unsigned long converted, declined, wrong;

@@ -11,8 +11,64 @@
 #include "check.h"
 #include "headingd/recording/raw_csv.h"
 
+static unsigned long stream_compared, stream_differed;
+
+/* The streaming reader over the same text, from a file: the same rows bit for bit, the same
+ * counts, or the same error (its message names the file where the other names x.csv). */
+static void stream_check(const char *text, size_t len)
+{
+	char path[] = "/tmp/test_raw_csv_stream_XXXXXX";
+	int fd = mkstemp(path);
+	struct raw_recording rec;
+	struct error_info werr, serr;
+	struct raw_csv_reader *r = NULL;
+	bool same = true;
+
+	if (fd < 0 || write(fd, text, len) != (ssize_t)len) {
+		CHECK(!"cannot write the stream's file");
+		return;
+	}
+	close(fd);
+	int wrc = raw_csv_parse(text, len, path, &rec, &werr);
+	int src = raw_csv_reader_open(path, &r, &serr);
+	size_t i = 0;
+	if (src == 0) {
+		const struct raw_csv_columns *c = raw_csv_reader_columns(r);
+		struct raw_row row;
+		same = wrc != 0 || (c->has_time == rec.has_time && c->has_accel == rec.has_accel &&
+				    c->has_mag == rec.has_mag && c->has_truth == rec.has_truth &&
+				    c->has_motion == rec.has_motion);
+		while ((src = raw_csv_reader_next(r, &row, &serr)) == 1) {
+			if (wrc == 0 && i < rec.count) {
+				same = same && !memcmp(&row.sample, &rec.samples[i], sizeof(row.sample));
+				if (rec.has_truth)
+					same = same && !memcmp(&row.truth, &rec.truth[i], sizeof(row.truth));
+				if (rec.has_motion)
+					same = same && !memcmp(&row.motion, &rec.motion[i], sizeof(row.motion));
+			}
+			i++;
+		}
+		const struct raw_csv_counts *k = raw_csv_reader_counts(r);
+		if (wrc == 0 && src == 0)
+			same = same && i == rec.count && k->rows == rec.count &&
+			       k->rows_without_accel == rec.rows_without_accel &&
+			       k->rows_without_mag == rec.rows_without_mag &&
+			       k->rows_incomplete == raw_recording_rows_incomplete(&rec);
+	}
+	if (wrc != 0 || src != 0)
+		same = same && wrc == src && !strcmp(werr.text, serr.text);
+	stream_compared++;
+	if (!same && stream_differed++ < 10)
+		fprintf(stderr, "stream differs: parse %d '%s', stream %d '%s' after %zu rows\n", wrc,
+			wrc ? werr.text : "", src, src ? serr.text : "", i);
+	raw_csv_reader_close(r);
+	raw_recording_free(&rec);
+	unlink(path);
+}
+
 static int parse(const char *text, struct raw_recording *rec, struct error_info *err)
 {
+	stream_check(text, strlen(text));
 	return raw_csv_parse(text, strlen(text), "x.csv", rec, err);
 }
 
@@ -183,6 +239,7 @@ static void test_many_rows(void)
 		len += (size_t)snprintf(text + len, cap - len, "%zu,%zu,0,-1\n", i, i * 2);
 	struct raw_recording rec;
 	struct error_info err;
+	stream_check(text, len);
 	CHECK_INT_EQ(raw_csv_parse(text, len, "big.csv", &rec, &err), 0);
 	CHECK_INT_EQ(rec.count, rows);
 	if (rec.count == rows) {
@@ -239,6 +296,7 @@ static void test_mutations(void)
 		}
 		struct raw_recording rec;
 		struct error_info err;
+		stream_check(buf, n);
 		int rc = raw_csv_parse(buf, n, "x.csv", &rec, &err);
 		if (rc == 0) {
 			accepted++;
@@ -392,8 +450,71 @@ static void test_size_bound(void)
 	unlink(path);
 }
 
+/* Several times the streaming buffer, lines of varied length (so lines straddle every refill),
+ * CRLF and blank lines and comments among them, an error near the end; and one line longer
+ * than the buffer, refused with its number. */
+static void test_stream_long_file(void)
+{
+	size_t cap = 3 * RAW_CSV_STREAM_BUFFER + 4096, len = 0;
+	char *text = malloc(cap);
+	size_t rows = 0;
+
+	if (!text)
+		return;
+	len += (size_t)snprintf(text, cap, "\xEF\xBB\xBF# long\r\nt,ax,ay,az,mx,my,mz,true_heading_mag,note\n");
+	while (len < 3 * RAW_CSV_STREAM_BUFFER) {
+		/* every 7th row without a magnetometer reading, every 5th with unknown truth */
+		len += (size_t)snprintf(text + len, cap - len, "%.6f,%.9g,-0.25,9.81,%s,%s,%.*s%s", rows * 0.01,
+					rows * 1e-4, rows % 7 ? "20,1e-3,-45" : ",,", rows % 5 ? "12.5" : "nan",
+					(int)(rows % 97), "xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx",
+					rows % 3 ? "\n" : "\r\n");
+		if (rows % 1000 == 0)
+			len += (size_t)snprintf(text + len, cap - len, "\n# comment\n");
+		rows++;
+	}
+	/* the text is what it should be: all rows parse, the empty groups counted */
+	struct raw_recording whole;
+	struct error_info werr;
+	CHECK_INT_EQ(raw_csv_parse(text, len, "long.csv", &whole, &werr), 0);
+	CHECK_INT_EQ(whole.count, rows);
+	CHECK_INT_EQ(whole.rows_without_mag, (rows + 6) / 7);
+	raw_recording_free(&whole);
+	stream_check(text, len);
+
+	/* an error at the very end */
+	len += (size_t)snprintf(text + len, cap - len, "1,2,3,4,5,6,oops,8,9");
+	stream_check(text, len);
+	free(text);
+
+	/* a line that does not fit the buffer */
+	char path[] = "/tmp/test_raw_csv_long_XXXXXX";
+	int fd = mkstemp(path);
+	CHECK(fd >= 0);
+	if (fd < 0)
+		return;
+	FILE *f = fdopen(fd, "w");
+	fprintf(f, "t,mx,my,mz,note\n0,1,2,3,x\n0,1,2,3,");
+	for (int i = 0; i < RAW_CSV_STREAM_BUFFER; i++)
+		fputc('y', f);
+	fclose(f);
+	struct raw_csv_reader *r = NULL;
+	struct raw_row row;
+	struct error_info err;
+	CHECK_INT_EQ(raw_csv_reader_open(path, &r, &err), 0);
+	if (r) {
+		CHECK_INT_EQ(raw_csv_reader_next(r, &row, &err), 1);
+		CHECK_INT_EQ(raw_csv_reader_next(r, &row, &err), -EINVAL);
+		CHECK_MSG(strstr(err.text, ":3: line longer than") != NULL, "'%s'", err.text);
+	}
+	raw_csv_reader_close(r);
+	unlink(path);
+	CHECK_INT_EQ(raw_csv_reader_open("/nonexistent/dir/x.csv", &r, &err), -ENOENT);
+	CHECK(r == NULL && strstr(err.text, "/nonexistent/dir/x.csv") != NULL);
+}
+
 int main(void)
 {
+	test_stream_long_file();
 	test_full_header();
 	test_mag_only_crlf_unknown_columns();
 	test_truth_columns();
@@ -407,5 +528,7 @@ int main(void)
 	test_write_read_roundtrip();
 	test_shared_recordings();
 	test_size_bound();
+	CHECK_MSG(stream_compared > 3000 && stream_differed == 0, "%lu of %lu texts differ between the stream and "
+		  "the whole-text parser", stream_differed, stream_compared);
 	return check_exit();
 }

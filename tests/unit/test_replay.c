@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -485,6 +486,144 @@ static void test_empty_sensor_rows(const char *dir)
 	run_free(&r);
 }
 
+/* --format csv: a header naming the JSON's keys in order, then per sample the same values
+ * (to the last printed decimal: both are the same fixed-point text), empty where JSON has
+ * null, true/false, reject names joined by '|'. */
+static void test_format_csv(const char *dir)
+{
+	char csv[512], args[1024], cmd[2048], line[4096];
+	struct pose poses[36];
+	struct run r;
+
+	for (int i = 0; i < 36; i++)
+		poses[i] = (struct pose){ 10.0 * i + 5.0, 0.0, 0.0 };
+	snprintf(csv, sizeof(csv), "%s/level_csv.csv", dir);
+	write_csv(csv, poses, 36, 1.0);
+	snprintf(args, sizeof(args), "--input '%s'", csv);
+	run_replay(args, &r);
+	CHECK_INT_EQ(r.lines, 36);
+
+	const char *bin = getenv("HEADINGD_BIN");
+	snprintf(cmd, sizeof(cmd), "'%s' replay --input '%s' --format csv", bin ? bin : HEADINGD_BINARY_DIR "/headingd",
+		 csv);
+	FILE *p = popen(cmd, "r");
+	CHECK(p != NULL);
+	if (!p) {
+		run_free(&r);
+		return;
+	}
+	size_t row = 0, mismatches = 0;
+	char header[4096] = "";
+	const char *keys[32];
+	size_t nkeys = 0;
+	while (fgets(line, sizeof(line), p)) {
+		line[strcspn(line, "\n")] = '\0';
+		if (!header[0]) {
+			snprintf(header, sizeof(header), "%s", line);
+			for (char *k = strtok(header, ","); k && nkeys < 32; k = strtok(NULL, ","))
+				keys[nkeys++] = k;
+			continue;
+		}
+		if (row >= r.lines) {
+			row++;
+			continue;
+		}
+		size_t k = 0;
+		for (char *cell = line, *comma; k < nkeys; k++, cell = comma + 1) {
+			comma = strchr(cell, ',');
+			if (comma)
+				*comma = '\0';
+			const json_t *v = json_object_get(r.objs[row], keys[k]);
+			if (json_is_null(v))
+				mismatches += cell[0] != '\0';
+			else if (json_is_boolean(v))
+				mismatches += strcmp(cell, json_is_true(v) ? "true" : "false") != 0;
+			else if (json_is_array(v))
+				mismatches += json_array_size(v) != 0 || cell[0] != '\0';  /* level, valid: no gates */
+			else
+				mismatches += strtod(cell, NULL) != json_number_value(v);
+			if (!comma)
+				break;
+		}
+		mismatches += k + 1 != nkeys;
+		row++;
+	}
+	int st = pclose(p);
+	CHECK(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+	CHECK_INT_EQ(row, 36);
+	CHECK_MSG(mismatches == 0, "%zu CSV cells differ from the JSON", mismatches);
+	/* the JSON's keys, in order */
+	const char *key;
+	json_t *value;
+	size_t i = 0;
+	if (r.lines > 0)
+		json_object_foreach(r.objs[0], key, value) {
+			(void)value;
+			CHECK_MSG(i < nkeys && !strcmp(key, keys[i]), "column %zu is %s, JSON key %s", i,
+				  i < nkeys ? keys[i] : "(none)", key);
+			i++;
+		}
+	CHECK_INT_EQ(i, nkeys);
+	run_free(&r);
+
+	run_replay("--input x.csv --format xml", &r);
+	CHECK_INT_EQ(r.status, 2);
+	CHECK_MSG(strstr(r.err, "--format xml: use json or csv") != NULL, "stderr: %s", r.err);
+	run_free(&r);
+}
+
+/* Memory does not grow with the recording: replay of 400 000 rows (~45 MB of CSV; the whole
+ * file in memory took ~2.2x its size) peaks under 20 MB (getrusage of the child), and a bad
+ * line at the end is still refused before anything is printed. */
+static void test_streaming_memory(const char *dir)
+{
+	char csv[512], cmd[2048];
+	const size_t rows = 400000;
+	FILE *f;
+
+	snprintf(csv, sizeof(csv), "%s/long.csv", dir);
+	f = fopen(csv, "w");
+	CHECK(f != NULL);
+	if (!f)
+		return;
+	fprintf(f, "t,ax,ay,az,mx,my,mz,true_heading_mag,true_pitch,true_roll\n");
+	for (size_t i = 0; i < rows; i++)
+		fprintf(f, "%.6f,0.0123456,-0.0234567,9.80665,%.7f,0.0012345,-45.123456,12.345678,0.000001,0.000002\n",
+			(double)i * 0.01, 20.0 + (double)(i % 1000) * 1e-4);
+	fclose(f);
+	const char *bin = getenv("HEADINGD_BIN");
+	snprintf(cmd, sizeof(cmd), "'%s' replay --input '%s' | wc -l", bin ? bin : HEADINGD_BINARY_DIR "/headingd", csv);
+	struct rusage before, after;
+	getrusage(RUSAGE_CHILDREN, &before);
+	FILE *p = popen(cmd, "r");
+	long lines = -1;
+	CHECK(p != NULL);
+	if (p) {
+		CHECK(fscanf(p, "%ld", &lines) == 1);
+		pclose(p);
+	}
+	getrusage(RUSAGE_CHILDREN, &after);
+	CHECK_INT_EQ(lines, (long)rows);
+	/* ru_maxrss of the children is the largest child's: headingd (wc and sh are small) */
+	CHECK_MSG(after.ru_maxrss < 20 * 1024, "replay of %zu rows peaked at %ld KiB", rows, after.ru_maxrss);
+
+	f = fopen(csv, "a");
+	if (f) {
+		fprintf(f, "4000.0,0,0,9.8,20,zero,-45,,,\n");
+		fclose(f);
+	}
+	struct run r;
+	char args[1024], want[600];
+	snprintf(args, sizeof(args), "--input '%s'", csv);
+	run_replay(args, &r);
+	CHECK(r.status != 0);
+	snprintf(want, sizeof(want), "%s:%zu: column my: 'zero' is not a number", csv, rows + 2);
+	CHECK_MSG(strstr(r.err, want) != NULL, "stderr '%s' lacks '%s'", r.err, want);
+	CHECK_INT_EQ(r.lines, 0);
+	run_free(&r);
+	unlink(csv);
+}
+
 int main(void)
 {
 	char dir[] = "/tmp/test_replay_XXXXXX";
@@ -499,6 +638,8 @@ int main(void)
 	test_errors(dir);
 	test_odometry_columns(dir);
 	test_empty_sensor_rows(dir);
+	test_format_csv(dir);
+	test_streaming_memory(dir);
 
 	char cmd[600];
 	snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);

@@ -18,8 +18,8 @@ _headingd_options() {
 	watch) echo "--socket --count --json --help" ;;
 	record) echo "--output --socket --count --duration --help" ;;
 	fit) echo "--input --channel --output --method --expected-field --range --max-residual --sensor-part" \
-		"--accel --no-align --force --json --config --date --help" ;;
-	replay) echo "--input --channel --output --calibration --config --date --help" ;;
+		"--accel --no-align --force --json --max-samples --config --date --help" ;;
+	replay) echo "--input --channel --output --format --calibration --config --date --help" ;;
 	declination) echo "--lat --lon --height --date --json --model --model-dir --help" ;;
 	esac
 }
@@ -70,10 +70,11 @@ _headingd() {
 	--sim-part) COMPREPLY=($(compgen -W "lsm303dlhc lsm303agr foreign" -- "$cur")); return 0 ;;
 	--sensor-part) COMPREPLY=($(compgen -W "lsm303dlhc lsm303agr" -- "$cur")); return 0 ;;
 	--channel) COMPREPLY=($(compgen -W "HEADING_RAW" -- "$cur")); return 0 ;;
+	--format) COMPREPLY=($(compgen -W "json csv" -- "$cur")); return 0 ;;
 	--model) COMPREPLY=($(compgen -W "wmm2025" -- "$cur")); return 0 ;;
 	--lcm-url) COMPREPLY=($(compgen -W "udpm://239.255.76.67:7667?ttl=0 memq://" -- "$cur")); return 0 ;;
 	--seconds | --timeout | --count | --duration | --lat | --lon | --height | --date | --expected-field | \
-		--range | --max-residual | --accel-odr | --accel-range | --mag-odr | --mag-range)
+		--range | --max-residual | --max-samples | --accel-odr | --accel-range | --mag-odr | --mag-range)
 		return 0   # a number or a date: nothing to offer
 		;;
 	esac

@@ -1,5 +1,9 @@
 /* raw_input: the recording `fit` and `replay` take as --input: an LCM event log (told by its
- * content, the log's sync word, not by its name) or else a raw CSV.
+ * content, the log's sync word, not by its name) or else a raw CSV, read row by row.
+ *
+ * A CSV is streamed (raw_csv_reader: memory independent of its length). A log is read whole
+ * by raw_lcmlog (its "no such channel" and "cut short" checks need the whole file) and then
+ * handed out row by row the same way.
  *
  * From a log the raw samples are the headingd.raw_sample_t events on one channel: --channel
  * when given, else the configuration's [lcm] raw_channel (--config), else the daemon's
@@ -7,15 +11,40 @@
 #ifndef HEADINGD_CLI_RAW_INPUT_H
 #define HEADINGD_CLI_RAW_INPUT_H
 
+#include <stdbool.h>
+#include <stdint.h>
+
 #include "headingd/base/error_info.h"
 #include "headingd/recording/raw_csv.h"
 #include "headingd/recording/raw_lcmlog.h"
 
-/* Read path into rec. channel: --channel or NULL; config_path: --config or NULL (its [lcm]
- * raw_channel is the default channel). times, when non-NULL, gets each sample's utime and log
- * event timestamp from a log, and stays empty (count 0) for a CSV. Returns 0 or a negative
- * errno with err saying why; on error rec and times are empty. */
-int raw_input_read(const char *path, const char *channel, const char *config_path, struct raw_recording *rec,
-		   struct raw_lcmlog_times *times, struct error_info *err);
+struct raw_input {
+	struct raw_csv_reader *csv;     /* a CSV, or NULL */
+	struct raw_recording log;       /* a log's samples */
+	struct raw_lcmlog_times times;  /* and their times */
+	struct raw_csv_columns columns;
+	struct raw_csv_counts counts;   /* a log's, as rows are handed out */
+};
+
+/* A row, with a log's utime and event timestamp (has_times false for a CSV). */
+struct raw_input_row {
+	struct raw_row row;
+	bool has_times;
+	int64_t utime_us, event_us;
+};
+
+/* Open path. channel: --channel or NULL; config_path: --config or NULL (its [lcm]
+ * raw_channel is the default channel). Returns 0 or a negative errno with err saying why
+ * (in is then closed). */
+int raw_input_open(const char *path, const char *channel, const char *config_path, struct raw_input *in,
+		   struct error_info *err);
+/* 1 with the next row, 0 at the end, or a negative errno with err naming FILE:LINE. */
+int raw_input_next(struct raw_input *in, struct raw_input_row *row, struct error_info *err);
+/* Back to the first row (a CSV is opened again from path, which must be the same file). */
+int raw_input_rewind(struct raw_input *in, const char *path, struct error_info *err);
+const struct raw_csv_columns *raw_input_columns(const struct raw_input *in);
+/* The rows handed out so far (all of them once next has returned 0). */
+const struct raw_csv_counts *raw_input_counts(const struct raw_input *in);
+void raw_input_close(struct raw_input *in);
 
 #endif

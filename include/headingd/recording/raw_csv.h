@@ -14,7 +14,9 @@
  * known field must be a finite number. A bad line is an error
  * "FILE:LINE: what is wrong" (e.g. "run.csv:7: column mx: 'abc' is not a number").
  * Pure parsing over a string is available for fuzzing; the file reader is a thin shell over it.
- * Memory grows geometrically and is bounded by the limits below. */
+ * Memory grows geometrically and is bounded by the limits below. The streaming reader
+ * (raw_csv_reader_*) gives the same rows one at a time from a fixed buffer, for files of any
+ * length; both share the per-line parsing, so a line means the same to each. */
 #ifndef HEADINGD_RAW_CSV_H
 #define HEADINGD_RAW_CSV_H
 
@@ -44,6 +46,43 @@ struct raw_recording {
 	bool has_motion;            /* a speed_mps column */
 	struct raw_motion *motion;  /* count entries when has_motion, else NULL */
 };
+
+/* The column groups a header names. */
+struct raw_csv_columns {
+	bool has_time, has_accel, has_mag;
+	bool has_truth;   /* any of true_heading_mag, true_pitch, true_roll */
+	bool has_motion;  /* a speed_mps column */
+};
+
+/* Rows read so far, and those lacking a reading (their group's cells empty). */
+struct raw_csv_counts {
+	size_t rows;
+	size_t rows_without_accel, rows_without_mag;
+	size_t rows_incomplete;   /* lacking either */
+};
+
+/* One data row: the sample, and the truth and odometry (NaN when the columns are absent
+ * or the cells empty). */
+struct raw_row {
+	struct sample sample;
+	struct raw_truth truth;
+	struct raw_motion motion;
+};
+
+/* Streaming: memory is RAW_CSV_STREAM_BUFFER whatever the file's length; a line longer than
+ * that is an error. */
+#define RAW_CSV_STREAM_BUFFER (1 << 20)
+struct raw_csv_reader;
+
+/* Open path and read through its header (comments before it skipped). 0 with *out set, or a
+ * negative errno with err naming the cause (as raw_csv_parse's messages). */
+int raw_csv_reader_open(const char *path, struct raw_csv_reader **out, struct error_info *err);
+const struct raw_csv_columns *raw_csv_reader_columns(const struct raw_csv_reader *r);
+/* The next data row: 1 with *row filled, 0 at the end of the file, or a negative errno with
+ * err naming FILE:LINE. */
+int raw_csv_reader_next(struct raw_csv_reader *r, struct raw_row *row, struct error_info *err);
+const struct raw_csv_counts *raw_csv_reader_counts(const struct raw_csv_reader *r);
+void raw_csv_reader_close(struct raw_csv_reader *r);
 
 /* Parse a whole CSV text (len bytes, need not be NUL-terminated). name is used in messages.
  * Returns 0 or -EINVAL with err naming name:line and what was wrong. Rows without a t column
