@@ -17,6 +17,14 @@ static const uint64_t pow10_u64[NUMBER_FORMAT_MAX_DECIMALS + 1] = {
 	100000000000000ull, 1000000000000000ull, 10000000000000000ull, 100000000000000000ull,
 };
 
+/* 10^n for n in 0..19 (digits_count's bounds). */
+static uint64_t pow10_u64_at(size_t n)
+{
+	static const uint64_t more[2] = { 1000000000000000000ull, 10000000000000000000ull };
+
+	return n <= NUMBER_FORMAT_MAX_DECIMALS ? pow10_u64[n] : more[n - NUMBER_FORMAT_MAX_DECIMALS - 1];
+}
+
 /* The fast path keeps |x| * 10^d below this, so the rounded quotient fits in 64 bits. */
 #define SCALED_LIMIT 1e18
 
@@ -26,28 +34,47 @@ static const char digit_pairs[201] =
 	"40414243444546474849505152535455565758596061626364656667686970717273747576777879"
 	"8081828384858687888990919293949596979899";
 
-/* Decimal digits of v, most significant first, at least min_digits (zero-padded). */
+/* How many decimal digits v has (1 for 0). */
+static size_t digits_count(uint64_t v)
+{
+	size_t n = 1;
+
+	while (n < 20 && v >= pow10_u64_at(n))
+		n++;
+	return n;
+}
+
+/* Decimal digits of v, most significant first, at least min_digits (zero-padded), written
+ * straight into out from its end (no scratch copy). */
 static size_t digits_write(uint64_t v, size_t min_digits, char *out)
 {
-	char tmp[24];
-	size_t n = sizeof(tmp);
+	size_t len = digits_count(v);
 
-	while (v >= 100u) {
+	if (len < min_digits)
+		len = min_digits;
+	char *p = out + len;
+	while (v > UINT32_MAX) {   /* 64-bit divisions only while they are needed */
 		unsigned pair = (unsigned)(v % 100u) * 2u;
 		v /= 100u;
-		tmp[--n] = digit_pairs[pair + 1];
-		tmp[--n] = digit_pairs[pair];
+		*--p = digit_pairs[pair + 1];
+		*--p = digit_pairs[pair];
 	}
-	if (v >= 10u) {
-		tmp[--n] = digit_pairs[v * 2u + 1];
-		tmp[--n] = digit_pairs[v * 2u];
+	uint32_t w = (uint32_t)v;
+	while (w >= 100u) {
+		unsigned pair = (w % 100u) * 2u;
+		w /= 100u;
+		*--p = digit_pairs[pair + 1];
+		*--p = digit_pairs[pair];
+	}
+	if (w >= 10u) {
+		*--p = digit_pairs[w * 2u + 1];
+		*--p = digit_pairs[w * 2u];
 	} else {
-		tmp[--n] = (char)('0' + v);
+		*--p = (char)('0' + w);
 	}
-	while (sizeof(tmp) - n < min_digits)
-		tmp[--n] = '0';
-	memcpy(out, tmp + n, sizeof(tmp) - n);
-	return sizeof(tmp) - n;
+	while (p > out)
+		*--p = '0';
+	return len;
 }
 
 /* round(|x| * 10^d) for a finite x with |x| * 10^d < SCALED_LIMIT. */

@@ -15,9 +15,18 @@ static const double pow10_exact[23] = {
 
 #define MANTISSA_EXACT_MAX (1ull << 53)
 
-static bool is_digit(char c)
+/* Digits from s[*i] on into *d: how many (leading zeros count, and leave *d at 0). */
+static int digits_read(const char *s, size_t n, size_t *i, uint64_t *d)
 {
-	return c >= '0' && c <= '9';
+	size_t start = *i;
+	uint64_t v = *d;
+
+	while (*i < n && (unsigned)(s[*i] - '0') < 10u && *i - start < 20) {
+		v = v * 10u + (uint64_t)(s[*i] - '0');
+		(*i)++;
+	}
+	*d = v;
+	return (int)(*i - start);
 }
 
 bool number_parse_fast(const char *s, size_t n, double *out)
@@ -25,48 +34,30 @@ bool number_parse_fast(const char *s, size_t n, double *out)
 	size_t i = 0;
 	bool negative = false;
 	uint64_t d = 0;
-	int digits = 0;        /* significant digits in d (after leading zeros) */
 	int scale = 0;         /* decimal exponent of d's last digit */
-	bool any = false;
 
 	if (i < n && (s[i] == '-' || s[i] == '+'))
 		negative = s[i++] == '-';
-	for (; i < n && is_digit(s[i]); i++) {
-		any = true;
-		if (d == 0 && s[i] == '0')
-			continue;
-		if (++digits > 19)
-			return false;
-		d = d * 10u + (uint64_t)(s[i] - '0');
-	}
+	int int_digits = digits_read(s, n, &i, &d), frac_digits = 0;
 	if (i < n && s[i] == '.') {
-		for (i++; i < n && is_digit(s[i]); i++) {
-			any = true;
-			scale--;
-			if (d == 0 && s[i] == '0')
-				continue;
-			if (++digits > 19)
-				return false;
-			d = d * 10u + (uint64_t)(s[i] - '0');
-		}
+		i++;
+		frac_digits = digits_read(s, n, &i, &d);
+		scale = -frac_digits;
 	}
-	if (!any)
+	/* 19 digits always fit in 64 bits; more (leading zeros or not) are strtod's business */
+	if (int_digits + frac_digits == 0 || int_digits + frac_digits > 19)
 		return false;
 	if (i < n && (s[i] == 'e' || s[i] == 'E')) {
 		bool exp_negative = false;
-		int e = 0, exp_digits = 0;
+		uint64_t e = 0;
 
 		i++;
 		if (i < n && (s[i] == '-' || s[i] == '+'))
 			exp_negative = s[i++] == '-';
-		for (; i < n && is_digit(s[i]); i++) {
-			if (++exp_digits > 4)
-				return false;
-			e = e * 10 + (s[i] - '0');
-		}
-		if (exp_digits == 0)
+		int exp_digits = digits_read(s, n, &i, &e);
+		if (exp_digits == 0 || exp_digits > 4)
 			return false;
-		scale += exp_negative ? -e : e;
+		scale += exp_negative ? -(int)e : (int)e;
 	}
 	if (i != n || d > MANTISSA_EXACT_MAX)
 		return false;

@@ -184,13 +184,29 @@ static int input_check(struct raw_input *in, const char *path, struct error_info
 	return rc < 0 ? rc : raw_input_rewind(in, path, err);
 }
 
-static int stdout_write(const char *text, size_t len)
+/* Lines are formatted straight into one buffer that goes to stdout in large writes: a
+ * stdio call per line (its locking) was a visible share of replay's time. */
+struct output_buffer {
+	char data[1 << 17];
+	size_t len;
+};
+
+static int output_flush(struct output_buffer *o)
 {
-	if (fwrite(text, 1, len, stdout) != len) {
+	if (o->len && fwrite(o->data, 1, o->len, stdout) != o->len) {
 		fprintf(stderr, "headingd replay: cannot write to stdout\n");
 		return -EIO;
 	}
+	o->len = 0;
 	return 0;
+}
+
+/* Room for one more line: the buffer's free tail, flushed first when it is short. */
+static char *output_room(struct output_buffer *o)
+{
+	if (sizeof(o->data) - o->len < REPLAY_OUTPUT_LINE_MAX && output_flush(o) < 0)
+		return NULL;
+	return o->data + o->len;
 }
 
 int cmd_replay_main(int argc, char **argv)
@@ -203,7 +219,8 @@ int cmd_replay_main(int argc, char **argv)
 	struct heading_reference ref;
 	struct heading_engine engine;
 	struct error_info err;
-	static char line[REPLAY_OUTPUT_LINE_MAX];
+	static struct output_buffer output;
+	char *room;
 	int status = 1;
 
 	int rc = parse_args(argc, argv, &opts);
@@ -264,10 +281,9 @@ int cmd_replay_main(int argc, char **argv)
 		goto out;
 	}
 
-	static char stdout_buf[1 << 16];
-	setvbuf(stdout, stdout_buf, _IOFBF, sizeof(stdout_buf));
-	if (stdout_write(line, replay_output_header(opts.format, cols->has_truth, line)) < 0)
+	if (!(room = output_room(&output)))
 		goto out;
+	output.len += replay_output_header(opts.format, cols->has_truth, room);
 	heading_engine_init(&engine, &cfg->engine, opts.calibration ? &cal : NULL, &ref);
 	struct raw_input_row row;
 	while ((rc = raw_input_next(&in, &row, &err)) == 1) {
@@ -283,14 +299,16 @@ int cmd_replay_main(int argc, char **argv)
 			fprintf(stderr, "headingd replay: %s\n", err.text);
 			goto out;
 		}
-		if (stdout_write(line, replay_output_line(opts.format, &out, cols->has_truth ? &row.row.truth : NULL,
-							  line)) < 0)
+		if (!(room = output_room(&output)))
 			goto out;
+		output.len += replay_output_line(opts.format, &out, cols->has_truth ? &row.row.truth : NULL, room);
 	}
 	if (rc < 0) {   /* the file changed since the first pass */
 		fprintf(stderr, "headingd replay: %s\n", err.text);
 		goto out;
 	}
+	if (output_flush(&output) < 0)
+		goto out;
 	if (fflush(stdout) != 0) {
 		fprintf(stderr, "headingd replay: cannot write to stdout\n");
 		goto out;

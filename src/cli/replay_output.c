@@ -31,9 +31,12 @@ static void key(struct line *l, const char *name)
 		l->buf[l->len++] = ',';
 	l->first = false;
 	if (l->format == REPLAY_FORMAT_JSON) {
-		l->buf[l->len++] = '"';
-		put(l, name);
-		put(l, "\":");
+		size_t n = strlen(name);   /* a literal: the compiler knows its length once inlined */
+
+		l->buf[l->len] = '"';
+		memcpy(l->buf + l->len + 1, name, n);
+		memcpy(l->buf + l->len + 1 + n, "\":", 2);
+		l->len += n + 3;
 	}
 }
 
