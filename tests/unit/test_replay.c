@@ -573,8 +573,9 @@ static void test_format_csv(const char *dir)
 }
 
 /* Memory does not grow with the recording: replay of 400 000 rows (~45 MB of CSV; the whole
- * file in memory took ~2.2x its size) peaks under 20 MB (getrusage of the child), and a bad
- * line at the end is still refused before anything is printed. */
+ * file in memory took ~2.2x its size, 88 MB) peaks under 40 MB (getrusage of the child; a
+ * release build measures 8 MB, ASan's shadow memory and allocator add ~12 MB), and a bad line
+ * at the end is still refused before anything is printed. */
 static void test_streaming_memory(const char *dir)
 {
 	char csv[512], cmd[2048];
@@ -605,7 +606,7 @@ static void test_streaming_memory(const char *dir)
 	getrusage(RUSAGE_CHILDREN, &after);
 	CHECK_INT_EQ(lines, (long)rows);
 	/* ru_maxrss of the children is the largest child's: headingd (wc and sh are small) */
-	CHECK_MSG(after.ru_maxrss < 20 * 1024, "replay of %zu rows peaked at %ld KiB", rows, after.ru_maxrss);
+	CHECK_MSG(after.ru_maxrss < 40 * 1024, "replay of %zu rows peaked at %ld KiB", rows, after.ru_maxrss);
 
 	f = fopen(csv, "a");
 	if (f) {
