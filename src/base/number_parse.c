@@ -59,14 +59,13 @@ bool number_parse_fast(const char *s, size_t n, double *out)
 			return false;
 		scale += exp_negative ? -(int)e : (int)e;
 	}
-	if (i != n || d > MANTISSA_EXACT_MAX)
+	if (i != n || d > MANTISSA_EXACT_MAX || (d != 0 && (scale < -22 || scale > 22)))
 		return false;
+	if (!out)   /* only asked whether it converts */
+		return true;
 	double v = (double)d;
-	if (d != 0) {
-		if (scale < -22 || scale > 22)
-			return false;
+	if (d != 0)
 		v = scale < 0 ? v / pow10_exact[-scale] : v * pow10_exact[scale];
-	}
 	*out = negative ? -v : v;
 	return true;
 }

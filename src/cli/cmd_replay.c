@@ -176,11 +176,9 @@ static int output_log_write(struct lcm_heading_log *log, const struct heading_ou
  * single heading is printed (what a pipeline into a file relies on), in bounded memory. */
 static int input_check(struct raw_input *in, const char *path, struct error_info *err)
 {
-	struct raw_input_row row;
-	int rc;
-
-	while ((rc = raw_input_next(in, &row, err)) == 1)
-		;
+	if (!in->csv)   /* a log was read and checked whole */
+		return 0;
+	int rc = raw_csv_reader_check(in->csv, err);
 	return rc < 0 ? rc : raw_input_rewind(in, path, err);
 }
 

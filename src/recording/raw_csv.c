@@ -171,7 +171,7 @@ static int parse_header(const char *s, size_t n, const char *name, unsigned long
  * truth, no report on this row). Sensor columns may be empty (NaN here; the row's group is
  * judged whole in sensor_group_present); t must be a finite number. */
 static int parse_number(const char *field, size_t flen, int col, const char *name, unsigned long lineno,
-			double *value, struct error_info *err)
+			bool convert, double *value, struct error_info *err)
 {
 	char buf[RAW_CSV_MAX_FIELD + 1];
 	bool truth = col >= COL_TRUE_HEADING;
@@ -188,9 +188,13 @@ static int parse_number(const char *field, size_t flen, int col, const char *nam
 	if (flen > RAW_CSV_MAX_FIELD)
 		return error_info_set(err, -EINVAL, "%s:%lu: column %s: '%.20s...' is not a number (too long)",
 				      name, lineno, column_names[col], field);
-	/* the recorder's plain decimals convert exactly without strtod (most of the parse time) */
-	if (number_parse_fast(field, flen, value))
+	/* the recorder's plain decimals convert exactly without strtod (most of the parse time);
+	 * a checking pass (convert false) needs only "a number here", not its value */
+	if (number_parse_fast(field, flen, convert ? value : NULL)) {
+		if (!convert)
+			*value = 0.0;
 		return 0;
+	}
 	memcpy(buf, field, flen);
 	buf[flen] = '\0';
 	char *end = NULL;
@@ -238,7 +242,7 @@ static int grow(struct raw_recording *out, size_t *capacity, struct error_info *
 }
 
 static int parse_row(const char *s, size_t n, const char *name, unsigned long lineno, const struct header *h,
-		     double values[COL_KNOWN_COUNT], struct error_info *err)
+		     bool convert, double values[COL_KNOWN_COUNT], struct error_info *err)
 {
 	const char *field;
 	size_t flen;
@@ -253,7 +257,7 @@ static int parse_row(const char *s, size_t n, const char *name, unsigned long li
 		int col = h->map[column++];
 		if (col == COL_IGNORED)
 			continue;
-		int rc = parse_number(field, flen, col, name, lineno, &values[col], err);
+		int rc = parse_number(field, flen, col, name, lineno, convert, &values[col], err);
 		if (rc < 0)
 			return rc;
 	}
@@ -292,7 +296,8 @@ struct csv_state {
 };
 
 /* One line (without its terminator): 0 when it carries no row (comment, blank, the header),
- * 1 with the row in *row, or a negative errno with err naming the line. */
+ * 1 with the row in *row (row NULL: only checked and counted), or a negative errno with err
+ * naming the line. */
 static int line_consume(struct csv_state *st, const char *line, size_t n, unsigned long lineno, struct raw_row *row,
 			struct error_info *err)
 {
@@ -311,7 +316,7 @@ static int line_consume(struct csv_state *st, const char *line, size_t n, unsign
 		values[i] = NAN;
 	bool accel_here = false, mag_here = false;
 
-	int rc = parse_row(line, n, st->name, lineno, &st->h, values, err);
+	int rc = parse_row(line, n, st->name, lineno, &st->h, row != NULL, values, err);
 	if (rc == 0 && st->columns.has_accel)
 		rc = sensor_group_present(&values[COL_AX], COL_AX, st->name, lineno, &accel_here, err);
 	if (rc == 0 && st->columns.has_mag)
@@ -322,6 +327,10 @@ static int line_consume(struct csv_state *st, const char *line, size_t n, unsign
 	st->counts.rows_without_accel += no_accel;
 	st->counts.rows_without_mag += no_mag;
 	st->counts.rows_incomplete += no_accel || no_mag;
+	if (!row) {
+		st->counts.rows++;
+		return 1;
+	}
 
 	struct sample *s = &row->sample;
 	memset(s, 0, sizeof(*s));
@@ -426,6 +435,7 @@ struct raw_csv_reader {
 	char *buf;
 	size_t start, end;       /* unconsumed bytes are buf[start, end) */
 	bool eof, started;
+	bool checking;           /* raw_csv_reader_check: rows are read and thrown away */
 	unsigned long lineno;
 	struct csv_state st;
 };
@@ -480,7 +490,7 @@ int raw_csv_reader_next(struct raw_csv_reader *r, struct raw_row *row, struct er
 		rc = line_consume(&r->st, line, n, r->lineno, row, err);
 		if (rc != 0)
 			return rc;
-		if (r->st.have_header && !row)
+		if (r->st.have_header && !row && !r->checking)
 			return 0;   /* open: stop after the header */
 	}
 	if (rc == 0 && !r->st.have_header)
@@ -513,6 +523,17 @@ int raw_csv_reader_open(const char *path, struct raw_csv_reader **out, struct er
 	return 0;
 fail:
 	raw_csv_reader_close(r);
+	return rc;
+}
+
+int raw_csv_reader_check(struct raw_csv_reader *r, struct error_info *err)
+{
+	int rc;
+
+	r->checking = true;
+	while ((rc = raw_csv_reader_next(r, NULL, err)) == 1)
+		;
+	r->checking = false;
 	return rc;
 }
 

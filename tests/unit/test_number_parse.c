@@ -1,9 +1,9 @@
 /* test_number_parse: number_parse_fast against glibc's strtod, the ground truth: on
  * every text it converts, the double is bit-for-bit strtod's and strtod consumes the whole
  * text; texts outside its grammar or exact range are declined (the caller then uses
- * strtod). Inputs: random doubles printed as the recorder writes them (%.9g, %.6f) and at
- * other precisions (%.15g, %.17g, %e), plain integers, hand-picked edge cases. No tolerance:
- * the same bits. */
+ * strtod), and asked without an output (the checking pass) it answers the same. Inputs:
+ * random doubles printed as the recorder writes them (%.9g, %.6f) and at other precisions
+ * (%.15g, %.17g, %e), plain integers, hand-picked edge cases. No tolerance: the same bits. */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -22,10 +22,13 @@ static void compare(const char *text)
 	char *end;
 	double want = strtod(text, &end);
 
+	bool would = number_parse_fast(text, strlen(text), NULL);   /* the checking pass's question */
 	if (!number_parse_fast(text, strlen(text), &got)) {
 		declined++;
+		wrong += would;
 		return;
 	}
+	wrong += !would;
 	converted++;
 	if (*end != '\0' || memcmp(&got, &want, sizeof(got)) != 0) {
 		if (wrong++ < 20)

@@ -14,7 +14,8 @@
 static unsigned long stream_compared, stream_differed;
 
 /* The streaming reader over the same text, from a file: the same rows bit for bit, the same
- * counts, or the same error (its message names the file where the other names x.csv). */
+ * counts, or the same error (both messages name the file); and its checking pass
+ * (raw_csv_reader_check) the same verdict and row counts. */
 static void stream_check(const char *text, size_t len)
 {
 	char path[] = "/tmp/test_raw_csv_stream_XXXXXX";
@@ -57,6 +58,18 @@ static void stream_check(const char *text, size_t len)
 	}
 	if (wrc != 0 || src != 0)
 		same = same && wrc == src && !strcmp(werr.text, serr.text);
+	/* the checking pass agrees: no error where the parse has none, the same one where it has */
+	struct raw_csv_reader *c = NULL;
+	struct error_info cerr;
+	int crc = raw_csv_reader_open(path, &c, &cerr);
+	if (crc == 0) {
+		crc = raw_csv_reader_check(c, &cerr);
+		if (crc == 0)
+			same = same && raw_csv_reader_counts(c)->rows == (wrc == 0 ? rec.count : i) &&
+			       (wrc != 0 || raw_csv_reader_counts(c)->rows_incomplete == raw_recording_rows_incomplete(&rec));
+	}
+	same = same && crc == wrc && (crc == 0 || !strcmp(cerr.text, werr.text));
+	raw_csv_reader_close(c);
 	stream_compared++;
 	if (!same && stream_differed++ < 10)
 		fprintf(stderr, "stream differs: parse %d '%s', stream %d '%s' after %zu rows\n", wrc,

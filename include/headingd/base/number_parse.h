@@ -13,7 +13,8 @@
 #include <stddef.h>
 
 /* s[0..n) (need not be NUL-terminated) into *out: true when converted, false when the text
- * is not a plain decimal in the exact range (then *out is untouched). */
+ * is not a plain decimal in the exact range (then *out is untouched). out NULL: only whether
+ * it would convert (a checking pass, without the conversion's division). */
 bool number_parse_fast(const char *s, size_t n, double *out);
 
 #endif

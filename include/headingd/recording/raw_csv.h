@@ -81,6 +81,9 @@ const struct raw_csv_columns *raw_csv_reader_columns(const struct raw_csv_reader
 /* The next data row: 1 with *row filled, 0 at the end of the file, or a negative errno with
  * err naming FILE:LINE. */
 int raw_csv_reader_next(struct raw_csv_reader *r, struct raw_row *row, struct error_info *err);
+/* Read the rest of the file checking every line as next() would, without building rows
+ * (cheaper: numbers are checked, not converted): 0 when all are good, or next()'s error. */
+int raw_csv_reader_check(struct raw_csv_reader *r, struct error_info *err);
 const struct raw_csv_counts *raw_csv_reader_counts(const struct raw_csv_reader *r);
 void raw_csv_reader_close(struct raw_csv_reader *r);
 
