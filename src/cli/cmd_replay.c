@@ -1,18 +1,22 @@
 /* cmd_replay: `headingd replay --input RAW.csv|LOG.lcmlog [--channel NAME] [--output OUT.lcmlog]
- * [--calibration CAL.json] [--config CONF] [--date YYYY-MM-DD]`: run a raw recording through
- * the same heading engine the daemon uses and print one compact JSON object per sample, in
- * input order. --output also writes each heading as a headingd.heading_t event on [lcm]
+ * [--format json|csv] [--calibration CAL.json] [--config CONF] [--date YYYY-MM-DD]`: run a raw
+ * recording through the same heading engine the daemon uses and print one compact JSON object
+ * per sample (or, with --format csv, a header and one CSV row of the same fields), in input
+ * order. A CSV is streamed twice, a checking pass and the replay, in memory independent of
+ * its length. --output also writes each heading as a headingd.heading_t event on [lcm]
  * channel into an LCM log, with the original times (from a log: the raw sample's utime and
  * the event's timestamp; from a CSV: t), for lcm-logplayer.
  *
  * Keys, in this order: t, heading_mag, heading_true, heading_grid, declination, convergence,
  * pitch, roll (deg), field (uT), dip (deg), valid, reject (gate names), age (s since the last
  * good heading), declination_flagged, and true_heading_mag, true_pitch, true_roll when the
- * recording has ground-truth columns. Values that do not exist are null: true/grid/
+ * recording has ground-truth columns; numbers fixed-point at the decimals replay_output.h
+ * states (t, age: 6; angles, field: 9). Values that do not exist are null: true/grid/
  * declination/convergence without a [location], heading_mag before the first good sample.
  * Rows lacking accel or mag (their cells empty: a sensor read slower than the other) cannot
  * give a tilt-compensated heading: they are skipped and counted on stderr. A file without
- * both column groups is an error, and so is a malformed number (with its line). With a [location], the geomagnetic reference is
+ * both column groups is an error, and so is a malformed number (with its line, before anything
+ * is printed). With a [location], the geomagnetic reference is
  * computed once, at the site and the recording's date (--date, default today). The
  * disruptor gate never fires here: a recording holds no GPIO state. */
 #include <errno.h>
@@ -23,8 +27,6 @@
 #include <string.h>
 #include <time.h>
 
-#include <jansson.h>
-
 #include "headingd/calib/calib_file.h"
 #include "headingd/cli/commands.h"
 #include "headingd/config/config.h"
@@ -32,6 +34,7 @@
 #include "headingd/config/site_reference.h"
 #include "headingd/engine/heading_engine.h"
 #include "headingd/cli/raw_input.h"
+#include "headingd/cli/replay_output.h"
 #include "headingd/publish/lcm/lcm_heading_log.h"
 #include "headingd/recording/raw_csv.h"
 
@@ -42,13 +45,15 @@ struct replay_options {
 	const char *date;
 	const char *channel;   /* --channel: the raw samples' channel in an LCM log */
 	const char *output;    /* --output: an LCM log of heading_t */
+	enum replay_format format;  /* --format */
 };
 
 static void usage(FILE *out)
 {
 	fprintf(out,
 		"usage: headingd replay --input RAW.csv|LOG.lcmlog [--channel NAME] [--output OUT.lcmlog]\n"
-		"                       [--calibration CAL.json] [--config CONF] [--date YYYY-MM-DD]\n"
+		"                       [--format json|csv] [--calibration CAL.json] [--config CONF]\n"
+		"                       [--date YYYY-MM-DD]\n"
 		"\n"
 		"Compute headings for a raw recording with the daemon's engine: one JSON object per\n"
 		"sample that has accel and mag, in input order, on stdout (rows with the mag or accel\n"
@@ -59,6 +64,8 @@ static void usage(FILE *out)
 		"                       [lcm] raw_channel, else HEADING_RAW)\n"
 		"  --output OUT.lcmlog  also write the headings as headingd.heading_t on CONF's [lcm]\n"
 		"                       channel (default HEADING) into an LCM log, with the original times\n"
+		"  --format json|csv    JSON lines (default), or CSV with a header row of the same fields\n"
+		"                       (empty cells where JSON has null, reject names joined by '|')\n"
 		"  --calibration FILE   calibration JSON (headingd fit); default: uncalibrated\n"
 		"  --config CONF        mount, filter, gate and [location] settings (headingd.conf format)\n"
 		"  --date YYYY-MM-DD    date of the recording for the magnetic model (default: today)\n");
@@ -73,6 +80,7 @@ static int parse_args(int argc, char **argv, struct replay_options *opts)
 		{ "date", required_argument, NULL, 'd' },
 		{ "channel", required_argument, NULL, 'n' },
 		{ "output", required_argument, NULL, 'o' },
+		{ "format", required_argument, NULL, 'f' },
 		{ "help", no_argument, NULL, 'h' },
 		{ NULL, 0, NULL, 0 },
 	};
@@ -80,7 +88,7 @@ static int parse_args(int argc, char **argv, struct replay_options *opts)
 
 	memset(opts, 0, sizeof(*opts));
 	optind = 1;
-	while ((c = getopt_long(argc, argv, "i:c:C:d:n:o:h", long_opts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "i:c:C:d:n:o:f:h", long_opts, NULL)) != -1) {
 		switch (c) {
 		case 'i':
 			opts->input = optarg;
@@ -99,6 +107,12 @@ static int parse_args(int argc, char **argv, struct replay_options *opts)
 			break;
 		case 'o':
 			opts->output = optarg;
+			break;
+		case 'f':
+			if (replay_format_parse(optarg, &opts->format) < 0) {
+				fprintf(stderr, "headingd replay: --format %s: use json or csv\n", optarg);
+				return -1;
+			}
 			break;
 		case 'h':
 			usage(stdout);
@@ -147,73 +161,64 @@ static int reference_compute(const struct config_location *loc, double year, str
 	return rc;
 }
 
-static int set_number(json_t *obj, const char *key, double v)
-{
-	return json_object_set_new(obj, key, isfinite(v) ? json_real(v) : json_null());
-}
-
-static json_t *output_json(const struct heading_output *out, const struct raw_truth *truth)
-{
-	json_t *obj = json_object();
-	json_t *reject = json_array();
-	int f = 0;
-
-	if (!obj || !reject) {
-		json_decref(obj);
-		json_decref(reject);
-		return NULL;
-	}
-	for (unsigned bit = 0; bit < HEADING_REJECT_COUNT; bit++)
-		if (out->reject & (1u << bit))
-			f |= json_array_append_new(reject, json_string(heading_reject_name(bit)));
-	f |= set_number(obj, "t", out->t_s);
-	f |= set_number(obj, "heading_mag", out->heading_mag_deg);
-	f |= set_number(obj, "heading_true", out->heading_true_deg);
-	f |= set_number(obj, "heading_grid", out->heading_grid_deg);
-	f |= set_number(obj, "declination", out->declination_deg);
-	f |= set_number(obj, "convergence", out->convergence_deg);
-	f |= set_number(obj, "pitch", out->pitch_deg);
-	f |= set_number(obj, "roll", out->roll_deg);
-	f |= set_number(obj, "field", out->field_ut);
-	f |= set_number(obj, "dip", out->dip_deg);
-	f |= json_object_set_new(obj, "valid", json_boolean(out->valid));
-	f |= json_object_set_new(obj, "reject", reject);
-	f |= set_number(obj, "age", out->age_s);
-	f |= json_object_set_new(obj, "declination_flagged", json_boolean(out->declination_flagged));
-	if (truth) {
-		f |= set_number(obj, "true_heading_mag", truth->heading_mag_deg);
-		f |= set_number(obj, "true_pitch", truth->pitch_deg);
-		f |= set_number(obj, "true_roll", truth->roll_deg);
-	}
-	if (f) {
-		json_decref(obj);
-		return NULL;
-	}
-	return obj;
-}
-
 /* One heading into --output: a log's sample keeps its utime and event time; a CSV row has
  * only t, which serves as both. */
 static int output_log_write(struct lcm_heading_log *log, const struct heading_output *out,
-			    const struct raw_lcmlog_times *times, size_t i, double t_s, struct error_info *err)
+			    const struct raw_input_row *row, struct error_info *err)
 {
-	int64_t utime_us = i < times->count ? times->utime_us[i] : (int64_t)llround(t_s * 1e6);
-	int64_t event_us = i < times->count ? times->event_us[i] : utime_us;
+	int64_t utime_us = row->has_times ? row->utime_us : (int64_t)llround(row->row.sample.t_s * 1e6);
+	int64_t event_us = row->has_times ? row->event_us : utime_us;
 
 	return lcm_heading_log_write(log, out, utime_us, event_us, err);
+}
+
+/* A first pass reads every row, so that a malformed line anywhere is an error before a
+ * single heading is printed (what a pipeline into a file relies on), in bounded memory. */
+static int input_check(struct raw_input *in, const char *path, struct error_info *err)
+{
+	if (!in->csv)   /* a log was read and checked whole */
+		return 0;
+	int rc = raw_csv_reader_check(in->csv, err);
+	return rc < 0 ? rc : raw_input_rewind(in, path, err);
+}
+
+/* Lines are formatted straight into one buffer that goes to stdout in large writes: a
+ * stdio call per line (its locking) was a visible share of replay's time. */
+struct output_buffer {
+	char data[1 << 17];
+	size_t len;
+};
+
+static int output_flush(struct output_buffer *o)
+{
+	if (o->len && fwrite(o->data, 1, o->len, stdout) != o->len) {
+		fprintf(stderr, "headingd replay: cannot write to stdout\n");
+		return -EIO;
+	}
+	o->len = 0;
+	return 0;
+}
+
+/* Room for one more line: the buffer's free tail, flushed first when it is short. */
+static char *output_room(struct output_buffer *o)
+{
+	if (sizeof(o->data) - o->len < REPLAY_OUTPUT_LINE_MAX && output_flush(o) < 0)
+		return NULL;
+	return o->data + o->len;
 }
 
 int cmd_replay_main(int argc, char **argv)
 {
 	struct replay_options opts;
 	struct headingd_config *cfg = NULL;
-	struct raw_recording rec = { 0 };
-	struct raw_lcmlog_times times = { 0 };
+	struct raw_input in = { 0 };
 	struct lcm_heading_log *log = NULL;
 	struct calibration cal;
 	struct heading_reference ref;
 	struct heading_engine engine;
 	struct error_info err;
+	static struct output_buffer output;
+	char *room;
 	int status = 1;
 
 	int rc = parse_args(argc, argv, &opts);
@@ -255,15 +260,17 @@ int cmd_replay_main(int argc, char **argv)
 		goto out;
 	}
 
-	if (raw_input_read(opts.input, opts.channel, opts.config, &rec, &times, &err) < 0) {
+	if (raw_input_open(opts.input, opts.channel, opts.config, &in, &err) < 0 ||
+	    input_check(&in, opts.input, &err) < 0) {
 		fprintf(stderr, "headingd replay: %s\n", err.text);
 		goto out;
 	}
-	if (!rec.has_accel || !rec.has_mag) {
+	const struct raw_csv_columns *cols = raw_input_columns(&in);
+	if (!cols->has_accel || !cols->has_mag) {
 		fprintf(stderr,
 			"headingd replay: %s has no %s columns: a tilt-compensated heading needs both the "
 			"accelerometer (ax,ay,az) and the magnetometer (mx,my,mz)\n",
-			opts.input, rec.has_accel ? "mx,my,mz" : "ax,ay,az");
+			opts.input, cols->has_accel ? "mx,my,mz" : "ax,ay,az");
 		goto out;
 	}
 
@@ -272,40 +279,43 @@ int cmd_replay_main(int argc, char **argv)
 		goto out;
 	}
 
+	if (!(room = output_room(&output)))
+		goto out;
+	output.len += replay_output_header(opts.format, cols->has_truth, room);
 	heading_engine_init(&engine, &cfg->engine, opts.calibration ? &cal : NULL, &ref);
-	for (size_t i = 0; i < rec.count; i++) {
-		const struct sample *s = &rec.samples[i];
+	struct raw_input_row row;
+	while ((rc = raw_input_next(&in, &row, &err)) == 1) {
+		const struct sample *s = &row.row.sample;
 		struct heading_output out;
-		if (rec.has_motion && isfinite(rec.motion[i].speed_mps))
-			heading_engine_set_motion(&engine, &(struct motion_input){ s->t_s, rec.motion[i].speed_mps,
-										   rec.motion[i].yaw_rate_dps, s->t_s });
+		if (cols->has_motion && isfinite(row.row.motion.speed_mps))
+			heading_engine_set_motion(&engine, &(struct motion_input){ s->t_s, row.row.motion.speed_mps,
+										   row.row.motion.yaw_rate_dps, s->t_s });
 		if (!s->has_accel || !s->has_mag)
 			continue;
 		heading_engine_step(&engine, s, false, &out);
-		if (log && output_log_write(log, &out, &times, i, s->t_s, &err) < 0) {
+		if (log && output_log_write(log, &out, &row, &err) < 0) {
 			fprintf(stderr, "headingd replay: %s\n", err.text);
 			goto out;
 		}
-		json_t *obj = output_json(&out, rec.has_truth ? &rec.truth[i] : NULL);
-		if (!obj) {
-			fprintf(stderr, "headingd replay: out of memory building JSON\n");
+		if (!(room = output_room(&output)))
 			goto out;
-		}
-		int dump = json_dumpf(obj, stdout, JSON_COMPACT | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(12));
-		json_decref(obj);
-		if (dump < 0 || putchar('\n') == EOF) {
-			fprintf(stderr, "headingd replay: cannot write to stdout\n");
-			goto out;
-		}
+		output.len += replay_output_line(opts.format, &out, cols->has_truth ? &row.row.truth : NULL, room);
 	}
+	if (rc < 0) {   /* the file changed since the first pass */
+		fprintf(stderr, "headingd replay: %s\n", err.text);
+		goto out;
+	}
+	if (output_flush(&output) < 0)
+		goto out;
 	if (fflush(stdout) != 0) {
 		fprintf(stderr, "headingd replay: cannot write to stdout\n");
 		goto out;
 	}
-	if (rec.rows_without_mag || rec.rows_without_accel)
+	const struct raw_csv_counts *counts = raw_input_counts(&in);
+	if (counts->rows_without_mag || counts->rows_without_accel)
 		fprintf(stderr, "headingd replay: %s: skipped %zu of %zu rows: %zu without a magnetometer reading "
 			"(mx,my,mz empty), %zu without an accelerometer reading (ax,ay,az empty)\n", opts.input,
-			raw_recording_rows_incomplete(&rec), rec.count, rec.rows_without_mag, rec.rows_without_accel);
+			counts->rows_incomplete, counts->rows, counts->rows_without_mag, counts->rows_without_accel);
 	if (lcm_heading_log_close(log, &err) < 0) {
 		log = NULL;
 		fprintf(stderr, "headingd replay: %s\n", err.text);
@@ -315,8 +325,7 @@ int cmd_replay_main(int argc, char **argv)
 	status = 0;
 out:
 	lcm_heading_log_close(log, NULL);
-	raw_lcmlog_times_free(&times);
-	raw_recording_free(&rec);
+	raw_input_close(&in);
 	free(cfg);
 	return status;
 }
