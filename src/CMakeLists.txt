@@ -60,9 +60,11 @@ headingd_layer(publish_lcm publish/lcm LINKS headingd_engine_face headingd_base 
   PkgConfig::LCM)
 headingd_layer(config config LINKS headingd_engine headingd_sensor headingd_sim headingd_geo headingd_base
   PkgConfig::INIH)
+# The daemon runs recalibration fits on a thread (daemon_fit_worker).
+find_package(Threads REQUIRED)
 headingd_layer(daemon daemon LINKS headingd_config headingd_publish_socket headingd_publish_lcm
   headingd_recording headingd_sim headingd_sensor headingd_geo headingd_calib headingd_engine headingd_base
-  PkgConfig::SYSTEMD PkgConfig::JANSSON)
+  PkgConfig::SYSTEMD PkgConfig::JANSSON Threads::Threads)
 headingd_layer(cli cli EXCLUDE main.c LINKS headingd_daemon)
 
 # Everything, for tests, fuzzers and tools.

@@ -59,6 +59,7 @@ struct daemon {
 	unsigned long sensor_recoveries_seen; /* sensor.recoveries the engine was told of */
 	struct heading_engine engine;
 	struct daemon_calibration calibration;
+	bool calibration_ready;
 	struct socket_server *server;
 	struct lcm_publisher lcm;
 	struct daemon_motion motion;          /* odometry in */
@@ -362,6 +363,16 @@ static void on_disconnected(void *user, uint64_t client_id)
 
 static void on_sample_timer(void *ctx, int fd, uint32_t events);
 
+/* A recalibration fit ended on its thread: its reply goes to the client that asked. */
+static void on_fit_finished(void *ctx, int fd, uint32_t events)
+{
+	struct daemon *d = ctx;
+
+	(void)fd;
+	(void)events;
+	daemon_calibration_fit_finished(&d->calibration, d->server);
+}
+
 /* Sampling and publishing come first: a sample due while clients kept the loop busy is taken
  * before their requests (the timer fd is non-blocking; nothing due, nothing read). */
 static void on_socket(void *ctx, int fd, uint32_t events)
@@ -663,7 +674,13 @@ static int daemon_open(struct daemon *d, struct error_info *err)
 		return error_info_set(err, rc, "cannot set up the sensor: %s", strerror(-rc));
 	d->sensor_ready = true;
 	heading_engine_init(&d->engine, &d->cfg.engine, NULL, NULL);
-	daemon_calibration_init(&d->calibration, &d->engine, note_of(d));
+	rc = daemon_calibration_init(&d->calibration, &d->engine, note_of(d), err);
+	d->calibration_ready = true;
+	if (rc < 0)
+		return rc;
+	rc = fd_watch(d, daemon_calibration_fd(&d->calibration), on_fit_finished, err);
+	if (rc < 0)
+		return rc;
 	daemon_calibration_load(&d->calibration, d->cfg.calibration.file);
 	rc = socket_open(d, err);
 	if (rc < 0)
@@ -696,7 +713,11 @@ static void daemon_close(struct daemon *d)
 	daemon_motion_close(&d->motion);
 	lcm_publisher_close(&d->lcm);
 	socket_close(d);
-	daemon_calibration_free(&d->calibration);
+	if (d->calibration_ready) {
+		event_loop_remove(&d->loop, daemon_calibration_fd(&d->calibration));
+		daemon_calibration_free(&d->calibration);
+	}
+	d->calibration_ready = false;
 	if (d->sensor_ready)
 		sensor_link_close(&d->sensor);
 	d->sensor_ready = false;

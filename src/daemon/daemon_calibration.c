@@ -5,10 +5,13 @@
  *            -> {"state":"collecting"}; then progress objects pushed to that client every
  *            0.5 s: {"state":"collecting","coverage":0..1,"goal":..,"samples":n,"guidance":..}
  *            and {"state":"ready"} once the coverage goal is reached, {"state":"timeout"}.
- *   fit      -> {"state":"fitted","report":{...}} (report.accepted says if it may be applied)
+ *   fit      -> at once {"action":"progress","state":"fitting"} (the fit runs on its own thread:
+ *            sampling and every client go on; progress objects keep coming every 0.5 s with
+ *            state "fitting"), then {"action":"fit","state":"fitted","report":{...}}
+ *            (report.accepted says if it may be applied), or an ERROR for the fit
  *   apply    -> saves atomically (previous file kept as .bak) and applies at once:
  *            {"state":"applied","path":..}
- *   cancel   -> {"state":"cancelled"}: nothing changes
+ *   cancel   -> {"state":"cancelled"}: nothing changes (a fit running is dropped)
  *   rollback -> restores the .bak and applies it: {"state":"rolled-back"}
  *   progress -> the current progress object
  * Only authorised peers get here (socket_server checks peer_auth for calibrate). */
@@ -48,11 +51,18 @@ static double site_inclination_deg(const struct heading_engine *engine)
 	return engine->reference.has_location ? engine->reference.inclination_deg : NAN;
 }
 
-void daemon_calibration_init(struct daemon_calibration *c, struct heading_engine *engine, struct daemon_note note)
+int daemon_calibration_init(struct daemon_calibration *c, struct heading_engine *engine, struct daemon_note note,
+			    struct error_info *err)
 {
 	memset(c, 0, sizeof(*c));
 	c->engine = engine;
 	c->note = note;
+	return daemon_fit_worker_init(&c->worker, err);
+}
+
+int daemon_calibration_fd(const struct daemon_calibration *c)
+{
+	return daemon_fit_worker_fd(&c->worker);
 }
 
 /* A damaged file (rc < 0, not -ENOENT): with a good calibration in force (a reload, an
@@ -109,8 +119,13 @@ void daemon_calibration_load(struct daemon_calibration *c, const char *path)
 
 /* --- recalibration --- */
 
-static void recal_reset(struct daemon_recalibration *r)
+/* Ends the session; a fit still running is dropped (its thread is joined when it ends). */
+static void recal_reset(struct daemon_calibration *c)
 {
+	struct daemon_recalibration *r = &c->recal;
+
+	if (r->fitting)
+		daemon_fit_worker_cancel(&c->worker, r->fit_id);
 	if (r->session.samples)
 		calib_session_free(&r->session);
 	free(r->candidate_json);
@@ -145,6 +160,8 @@ static json_t *reply(const char *action, const char *state, const char *key, jso
 
 static const char *recal_state(const struct daemon_recalibration *r, double now_s)
 {
+	if (r->fitting)
+		return "fitting";
 	if (r->fitted)
 		return "fitted";
 	if (calib_session_goal_reached(&r->session))
@@ -163,7 +180,7 @@ void daemon_calibration_offer(struct daemon_calibration *c, const struct sample 
 
 	if (!r->active || r->fitted)
 		return;
-	if (strcmp(recal_state(r, now_s), "collecting") == 0)
+	if (!r->fitting && strcmp(recal_state(r, now_s), "collecting") == 0)
 		calib_session_offer(&r->session, s);
 	if (now_s - r->last_progress_s < PROGRESS_INTERVAL_S)
 		return;
@@ -173,7 +190,7 @@ void daemon_calibration_offer(struct daemon_calibration *c, const struct sample 
 	msg = progress_object(r, "progress", state, now_s);
 	if (socket_server_send(server, r->client_id, msg) == -ENOENT) {
 		log_info("calibration: the client went away; cancelled");
-		recal_reset(r);
+		recal_reset(c);
 	}
 	json_decref(msg);
 }
@@ -194,7 +211,7 @@ static json_t *action_start(struct daemon_calibration *c, const struct socket_co
 							       "sphere, planar or minmax");
 	if (r->active)
 		log_info("calibration: restarted by client %llu", (unsigned long long)peer->client_id);
-	recal_reset(r);
+	recal_reset(c);
 	calib_session_config_defaults(&cfg);
 	cfg.planar = parsed == CALIB_METHOD_PLANAR;
 	if (c->engine->reference.has_location)
@@ -226,39 +243,24 @@ static json_t *samples_json(const struct calib_session *session, size_t max)
 	return arr;
 }
 
-static json_t *action_fit(struct daemon_calibration *c, const struct config_calibration *cfg,
-			  const char *sensor_part, const struct socket_command *cmd)
+/* The fit's reply from its outcome; an accepted fit becomes the candidate to apply. */
+static json_t *fit_reply(struct daemon_calibration *c, const struct daemon_fit_outcome *done)
 {
 	struct daemon_recalibration *r = &c->recal;
-	struct calib_pipeline_options opt;
-	struct calib_pipeline_result *res = calloc(1, sizeof(*res));
+	const struct calib_pipeline_result *res = done->res;
 	struct error_info err;
 	json_t *out;
 	char *text = NULL;
 	size_t len = 0;
 	FILE *mem;
 
-	if (!res)
-		return socket_protocol_build_error("calibrate", "out of memory");
-	calib_pipeline_options_defaults(&opt);
-	calib_method_parse(r->method, &opt.method);
-	opt.accel = r->accel;
-	opt.max_residual_pct = cfg->max_residual_pct;
-	opt.sensor_part = sensor_part;
-	if (c->engine->reference.has_location) {
-		opt.expected_field_ut = c->engine->reference.total_field_ut;
-		opt.inclination_deg = c->engine->reference.inclination_deg;
-	}
-	if (calib_pipeline_run(r->session.samples, r->session.count, &opt, res, &err) < 0) {
-		free(res);
-		return socket_protocol_build_error("calibrate", err.text);
-	}
+	if (done->rc < 0)
+		return socket_protocol_build_error("calibrate", done->err.text);
 	mem = open_memstream(&text, &len);
 	if (!mem || calib_file_write(mem, &res->calibration, &res->meta, &err) < 0) {
 		if (mem)
 			fclose(mem);
 		free(text);
-		free(res);
 		return socket_protocol_build_error("calibrate", "cannot serialise the calibration");
 	}
 	fclose(mem);
@@ -266,7 +268,7 @@ static json_t *action_fit(struct daemon_calibration *c, const struct config_cali
 	/* As text, not as an object: the socket prints numbers with 12 digits, which would
 	 * break the file's checksum. */
 	json_object_set_new(out, "file", json_string(text));
-	if (json_is_true(json_object_get(cmd->args, "samples")))
+	if (r->fit_samples)
 		json_object_set_new(out, "samples", samples_json(&r->session, 500));
 	free(r->candidate_json);
 	r->candidate_json = NULL;
@@ -278,10 +280,62 @@ static json_t *action_fit(struct daemon_calibration *c, const struct config_cali
 	} else {
 		free(text);
 	}
-	log_info("calibration: %s fit on %zu samples: %s (%s)", calib_method_name(res->fit.method),
-		 r->session.count, res->quality.accepted ? "accepted" : "rejected", res->quality.reasons);
-	free(res);
+	log_info("calibration: %s fit on %zu samples in %.2f s: %s (%s)", calib_method_name(res->fit.method),
+		 r->session.count, done->elapsed_s, res->quality.accepted ? "accepted" : "rejected",
+		 res->quality.reasons);
 	return out;
+}
+
+/* Starts the fit on the worker over a copy of the session's samples; the reply comes from
+ * daemon_calibration_fit_finished. */
+static json_t *action_fit(struct daemon_calibration *c, const struct config_calibration *cfg,
+			  const char *sensor_part, const struct socket_command *cmd, double now_s)
+{
+	struct daemon_recalibration *r = &c->recal;
+	struct calib_pipeline_options opt;
+	struct error_info err;
+
+	if (r->fitting)
+		return socket_protocol_build_error("calibrate", "a fit is already running: wait for its reply, or "
+							       "cancel");
+	calib_pipeline_options_defaults(&opt);
+	calib_method_parse(r->method, &opt.method);
+	opt.accel = r->accel;
+	opt.max_residual_pct = cfg->max_residual_pct;
+	opt.sensor_part = sensor_part;
+	if (c->engine->reference.has_location) {
+		opt.expected_field_ut = c->engine->reference.total_field_ut;
+		opt.inclination_deg = c->engine->reference.inclination_deg;
+	}
+	if (daemon_fit_worker_start(&c->worker, r->session.samples, r->session.count, &opt, &r->fit_id, &err) < 0)
+		return socket_protocol_build_error("calibrate", err.text);
+	r->fitting = true;
+	r->fitted = false;
+	r->fit_samples = json_is_true(json_object_get(cmd->args, "samples"));
+	return progress_object(r, "progress", "fitting", now_s);
+}
+
+void daemon_calibration_fit_finished(struct daemon_calibration *c, struct socket_server *server)
+{
+	struct daemon_recalibration *r = &c->recal;
+	struct daemon_fit_outcome done;
+	json_t *msg;
+
+	while (daemon_fit_worker_collect(&c->worker, &done) == 1) {
+		/* not cancelled, so it is the session's fit: only one runs per session */
+		if (!r->active || !r->fitting || done.id != r->fit_id) {
+			free(done.res);
+			continue;
+		}
+		r->fitting = false;
+		msg = fit_reply(c, &done);
+		free(done.res);
+		if (socket_server_send(server, r->client_id, msg) == -ENOENT) {
+			log_info("calibration: the client went away; cancelled");
+			recal_reset(c);
+		}
+		json_decref(msg);
+	}
 }
 
 static json_t *action_apply(struct daemon_calibration *c, const char *path)
@@ -289,13 +343,15 @@ static json_t *action_apply(struct daemon_calibration *c, const char *path)
 	struct daemon_recalibration *r = &c->recal;
 	struct error_info err;
 
+	if (r->fitting)
+		return socket_protocol_build_error("calibrate", "the fit is still running: apply after its reply");
 	if (!r->fitted || !r->candidate_json)
 		return socket_protocol_build_error("calibrate", "nothing to apply: run the fit first, and only an "
 							       "accepted fit can be applied");
 	if (atomic_file_replace(path, r->candidate_json, strlen(r->candidate_json), 0644, true, &err) < 0)
 		return socket_protocol_build_error("calibrate", err.text);
 	log_info("calibration: saved to %s (previous kept as %s.bak) and applied", path, path);
-	recal_reset(r);
+	recal_reset(c);
 	daemon_calibration_load(c, path);
 	return reply("apply", "applied", "path", json_string(path));
 }
@@ -336,7 +392,7 @@ json_t *daemon_calibration_command(struct daemon_calibration *c, const struct co
 	if (!strcmp(action, "start"))
 		return action_start(c, cmd, peer, now_s);
 	if (!strcmp(action, "rollback")) {
-		recal_reset(r);
+		recal_reset(c);
 		return action_rollback(c, cfg->file);
 	}
 	if (!r->active)
@@ -348,12 +404,12 @@ json_t *daemon_calibration_command(struct daemon_calibration *c, const struct co
 		return progress_object(r, "progress", recal_state(r, now_s), now_s);
 	}
 	if (!strcmp(action, "cancel")) {
-		recal_reset(r);
+		recal_reset(c);
 		log_info("calibration: cancelled; the previous calibration stays in force");
 		return reply("cancel", "cancelled", NULL, NULL);
 	}
 	if (!strcmp(action, "fit"))
-		return action_fit(c, cfg, sensor_part, cmd);
+		return action_fit(c, cfg, sensor_part, cmd, now_s);
 	if (!strcmp(action, "apply"))
 		return action_apply(c, cfg->file);
 	return socket_protocol_build_error("calibrate", "unknown action: start, progress, fit, apply, cancel, rollback");
@@ -363,11 +419,12 @@ void daemon_calibration_client_gone(struct daemon_calibration *c, uint64_t clien
 {
 	if (c->recal.active && c->recal.client_id == client_id) {
 		log_info("calibration: the client went away; cancelled");
-		recal_reset(&c->recal);
+		recal_reset(c);
 	}
 }
 
 void daemon_calibration_free(struct daemon_calibration *c)
 {
-	recal_reset(&c->recal);
+	recal_reset(c);
+	daemon_fit_worker_close(&c->worker);
 }

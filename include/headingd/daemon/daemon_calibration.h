@@ -4,6 +4,10 @@
  * user tumbles the robot, fit with the heading engine's ladder, save atomically and apply at
  * once, or roll back to the previous file.
  *
+ * The fit runs on a thread of its own (daemon_fit_worker), so sampling and the other clients
+ * go on meanwhile: the loop watches daemon_calibration_fd and calls
+ * daemon_calibration_fit_finished when it is readable, which sends the fit's reply.
+ *
  * A leaf of the daemon: it is given the engine its calibrations go to and a note for the
  * problems it finds; the time, the file's settings and the socket server come with each call. */
 #ifndef HEADINGD_DAEMON_CALIBRATION_H
@@ -17,6 +21,7 @@
 #include "headingd/base/sample.h"
 #include "headingd/calib/calib_session.h"
 #include "headingd/config/config.h"
+#include "headingd/daemon/daemon_fit_worker.h"
 #include "headingd/daemon/daemon_note.h"
 #include "headingd/engine/heading_engine.h"
 #include "headingd/publish/socket/socket_protocol.h"
@@ -43,6 +48,9 @@ struct daemon_recalibration {
 	double timeout_s;
 	double last_progress_s;
 	struct calib_session session;
+	bool fitting;                /* a fit runs on the worker: collection has stopped */
+	uint64_t fit_id;             /* its daemon_fit_worker job */
+	bool fit_samples;            /* its reply carries raw samples for the SVG report */
 	bool fitted;                 /* a fit is ready to apply */
 	struct calibration candidate;
 	char *candidate_json;        /* the file text to save on apply */
@@ -54,10 +62,18 @@ struct daemon_calibration {
 	struct heading_engine *engine;   /* where a loaded calibration goes; its site reference */
 	struct daemon_note note;         /* a refused file is noted here */
 	unsigned long files_refused;     /* damaged or implausible files refused (start, reload, apply) */
+	struct daemon_fit_worker worker; /* where fits run */
 };
 
-/* Before the first load. Nothing to undo but daemon_calibration_free. */
-void daemon_calibration_init(struct daemon_calibration *c, struct heading_engine *engine, struct daemon_note note);
+/* Before the first load; 0, or a negative errno with err filled when the fit's eventfd cannot
+ * be had. Either way daemon_calibration_free undoes it. */
+int daemon_calibration_init(struct daemon_calibration *c, struct heading_engine *engine, struct daemon_note note,
+			    struct error_info *err);
+/* Readable (EPOLLIN) when a fit has finished: then call daemon_calibration_fit_finished. */
+int daemon_calibration_fd(const struct daemon_calibration *c);
+/* Collect the finished fits and send the reply of the one still wanted to its client
+ * through server ({"action":"fit","state":"fitted",...} or an ERROR). */
+void daemon_calibration_fit_finished(struct daemon_calibration *c, struct socket_server *server);
 /* Load the file at path into the engine: identity when absent; when damaged, the
  * calibration in force stays if there is one, else identity with every heading flagged
  * "calibration" (HEADING_REJECT_CALIBRATION). */
@@ -67,12 +83,15 @@ void daemon_calibration_load(struct daemon_calibration *c, const char *path);
 void daemon_calibration_offer(struct daemon_calibration *c, const struct sample *s, struct socket_server *server,
 			      double now_s);
 /* {"cmd":"calibrate","action":...}: start, progress, cancel, fit, apply, rollback. cfg gives
- * the file and the fit's limit, sensor_part the part's name for the file ("" = unknown). */
+ * the file and the fit's limit, sensor_part the part's name for the file ("" = unknown).
+ * "fit" starts the fit and answers {"action":"progress","state":"fitting"} at once; its own
+ * reply follows from daemon_calibration_fit_finished. */
 json_t *daemon_calibration_command(struct daemon_calibration *c, const struct config_calibration *cfg,
 				   const char *sensor_part, const struct socket_command *cmd,
 				   const struct socket_peer *peer, double now_s);
-/* The client that started a recalibration went away: cancel it. */
+/* The client that started a recalibration went away: cancel it (a fit running is dropped). */
 void daemon_calibration_client_gone(struct daemon_calibration *c, uint64_t client_id);
+/* Cancels a fit running and waits for its thread (at most one fit step). */
 void daemon_calibration_free(struct daemon_calibration *c);
 
 #endif
