@@ -10,14 +10,17 @@
 # measures what a bare 100 Hz timer loop costs on this machine right now (the floor every
 # 100 Hz daemon pays, large and drifting on a virtual machine), and the same loop writing one
 # line per tick to as many reader processes as the daemon has watchers.
-# Targets: <= 1 % of one core, p99 <= 2 ms, RSS <= 10 MB.
+# Targets: <= 1 % of one core, p99 <= 2 ms, RSS <= 10 MB, and at most 1.5x the floor with
+# the same watchers (printed as "ratio to the floor").
 # For a breakdown of where the time goes, vary the load (defaults are the target's setup):
+#   BENCH_RATE_HZ=HZ (sample rate, default 100; the floors run at the same rate),
 #   BENCH_CLIENTS=N (socket watchers, default 4), BENCH_LCM_URL=URL (default LCM's udpm with
 #   ttl=0; memq:// keeps LCM in-process), BENCH_LCM_SUBSCRIBER=0 (no LCM subscriber process),
 #   BENCH_MOTION_URL=URL (listen for odometry, [motion] channel MOTION, on URL; "lcm" = the
 #   same URL as the publisher, so the daemon also receives its own HEADING messages).
 set -euo pipefail
 clients=${BENCH_CLIENTS:-4}
+rate=${BENCH_RATE_HZ:-100}
 lcm_url=${BENCH_LCM_URL:-udpm://239.255.76.67:7667?ttl=0}
 lcm_subscriber=${BENCH_LCM_SUBSCRIBER:-1}
 motion_url=${BENCH_MOTION_URL:-}
@@ -46,7 +49,7 @@ trap 'for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; rm -rf "$wo
 cat >"$work/bench.conf" <<CONF
 [sensor]
 bus = sim
-rate_hz = 100
+rate_hz = $rate
 [sim]
 motion = drive
 [lcm]
@@ -56,8 +59,8 @@ $motion_conf
 level = warning
 CONF
 sock="$work/headingd.sock"
-floor_before=$("$build/tools/bench_timer_floor" 5)
-floor_send_before=$("$build/tools/bench_timer_floor" 5 "$clients")
+floor_before=$("$build/tools/bench_timer_floor" 5 0 "$rate")
+floor_send_before=$("$build/tools/bench_timer_floor" 5 "$clients" "$rate")
 "$build/headingd" run --config "$work/bench.conf" --socket "$sock" --state-dir "$work" --seconds $((secs + 5)) \
 	2>"$work/daemon.log" &
 dpid=$!
@@ -95,9 +98,9 @@ rss=$(awk '/VmRSS/ {print $2}' "/proc/$dpid/status")
 hwm=$(awk '/VmHWM/ {print $2}' "/proc/$dpid/status")
 for p in "${pids[@]:1:$clients}"; do wait "$p" || true; done
 wait "$dpid" || true
-floor_after=$("$build/tools/bench_timer_floor" 5)
-floor_send_after=$("$build/tools/bench_timer_floor" 5 "$clients")
-echo "load: $clients socket watchers, LCM $lcm_url, LCM subscriber $([ "$lcm_subscriber" = 1 ] && echo yes || echo no), odometry listener ${BENCH_MOTION_URL:-none}"
+floor_after=$("$build/tools/bench_timer_floor" 5 0 "$rate")
+floor_send_after=$("$build/tools/bench_timer_floor" 5 "$clients" "$rate")
+echo "load: $rate Hz, $clients socket watchers, LCM $lcm_url, LCM subscriber $([ "$lcm_subscriber" = 1 ] && echo yes || echo no), odometry listener ${BENCH_MOTION_URL:-none}"
 python3 - "$t0" "$t1" "$c0" "$c1" "$s0" "$s1" "$hz" "$rss" "$hwm" "$u0" "$u1" "$n0" "$n1" \
 	"$floor_before" "$floor_after" "$floor_send_before" "$floor_send_after" $(ls "$work"/client*.out 2>/dev/null) <<PY
 import json, sys
@@ -119,11 +122,13 @@ sched_s = (n1 - n0) / 1e9
 print(f"CPU (scheduler's ns count, /proc/PID/schedstat): {100 * sched_s / wall:.3f} % of one core, "
       f"{1e6 * sched_s / n:.1f} us per sample")
 floor = sum(floors) / len(floors)
-print(f"  this machine's floor for any 100 Hz loop (tools/bench_timer_floor, before and after): "
+print(f"  this machine's floor for any {$rate} Hz loop (tools/bench_timer_floor, before and after): "
       f"{floors[0]:.3f} % and {floors[1]:.3f} %; the daemon above it: {100 * sched_s / wall - floor:.3f} %")
 send_floor = sum(send_floors) / len(send_floors)
 print(f"  the same loop writing a 336-byte line to {$clients} reader processes per tick: "
       f"{send_floors[0]:.3f} % and {send_floors[1]:.3f} %; the daemon above it: {100 * sched_s / wall - send_floor:.3f} %")
+print(f"ratio to the floor: {100 * sched_s / wall / send_floor:.2f}x (the daemon's schedstat CPU over the mean of the "
+      f"{$rate} Hz loop writing to {$clients} readers; target <= 1.5x)")
 print(f"context switches per sample: {($v1 - $v0) / n:.2f} voluntary (waits for the next tick), "
       f"{($nv1 - $nv0) / n:.2f} involuntary (preempted, e.g. by a client it woke)")
 print(f"RSS: VmRSS {rss / 1024:.2f} MB, VmHWM {hwm / 1024:.2f} MB (target <= 10 MB)")

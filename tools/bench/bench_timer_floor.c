@@ -5,7 +5,8 @@
  * prints it next to the daemon's CPU: on a virtual machine a wake-up costs several times what
  * it does on a Raspberry Pi, and this floor drifts with the host's load, so the daemon's own
  * share is its CPU minus this one.
- * usage: bench_timer_floor SECONDS [READERS]     prints "floor_pct P us_per_tick U" */
+ * usage: bench_timer_floor SECONDS [READERS [RATE_HZ]]   (default rate 100 Hz)
+ * prints "floor_pct P us_per_tick U" */
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -17,7 +18,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#define RATE_HZ 100
+#define DEFAULT_RATE_HZ 100
 #define MAX_READERS 16
 #define LINE_BYTES 336 /* a HEADING line as headingd sends it */
 
@@ -54,20 +55,26 @@ static int reader_start(void)
 
 int main(int argc, char **argv)
 {
-	struct itimerspec period = { { 0, 1000000000L / RATE_HZ }, { 0, 1000000000L / RATE_HZ } };
 	struct epoll_event ev = { .events = EPOLLIN };
 	int seconds = argc > 1 ? atoi(argv[1]) : 5;
 	int readers = argc > 2 ? atoi(argv[2]) : 0;
+	int rate_hz = argc > 3 ? atoi(argv[3]) : DEFAULT_RATE_HZ;
+	struct itimerspec period;
 	int reader_fd[MAX_READERS];
 	char line[LINE_BYTES];
 	int tfd, efd;
 	double start, used;
 	long ticks;
 
-	if (seconds <= 0 || readers < 0 || readers > MAX_READERS) {
-		fprintf(stderr, "usage: bench_timer_floor SECONDS [READERS (0-%d)]\n", MAX_READERS);
+	if (seconds <= 0 || readers < 0 || readers > MAX_READERS || rate_hz < 1 || rate_hz > 10000) {
+		fprintf(stderr, "usage: bench_timer_floor SECONDS [READERS (0-%d) [RATE_HZ (1-10000)]]\n", MAX_READERS);
 		return 1;
 	}
+	memset(&period, 0, sizeof(period));
+	period.it_interval.tv_nsec = 1000000000L / rate_hz;
+	if (rate_hz == 1)
+		period.it_interval = (struct timespec){ 1, 0 };
+	period.it_value = period.it_interval;
 	for (int i = 0; i < readers; i++) {
 		reader_fd[i] = reader_start();
 		if (reader_fd[i] < 0) {
@@ -85,7 +92,7 @@ int main(int argc, char **argv)
 	memset(line, 'x', sizeof(line) - 1);
 	line[sizeof(line) - 1] = '\n';
 	start = cpu_s();
-	for (ticks = 0; ticks < (long)seconds * RATE_HZ;) {
+	for (ticks = 0; ticks < (long)seconds * rate_hz;) {
 		uint64_t expirations;
 
 		if (epoll_wait(efd, &ev, 1, 1000) != 1 || read(tfd, &expirations, sizeof(expirations)) <= 0)
