@@ -46,15 +46,25 @@ ip route add 224.0.0.0/4 dev lo
 work=$(mktemp -d /tmp/headingd-bench.XXXXXX)
 pids=()
 trap 'for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; rm -rf "$work"' EXIT
+# the accelerometer's data rate at or above the poll rate (the magnetometer follows it by itself)
+accel_odr=100
+for odr in 100 200 400 1344; do
+	accel_odr=$odr
+	awk -v o="$odr" -v r="$rate" 'BEGIN { exit !(o >= r) }' && break
+done
 cat >"$work/bench.conf" <<CONF
 [sensor]
 bus = sim
 rate_hz = $rate
+accel_odr_hz = $accel_odr
 [sim]
 motion = drive
 [lcm]
 url = $lcm_url
 $motion_conf
+[socket]
+max_clients = $((clients + 8))
+max_clients_per_uid = 0
 [log]
 level = warning
 CONF
