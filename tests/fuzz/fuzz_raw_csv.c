@@ -101,14 +101,23 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 		FUZZ_REQUIRE(rec.has_accel || rec.has_mag, "neither accel nor mag");
 		FUZZ_REQUIRE(rec.count == 0 || rec.samples != NULL, "rows without storage");
 		FUZZ_REQUIRE(rec.has_truth == (rec.truth != NULL) || rec.count == 0, "truth storage");
+		size_t without_accel = 0, without_mag = 0;
+
 		for (size_t i = 0; i < rec.count; i++) {
 			const struct sample *s = &rec.samples[i];
 
 			FUZZ_REQUIRE(isfinite(s->t_s), "row %zu t", i);
 			for (int k = 0; k < 3; k++)
 				FUZZ_REQUIRE(isfinite(s->accel_mps2[k]) && isfinite(s->mag_ut[k]), "row %zu value", i);
-			FUZZ_REQUIRE(s->has_accel == rec.has_accel && s->has_mag == rec.has_mag, "row %zu flags", i);
+			/* a row has a group only when the file has its columns; a row without the
+			 * reading (its three cells empty) is one of those counted */
+			FUZZ_REQUIRE((!s->has_accel || rec.has_accel) && (!s->has_mag || rec.has_mag), "row %zu flags", i);
+			without_accel += rec.has_accel && !s->has_accel;
+			without_mag += rec.has_mag && !s->has_mag;
 		}
+		FUZZ_REQUIRE(without_accel == rec.rows_without_accel && without_mag == rec.rows_without_mag,
+			     "rows without a reading: %zu/%zu accel, %zu/%zu mag counted", without_accel,
+			     rec.rows_without_accel, without_mag, rec.rows_without_mag);
 		if (physical(&rec))
 			check_round_trip(&rec);
 		raw_recording_free(&rec);
