@@ -24,7 +24,7 @@
 #include "headingd/config/config.h"
 #include "headingd/config/site_reference.h"
 #include "headingd/daemon/daemon_calibration.h"
-#include "headingd/daemon/daemon_lcm_urls.h"
+#include "headingd/daemon/daemon_config.h"
 #include "headingd/daemon/daemon_motion.h"
 #include "headingd/daemon/daemon_note.h"
 #include "headingd/daemon/daemon_status.h"
@@ -73,75 +73,6 @@ struct daemon {
 };
 
 static int daemon_reload(struct daemon *d);
-
-/* --- the configuration --- */
-
-/* Apply command-line overrides on top of a freshly loaded config. A path that does not fit
- * is refused as the config loader refuses one, naming the limit: cut short, it would bind
- * or write somewhere else. */
-static int apply_overrides(const struct daemon_options *opts, struct headingd_config *cfg, struct error_info *err)
-{
-	if (opts->socket_path) {
-		if (strlen(opts->socket_path) >= sizeof(cfg->socket.path))
-			return error_info_set(err, -ENAMETOOLONG, "--socket %s: longer than %zu characters (the most "
-					      "a Unix socket path holds); use a shorter path", opts->socket_path,
-					      sizeof(cfg->socket.path) - 1);
-		snprintf(cfg->socket.path, sizeof(cfg->socket.path), "%s", opts->socket_path);
-	}
-	if (opts->lcm_url)
-		snprintf(cfg->lcm.url, sizeof(cfg->lcm.url), "%s", opts->lcm_url);
-	if (opts->state_dir) {
-		char name[sizeof(cfg->calibration.file)];
-		const char *base = strrchr(cfg->calibration.file, '/');
-		int n;
-
-		snprintf(name, sizeof(name), "%s", base ? base + 1 : cfg->calibration.file);
-		n = snprintf(cfg->calibration.file, sizeof(cfg->calibration.file), "%s/%s", opts->state_dir, name);
-		if (n < 0 || (size_t)n >= sizeof(cfg->calibration.file))
-			return error_info_set(err, -ENAMETOOLONG, "--state-dir: %s in it would be longer than %zu "
-					      "characters (the most [calibration] file holds); use a shorter directory "
-					      "than %s", name, sizeof(cfg->calibration.file) - 1, opts->state_dir);
-	}
-	return 0;
-}
-
-/* The simulator's Earth field follows the configured site unless [sim] sets one. */
-static void sim_field_from_location(struct headingd_config *cfg)
-{
-	struct geomag_field field;
-	struct geomag *model;
-
-	if (!cfg->sensor.sim || cfg->sim_earth_field_set || !cfg->location.has_location)
-		return;
-	model = site_reference_open_model(&cfg->location, NULL);
-	if (!model)
-		return;
-	if (geomag_field_at(model, cfg->location.latitude_deg, cfg->location.longitude_deg, cfg->location.height_m,
-			    geomag_decimal_year((double)clock_realtime_us() / 1e6), &field, NULL) == 0) {
-		cfg->sim.earth_field_ned_ut[0] = field.north_ut;
-		cfg->sim.earth_field_ned_ut[1] = field.east_ut;
-		cfg->sim.earth_field_ned_ut[2] = field.down_ut;
-	}
-	geomag_close(model);
-}
-
-/* The config file with the command line on top, ready to use (at start-up and on reload). */
-static int config_read(const struct daemon_options *opts, struct headingd_config *cfg, struct error_info *err)
-{
-	int rc = config_load_file(opts->config_path, cfg, err);
-
-	if (rc < 0)
-		return rc;
-	rc = apply_overrides(opts, cfg, err);
-	if (rc < 0)
-		return rc;
-	/* before anything opens them: an LCM URL can name a file to write (file://) */
-	rc = daemon_lcm_urls_check(cfg, opts->lcm_url != NULL, err);
-	if (rc < 0)
-		return rc;
-	sim_field_from_location(cfg);
-	return 0;
-}
 
 /* --- status --- */
 
@@ -725,40 +656,6 @@ static void daemon_close(struct daemon *d)
 	daemon_status_free(&d->status);
 }
 
-static bool location_equal(const struct config_location *a, const struct config_location *b)
-{
-	return a->has_location == b->has_location && a->latitude_deg == b->latitude_deg &&
-	       a->longitude_deg == b->longitude_deg && a->height_m == b->height_m && !strcmp(a->model, b->model) &&
-	       !strcmp(a->model_dir, b->model_dir);
-}
-
-/* The simulator's field follows the site through the WMM at today's date: at the same site
- * the model's drift since the last load is not a change of settings (it reopened the
- * simulated sensor on every SIGHUP). */
-static void sim_field_keep(struct headingd_config *fresh, const struct headingd_config *old)
-{
-	if (fresh->sensor.sim && !fresh->sim_earth_field_set && !old->sim_earth_field_set &&
-	    location_equal(&fresh->location, &old->location))
-		memcpy(fresh->sim.earth_field_ned_ut, old->sim.earth_field_ned_ut, sizeof(fresh->sim.earth_field_ned_ut));
-}
-
-static bool sensor_config_equal(const struct headingd_config *a, const struct headingd_config *b)
-{
-	return !memcmp(&a->sensor, &b->sensor, sizeof(a->sensor)) && !memcmp(&a->sim, &b->sim, sizeof(a->sim));
-}
-
-static bool lcm_config_equal(const struct config_lcm *a, const struct config_lcm *b)
-{
-	return !strcmp(a->url, b->url) && !strcmp(a->channel, b->channel) && !strcmp(a->raw_channel, b->raw_channel);
-}
-
-/* The odometry listens on [lcm] url unless [motion] names its own. */
-static bool motion_config_equal(const struct headingd_config *a, const struct headingd_config *b)
-{
-	return !strcmp(a->motion.channel, b->motion.channel) && !strcmp(a->motion.url, b->motion.url) &&
-	       (a->motion.url[0] || !strcmp(a->lcm.url, b->lcm.url));
-}
-
 /* SIGHUP or {"cmd":"reload"}: read the config again and apply it only when it is valid;
  * otherwise it is refused and the old one stays in force. Returns 0 or the error (also
  * noted for status). Services are reopened only when their settings changed, except the
@@ -770,7 +667,7 @@ static int daemon_reload(struct daemon *d)
 	int rc;
 
 	notify_reloading(&d->notify, "reloading configuration");
-	rc = config_read(&d->opts, &fresh, &err);
+	rc = daemon_config_read(&d->opts, &fresh, &err);
 	if (rc == 0) {
 		if (strcmp(fresh.socket.path, d->cfg.socket.path) != 0)
 			log_warning("reload: [socket] path changes only at restart; keeping %s", d->cfg.socket.path);
@@ -786,8 +683,8 @@ static int daemon_reload(struct daemon *d)
 		return rc;
 	}
 
-	sim_field_keep(&fresh, &d->cfg);
-	if (!sensor_config_equal(&fresh, &d->cfg)) {
+	daemon_config_keep_sim_field(&fresh, &d->cfg);
+	if (!daemon_config_sensor_equal(&fresh, &d->cfg)) {
 		struct sensor_link replacement;
 
 		if (sensor_link_init(&replacement, &fresh.sensor, &fresh.sim) == 0) {
@@ -799,11 +696,11 @@ static int daemon_reload(struct daemon *d)
 			log_info("reload: sensor settings changed; reopening %s", fresh.sensor.bus);
 		}
 	}
-	if (!lcm_config_equal(&fresh.lcm, &d->cfg.lcm)) {
+	if (!daemon_config_lcm_equal(&fresh.lcm, &d->cfg.lcm)) {
 		lcm_publisher_close(&d->lcm);
 		lcm_open(d, &fresh.lcm);
 	}
-	if (!motion_config_equal(&fresh, &d->cfg)) {
+	if (!daemon_config_motion_equal(&fresh, &d->cfg)) {
 		daemon_motion_close(&d->motion);
 		daemon_motion_open(&d->motion, &fresh.motion, fresh.lcm.url, clock_monotonic_s());
 	}
@@ -837,7 +734,7 @@ int daemon_run(const struct daemon_options *opts)
 	d.last_tick_s = d.start_s;
 	notify_init(&d.notify);
 
-	if (config_read(&d.opts, &d.cfg, &err) < 0) {
+	if (daemon_config_read(&d.opts, &d.cfg, &err) < 0) {
 		log_error("%s", err.text);
 		notify_status(&d.notify, err.text);
 		return 1;

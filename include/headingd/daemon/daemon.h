@@ -10,14 +10,7 @@
 
 #include <stdbool.h>
 
-/* Command-line overrides of the config (for the quick start and tests). */
-struct daemon_options {
-	const char *config_path;     /* default /etc/headingd/headingd.conf */
-	const char *socket_path;     /* overrides [socket] path */
-	const char *state_dir;       /* overrides the directory of [calibration] file */
-	const char *lcm_url;         /* overrides [lcm] url */
-	double run_seconds;          /* stop by itself after this long (0 = run until signalled) */
-};
+#include "headingd/daemon/daemon_config.h"
 
 #define DAEMON_DEFAULT_CONFIG "/etc/headingd/headingd.conf"
 

@@ -23,6 +23,7 @@
 #include "headingd/base/rate_limit.h"
 #include "headingd/publish/socket/peer_auth.h"
 #include "headingd/publish/socket/socket_listen.h"
+#include "headingd/publish/socket/socket_admission.h"
 #include "headingd/publish/socket/socket_requests.h"
 
 /* Work done per dispatch is bounded so that a flood of requests cannot starve the loop (the
@@ -488,48 +489,38 @@ static unsigned clients_of_uid(const struct socket_server *srv, uid_t uid)
 	return count;
 }
 
-/* Whether a new connection may have a slot, and when not, the sentence that says why. The
- * top descriptors, the last slots and more than max_clients_per_uid connections of one user
- * are only for root, the daemon's user and the admin group, so no member of the socket group
- * can lock them out or leave the daemon without descriptors of its own. */
+/* The free slot a new connection may have (socket_admission decides), or NULL with the
+ * sentence that says why in why. */
 static struct socket_server_client *admit(struct socket_server *srv, int fd, const struct ucred *cred,
 					  char *why, size_t why_size)
 {
 	struct peer_identity id = { .pid = cred->pid, .uid = cred->uid, .gid = cred->gid };
+	struct socket_admission_request req = { .uid = cred->uid, .fd = fd };
+	struct socket_admission_limits limits = {
+		.max_clients = srv->cfg.max_clients,
+		.reserved_clients = srv->cfg.reserved_clients,
+		.max_clients_per_uid = srv->cfg.max_clients_per_uid,
+		.reserved_fds = srv->cfg.reserved_fds,
+	};
 	struct socket_server_client *slot = NULL;
-	unsigned i, free_slots = 0, of_uid;
 	struct rlimit lim;
-	bool fd_high = false;
+	unsigned i;
 
 	for (i = 0; i < srv->cfg.max_clients; i++)
-		if (srv->clients[i].fd < 0 && free_slots++ == 0)
+		if (srv->clients[i].fd < 0 && req.free_slots++ == 0)
 			slot = &srv->clients[i];
-	if (!slot) {
-		snprintf(why, why_size, "the daemon has no free client slot: all %u are in use; try again later "
-			 "or raise [socket] max_clients", srv->cfg.max_clients);
-		return NULL;
-	}
-	/* Descriptors come lowest first: a client's above the line means nearly all are taken. */
 	if (getrlimit(RLIMIT_NOFILE, &lim) == 0 && lim.rlim_cur != RLIM_INFINITY)
-		fd_high = (rlim_t)fd + srv->cfg.reserved_fds >= lim.rlim_cur;
-	if (fd_high) {
-		snprintf(why, why_size, "the daemon has no free client slot: it is keeping its last %u file "
-			 "descriptors for itself (limit %llu); raise LimitNOFILE or lower [socket] max_clients",
-			 srv->cfg.reserved_fds, (unsigned long long)lim.rlim_cur);
-		return NULL;
+		req.fd_limit = (unsigned long long)lim.rlim_cur;
+	req.of_uid = clients_of_uid(srv, cred->uid);
+	switch (socket_admission_decide(&limits, &req, why, why_size)) {
+	case SOCKET_ADMISSION_ADMIT:
+		return slot;
+	case SOCKET_ADMISSION_PRIVILEGED_ONLY:
+		/* the group lookup only for a connection that needs it */
+		return peer_auth_check(&srv->policy, &id, NULL, 0) ? slot : NULL;
+	case SOCKET_ADMISSION_REFUSE:
+		break;
 	}
-	of_uid = clients_of_uid(srv, cred->uid);
-	if (free_slots > srv->cfg.reserved_clients &&
-	    (srv->cfg.max_clients_per_uid == 0 || of_uid < srv->cfg.max_clients_per_uid))
-		return slot;
-	if (peer_auth_check(&srv->policy, &id, NULL, 0))
-		return slot;
-	if (free_slots <= srv->cfg.reserved_clients)
-		snprintf(why, why_size, "the daemon has no free client slot: the last %u are kept for root, the "
-			 "daemon's user and [socket] admin_group; try again later", srv->cfg.reserved_clients);
-	else
-		snprintf(why, why_size, "the daemon has no free client slot for uid %ld: it holds %u connections, "
-			 "the most [socket] max_clients_per_uid allows; close one", (long)cred->uid, of_uid);
 	return NULL;
 }
 
