@@ -8,18 +8,13 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "headingd/base/vec3.h"
 #include "headingd/calib/calib_fit.h"
 
 /* The fit's rotations are orthonormal to rounding; 1e-3 (a 0.1 % change of the field's
  * length, far inside the field gate) leaves room for one rounded by hand, and refuses
  * anything that is not a rotation (zero, a scale, a shear). */
 #define ROTATION_TOLERANCE 1e-3
-
-static double det3(const double m[3][3])
-{
-	return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-	       m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-}
 
 static bool all_finite(const double m[3][3])
 {
@@ -52,8 +47,8 @@ static int check_matrix(const char *what, const double m[3][3], double lo, doubl
 			 s[0], lo, hi);
 		return -EINVAL;
 	}
-	if (!(det3(m) > 0.0)) {
-		snprintf(why, why_len, "the %s matrix is a mirror (determinant %.3g < 0)", what, det3(m));
+	if (!(mat3_determinant(m) > 0.0)) {
+		snprintf(why, why_len, "the %s matrix is a mirror (determinant %.3g < 0)", what, mat3_determinant(m));
 		return -EINVAL;
 	}
 	return 0;
@@ -87,7 +82,7 @@ static int check_rotation(const double m[3][3], double max_angle_deg, char *why,
 				return -EINVAL;
 			}
 		}
-	if (!(det3(m) > 0.0)) {
+	if (!(mat3_determinant(m) > 0.0)) {
 		snprintf(why, why_len, "the alignment is a mirror, not a rotation");
 		return -EINVAL;
 	}

@@ -460,14 +460,20 @@ static int signals_open(struct daemon *d, struct error_info *err)
 
 /* --- sampling: the sample timer and the data-ready line --- */
 
+/* More than one expiration means ticks passed while the loop was busy or the process was
+ * stopped: they are counted, not caught up (the sensor's registers hold only the newest
+ * reading; reading it again would publish the same sample twice). */
 static void on_sample_timer(void *ctx, int fd, uint32_t events)
 {
+	struct daemon *d = ctx;
 	uint64_t expirations;
 
 	(void)events;
 	if (read(fd, &expirations, sizeof(expirations)) != sizeof(expirations))
 		return;
-	process_sample(ctx);
+	if (expirations > 1)
+		d->status.sample_ticks_missed += expirations - 1;
+	process_sample(d);
 }
 
 static void on_drdy_edge(void *ctx, int fd, uint32_t events)

@@ -35,6 +35,8 @@ void daemon_status_line_format(const struct daemon_status_sources *src, char *li
 	else if (!c->info.loaded)
 		snprintf(line, size, "%s ok, uncalibrated%s%s: run `headingd calibrate`", sensor_link_part_name(sensor),
 			 c->info.problem[0] ? " (" : "", c->info.problem[0] ? "stored file refused)" : "");
+	else if (c->recal.active && c->recal.fitting)
+		snprintf(line, size, "calibrating: fitting %zu samples", c->recal.session.count);
 	else if (c->recal.active)
 		snprintf(line, size, "calibrating: %.0f%% coverage", 100.0 * calib_session_coverage(&c->recal.session));
 	else
@@ -116,9 +118,10 @@ void daemon_status_report(struct daemon_status *st, const struct daemon_status_s
 	out->lcm_errors = src->lcm->counters.publish_errors + src->lcm->counters.connect_failures;
 	out->last_error = st->last_error[0] ? st->last_error : (sensor->last_error.text[0] ? sensor->last_error.text : NULL);
 	json_decref(st->extra);
-	st->extra = json_pack("{s:o,s:o,s:I}", "gpio", gpio_status(src), "motion",
+	st->extra = json_pack("{s:o,s:o,s:I,s:I}", "gpio", gpio_status(src), "motion",
 			      daemon_motion_status(src->motion, engine->counters.motion_corrected, now_s),
-			      "calibration_files_refused", (json_int_t)src->calibration->files_refused);
+			      "calibration_files_refused", (json_int_t)src->calibration->files_refused,
+			      "sample_ticks_missed", (json_int_t)st->sample_ticks_missed);
 	out->extra = st->extra;
 }
 

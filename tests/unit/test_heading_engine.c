@@ -32,20 +32,6 @@ static void pose_sample(struct sample *s, double t, double h, double p, double r
 	ned_to_body_flu(gravity_ned_mps2, h, p, r, s->accel_mps2);
 }
 
-static void mat3_inverse(const double m[3][3], double inv[3][3])
-{
-	double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
-		     m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-		     m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-
-	for (int r = 0; r < 3; r++)
-		for (int c = 0; c < 3; c++) {
-			int r1 = (c + 1) % 3, r2 = (c + 2) % 3, c1 = (r + 1) % 3, c2 = (r + 2) % 3;
-
-			inv[r][c] = (m[r1][c1] * m[r2][c2] - m[r1][c2] * m[r2][c1]) / det;
-		}
-}
-
 static void test_reject_bits_match_lcm(void)
 {
 	CHECK_INT_EQ(HEADING_REJECT_FIELD, HEADINGD_HEADING_T_REJECT_FIELD);
@@ -107,8 +93,8 @@ static void test_pipeline_ground_truth(void)
 
 		memcpy(cal.accel.matrix, wa, sizeof(wa));
 	}
-	mat3_inverse(cal.mag.matrix, w_inv);
-	mat3_inverse(cal.accel.matrix, wa_inv);
+	CHECK_INT_EQ(mat3_invert(cal.mag.matrix, w_inv), 0);
+	CHECK_INT_EQ(mat3_invert(cal.accel.matrix, wa_inv), 0);
 
 	heading_engine_config_defaults(&cfg);
 	CHECK_INT_EQ(mount_config_parse_remap("-y, x, z", &cfg.mount), 0);

@@ -273,19 +273,6 @@ static void test_location(const char *dir)
 	run_free(&r);
 }
 
-/* Inverse of a 3x3 matrix (the test's own, by cofactors). */
-static void mat3_inverse(const double m[3][3], double out[3][3])
-{
-	double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
-		     m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-		     m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-	for (int i = 0; i < 3; i++)
-		for (int j = 0; j < 3; j++) {
-			int r0 = (j + 1) % 3, r1 = (j + 2) % 3, c0 = (i + 1) % 3, c1 = (i + 2) % 3;
-			out[i][j] = (m[r0][c0] * m[r1][c1] - m[r0][c1] * m[r1][c0]) / det;
-		}
-}
-
 /* --calibration: a recording through iron is corrected by a calibration file holding
  * exactly the inverse of that iron (W = S^-1, b); without it the heading is visibly wrong. */
 static void test_calibration(const char *dir)
@@ -306,7 +293,7 @@ static void test_calibration(const char *dir)
 	calibration_identity(&cal);
 	cal.has_mag = true;
 	memcpy(cal.mag.offset, hard_iron_ut, sizeof(cal.mag.offset));
-	mat3_inverse(soft_iron, cal.mag.matrix);
+	CHECK_INT_EQ(mat3_invert(soft_iron, cal.mag.matrix), 0);
 	cal.field_reference_ut = sqrt(20.0 * 20.0 + 45.0 * 45.0);
 	struct calib_file_meta meta;
 	memset(&meta, 0, sizeof(meta));

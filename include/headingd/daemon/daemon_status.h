@@ -28,6 +28,9 @@ struct daemon_status {
 	double rate_window_start_s;
 	unsigned long rate_window_samples;
 	double rate_measured_hz;
+	/* timer ticks that passed unread (the loop was late or the process stopped): the sensor
+	 * holds only its newest reading, so a late tick takes one sample, not the missed ones */
+	unsigned long long sample_ticks_missed;
 	char line[256];                          /* the STATUS= last sent */
 	/* borrowed by the socket's reply until the next report */
 	char lcm_state[ERROR_INFO_TEXT_MAX + 48];
