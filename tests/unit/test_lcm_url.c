@@ -64,9 +64,21 @@ static void test_check(void)
 	expect_refused("udpm://239.255.76.67:7667?ttl=0 ", "no blanks");
 }
 
+/* The loopback probe asks only about udpm: for another provider (or a URL it cannot read) it
+ * must answer "go ahead" at once, so LCM reports the problem itself. Whether a udpm packet
+ * comes back is test_daemon_motion's (a private network namespace, and a shim that drops
+ * multicast). */
+static void test_loopback_probe_other_providers(void)
+{
+	CHECK_INT_EQ(lcm_url_udpm_loopback_probe("memq://", 50), 0);
+	CHECK_INT_EQ(lcm_url_udpm_loopback_probe("tcpq://127.0.0.1:7700", 50), 0);
+	CHECK_INT_EQ(lcm_url_udpm_loopback_probe("udpm://not-an-address:7667", 50), 0);
+}
+
 int main(void)
 {
 	test_diagnose();
 	test_check();
+	test_loopback_probe_other_providers();
 	return check_exit();
 }

@@ -56,69 +56,9 @@ static void on_message(const lcm_recv_buf_t *rbuf, const char *channel, void *us
 		m->report(m->user, &in);
 }
 
-/* LCM's udpm provider tests itself when the first subscription starts: it sends a packet to
- * its own group and waits up to 10 s for it to come back, blocking the caller (the event
- * loop, past the watchdog) whenever the route exists but multicast is not looped back (a
- * firewall, an interface without MULTICAST). Ask the same question first, bounded by
- * LCM_MOTION_PROBE_MS: join the group, send a nonce, wait for it. 0 when it came back, or
- * when the question cannot be asked here (not udpm, no socket: LCM then tries itself). */
+/* How long the loopback probe waits for its packet (lcm_url_udpm_loopback_probe): LCM's own
+ * self-test would block the event loop for up to 10 s. */
 #define LCM_MOTION_PROBE_MS 50
-
-static int udpm_loopback_probe(const char *url)
-{
-	struct sockaddr_in group, any;
-	struct ip_mreq join;
-	unsigned char loop = 1, ttl = 0;
-	char nonce[64], got[64];
-	int one = 1, fd, rc = -EHOSTUNREACH;
-	double deadline;
-
-	if (lcm_url_udpm_target(url, &group) < 0)
-		return 0;
-	fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
-	if (fd < 0)
-		return 0;
-	memset(&any, 0, sizeof(any));
-	any.sin_family = AF_INET;
-	any.sin_port = group.sin_port;
-	any.sin_addr.s_addr = htonl(INADDR_ANY);
-	join.imr_multiaddr = group.sin_addr;
-	join.imr_interface.s_addr = htonl(INADDR_ANY);
-	/* shared with every LCM instance bound to the port, as LCM binds it */
-	setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one));
-#ifdef SO_REUSEPORT
-	setsockopt(fd, SOL_SOCKET, SO_REUSEPORT, &one, sizeof(one));
-#endif
-	if (bind(fd, (const struct sockaddr *)&any, sizeof(any)) < 0 ||
-	    setsockopt(fd, IPPROTO_IP, IP_ADD_MEMBERSHIP, &join, sizeof(join)) < 0 ||
-	    setsockopt(fd, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof(loop)) < 0 ||
-	    setsockopt(fd, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof(ttl)) < 0) {
-		close(fd);
-		return 0;
-	}
-	/* not an LCM packet (no LCM magic): LCM receivers on the group drop it */
-	snprintf(nonce, sizeof(nonce), "headingd loopback probe %ld %.9f", (long)getpid(), clock_monotonic_s());
-	if (sendto(fd, nonce, strlen(nonce), 0, (const struct sockaddr *)&group, sizeof(group)) < 0) {
-		close(fd);
-		return -errno;
-	}
-	deadline = clock_monotonic_s() + LCM_MOTION_PROBE_MS * 1e-3;
-	for (;;) {
-		double left_ms = (deadline - clock_monotonic_s()) * 1e3;
-		struct pollfd p = { .fd = fd, .events = POLLIN };
-		ssize_t n;
-
-		if (left_ms <= 0.0 || poll(&p, 1, (int)ceil(left_ms)) <= 0)
-			break;
-		n = recv(fd, got, sizeof(got) - 1, 0);
-		if (n == (ssize_t)strlen(nonce) && memcmp(got, nonce, (size_t)n) == 0) {
-			rc = 0;
-			break;
-		}
-	}
-	close(fd);
-	return rc;
-}
 
 static void motion_disconnect(struct lcm_motion *m)
 {
@@ -132,7 +72,7 @@ static int motion_connect(struct lcm_motion *m, double now_s)
 {
 	struct error_info info;
 	lcm_t *lcm = NULL;
-	int probe = udpm_loopback_probe(m->config.url);
+	int probe = lcm_url_udpm_loopback_probe(m->config.url, LCM_MOTION_PROBE_MS);
 
 	char why[256];
 

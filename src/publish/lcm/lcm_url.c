@@ -4,13 +4,17 @@
 
 #include <arpa/inet.h>
 #include <errno.h>
+#include <math.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
 #include <unistd.h>
+
+#include "headingd/base/clock.h"
 
 /* LCM's own udpm defaults, for the parts a URL leaves out. */
 #define LCM_UDPM_DEFAULT_GROUP "239.255.76.67"
@@ -246,4 +250,60 @@ int lcm_url_diagnose(const char *url, const char *fallback, struct error_info *e
 			      "drops UDP port %u, or %s",
 			      url, group, (unsigned)ntohs(target.sin_port), (unsigned)ntohs(target.sin_port),
 			      fallback ? fallback : "set [lcm] url = memq:// for local-only");
+}
+
+int lcm_url_udpm_loopback_probe(const char *url, int timeout_ms)
+{
+	struct sockaddr_in group, any;
+	struct ip_mreq join;
+	unsigned char loop = 1, ttl = 0;
+	char nonce[64], got[64];
+	int one = 1, fd, rc = -EHOSTUNREACH;
+	double deadline;
+
+	if (lcm_url_udpm_target(url, &group) < 0)
+		return 0;
+	fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+	if (fd < 0)
+		return 0;
+	memset(&any, 0, sizeof(any));
+	any.sin_family = AF_INET;
+	any.sin_port = group.sin_port;
+	any.sin_addr.s_addr = htonl(INADDR_ANY);
+	join.imr_multiaddr = group.sin_addr;
+	join.imr_interface.s_addr = htonl(INADDR_ANY);
+	/* shared with every LCM instance bound to the port, as LCM binds it */
+	setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one));
+#ifdef SO_REUSEPORT
+	setsockopt(fd, SOL_SOCKET, SO_REUSEPORT, &one, sizeof(one));
+#endif
+	if (bind(fd, (const struct sockaddr *)&any, sizeof(any)) < 0 ||
+	    setsockopt(fd, IPPROTO_IP, IP_ADD_MEMBERSHIP, &join, sizeof(join)) < 0 ||
+	    setsockopt(fd, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof(loop)) < 0 ||
+	    setsockopt(fd, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof(ttl)) < 0) {
+		close(fd);
+		return 0;
+	}
+	/* not an LCM packet (no LCM magic): LCM receivers on the group drop it */
+	snprintf(nonce, sizeof(nonce), "headingd loopback probe %ld %.9f", (long)getpid(), clock_monotonic_s());
+	if (sendto(fd, nonce, strlen(nonce), 0, (const struct sockaddr *)&group, sizeof(group)) < 0) {
+		close(fd);
+		return -errno;
+	}
+	deadline = clock_monotonic_s() + timeout_ms * 1e-3;
+	for (;;) {
+		double left_ms = (deadline - clock_monotonic_s()) * 1e3;
+		struct pollfd p = { .fd = fd, .events = POLLIN };
+		ssize_t n;
+
+		if (left_ms <= 0.0 || poll(&p, 1, (int)ceil(left_ms)) <= 0)
+			break;
+		n = recv(fd, got, sizeof(got) - 1, 0);
+		if (n == (ssize_t)strlen(nonce) && memcmp(got, nonce, (size_t)n) == 0) {
+			rc = 0;
+			break;
+		}
+	}
+	close(fd);
+	return rc;
 }

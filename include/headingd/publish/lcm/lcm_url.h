@@ -38,4 +38,13 @@ int lcm_url_check(const char *url, char *why, size_t why_len);
 struct sockaddr_in;
 int lcm_url_udpm_target(const char *url, struct sockaddr_in *addr);
 
+/* LCM's udpm provider tests itself when the first subscription starts: it sends a packet to
+ * its own group and waits up to 10 s for it to come back, blocking the caller (the event
+ * loop, past the watchdog) whenever the route exists but multicast is not looped back (a
+ * firewall, an interface without MULTICAST). This asks the same question bounded by
+ * timeout_ms: join the group, send a nonce, wait for it. 0 when it came back, or when the
+ * question cannot be asked here (not udpm, no socket: LCM then tries itself); -EHOSTUNREACH
+ * when it did not come back in time, or the negative errno of the send. */
+int lcm_url_udpm_loopback_probe(const char *url, int timeout_ms);
+
 #endif
