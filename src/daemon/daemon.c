@@ -675,9 +675,15 @@ static int daemon_reload(struct daemon *d)
 	notify_reloading(&d->notify, "reloading configuration");
 	rc = daemon_config_read(&d->opts, &fresh, &err);
 	if (rc == 0) {
-		if (strcmp(fresh.socket.path, d->cfg.socket.path) != 0)
-			log_warning("reload: [socket] path changes only at restart; keeping %s", d->cfg.socket.path);
-		snprintf(fresh.socket.path, sizeof(fresh.socket.path), "%s", d->cfg.socket.path);
+		char restart_keys[160], admin_group[sizeof(fresh.socket.admin_group)];
+
+		if (daemon_config_socket_restart_keys(&fresh.socket, &d->cfg.socket, restart_keys, sizeof(restart_keys)))
+			log_warning("reload: [socket] %s: taken only at start; the running values stay until "
+				    "`systemctl restart headingd`", restart_keys);
+		/* the config in force says what the server does: its start-up values */
+		snprintf(admin_group, sizeof(admin_group), "%s", fresh.socket.admin_group);
+		fresh.socket = d->cfg.socket;
+		snprintf(fresh.socket.admin_group, sizeof(fresh.socket.admin_group), "%s", admin_group);
 		/* the one setting that can still be refused; on failure the old policy stays */
 		rc = socket_server_set_admin_group(d->server,
 						   fresh.socket.admin_group[0] ? fresh.socket.admin_group : NULL, &err);

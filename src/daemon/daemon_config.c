@@ -104,6 +104,39 @@ bool daemon_config_lcm_equal(const struct config_lcm *a, const struct config_lcm
 	return !strcmp(a->url, b->url) && !strcmp(a->channel, b->channel) && !strcmp(a->raw_channel, b->raw_channel);
 }
 
+size_t daemon_config_socket_restart_keys(const struct config_socket *fresh, const struct config_socket *old,
+					 char *names, size_t size)
+{
+	const struct {
+		const char *key;
+		bool changed;
+	} keys[] = {
+		{ "path", strcmp(fresh->path, old->path) != 0 },
+		{ "group", strcmp(fresh->group, old->group) != 0 },
+		{ "mode", fresh->mode != old->mode },
+		{ "max_clients", fresh->max_clients != old->max_clients },
+		{ "max_line_bytes", fresh->max_line_bytes != old->max_line_bytes },
+		{ "idle_timeout_s", fresh->idle_timeout_s != old->idle_timeout_s },
+		{ "max_clients_per_uid", fresh->max_clients_per_uid != old->max_clients_per_uid },
+		{ "reserved_clients", fresh->reserved_clients != old->reserved_clients },
+	};
+	size_t count = 0, used = 0;
+
+	if (size > 0)
+		names[0] = '\0';
+	for (size_t i = 0; i < sizeof(keys) / sizeof(keys[0]); i++) {
+		if (!keys[i].changed)
+			continue;
+		if (used < size) {
+			int n = snprintf(names + used, size - used, "%s%s", count ? ", " : "", keys[i].key);
+
+			used += n > 0 ? (size_t)n : 0;
+		}
+		count++;
+	}
+	return count;
+}
+
 /* The odometry listens on [lcm] url unless [motion] names its own. */
 bool daemon_config_motion_equal(const struct headingd_config *a, const struct headingd_config *b)
 {

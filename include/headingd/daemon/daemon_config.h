@@ -33,4 +33,10 @@ bool daemon_config_sensor_equal(const struct headingd_config *a, const struct he
 bool daemon_config_lcm_equal(const struct config_lcm *a, const struct config_lcm *b);
 bool daemon_config_motion_equal(const struct headingd_config *a, const struct headingd_config *b);
 
+/* The [socket] keys that differ between fresh and old among those the running server takes
+ * only when it starts (all but admin_group: the listening socket and the client table are
+ * made once), as "path, max_clients" into names; returns how many differ. Pure. */
+size_t daemon_config_socket_restart_keys(const struct config_socket *fresh, const struct config_socket *old,
+					 char *names, size_t size);
+
 #endif
