@@ -21,6 +21,7 @@
 #include "headingd/base/clock.h"
 #include "headingd/base/event_loop.h"
 #include "headingd/base/log.h"
+#include "headingd/base/rate_limit.h"
 #include "headingd/config/config.h"
 #include "headingd/config/site_reference.h"
 #include "headingd/daemon/daemon_calibration.h"
@@ -58,6 +59,8 @@ struct daemon {
 	bool sensor_ready;
 	unsigned long sensor_recoveries_seen; /* sensor.recoveries the engine was told of */
 	struct heading_engine engine;
+	unsigned long noise_ceiling_seen;     /* engine.counters.noise_ceiling last looked at */
+	struct rate_limit noise_ceiling_log;  /* its warning, once a minute at most */
 	struct daemon_calibration calibration;
 	bool calibration_ready;
 	struct socket_server *server;
@@ -215,6 +218,16 @@ static void process_sample(struct daemon *d)
 	}
 	daemon_status_rate_add(&d->status, now);
 	heading_engine_step(&d->engine, &s, gpio_line_set_any_active(d->disruptors), &out);
+	if (d->engine.counters.noise_ceiling != d->noise_ceiling_seen) {
+		unsigned long held;
+
+		d->noise_ceiling_seen = d->engine.counters.noise_ceiling;
+		if (rate_limit_allow(&d->noise_ceiling_log, now, &held))
+			log_warning("gates: the noise learnt from the sensor asks for tolerances beyond [gates] "
+				    "noise_max_factor (%g x the configured ones); they are held there (%lu samples so "
+				    "far): a vibrating mount or a failing sensor, whose headings are noisy too",
+				    d->cfg.engine.gates.noise_max_factor, d->noise_ceiling_seen);
+	}
 	publish(d, &out, &s, &truth, has_truth);
 	daemon_calibration_offer(&d->calibration, &s, d->server, now);
 	/* The STATUS line of a working sensor is refreshed by the watchdog tick (4 Hz), not
@@ -731,6 +744,7 @@ int daemon_run(const struct daemon_options *opts)
 		d.opts.config_path = DAEMON_DEFAULT_CONFIG;
 	d.signal_fd = d.timer_fd = d.watchdog_fd = -1;
 	d.start_s = clock_monotonic_s();
+	rate_limit_init(&d.noise_ceiling_log, 60.0);
 	d.last_tick_s = d.start_s;
 	notify_init(&d.notify);
 

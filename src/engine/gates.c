@@ -29,6 +29,9 @@
 #define GATE_LOCAL_WARMUP_S 3.0
 #define GATE_LOCAL_RELEARN_S 10.0
 #define GATE_LOCAL_MAX_STEP_S 0.1
+/* Near the poles the horizontal field, and with it the heading, is lost anyway (as
+ * gate_noise_heading_sigma_deg): the heading effect takes the inclination no steeper. */
+#define GATE_HEADING_EFFECT_MAX_DIP_DEG 80.0
 
 void gate_config_defaults(struct gate_config *cfg)
 {
@@ -52,6 +55,11 @@ void gate_config_defaults(struct gate_config *cfg)
 	/* 5 sigma: a Gaussian sample passes with probability 1 - 6e-7, so four gates at 400 Hz
 	 * fire on noise about once an hour. Below 5 sigma the configured tolerances stand. */
 	cfg->noise_sigmas = 5.0;
+	/* The ceiling: in the noisiest clean cells bench_availability runs (25 uT, 0.6 uT of
+	 * noise) the noise raises the rate allowance up to ~5 x (the local dip 3.5 x, the local
+	 * field 3 x); at 6 x the ceiling never binds there, and a vibrating or failing sensor
+	 * cannot talk the local tolerances up past 24 % and 12 deg, the rate allowance past 30 deg. */
+	cfg->noise_max_factor = 6.0;
 	/* Against the local averages, datasheet noise (0.3 uT, 0.35 deg of dip per sample) leaves
 	 * 4 % and 2 deg at about 7 and 6 sigma; a 5 uT disturbance is 10 % at most, and across
 	 * the field it turns the dip by ~0.6 deg only where it also turns the heading little
@@ -61,6 +69,10 @@ void gate_config_defaults(struct gate_config *cfg)
 	cfg->local_field_tolerance_pct = 4.0;
 	cfg->local_dip_tolerance_deg = 2.0;
 	cfg->local_time_constant_s = 20.0;
+	/* Before the local averages judge: 5 deg of heading effect is 1.8 uT at 51 uT / 66 deg
+	 * (3.7 % or 2.1 deg of dip; the local gates' 4 % and 2 deg are 5.5 and 4.8 deg there),
+	 * 3.6 uT at 42 uT / -13 deg, 0.9 uT at 25 uT / -65 deg, where the noise raises it. */
+	cfg->warmup_heading_tolerance_deg = 5.0;
 	/* Off by default: a tumbling or hand-held sensor tilts fast on purpose. For a ground
 	 * robot the gate judges what a fast tilt does to the heading, not the tilt itself: a
 	 * tilt about the east axis (an acceleration along the meridian, pitching while heading
@@ -155,31 +167,87 @@ bool gate_tilt_fires(const struct gate_config *cfg, double shift_deg)
 	return !(shift_deg <= cfg->tilt_heading_tolerance_deg);
 }
 
-/* tolerance raised to k sigma, never lowered */
-static double at_least(double tolerance, double k_sigma)
+/* tolerance raised to k sigma, never lowered, and (factor > 0) never beyond factor times
+ * itself; *capped is set when that ceiling bound */
+static double at_least(double tolerance, double k_sigma, double factor, bool *capped)
 {
-	return isfinite(k_sigma) && k_sigma > tolerance ? k_sigma : tolerance;
+	double ceiling = factor > 0.0 ? factor * tolerance : INFINITY;
+
+	if (!isfinite(k_sigma))
+		return tolerance;
+	if (k_sigma > ceiling) {
+		*capped = true;
+		return ceiling > tolerance ? ceiling : tolerance;
+	}
+	return k_sigma > tolerance ? k_sigma : tolerance;
 }
 
-void gate_config_for_noise(const struct gate_config *cfg, const struct gate_inputs *in, struct gate_config *out)
+bool gate_config_for_noise(const struct gate_config *cfg, const struct gate_inputs *in, struct gate_config *out)
 {
-	double k = cfg->noise_sigmas, field_ut, dip_deg, heading_sigma_deg;
+	double k = cfg->noise_sigmas, f = cfg->noise_max_factor, field_ut, dip_deg, heading_sigma_deg;
+	bool capped = false;
 
 	*out = *cfg;
 	if (!in->has_noise || !(k > 0.0))
-		return;
+		return false;
 	field_ut = in->has_local && in->local_field_ut > 0.0 ? in->local_field_ut : in->expected_field_ut;
 	if (field_ut > 0.0) {
 		double pct = 100.0 * k * in->field_sigma_ut / field_ut;
 
-		out->field_tolerance_pct = at_least(cfg->field_tolerance_pct, pct);
-		out->local_field_tolerance_pct = at_least(cfg->local_field_tolerance_pct, pct);
+		out->field_tolerance_pct = at_least(cfg->field_tolerance_pct, pct, f, &capped);
+		out->local_field_tolerance_pct = at_least(cfg->local_field_tolerance_pct, pct, f, &capped);
 	}
-	out->dip_tolerance_deg = at_least(cfg->dip_tolerance_deg, k * in->dip_sigma_deg);
-	out->local_dip_tolerance_deg = at_least(cfg->local_dip_tolerance_deg, k * in->dip_sigma_deg);
+	out->dip_tolerance_deg = at_least(cfg->dip_tolerance_deg, k * in->dip_sigma_deg, f, &capped);
+	out->local_dip_tolerance_deg = at_least(cfg->local_dip_tolerance_deg, k * in->dip_sigma_deg, f, &capped);
 	dip_deg = in->has_local ? in->local_dip_deg : in->has_expected_dip ? in->expected_dip_deg : NAN;
 	heading_sigma_deg = gate_noise_heading_sigma_deg(in->dip_sigma_deg, dip_deg);
-	out->rate_allowance_deg = at_least(cfg->rate_allowance_deg, k * M_SQRT2 * heading_sigma_deg);
+	out->rate_allowance_deg = at_least(cfg->rate_allowance_deg, k * M_SQRT2 * heading_sigma_deg, f, &capped);
+	if (!in->has_local && cfg->warmup_heading_tolerance_deg > 0.0 && in->expected_field_ut > 0.0 &&
+	    in->has_expected_dip) {
+		/* the deviation's noise: the larger of |m|'s and the dip's (as a field rotation) */
+		double sigma_ut = fmax(in->field_sigma_ut, in->expected_field_ut * in->dip_sigma_deg * RAD_PER_DEG);
+		double h_ut = in->expected_field_ut *
+			      cos(fmin(fabs(in->expected_dip_deg), GATE_HEADING_EFFECT_MAX_DIP_DEG) * RAD_PER_DEG);
+		double effect_deg = atan(k * sigma_ut / h_ut) * DEG_PER_RAD;
+
+		out->warmup_heading_tolerance_deg =
+			at_least(cfg->warmup_heading_tolerance_deg, effect_deg, f, &capped);
+	}
+	return capped;
+}
+
+double gate_heading_effect_deg(double field_ut, double dip_deg, double ref_field_ut, double ref_dip_deg)
+{
+	double ref_dip = fmin(fabs(ref_dip_deg), GATE_HEADING_EFFECT_MAX_DIP_DEG) * RAD_PER_DEG, h_ref, dx, dz;
+
+	if (!isfinite(field_ut) || !isfinite(dip_deg) || !isfinite(ref_field_ut) || !isfinite(ref_dip_deg) ||
+	    !(ref_field_ut > 0.0))
+		return NAN;
+	h_ref = ref_field_ut * cos(ref_dip);
+	/* both vectors in the meridian's vertical plane: (horizontal, vertical) */
+	dx = field_ut * cos(dip_deg * RAD_PER_DEG) - ref_field_ut * cos(ref_dip_deg * RAD_PER_DEG);
+	dz = field_ut * sin(dip_deg * RAD_PER_DEG) - ref_field_ut * sin(ref_dip_deg * RAD_PER_DEG);
+	return atan(hypot(dx, dz) / h_ref) * DEG_PER_RAD;
+}
+
+unsigned gate_warmup_evaluate(const struct gate_config *configured, const struct gate_inputs *in)
+{
+	struct gate_config eff;
+	double effect_deg, along_ut, across_ut;
+
+	if (!(configured->warmup_heading_tolerance_deg > 0.0) || !configured->local_enabled || in->has_local ||
+	    !(in->expected_field_ut > 0.0) || !in->has_expected_dip || !isfinite(in->expected_dip_deg))
+		return 0;
+	gate_config_for_noise(configured, in, &eff);
+	effect_deg = gate_heading_effect_deg(in->field_ut, in->dip_deg, in->expected_field_ut, in->expected_dip_deg);
+	if (isnan(effect_deg) || effect_deg <= eff.warmup_heading_tolerance_deg)
+		return 0;
+	/* name the gate that sees the larger part: |m| (along the field) or the dip (across it) */
+	along_ut = fabs(in->field_ut - in->expected_field_ut);
+	across_ut = fabs(in->expected_field_ut * angle_diff_deg(in->dip_deg, in->expected_dip_deg) * RAD_PER_DEG);
+	if (along_ut >= across_ut)
+		return configured->field_enabled ? HEADING_REJECT_FIELD : 0;
+	return configured->dip_enabled ? HEADING_REJECT_DIP : 0;
 }
 
 unsigned gate_evaluate_all(const struct gate_config *configured, const struct gate_inputs *in)

@@ -226,7 +226,8 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 	double up[3], motion_mps2[3];
 	struct tilt_solution tilt;
 	struct gate_inputs in;
-	unsigned fired;
+	struct gate_config effective;
+	unsigned fired, warmup;
 	bool trusted, has_up;
 	int rc;
 
@@ -287,6 +288,10 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 	in.tilt_heading_shift_deg =
 		has_up ? gate_tilt_heading_shift_deg(&engine->tilt, s->t_s, mag_body, tilt.heading_deg) : NAN;
 	fired = gate_evaluate_all(&cfg->gates, &in);
+	/* withheld from publication only: it still teaches the local averages (gates.h) */
+	warmup = gate_warmup_evaluate(&cfg->gates, &in);
+	if (gate_config_for_noise(&cfg->gates, &in, &effective))
+		engine->counters.noise_ceiling++;
 	gate_tilt_update(&engine->tilt, &cfg->gates, s->t_s, has_up, up, fired != 0,
 			 (fired & HEADING_REJECT_TILT) != 0);
 
@@ -309,7 +314,10 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 					  gate_local_dip_fires(&cfg->gates, in.dip_deg, in.has_local, in.local_dip_deg));
 		if (rc != 0)
 			fired |= HEADING_REJECT_SENSOR;
-		if (trusted) {
+		if (trusted && warmup) {
+			output_hold(engine, out);
+			out->reject = warmup;
+		} else if (trusted) {
 			engine->good_raw_heading_deg = tilt.heading_deg;
 			engine->good_heading_deg = heading_filter_smoother_step(
 				&engine->smoother, cfg->heading_smoothing_s, s->t_s, tilt.heading_deg);

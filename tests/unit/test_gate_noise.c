@@ -198,10 +198,112 @@ static void test_available_and_catching(void)
 	}
 }
 
+/* The ceiling. Vibration or a failing sensor inflates the noise estimate (here 3 uT and 3 deg
+ * of dip per sample at 51 uT / 66 deg, ten times datasheet noise); 5 sigma of that would
+ * loosen the local dip tolerance to 15 deg and the field ones to 29 %, and a disturbance that
+ * turns the field 13 deg down in the meridian and adds 1.5 uT across it would pass, though it
+ * moves the heading by 2.9 deg (ground truth from the vectors through tilt_compensate). At
+ * noise_max_factor 6 the tolerances stop at 12 deg and 24 %, the gate fires, and
+ * gate_config_for_noise says the ceiling bound. At datasheet noise the ceiling is not reached. */
+static void test_noise_ceiling(void)
+{
+	const double b = 51.0, inc = 66.0, turned = inc - 13.0;
+	const double level_acc[3] = { 0.0, 0.0, STANDARD_GRAVITY_MPS2 }; /* FLU at rest, facing north */
+	double clean_m[3] = { b * cos(inc * RAD_PER_DEG), 0.0, -b * sin(inc * RAD_PER_DEG) };
+	double dist_m[3] = { b * cos(turned * RAD_PER_DEG), 1.5, -b * sin(turned * RAD_PER_DEG) };
+	struct tilt_solution clean, dist;
+	struct gate_config cfg, eff;
+	struct gate_inputs in;
+
+	CHECK_INT_EQ(tilt_compensate(clean_m, level_acc, &clean), 0);
+	CHECK_INT_EQ(tilt_compensate(dist_m, level_acc, &dist), 0);
+	CHECK(fabs(angle_diff_deg(dist.heading_deg, clean.heading_deg)) > 2.0);
+	gate_config_defaults(&cfg);
+	CHECK_NEAR(cfg.noise_max_factor, 6.0, 1e-12);
+	memset(&in, 0, sizeof(in));
+	in.expected_field_ut = b;
+	in.has_expected_dip = true;
+	in.expected_dip_deg = inc;
+	in.has_local = true;
+	in.local_field_ut = clean.field_ut;
+	in.local_dip_deg = clean.dip_deg;
+	in.field_ut = dist.field_ut;
+	in.dip_deg = dist.dip_deg;
+	in.gravity_mps2 = STANDARD_GRAVITY_MPS2;
+	in.has_noise = true;
+	in.field_sigma_ut = 3.0;
+	in.dip_sigma_deg = 3.0;
+
+	CHECK(gate_config_for_noise(&cfg, &in, &eff));
+	CHECK_NEAR(eff.local_dip_tolerance_deg, 12.0, 1e-9);
+	CHECK_NEAR(eff.dip_tolerance_deg, 15.0, 1e-9);      /* 6 x 5 = 30 deg is above 15: not bound */
+	CHECK_NEAR(eff.local_field_tolerance_pct, 24.0, 1e-9);
+	CHECK_NEAR(eff.field_tolerance_pct, 100.0 * 5.0 * 3.0 / clean.field_ut, 1e-6);
+	CHECK_NEAR(eff.rate_allowance_deg, 30.0, 1e-9);
+	CHECK_INT_EQ(gate_evaluate_all(&cfg, &in), HEADING_REJECT_DIP);
+
+	/* without the ceiling the same disturbance passes: the test can fail */
+	cfg.noise_max_factor = 0.0;
+	CHECK(!gate_config_for_noise(&cfg, &in, &eff));
+	CHECK_NEAR(eff.local_dip_tolerance_deg, 15.0, 1e-9);
+	CHECK_INT_EQ(gate_evaluate_all(&cfg, &in), 0);
+
+	/* datasheet noise (0.3 uT, 0.35 deg): nothing near the ceiling, the floors stand */
+	cfg.noise_max_factor = 6.0;
+	in.field_sigma_ut = 0.3;
+	in.dip_sigma_deg = 0.35;
+	CHECK(!gate_config_for_noise(&cfg, &in, &eff));
+	CHECK_NEAR(eff.local_dip_tolerance_deg, 2.0, 1e-12);
+	CHECK_INT_EQ(gate_evaluate_all(&cfg, &in), HEADING_REJECT_DIP);
+}
+
+/* In the engine: the counter of samples on which the ceiling bound (status shows it). 25 uT
+ * with 3 uT of noise per axis (ten times datasheet): the noise asks for more than 6 x on
+ * many samples once the estimate is ready; at 0.3 uT on none. */
+static unsigned long ceiling_samples(double sigma_ut)
+{
+	struct heading_engine e;
+	struct heading_reference ref;
+	struct heading_output o;
+	const double inc = -65.0 * RAD_PER_DEG, b = 25.0;
+	const double level_acc[3] = { 0.0, 0.0, STANDARD_GRAVITY_MPS2 };
+
+	memset(&ref, 0, sizeof(ref));
+	ref.has_location = true;
+	ref.total_field_ut = b;
+	ref.inclination_deg = inc * DEG_PER_RAD;
+	heading_engine_init(&e, NULL, NULL, &ref);
+	noise_index = 0;
+	for (int i = 0; i < 1000; i++) {
+		struct sample s;
+
+		memset(&s, 0, sizeof(s));
+		s.t_s = i * 0.01;
+		s.has_accel = s.has_mag = true;
+		memcpy(s.accel_mps2, level_acc, sizeof(level_acc));
+		s.mag_ut[0] = b * cos(inc) + sigma_ut * rng_gauss();
+		s.mag_ut[1] = sigma_ut * rng_gauss();
+		s.mag_ut[2] = -b * sin(inc) + sigma_ut * rng_gauss();
+		heading_engine_step(&e, &s, false, &o);
+	}
+	return e.counters.noise_ceiling;
+}
+
+static void test_noise_ceiling_counted(void)
+{
+	unsigned long quiet = ceiling_samples(0.3), loud = ceiling_samples(3.0);
+
+	printf("noise ceiling bound on %lu of 1000 samples at 0.3 uT, %lu at 3 uT (25 uT site)\n", quiet, loud);
+	CHECK_INT_EQ(quiet, 0);
+	CHECK_MSG(loud >= 300, "%lu", loud);  /* measured 440: the estimate is ready after 1 s */
+}
+
 int main(void)
 {
 	test_estimate_matches_noise();
 	test_available_and_catching();
 	test_tolerances_follow_noise();
+	test_noise_ceiling();
+	test_noise_ceiling_counted();
 	return check_exit();
 }

@@ -756,11 +756,23 @@ static void test_local_averages(void)
 }
 
 /* In the engine, with the site gates at their defaults: a robot turning at 10 deg/s and
- * rocking by a few degrees meets 1-s pulses of 5 uT fixed in its body (a motor nobody
- * flagged), which move the heading by up to ~14 deg but |m| and the dip too little for the
- * site gates. Truth: the heading the same sample gives without the pulse. */
-static void local_pulse_run(const double pulse_ut[3], bool local_enabled, bool pulses, long *moved, long *caught,
-			    long *rejected)
+ * rocking by a few degrees meets pulses of pulse_ut fixed in its body (a motor nobody
+ * flagged), on for on_s every period_s from first_s, which move the heading by up to ~14 deg
+ * (5 uT) but |m| and the dip too little for the site gates. Truth: the heading the same
+ * sample gives without the pulse. */
+struct pulse_run {
+	const double *pulse_ut;
+	double first_s, period_s, on_s;
+	bool local_enabled;
+	double warmup_deg;          /* warmup_heading_tolerance_deg */
+	double field_scale;         /* the field here against the WMM's */
+	int samples;
+	long moved, caught;         /* samples the pulse moved > 2 deg; of them flagged */
+	long rejected;              /* samples rejected from 5 s on */
+	double first_valid_s;
+};
+
+static void pulse_run(struct pulse_run *r)
 {
 	struct heading_engine_config cfg;
 	struct heading_reference ref;
@@ -768,30 +780,48 @@ static void local_pulse_run(const double pulse_ut[3], bool local_enabled, bool p
 	struct heading_output o;
 
 	heading_engine_config_defaults(&cfg);
-	cfg.gates.local_enabled = local_enabled;
+	cfg.gates.local_enabled = r->local_enabled;
+	cfg.gates.warmup_heading_tolerance_deg = r->warmup_deg;
 	site_reference(&ref);
 	heading_engine_init(&e, &cfg, NULL, &ref);
-	*moved = *caught = *rejected = 0;
+	r->moved = r->caught = r->rejected = 0;
+	r->first_valid_s = NAN;
 	rng_state = 0x9E3779B97F4A7C15ull;
-	for (int i = 0; i < 6000; i++) {
-		double t = i * DT_S, h = 10.0 * t, p = 5.0 * sin(0.2 * t), r = 3.0 * cos(0.3 * t);
-		bool on = pulses && t >= 5.0 && fmod(t, 5.0) < 1.0;
+	for (int i = 0; i < r->samples; i++) {
+		double t = i * DT_S, h = 10.0 * t, p = 5.0 * sin(0.2 * t), rl = 3.0 * cos(0.3 * t);
+		bool on = r->pulse_ut && t >= r->first_s && fmod(t - r->first_s, r->period_s) < r->on_s;
 		struct tilt_solution clean, disturbed;
 		struct sample s;
 
-		make_sample(&s, t, h, p, r, field_ned_ut, gravity_ned_mps2, 0.3, 0.02);
+		make_sample(&s, t, h, p, rl, field_ned_ut, gravity_ned_mps2, 0.3, 0.02);
+		for (int k = 0; k < 3; k++)
+			s.mag_ut[k] *= r->field_scale;
 		tilt_compensate(s.mag_ut, s.accel_mps2, &clean);
 		if (on)
 			for (int k = 0; k < 3; k++)
-				s.mag_ut[k] += pulse_ut[k];
+				s.mag_ut[k] += r->pulse_ut[k];
 		tilt_compensate(s.mag_ut, s.accel_mps2, &disturbed);
 		heading_engine_step(&e, &s, false, &o);
-		*rejected += !o.valid && t >= 5.0;
+		if (o.valid && isnan(r->first_valid_s))
+			r->first_valid_s = t;
+		r->rejected += !o.valid && t >= 5.0;
 		if (on && fabs(angle_diff_deg(disturbed.heading_deg, clean.heading_deg)) > 2.0) {
-			(*moved)++;
-			*caught += !o.valid;
+			r->moved++;
+			r->caught += !o.valid;
 		}
 	}
+}
+
+/* bench_gates' pulses: 1 s in 5 from 5 s on, for 60 s */
+static void local_pulse_run(const double pulse_ut[3], bool local_enabled, bool pulses, long *moved, long *caught,
+			    long *rejected)
+{
+	struct pulse_run r = { pulses ? pulse_ut : NULL, 5.0, 5.0, 1.0, local_enabled, 5.0, 1.0, 6000, 0, 0, 0, 0 };
+
+	pulse_run(&r);
+	*moved = r.moved;
+	*caught = r.caught;
+	*rejected = r.rejected;
 }
 
 static void test_local_small_disturbance(void)
@@ -826,7 +856,8 @@ static void test_local_small_disturbance(void)
 /* After a sensor re-initialisation the local averages start again: 20 s at one scale, then
  * the readings 6 % larger (the re-initialised part's gain differs from before the brown-out,
  * within the site tolerance). Without the restart the local field gate holds them until it
- * relearns (10 s); with heading_engine_sensor_restarted it judges afresh after its warm-up. */
+ * relearns (10 s); with heading_engine_sensor_restarted it judges afresh after its warm-up
+ * (the warm-up gate holding them meanwhile). */
 static long restart_rejected(bool restarted)
 {
 	struct heading_engine_config cfg;
@@ -862,7 +893,93 @@ static void test_sensor_restart(void)
 	printf("6 %% gain change at a sensor restart: %ld of 1000 samples rejected without the restart reset, "
 	       "%ld with it\n", kept, fresh);
 	CHECK(kept >= 900);
-	CHECK_INT_EQ(fresh, 0);
+	/* with it the local averages start afresh, and until they judge (3 s of data) the
+	 * warm-up gate weighs the 6 % (3 uT, 8 deg of heading were it across the field) against
+	 * the WMM: 3 s held, then published (0 before the warm-up gate) */
+	CHECK_MSG(fresh >= 290 && fresh <= 310, "%ld rejected", fresh);
+}
+
+/* What gate_heading_effect_deg weighs, against ground truth from the vectors: a disturbance
+ * along the horizontal field (or vertical) is all seen by |m| and the dip and moves no heading;
+ * the same one across the field moves the heading by atan(d / H) and is (to first order) not
+ * seen; the weight of a seen deviation is the heading it would move were it across. */
+static void test_heading_effect(void)
+{
+	const double level_acc[3] = { 0.0, 0.0, STANDARD_GRAVITY_MPS2 }; /* FLU, at rest */
+	double b = vec3_norm(field_ned_ut), inc = atan2(field_ned_ut[2], field_ned_ut[0]) * DEG_PER_RAD;
+	double h = field_ned_ut[0];
+	struct tilt_solution clean, along, across;
+	double m[3];
+
+	/* facing north, level: body x = north, body y = west (FLU), body z = up */
+	m[0] = field_ned_ut[0];
+	m[1] = 0.0;
+	m[2] = -field_ned_ut[2];
+	CHECK_INT_EQ(tilt_compensate(m, level_acc, &clean), 0);
+	m[0] += 2.0;  /* 2 uT along the horizontal field */
+	CHECK_INT_EQ(tilt_compensate(m, level_acc, &along), 0);
+	m[0] -= 2.0;
+	m[1] += 2.0;  /* 2 uT across it */
+	CHECK_INT_EQ(tilt_compensate(m, level_acc, &across), 0);
+	/* the truth: along moves no heading, across atan(2 / 20) = 5.7 deg */
+	CHECK(fabs(angle_diff_deg(along.heading_deg, clean.heading_deg)) < 0.5);
+	CHECK_NEAR(fabs(angle_diff_deg(across.heading_deg, clean.heading_deg)), atan(2.0 / h) * DEG_PER_RAD, 1e-6);
+	/* what |m| and the dip see of each: all of the along one, nearly none of the across one */
+	CHECK_NEAR(gate_heading_effect_deg(along.field_ut, along.dip_deg, b, inc), atan(2.0 / h) * DEG_PER_RAD, 1e-6);
+	CHECK(gate_heading_effect_deg(across.field_ut, across.dip_deg, b, inc) < 0.6);
+	CHECK_NEAR(gate_heading_effect_deg(clean.field_ut, clean.dip_deg, b, inc), 0.0, 1e-9);
+	/* the same 2 uT weighs by the horizontal field: README's three sites */
+	CHECK_NEAR(gate_heading_effect_deg(51.0 + 2.0, 66.0, 51.0, 66.0), 5.5, 0.05);
+	CHECK_NEAR(gate_heading_effect_deg(42.0 + 2.0, -13.0, 42.0, -13.0), 2.8, 0.05);
+	CHECK_NEAR(gate_heading_effect_deg(25.0 + 2.0, -65.0, 25.0, -65.0), 10.7, 0.05);
+	CHECK(isnan(gate_heading_effect_deg(NAN, 66.0, 51.0, 66.0)));
+	CHECK(isnan(gate_heading_effect_deg(50.0, 66.0, 0.0, 66.0)));
+}
+
+/* The warm-up gate in the engine: the robot starts with a 5 uT motor running (bench_gates'
+ * unflagged motor, fixed in the body) that stops after 1 s, then runs clean; turning at
+ * 10 deg/s and rocking. Truth: the heading each sample gives without the motor. Before the
+ * local averages judge, only the warm-up gate can see the motor; without it the site gates
+ * let it through. A second run starts where the building's field is 8 % above the WMM
+ * (inside the site's 15 %, outside the warm-up's 5 deg of heading): held only until the
+ * local averages judge, never for good. */
+static void warmup_run(double warmup_deg, double motor_s, double field_scale, long *moved, long *caught,
+		       double *first_valid_s, long *invalid_after_5s)
+{
+	static const double motor_ut[3] = { 3.0, -3.5, 2.0 };
+	struct pulse_run r = { motor_ut, 0.0, 1000.0, motor_s, true, warmup_deg, field_scale, 1500, 0, 0, 0, 0 };
+
+	pulse_run(&r);
+	*moved = r.moved;
+	*caught = r.caught;
+	*first_valid_s = r.first_valid_s;
+	*invalid_after_5s = r.rejected;
+}
+
+static void test_warmup_gate(void)
+{
+	long moved, caught, moved_off, caught_off, after;
+	double first_s;
+
+	warmup_run(5.0, 1.0, 1.0, &moved, &caught, &first_s, &after);
+	warmup_run(0.0, 1.0, 1.0, &moved_off, &caught_off, &first_s, &after);
+	printf("motor running at start-up: %ld samples moved > 2 deg; caught %.1f %% with the warm-up gate, "
+	       "%.1f %% without\n", moved, 100.0 * caught / moved, 100.0 * caught_off / moved_off);
+	CHECK(moved >= 90);
+	CHECK_MSG(caught >= moved * 99 / 100, "warm-up gate caught %ld of %ld", caught, moved);
+	CHECK_MSG(caught_off < moved_off / 2, "without it %ld of %ld", caught_off, moved_off);
+	CHECK_INT_EQ(after, 0);
+	/* clean from the start: published at once */
+	warmup_run(5.0, 0.0, 1.0, &moved, &caught, &first_s, &after);
+	CHECK_INT_EQ(moved, 0);
+	CHECK_NEAR(first_s, 0.0, 1e-9);
+	CHECK_INT_EQ(after, 0);
+	/* a building's field 8 % off the WMM: held while the local averages learn it (3 s of
+	 * data), then published; the motor-free samples teach them although none is published */
+	warmup_run(5.0, 0.0, 1.08, &moved, &caught, &first_s, &after);
+	printf("field 8 %% above the WMM: first valid heading at %.2f s\n", first_s);
+	CHECK(first_s >= 2.9 && first_s <= 3.2);
+	CHECK_INT_EQ(after, 0);
 }
 
 int main(void)
@@ -881,6 +998,8 @@ int main(void)
 	test_local_gate_functions();
 	test_local_averages();
 	test_local_small_disturbance();
+	test_heading_effect();
+	test_warmup_gate();
 	test_sensor_restart();
 	test_tilt_frame();
 	for (int k = 0; k < 8; k++)

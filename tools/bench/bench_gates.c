@@ -349,13 +349,16 @@ int main(void)
 		{"clean drive 0.5, board rolled 1 deg", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 1.0},
 		{"vibration 2 m/s^2 (25 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 2.0, SLOPE_NONE, WA_NONE, 0, 0},
 		{"mixed: flagged pulses + 2 m/s^2 + vib", 0.5, {12.0, -14.0, 8.0}, 5.0, 0.2, true, 2.0, 1.0, SLOPE_NONE, WA_NONE, 0, 0},
+		/* the noise estimate inflated: vibration tilts the apparent vertical, so the dip
+		 * (and the heading) scatter far more than the magnetometer's noise */
+		{"5 uT pulses + vibration 2 m/s^2 (25 Hz)", 0.5, {3.0, -3.5, 2.0}, 5.0, 0.2, false, 0, 2.0, SLOPE_NONE, WA_NONE, 0, 0},
 	};
 	const size_t n_sc = sizeof(scenarios) / sizeof(scenarios[0]);
-	struct heading_engine_config cfgs[8];
-	const char *names[8] = { "default", "default+tilt", "tight", "tight+tilt", "tight+t 1Hz", "default+odo",
-				 "def+tilt+odo", "fixed (old)" };
+	struct heading_engine_config cfgs[10];
+	const char *names[10] = { "default", "default+tilt", "tight", "tight+tilt", "tight+t 1Hz", "default+odo",
+				  "def+tilt+odo", "fixed (old)", "no ceiling", "no warm-up" };
 	/* odometry: the robot's speed and yaw rate at 50 Hz ([motion] channel) */
-	const double odometry_hz[8] = { 0, 0, 0, 0, 0, 50.0, 50.0, 0 };
+	const double odometry_hz[10] = { 0, 0, 0, 0, 0, 50.0, 50.0, 0, 0, 0 };
 
 	heading_engine_config_defaults(&cfgs[0]);
 	cfgs[1] = cfgs[0];
@@ -375,6 +378,13 @@ int main(void)
 	cfgs[7] = cfgs[0];
 	cfgs[7].gates.noise_sigmas = 0.0;
 	cfgs[7].gates.holdoff_floor_s = cfgs[7].gates.holdoff_s;
+	cfgs[7].gates.noise_max_factor = 0.0;
+	cfgs[7].gates.warmup_heading_tolerance_deg = 0.0;
+	/* default without the ceiling on the noise-aware tolerances, and without the warm-up gate */
+	cfgs[8] = cfgs[0];
+	cfgs[8].gates.noise_max_factor = 0.0;
+	cfgs[9] = cfgs[0];
+	cfgs[9].gates.warmup_heading_tolerance_deg = 0.0;
 
 	printf("bench_gates: simulated drive, %.0f s at %.0f Hz, noise 0.3 uT / 0.02 m/s^2, threshold %.1f deg\n",
 	       BENCH_DURATION_S, BENCH_RATE_HZ, BENCH_THRESHOLD_DEG);
@@ -384,11 +394,12 @@ int main(void)
 	       cfgs[1].gates.tilt_heading_tolerance_deg, cfgs[1].gates.tilt_time_constant_s);
 	printf("+odo = the robot's odometry (speed, yaw rate) at 50 Hz taken out of the accelerometer ([motion])\n");
 	printf("fixed (old) = default without the noise-aware tolerances and with a full hold-off after any firing\n");
+	printf("no ceiling = default with noise_max_factor 0; no warm-up = default with warmup_heading_tolerance_deg 0\n");
 	printf("tilt N = the drive's own pitch/roll amplitude, degrees (0.5 unless named)\n");
 	printf("targets: caught >= 99 %% of samples moved > 2 deg, false rejections (clean twin run) <= 1 %%\n\n");
 	printf("%-12s %-40s %7s %8s %10s %10s %11s %10s\n", "config", "scenario", ">2deg", "caught", "worst miss",
 	       "false rej", "over-rej", "bad out");
-	for (int c = 0; c < 8; c++) {
+	for (int c = 0; c < 10; c++) {
 		for (size_t i = 0; i < n_sc; i++) {
 			struct result r;
 

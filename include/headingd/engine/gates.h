@@ -52,10 +52,15 @@ struct gate_config {
 	double holdoff_floor_s;           /* the shortest, after a one-sample firing */
 	double holdoff_ratio;             /* hold-off = ratio x the firing's duration, within the two */
 	double noise_sigmas;              /* tolerances >= this many sigma of the noise; 0 = off */
+	double noise_max_factor;          /* ceiling: noise raises a tolerance to at most this many
+	                                   * times its configured value; 0 = no ceiling */
 	bool local_enabled;               /* field and dip also against their slow local averages */
 	double local_field_tolerance_pct; /* |m| vs its local average, +- percent */
 	double local_dip_tolerance_deg;   /* dip vs its local average, +- degrees */
 	double local_time_constant_s;     /* of the local averages */
+	double warmup_heading_tolerance_deg; /* until the local averages judge: the deviation from
+	                                      * the site's field, weighed by the heading it could
+	                                      * move (gate_heading_effect_deg); 0 = off */
 	bool tilt_enabled;                /* ground robots only: fast tilt changes = acceleration */
 	double tilt_heading_tolerance_deg; /* heading from the apparent vertical vs from its slow
 	                                    * average, degrees (gate_tilt_heading_shift_deg) */
@@ -63,8 +68,9 @@ struct gate_config {
 };
 
 /* field 15 %, dip 5 deg, gravity 0.6 m/s^2, rate 180 deg/s + 5 deg, hold-off 2 x the
- * firing within 0.1..0.5 s; local on (4 %, 2 deg, 20 s); tolerances >= 5 sigma of the
- * noise; tilt off (2 deg of heading, 1 s when enabled). */
+ * firing within 0.1..0.5 s; local on (4 %, 2 deg, 20 s; 5 deg of heading effect before
+ * they judge); tolerances >= 5 sigma of the noise, at most 5 x their configured values;
+ * tilt off (2 deg of heading, 1 s when enabled). */
 void gate_config_defaults(struct gate_config *cfg);
 
 /* expected_ut <= 0 or non-finite means "unknown": the gate cannot judge and stays quiet. */
@@ -110,8 +116,43 @@ struct gate_inputs {
  * the noise where that is larger. |m|'s sigma as a percentage of the field expected (the
  * local average, else the site's); the rate allowance from the heading noise
  * (gate_noise_heading_sigma_deg at the local, else the expected, dip), times sqrt(2): the
- * gate compares two noisy headings. Without in->has_noise, or with noise_sigmas 0: cfg. */
-void gate_config_for_noise(const struct gate_config *cfg, const struct gate_inputs *in, struct gate_config *out);
+ * gate compares two noisy headings; the warm-up tolerance from the heading effect of the
+ * larger of the field's sigma and the field times the dip's. Without in->has_noise, or with
+ * noise_sigmas 0: cfg.
+ * The ceiling: no tolerance is raised beyond noise_max_factor times its configured value
+ * (when that is > 0). Heavy vibration or a failing sensor inflates the noise estimate, and
+ * without a ceiling the gates would loosen with it until nothing fires. Returns true when
+ * the ceiling bound (the noise asked for more) on any tolerance. */
+bool gate_config_for_noise(const struct gate_config *cfg, const struct gate_inputs *in, struct gate_config *out);
+
+/* What a deviation of the field from a reference could do to the heading: m = (field_ut,
+ * dip_deg) and the reference are two vectors in the vertical plane of the magnetic meridian
+ * (horizontal component along the field, vertical component); |m - ref| is the part of a
+ * disturbance |m| and the dip can see. That part moves no heading itself (along the
+ * horizontal field, or vertical), and the part that does (across the horizontal field, in
+ * the horizontal plane) leaves |m| and the dip unchanged to first order, so one sample cannot
+ * see it: a change across the field is a turn of the robot, to a magnetometer and an
+ * accelerometer. A disturbance has no preferred direction, so its unseen part is as large as
+ * its seen part as often as not; this returns the heading it would move were it turned
+ * across: atan(|m - ref| / H_ref), degrees, H_ref = ref_field_ut cos(ref_dip). The same
+ * deviation weighs more where the horizontal field is weak (low field, steep inclination):
+ * 2 uT is 5.5 deg at 51 uT / 66 deg, 2.8 deg at 42 uT / -13 deg, 10.7 deg at 25 uT / -65 deg.
+ * NaN for non-finite input or a reference without a horizontal field. */
+double gate_heading_effect_deg(double field_ut, double dip_deg, double ref_field_ut, double ref_dip_deg);
+
+/* The warm-up gate: while the local averages do not judge (their first GATE_LOCAL_WARMUP_S
+ * of data, and after they start afresh), the site tolerances alone (15 %, 5 deg: a
+ * building's field) would pass a motor running when the robot starts; a 5 uT one turns the
+ * heading by up to 14 deg, and these were the only samples bench_gates' 5 uT pulses missed.
+ * So until the local averages judge, the deviation from the site's field (WMM, or the
+ * calibration's) is weighed by gate_heading_effect_deg against warmup_heading_tolerance_deg
+ * (at gate_config_for_noise's tolerances). Returns HEADING_REJECT_FIELD or _DIP (the larger
+ * of the two parts of the deviation), or 0: off, no site field and dip, the local averages
+ * judge, or local_enabled or the named gate off.
+ * Not a gate for the hold-off or for learning: the caller withholds the sample from
+ * publication and still lets it teach the local averages and the noise estimate, or a robot
+ * started where the building's field is off the WMM would never learn its local field. */
+unsigned gate_warmup_evaluate(const struct gate_config *cfg, const struct gate_inputs *in);
 
 /* All enabled gates (at gate_config_for_noise's tolerances); returns the HEADING_REJECT_*
  * bits that fired (0 = clean). */

@@ -63,6 +63,8 @@ struct heading_engine_counters {
 	unsigned long samples, valid;
 	unsigned long rejected[HEADING_REJECT_COUNT];
 	unsigned long motion_corrected;   /* samples whose accel had the odometry's taken out */
+	unsigned long noise_ceiling;      /* samples on which the noise asked for tolerances beyond
+	                                   * gate noise_max_factor (gates.h) */
 };
 
 #endif

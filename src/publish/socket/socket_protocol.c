@@ -391,6 +391,8 @@ static json_t *build_gates(const struct heading_engine_counters *c)
 	f |= json_object_set_new(gates, "samples", json_integer((json_int_t)c->samples));
 	f |= json_object_set_new(gates, "valid", json_integer((json_int_t)c->valid));
 	f |= json_object_set_new(gates, "rejected", rejected);
+	/* samples on which the noise ceiling bound (gates.h noise_max_factor) */
+	f |= json_object_set_new(gates, "noise_ceiling", json_integer((json_int_t)c->noise_ceiling));
 	return finish(gates, f);
 }
 
