@@ -69,10 +69,14 @@ void gate_config_defaults(struct gate_config *cfg)
 	cfg->local_field_tolerance_pct = 4.0;
 	cfg->local_dip_tolerance_deg = 2.0;
 	cfg->local_time_constant_s = 20.0;
-	/* Before the local averages judge: 5 deg of heading effect is 1.8 uT at 51 uT / 66 deg
-	 * (3.7 % or 2.1 deg of dip; the local gates' 4 % and 2 deg are 5.5 and 4.8 deg there),
-	 * 3.6 uT at 42 uT / -13 deg, 0.9 uT at 25 uT / -65 deg, where the noise raises it. */
-	cfg->warmup_heading_tolerance_deg = 5.0;
+	/* Before the local averages judge: 4 deg of heading effect is 1.45 uT at 51 uT / 66 deg
+	 * (2.8 % or 1.6 deg of dip; the local gates' 4 % and 2 deg weigh 5.5 and 4.8 deg there),
+	 * 2.9 uT at 42 uT / -13 deg, 0.74 uT at 25 uT / -65 deg, where the noise raises it.
+	 * bench_gates, 5 uT pulses from the first sample on at 42 uT / -13 deg: 5 deg caught
+	 * 97.0 %, 4 deg 99.9 %, 3 deg 100 %; 3 deg also rejected 0.16-0.17 % of clean drives
+	 * (51 uT at 0.6 uT, 25 uT at 0.3 uT: the first second, before the noise is known),
+	 * 4 deg 0-0.06 %, 5 deg 0-0.02 %. */
+	cfg->warmup_heading_tolerance_deg = 4.0;
 	/* Off by default: a tumbling or hand-held sensor tilts fast on purpose. For a ground
 	 * robot the gate judges what a fast tilt does to the heading, not the tilt itself: a
 	 * tilt about the east axis (an acceleration along the meridian, pitching while heading

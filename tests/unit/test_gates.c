@@ -764,7 +764,7 @@ struct pulse_run {
 	const double *pulse_ut;
 	double first_s, period_s, on_s;
 	bool local_enabled;
-	double warmup_deg;          /* warmup_heading_tolerance_deg */
+	double warmup_deg;          /* warmup_heading_tolerance_deg; NaN: the default */
 	double field_scale;         /* the field here against the WMM's */
 	int samples;
 	long moved, caught;         /* samples the pulse moved > 2 deg; of them flagged */
@@ -781,7 +781,8 @@ static void pulse_run(struct pulse_run *r)
 
 	heading_engine_config_defaults(&cfg);
 	cfg.gates.local_enabled = r->local_enabled;
-	cfg.gates.warmup_heading_tolerance_deg = r->warmup_deg;
+	if (!isnan(r->warmup_deg))
+		cfg.gates.warmup_heading_tolerance_deg = r->warmup_deg;
 	site_reference(&ref);
 	heading_engine_init(&e, &cfg, NULL, &ref);
 	r->moved = r->caught = r->rejected = 0;
@@ -816,7 +817,7 @@ static void pulse_run(struct pulse_run *r)
 static void local_pulse_run(const double pulse_ut[3], bool local_enabled, bool pulses, long *moved, long *caught,
 			    long *rejected)
 {
-	struct pulse_run r = { pulses ? pulse_ut : NULL, 5.0, 5.0, 1.0, local_enabled, 5.0, 1.0, 6000, 0, 0, 0, 0 };
+	struct pulse_run r = { pulses ? pulse_ut : NULL, 5.0, 5.0, 1.0, local_enabled, NAN, 1.0, 6000, 0, 0, 0, 0 };
 
 	pulse_run(&r);
 	*moved = r.moved;
@@ -941,7 +942,7 @@ static void test_heading_effect(void)
  * 10 deg/s and rocking. Truth: the heading each sample gives without the motor. Before the
  * local averages judge, only the warm-up gate can see the motor; without it the site gates
  * let it through. A second run starts where the building's field is 8 % above the WMM
- * (inside the site's 15 %, outside the warm-up's 5 deg of heading): held only until the
+ * (inside the site's 15 %, outside the warm-up's 4 deg of heading): held only until the
  * local averages judge, never for good. */
 static void warmup_run(double warmup_deg, double motor_s, double field_scale, long *moved, long *caught,
 		       double *first_valid_s, long *invalid_after_5s)
@@ -961,7 +962,7 @@ static void test_warmup_gate(void)
 	long moved, caught, moved_off, caught_off, after;
 	double first_s;
 
-	warmup_run(5.0, 1.0, 1.0, &moved, &caught, &first_s, &after);
+	warmup_run(NAN, 1.0, 1.0, &moved, &caught, &first_s, &after);
 	warmup_run(0.0, 1.0, 1.0, &moved_off, &caught_off, &first_s, &after);
 	printf("motor running at start-up: %ld samples moved > 2 deg; caught %.1f %% with the warm-up gate, "
 	       "%.1f %% without\n", moved, 100.0 * caught / moved, 100.0 * caught_off / moved_off);
@@ -970,13 +971,13 @@ static void test_warmup_gate(void)
 	CHECK_MSG(caught_off < moved_off / 2, "without it %ld of %ld", caught_off, moved_off);
 	CHECK_INT_EQ(after, 0);
 	/* clean from the start: published at once */
-	warmup_run(5.0, 0.0, 1.0, &moved, &caught, &first_s, &after);
+	warmup_run(NAN, 0.0, 1.0, &moved, &caught, &first_s, &after);
 	CHECK_INT_EQ(moved, 0);
 	CHECK_NEAR(first_s, 0.0, 1e-9);
 	CHECK_INT_EQ(after, 0);
 	/* a building's field 8 % off the WMM: held while the local averages learn it (3 s of
 	 * data), then published; the motor-free samples teach them although none is published */
-	warmup_run(5.0, 0.0, 1.08, &moved, &caught, &first_s, &after);
+	warmup_run(NAN, 0.0, 1.08, &moved, &caught, &first_s, &after);
 	printf("field 8 %% above the WMM: first valid heading at %.2f s\n", first_s);
 	CHECK(first_s >= 2.9 && first_s <= 3.2);
 	CHECK_INT_EQ(after, 0);

@@ -179,9 +179,22 @@ static void sample_from_world(const struct sim_world_state *w, struct sample *s)
 	memcpy(s->mag_ut, w->mag_ut, sizeof(s->mag_ut));
 }
 
-static void sim_for(const struct scenario *sc, bool disturbed, struct sim_params *p)
+/* A site and a noise level; NULL = the simulator's defaults (49 uT / 66 deg, 0.3 uT). */
+struct bench_site {
+	const char *name;
+	double field_ut, inclination_deg, mag_noise_ut;
+};
+
+static void sim_for_site(const struct scenario *sc, bool disturbed, const struct bench_site *site,
+			 struct sim_params *p)
 {
 	sim_params_defaults(p);
+	if (site) {
+		p->earth_field_ned_ut[0] = site->field_ut * cos(site->inclination_deg * RAD_PER_DEG);
+		p->earth_field_ned_ut[1] = 0.0;
+		p->earth_field_ned_ut[2] = site->field_ut * sin(site->inclination_deg * RAD_PER_DEG);
+		p->mag_noise_ut = site->mag_noise_ut;
+	}
 	p->motion = SIM_MOTION_DRIVE;
 	p->seed = 7;
 	p->drive_tilt_deg = sc->drive_tilt_deg;
@@ -192,6 +205,11 @@ static void sim_for(const struct scenario *sc, bool disturbed, struct sim_params
 	p->disruptor_duty = sc->disruptor_duty;
 	p->linear_accel_mps2 = sc->linear_accel_mps2;
 	p->vibration_mps2 = sc->vibration_mps2;
+}
+
+static void sim_for(const struct scenario *sc, bool disturbed, struct sim_params *p)
+{
+	sim_for_site(sc, disturbed, NULL, p);
 }
 
 static void reference_for(const struct sim_params *p, struct heading_reference *ref)
@@ -205,8 +223,8 @@ static void reference_for(const struct sim_params *p, struct heading_reference *
 
 /* odometry_hz > 0: the robot reports its speed and yaw rate that often (motion.h), in both
  * runs (the clean twin's speed is 0: it turns on the spot). */
-static void run(const struct scenario *sc, const struct heading_engine_config *cfg, double odometry_hz,
-		struct result *r)
+static void run_at(const struct scenario *sc, const struct bench_site *site, const struct heading_engine_config *cfg,
+		   double odometry_hz, struct result *r)
 {
 	double next_report_s = 0.0;
 	struct sim_params dist, clean;
@@ -216,8 +234,8 @@ static void run(const struct scenario *sc, const struct heading_engine_config *c
 	long n = (long)(BENCH_DURATION_S * BENCH_RATE_HZ);
 
 	memset(r, 0, sizeof(*r));
-	sim_for(sc, false, &clean);
-	sim_for(sc, true, &dist);
+	sim_for_site(sc, false, site, &clean);
+	sim_for_site(sc, true, site, &dist);
 	reference_for(&clean, &ref);
 	heading_engine_init(&e_dist, cfg, NULL, &ref);
 	heading_engine_init(&e_clean, cfg, NULL, &ref);
@@ -268,6 +286,12 @@ static void run(const struct scenario *sc, const struct heading_engine_config *c
 			r->over_rejected += !od.valid;
 		}
 	}
+}
+
+static void run(const struct scenario *sc, const struct heading_engine_config *cfg, double odometry_hz,
+		struct result *r)
+{
+	run_at(sc, NULL, cfg, odometry_hz, r);
 }
 
 static void print_row(const char *config, const struct scenario *sc, const struct result *r)
@@ -412,6 +436,35 @@ int main(void)
 	       "(includes the hold-off after each event).\n");
 	printf("bad out: disturbed-run samples published valid yet > 2 deg from the clean twin: what a user "
 	       "would get wrong (with odometry the moved samples are corrected, not caught).\n\n");
+
+	/* The magnetic disturbances across sites and noise: the same scenarios, default gates. */
+	{
+		static const struct bench_site sites[] = {
+			{ "51/66 0.3", 51.0, 66.0, 0.3 }, { "51/66 0.6", 51.0, 66.0, 0.6 },
+			{ "42/-13 0.3", 42.0, -13.0, 0.3 }, { "42/-13 0.6", 42.0, -13.0, 0.6 },
+			{ "25/-65 0.3", 25.0, -65.0, 0.3 }, { "25/-65 0.6", 25.0, -65.0, 0.6 },
+		};
+		static const struct scenario across[] = {
+			{"clean drive, tilt 0.5", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
+			{"disruptor 5 uT pulses, unflagged", 0.5, {3.0, -3.5, 2.0}, 5.0, 0.2, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
+			{"5 uT pulses horizontal (body y)", 0.5, {0.0, 5.0, 0.0}, 5.0, 0.2, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
+			{"disruptor 20 uT pulses, unflagged", 0.5, {12.0, -14.0, 8.0}, 5.0, 0.2, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
+		};
+
+		printf("magnetic disturbances across sites (field uT / inclination deg, mag noise uT per axis), "
+		       "default gates\n");
+		printf("%-12s %-40s %7s %8s %10s %10s %11s %10s\n", "site noise", "scenario", ">2deg", "caught",
+		       "worst miss", "false rej", "over-rej", "bad out");
+		for (size_t k = 0; k < sizeof(sites) / sizeof(sites[0]); k++) {
+			for (size_t i = 0; i < sizeof(across) / sizeof(across[0]); i++) {
+				struct result r;
+
+				run_at(&across[i], &sites[k], &cfgs[0], 0.0, &r);
+				print_row(sites[k].name, &across[i], &r);
+			}
+		}
+		printf("\n");
+	}
 
 	printf("accel low-pass alone (no gates): heading error vs truth, deg, from 5 s on\n");
 	printf("%-40s %9s %8s %8s %8s %9s\n", "scenario", "corner", "rms", "p95", "max", ">2deg");

@@ -68,7 +68,7 @@ struct gate_config {
 };
 
 /* field 15 %, dip 5 deg, gravity 0.6 m/s^2, rate 180 deg/s + 5 deg, hold-off 2 x the
- * firing within 0.1..0.5 s; local on (4 %, 2 deg, 20 s; 5 deg of heading effect before
+ * firing within 0.1..0.5 s; local on (4 %, 2 deg, 20 s; 4 deg of heading effect before
  * they judge); tolerances >= 5 sigma of the noise, at most 5 x their configured values;
  * tilt off (2 deg of heading, 1 s when enabled). */
 void gate_config_defaults(struct gate_config *cfg);
