@@ -31,7 +31,10 @@
  * noise      (part of field, dip and rate) each tolerance is at least noise_sigmas times the
  *            noise this sensor shows here (gate_noise.h): the configured values are floors.
  *            At 25 uT and 0.6 uT of noise |m| scatters by 2.4 %, the dip by 1.4 deg and the
- *            heading by 3 deg; the fixed 4 % / 2 deg / 5 deg fired on that noise alone.
+ *            heading by 3 deg; the fixed 4 % / 2 deg / 5 deg fired on that noise alone. And
+ *            at most noise_max_factor times the configured values: the ceiling.
+ * warm-up    (field and dip bits) until the local averages judge, the deviation from the
+ *            site's field weighed by the heading it could move (gate_heading_effect_deg).
  * No I/O, no globals. */
 #ifndef HEADINGD_GATES_H
 #define HEADINGD_GATES_H
