@@ -317,7 +317,12 @@ int calib_fit_planar(const double (*raw)[3], size_t n, const struct calib_fit_op
 	res->radius = r_h;
 	res->field_reference = opt->expected_field > 0.0 ? opt->expected_field : sqrt(r_h * r_h + vert * vert);
 	res->residual_rms = rep.rms * r_h;
-	res->residual_rms_pct = rep.rms * 100.0;
+	/* As % of the field, like every other fit's and as the limit and the expected heading
+	 * error read it: of the site's total field when known. Of the ring's radius it would be
+	 * the same noise over the horizontal part only, 1/cos(inclination) larger (2.4x at 65
+	 * deg), and 0.6 uT of noise alone at 25 uT / -65 deg (5.7 % of the 10.6 uT ring) would
+	 * fail the 3 % limit a tumble there passes at 2.4 %. Without a site, of the radius. */
+	res->residual_rms_pct = 100.0 * res->residual_rms / (opt->expected_field > 0.0 ? opt->expected_field : r_h);
 	res->outlier_count = rep.outliers;
 	res->iterations = rep.iterations;
 	res->converged = rep.converged;

@@ -186,6 +186,42 @@ static void planar_vertical(const double (*mag)[3], size_t n, const struct sampl
 				verr.text[0] ? verr.text : "no [location]: the site's vertical field is unknown");
 }
 
+/* Planar: the coupling of the horizontal field into the vertical, fitted over the rows with
+ * both sensors (calib_fit_planar_couple); towards the WMM's vertical when the site gave the
+ * offset, else keeping the recording's. A refusal is said in the reason and changes nothing. */
+static void planar_couple(const struct sample *samples, size_t n, const struct calib_pipeline_options *opt,
+			  struct calib_pipeline_result *out)
+{
+	double (*mag)[3] = malloc((n + 1) * sizeof(*mag)), (*acc)[3] = malloc((n + 1) * sizeof(*acc));
+	double vertical_up_ut = NAN;
+	struct error_info cerr;
+	size_t pairs = 0;
+
+	if (!mag || !acc) {
+		free(mag), free(acc);
+		calib_fit_reason_append(out->fit.reason, sizeof(out->fit.reason),
+					"; horizontal-to-vertical coupling not fitted: out of memory");
+		return;
+	}
+	for (size_t i = 0; i < n; i++) {
+		const struct sample *s = &samples[i];
+
+		if (!s->has_mag || !s->has_accel || s->saturated)
+			continue;
+		memcpy(mag[pairs], s->mag_ut, sizeof(mag[pairs]));
+		memcpy(acc[pairs], s->accel_mps2, sizeof(acc[pairs]));
+		pairs++;
+	}
+	if (out->planar_reference && !strcmp(out->planar_reference, "wmm"))
+		vertical_up_ut = -opt->expected_field_ut * sin(opt->inclination_deg * RAD_PER_DEG);
+	error_info_clear(&cerr);
+	if (calib_fit_planar_couple(&out->fit, (const double (*)[3])mag, (const double (*)[3])acc, pairs,
+				    vertical_up_ut, &out->planar_coupling, &cerr) != 0)
+		calib_fit_reason_append(out->fit.reason, sizeof(out->fit.reason),
+					"; horizontal-to-vertical coupling not fitted: %.200s", cerr.text);
+	free(mag), free(acc);
+}
+
 /* The recording's own gate references for a planar calibration: the mean |B| and mean dip of
  * the calibrated samples, measured the way the engine measures them. */
 static void recording_reference(const struct sample *samples, size_t n, struct calib_pipeline_result *out)
@@ -248,6 +284,7 @@ int calib_pipeline_run(const struct sample *samples, size_t n, const struct cali
 		goto done;
 	if (out->fit.method == CALIB_METHOD_PLANAR) {
 		planar_vertical((const double (*)[3])mag, n_mag, samples, n, opt, out);
+		planar_couple(samples, n, opt, out);
 		judge((const double (*)[3])mag, n_mag, &out->fit, opt, &out->quality);
 	}
 
@@ -342,5 +379,15 @@ json_t *calib_pipeline_report_json(const struct calib_pipeline_result *res, cons
 		json_object_set_new(o, "accel", json_pack("{s:s}", "skipped", res->accel_note));
 	if (res->planar_reference)
 		json_object_set_new(o, "planar_reference", json_string(res->planar_reference));
+	if (res->fit.method == CALIB_METHOD_PLANAR) {
+		const struct calib_planar_coupling *pc = &res->planar_coupling;
+
+		json_object_set_new(o, "planar_coupling",
+				    json_pack("{s:b,s:[f,f,f],s:[f,f],s:f,s:f,s:I,s:s}", "applied", pc->applied, "coupling",
+					      pc->coupling[0], pc->coupling[1], pc->coupling[2], "sigma", pc->sigma[0],
+					      pc->sigma[1], "vertical_std_before_ut", pc->vertical_std_before_ut,
+					      "vertical_std_after_ut", pc->vertical_std_after_ut, "samples",
+					      (json_int_t)pc->used, "verdict", pc->verdict));
+	}
 	return o;
 }

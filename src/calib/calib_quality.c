@@ -105,8 +105,18 @@ void calib_quality_evaluate(const double (*raw)[3], size_t n, const struct calib
 		q->turn_coverage = turn_coverage(raw, n, fit);
 
 	memcpy(copy, fit->model.matrix, sizeof(copy));
-	if (LAPACKE_dsyev(LAPACK_ROW_MAJOR, 'N', 'U', 3, copy, 3, q->w_eigenvalues) != 0)
+	if (fit->method == CALIB_METHOD_PLANAR) {
+		/* The planar W carries the vertical's coupling and is not symmetric: its singular
+		 * values are its scales (the same numbers for a symmetric positive W). */
+		double sv[3], superb[2];
+
+		if (LAPACKE_dgesvd(LAPACK_ROW_MAJOR, 'N', 'N', 3, 3, copy, 3, sv, NULL, 3, NULL, 3, superb) != 0)
+			sv[0] = sv[1] = sv[2] = NAN;
+		for (int a = 0; a < 3; a++)
+			q->w_eigenvalues[a] = sv[2 - a];
+	} else if (LAPACKE_dsyev(LAPACK_ROW_MAJOR, 'N', 'U', 3, copy, 3, q->w_eigenvalues) != 0) {
 		q->w_eigenvalues[0] = q->w_eigenvalues[1] = q->w_eigenvalues[2] = NAN;
+	}
 	for (int a = 0; a < 3; a++)
 		q->max_abs_offset = fmax(q->max_abs_offset, fabs(fit->model.offset[a]));
 

@@ -117,13 +117,56 @@ bool calib_session_offer(struct calib_session *session, const struct sample *s)
 	return true;
 }
 
+/* Planar: a least-squares circle through the x/y of the kept samples (x^2 + y^2 = 2 a x +
+ * 2 b y + k, exact for any arc of a true circle), its radius and the RMS of the distances
+ * about it. A sensor standing still fills a noise cloud, whose azimuths about its own middle
+ * cover every sector although nothing turned: a cloud's circle is no wider than its scatter
+ * (an isotropic cloud's radius is ~2x the scatter of the distances), a turn's ring is many
+ * times wider (20 uT of ring, 0.6 uT of noise: 30x; an ellipse of 25 % soft iron 5x).
+ * Returns whether the ring stands out. */
+#define PLANAR_RING_MIN_RATIO 3.0
+static bool estimate_ring(struct calib_session *session)
+{
+	double ata[9] = { 0 }, atb[3] = { 0 }, r_sum = 0.0, r2_sum = 0.0, mean;
+	lapack_int ipiv[3];
+
+	session->ring_radius_ut = session->ring_scatter_ut = 0.0;
+	if (session->count < 10)
+		return false;
+	for (size_t n = 0; n < session->count; n++) {
+		const double *m = session->samples[n].mag_ut;
+		double row[3] = { 2.0 * m[0], 2.0 * m[1], 1.0 }, rhs = m[0] * m[0] + m[1] * m[1];
+
+		for (int r = 0; r < 3; r++) {
+			atb[r] += row[r] * rhs;
+			for (int c = 0; c < 3; c++)
+				ata[r * 3 + c] += row[r] * row[c];
+		}
+	}
+	if (LAPACKE_dgesv(LAPACK_ROW_MAJOR, 3, 1, ata, 3, ipiv, atb, 1) != 0 || !isfinite(atb[0]) || !isfinite(atb[1]))
+		return false;
+	session->ring_centre_ut[0] = atb[0];
+	session->ring_centre_ut[1] = atb[1];
+	for (size_t n = 0; n < session->count; n++) {
+		const double *m = session->samples[n].mag_ut;
+		double r = hypot(m[0] - atb[0], m[1] - atb[1]);
+
+		r_sum += r;
+		r2_sum += r * r;
+	}
+	mean = r_sum / (double)session->count;
+	session->ring_radius_ut = mean;
+	session->ring_scatter_ut = sqrt(fmax(0.0, r2_sum / (double)session->count - mean * mean));
+	return mean > PLANAR_RING_MIN_RATIO * session->ring_scatter_ut;
+}
+
 void calib_session_refresh(struct calib_session *session)
 {
-	double box_centre[3];
+	bool ring = false;
 
 	estimate_centre(session);
-	for (int i = 0; i < 3; i++)
-		box_centre[i] = 0.5 * (session->box_min[i] + session->box_max[i]);
+	if (session->config.planar)
+		ring = estimate_ring(session);
 	sphere_coverage_reset(&session->coverage);
 	memset(session->azimuth_hits, 0, sizeof(session->azimuth_hits));
 	for (size_t n = 0; n < session->count; n++) {
@@ -132,7 +175,9 @@ void calib_session_refresh(struct calib_session *session)
 
 		vec3_sub(m, session->centre_ut, dir);
 		sphere_coverage_add(&session->coverage, dir);
-		az = atan2(m[1] - box_centre[1], m[0] - box_centre[0]) * DEG_PER_RAD;
+		if (!ring)
+			continue;
+		az = atan2(m[1] - session->ring_centre_ut[1], m[0] - session->ring_centre_ut[0]) * DEG_PER_RAD;
 		session->azimuth_hits[(unsigned)(angle_wrap_360_deg(az) / 10.0) % 36u]++;
 	}
 }

@@ -24,7 +24,8 @@
  * clean data that is the sensor's own noise (at 25 uT and 0.3 uT one sample's heading
  * scatters by ~1.6 deg), which no gate can remove. sys>2: share of 1-s windows (at least
  * half of them valid) whose mean error exceeds 2 deg: the systematic error, calibration's
- * and tilt's. What the gates let through wrong, against a clean twin with the same noise,
+ * and tilt's. p95, p95_1s: the 95th percentile of |error| of the valid samples and of the
+ * 1-s window means (the settled error, noise averaged). What the gates let through wrong, against a clean twin with the same noise,
  * is bench_gates' "bad out" column. heldok: share of the invalid samples whose own heading
  * (calibrated, tilt-compensated, unfiltered) was within 2 deg of the truth: held back
  * although right. noise: per-sample heading scatter at rest (the
@@ -77,6 +78,33 @@ struct cell {
 	bool planar;
 	double rate_hz;
 };
+
+/* Absolute errors of a cell's valid samples and of its 1-s window means, for the p95s. */
+struct error_sink {
+	double *sample_deg, *window_deg;
+	size_t n_sample, n_window, cap;
+};
+
+static void sink_add(double *v, size_t *n, size_t cap, double x)
+{
+	if (*n < cap)
+		v[(*n)++] = fabs(x);
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+	double x = *(const double *)a, y = *(const double *)b;
+
+	return x < y ? -1 : x > y;
+}
+
+static double p95_of(double *v, size_t n)
+{
+	if (!n)
+		return NAN;
+	qsort(v, n, sizeof(v[0]), cmp_double);
+	return v[(size_t)(0.95 * (double)(n - 1))];
+}
 
 struct tally {
 	long counted, valid, wrong;
@@ -222,7 +250,11 @@ static int calibrate(const struct cell *c, struct calibration *cal, char *method
 		if (res->quality.accepted) {
 			*cal = res->calibration;
 			rc = 0;
+		} else {
+			fprintf(stderr, "bench_availability: fit rejected: %s\n", res->quality.reasons);
 		}
+		if (getenv("BENCH_FIT_REASON"))
+			fprintf(stderr, "bench_availability: %s\n", res->fit.reason);
 	} else {
 		snprintf(method, method_len, "failed");
 	}
@@ -308,7 +340,7 @@ static void scenario_params(enum scenario_id sc, const struct cell *c, struct si
 }
 
 static void run_scenario(enum scenario_id sc, const struct cell *c, const struct calibration *cal,
-			 struct tally *t)
+			 struct tally *t, struct error_sink *sink)
 {
 	struct heading_engine_config cfg;
 	struct heading_reference ref;
@@ -346,6 +378,7 @@ static void run_scenario(enum scenario_id sc, const struct cell *c, const struct
 			if (win_n * 2 >= win_all && win_n > 0) {
 				t->windows++;
 				t->windows_off += fabs(win_sum / (double)win_n) > BENCH_WRONG_DEG;
+				sink_add(sink->window_deg, &sink->n_window, sink->cap, win_sum / (double)win_n);
 			}
 			win_sum = 0.0;
 			win_n = win_all = 0;
@@ -370,6 +403,7 @@ static void run_scenario(enum scenario_id sc, const struct cell *c, const struct
 		t->valid++;
 		err = angle_diff_deg(out.heading_mag_deg, truth.heading_deg);
 		t->wrong += fabs(err) > BENCH_WRONG_DEG;
+		sink_add(sink->sample_deg, &sink->n_sample, sink->cap, err);
 		win_sum += err;
 		win_n++;
 		if (sc == SC_STATIC) {
@@ -490,6 +524,7 @@ int main(int argc, char **argv)
 	static const enum sim_part parts[] = { SIM_PART_LSM303DLHC, SIM_PART_LSM303AGR };
 	static const double noise[] = { 1.0, 2.0 };
 	struct options o;
+	struct error_sink sink = { NULL, NULL, 0, 0, 400 * 400 };
 	double worst_valid = 100.0, worst_wrong = 0.0;
 	long cells = 0, cells_missed = 0;
 
@@ -498,16 +533,24 @@ int main(int argc, char **argv)
 				"[--noise 1|2] [--calib tumble|planar] [--no-lag]\n");
 		return 2;
 	}
+	sink.sample_deg = malloc(sink.cap * sizeof(double));
+	sink.window_deg = malloc(sink.cap * sizeof(double));
+	if (!sink.sample_deg || !sink.window_deg) {
+		fprintf(stderr, "bench_availability: out of memory\n");
+		return 1;
+	}
 	printf("bench_availability: clean data, default gates, the site's WMM reference; valid = %% of samples "
 	       "after the first %.0f s published valid;\nwrong = %% published valid yet > %.0f deg from the "
 	       "truth; noise = per-sample heading sd at rest, deg; lag at %.0f deg/s, ms\n",
 	       BENCH_SETTLE_S, BENCH_WRONG_DEG, BENCH_LAG_RATE_DPS);
-	printf("sys>2 = %% of 1-s windows whose mean error > %.0f deg; targets: valid >= 99 %% in every cell "
+	printf("sys>2 = %% of 1-s windows whose mean error > %.0f deg; p95 = of the valid samples' |error|, p95_1s = of the "
+	       "1-s means', deg; targets: valid >= 99 %% in every cell "
 	       "(published-wrong <= 0.5 %%: bench_gates' bad out)\n\n", BENCH_WRONG_DEG);
 	printf("%-6s %-4s %-3s %-6s %4s %-18s", "site", "part", "nx", "calib", "Hz", "fit");
 	for (int sc = 0; sc < SC_COUNT; sc++)
 		printf(" %7s", scenario_names[sc]);
-	printf(" %7s %7s %6s %6s %7s  %s\n", "wrong", "sys>2", "noise", "lag_ms", "heldok", "most invalid");
+	printf(" %7s %7s %6s %6s %6s %6s %7s  %s\n", "wrong", "sys>2", "p95", "p95_1s", "noise", "lag_ms", "heldok",
+	       "most invalid");
 
 	for (size_t si = 0; si < sizeof(sites) / sizeof(sites[0]); si++)
 		for (size_t pi = 0; pi < 2; pi++)
@@ -538,10 +581,11 @@ int main(int argc, char **argv)
 						}
 						printf("%-18s", method);
 						memset(&all, 0, sizeof(all));
+						sink.n_sample = sink.n_window = 0;
 						for (int sc = 0; sc < SC_COUNT; sc++) {
 							double v;
 
-							run_scenario((enum scenario_id)sc, &c, &cal, &t);
+							run_scenario((enum scenario_id)sc, &c, &cal, &t, &sink);
 							v = t.counted ? 100.0 * (double)t.valid / (double)t.counted : 0.0;
 							printf(" %7.2f", v);
 							if (v < worst_valid)
@@ -571,12 +615,16 @@ int main(int argc, char **argv)
 								worst_wrong = off;
 							long held = all.counted - all.valid;
 
-							printf(" %7.2f %7.2f %6.2f %6.1f %7.1f  %s\n", wrong, off, noise_deg, lag_ms,
+							printf(" %7.2f %7.2f %6.2f %6.2f %6.2f %6.1f %7.1f  %s\n", wrong, off,
+							       p95_of(sink.sample_deg, sink.n_sample),
+							       p95_of(sink.window_deg, sink.n_window), noise_deg, lag_ms,
 							       held ? 100.0 * (double)all.held_right / (double)held : 0.0, top);
 						}
 						fflush(stdout);
 					}
 	printf("\nworst valid %.2f %%, worst sys>2 %.2f %% of windows; %ld of %ld scenario cells below 99 %% valid\n",
 	       worst_valid, worst_wrong, cells_missed, cells);
+	free(sink.sample_deg);
+	free(sink.window_deg);
 	return 0;
 }

@@ -69,7 +69,8 @@ struct calib_fit_result {
 	double field_reference;        /* the |corrected| the model aims at */
 	double residual_rms;           /* RMS of |corrected| - field_reference over inliers
 	                                  (planar: of the in-plane magnitude vs its radius) */
-	double residual_rms_pct;       /* residual_rms as % of field_reference (planar: radius) */
+	double residual_rms_pct;       /* residual_rms as % of field_reference (planar: of the
+	                                  expected total field when given, else of the radius) */
 	size_t sample_count;           /* rows given */
 	size_t outlier_count;          /* rows given zero weight by the robust fit */
 	int iterations;                /* LM iterations used (0 for minmax) */
@@ -104,6 +105,31 @@ int calib_fit_planar(const double (*raw)[3], size_t n, const struct calib_fit_op
 int calib_fit_planar_set_vertical(struct calib_fit_result *res, const double (*raw)[3], size_t n,
 				  const double up_mps2[3], double field_ut, double inclination_deg,
 				  struct error_info *err);
+
+/* After a planar fit (and calib_fit_planar_set_vertical when the site is known): the share
+ * of the horizontal field that soft iron puts into the vertical axis (calib_planar_couple.c).
+ * The vertical component of each calibrated sample, along its own gravity, is regressed on
+ * the calibrated horizontal field; W becomes (I - up k') W, so the vertical no longer swings
+ * with the heading, and the offset moves (along W'^-1 up) so its mean is vertical_up_ut (the
+ * WMM's, up positive) or, when that is NAN, stays the recording's. mag and acc are paired
+ * rows (raw uT, m/s^2). This W is no longer symmetric: the level turn tells the vertical's
+ * coupling apart from a rotation, because gravity fixes the vertical. Returns 0, -EINVAL (not
+ * planar, no accelerometer) or -EDOM (no turn, or a coupling over 0.25: the robot rocked with
+ * the heading; not applied), with out->verdict saying which; res changes only on 0. */
+struct calib_planar_coupling {
+	bool applied;
+	double coupling[3];        /* k in the sensor frame (perpendicular to up): the vertical
+	                              reads k . B_horizontal too */
+	double sigma[2];           /* 1-sigma of k along axis[0] and axis[1] */
+	double axis[2][3];         /* the horizontal basis (x and y for a level z-up sensor) */
+	double up[3];              /* mean gravity direction, up */
+	double magnitude;          /* |k| */
+	double vertical_std_before_ut, vertical_std_after_ut;
+	size_t used;
+	char verdict[256];
+};
+int calib_fit_planar_couple(struct calib_fit_result *res, const double (*mag)[3], const double (*acc)[3], size_t n,
+			    double vertical_up_ut, struct calib_planar_coupling *out, struct error_info *err);
 
 /* How well the sample distribution identifies each model (calib_ladder.c). */
 struct calib_identifiability {
@@ -190,7 +216,7 @@ struct calib_quality {
 	double fitted_field;           /* fit radius, input units */
 	double expected_field;         /* 0 = unknown */
 	double field_error_pct;        /* (fitted - expected)/expected*100, 0 when unknown */
-	double w_eigenvalues[3];       /* ascending */
+	double w_eigenvalues[3];       /* ascending (planar: singular values, W is not symmetric) */
 	double max_abs_offset;
 	bool has_alignment;
 	double alignment_deg;          /* mag-to-accel rotation angle (calib_align) */

@@ -45,6 +45,9 @@ struct calib_pipeline_result {
 	const char *planar_reference;  /* planar fits: "wmm" (offset along the normal from the
 	                                  site's vertical field) or "recording" (gate references
 	                                  from the recording); NULL otherwise */
+	struct calib_planar_coupling planar_coupling;  /* planar fits: the horizontal field's
+	                                                  coupling into the vertical, fitted and
+	                                                  applied (or why not, in its verdict) */
 	struct calibration calibration;
 	struct calib_file_meta meta;
 };

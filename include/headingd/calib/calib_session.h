@@ -7,7 +7,9 @@
  * least-squares sphere centre of the kept samples (robust even for a hemisphere), refreshed on
  * each progress query. Progress is the share of the equal-area cells of sphere_coverage that
  * hold samples, with the worst missing direction as guidance. Planar mode (a ground robot
- * that can only yaw) counts 10-degree sectors of azimuth about the x/y box centre instead. */
+ * that can only yaw) counts 10-degree sectors of azimuth about the x/y centre of a fitted
+ * circle instead, once that circle is a ring and not the noise cloud of a sensor standing
+ * still (whose azimuths about its own middle fill every sector). */
 #ifndef HEADINGD_CALIB_SESSION_H
 #define HEADINGD_CALIB_SESSION_H
 
@@ -35,6 +37,10 @@ struct calib_session {
 	struct sphere_coverage coverage;   /* recomputed by calib_session_refresh */
 	unsigned azimuth_hits[36];         /* planar: 10-degree sectors, recomputed likewise */
 	double centre_ut[3];               /* current centre estimate */
+	double ring_centre_ut[2];          /* planar: x/y centre of the least-squares circle */
+	double ring_radius_ut;             /* planar: its mean radius, and the RMS of the */
+	double ring_scatter_ut;            /* distances about it; sectors count only when the
+	                                      ring is 3x wider than its scatter (a turn, not noise) */
 };
 
 void calib_session_config_defaults(struct calib_session_config *cfg);
