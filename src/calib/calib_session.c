@@ -87,18 +87,30 @@ bool calib_session_offer(struct calib_session *session, const struct sample *s)
 	double radius_ut = session->config.field_radius_ut;
 	double chord, chord2;
 
-	/* Planar: samples lie on a ring of the horizontal field, whose radius (about half the
-	 * x/y box) is well below |m| at high dip; space them along that ring. */
-	if (session->config.planar && session->count > 0) {
-		radius_ut = 0.25 * (session->box_max[0] - session->box_min[0] + session->box_max[1] - session->box_min[1]);
-		if (radius_ut < 1.0)
-			radius_ut = 1.0;
-	}
+	/* Planar: samples lie on a ring of the horizontal field, whose radius is well below |m|
+	 * at high dip; space them along that ring once the last refresh found it. Before that,
+	 * on the configured field as a tumble does: a ring guessed from the box of a robot
+	 * standing still is its noise cloud, and spacing on it kept nearly every sample (10 s
+	 * still at 400 Hz filled half the buffer). */
+	if (session->config.planar && session->ring_found)
+		radius_ut = fmax(1.0, session->ring_radius_ut);
 	chord = 2.0 * radius_ut * sin(0.5 * session->config.min_spacing_deg * RAD_PER_DEG);
 	chord2 = chord * chord;
 
 	session->seen++;
-	if (!s->has_mag || (s->saturated & SAMPLE_SAT_MAG_ANY) || session->count >= session->config.max_samples)
+	if (!s->has_mag || (s->saturated & SAMPLE_SAT_MAG_ANY))
+		return false;
+	/* The noise, from successive readings (a repeated reading, faster polls than the ODR,
+	 * says nothing about it). */
+	if (session->has_last && (s->mag_ut[0] != session->last_mag_ut[0] || s->mag_ut[1] != session->last_mag_ut[1])) {
+		double dx = s->mag_ut[0] - session->last_mag_ut[0], dy = s->mag_ut[1] - session->last_mag_ut[1];
+
+		session->noise_sum_sq_ut2 += dx * dx + dy * dy;
+		session->noise_pairs++;
+	}
+	memcpy(session->last_mag_ut, s->mag_ut, sizeof(session->last_mag_ut));
+	session->has_last = true;
+	if (session->count >= session->config.max_samples)
 		return false;
 	for (size_t i = 0; i < session->count; i++) {
 		double d[3];
@@ -118,21 +130,23 @@ bool calib_session_offer(struct calib_session *session, const struct sample *s)
 }
 
 /* Planar: a least-squares circle through the x/y of the kept samples (x^2 + y^2 = 2 a x +
- * 2 b y + k, exact for any arc of a true circle), its radius and the RMS of the distances
- * about it. A sensor standing still fills a noise cloud, whose azimuths about its own middle
- * cover every sector although nothing turned: a cloud's circle is no wider than its scatter
- * (an isotropic cloud's radius is ~2x the scatter of the distances), a turn's ring is many
- * times wider (20 uT of ring, 0.6 uT of noise: 30x; an ellipse of 25 % soft iron 5x).
- * Returns whether the ring stands out. */
-#define PLANAR_RING_MIN_RATIO 3.0
-static bool estimate_ring(struct calib_session *session)
+ * 2 b y + k, exact on any arc of a circle), counted as a turn only once its radius is many
+ * times the sensor's noise. A robot standing still fills a noise cloud whose azimuths about
+ * its own middle cover every sector although nothing turned (about the box centre, the DLHC
+ * at 400 Hz reached the goal in 0.5 s and a 17 %-of-a-turn recording was fitted): a cloud's
+ * circle is about 1.3 sigma wide, a turn's is the horizontal field, 17 sigma at 25 uT / -65
+ * deg with twice the datasheet's noise. The noise comes from successive readings (offer). */
+#define PLANAR_RING_MIN_SIGMA 8.0
+static bool ring_found(struct calib_session *session)
 {
-	double ata[9] = { 0 }, atb[3] = { 0 }, r_sum = 0.0, r2_sum = 0.0, mean;
+	double ata[9] = { 0 }, atb[3] = { 0 }, r_sum = 0.0;
 	lapack_int ipiv[3];
 
-	session->ring_radius_ut = session->ring_scatter_ut = 0.0;
-	if (session->count < 10)
+	session->ring_radius_ut = 0.0;
+	if (session->count < 10 || session->noise_pairs < 10)
 		return false;
+	/* successive differences: E|d_xy|^2 = 4 sigma^2 while the field itself barely moves */
+	session->noise_ut = sqrt(session->noise_sum_sq_ut2 / (4.0 * (double)session->noise_pairs));
 	for (size_t n = 0; n < session->count; n++) {
 		const double *m = session->samples[n].mag_ut;
 		double row[3] = { 2.0 * m[0], 2.0 * m[1], 1.0 }, rhs = m[0] * m[0] + m[1] * m[1];
@@ -147,17 +161,10 @@ static bool estimate_ring(struct calib_session *session)
 		return false;
 	session->ring_centre_ut[0] = atb[0];
 	session->ring_centre_ut[1] = atb[1];
-	for (size_t n = 0; n < session->count; n++) {
-		const double *m = session->samples[n].mag_ut;
-		double r = hypot(m[0] - atb[0], m[1] - atb[1]);
-
-		r_sum += r;
-		r2_sum += r * r;
-	}
-	mean = r_sum / (double)session->count;
-	session->ring_radius_ut = mean;
-	session->ring_scatter_ut = sqrt(fmax(0.0, r2_sum / (double)session->count - mean * mean));
-	return mean > PLANAR_RING_MIN_RATIO * session->ring_scatter_ut;
+	for (size_t n = 0; n < session->count; n++)
+		r_sum += hypot(session->samples[n].mag_ut[0] - atb[0], session->samples[n].mag_ut[1] - atb[1]);
+	session->ring_radius_ut = r_sum / (double)session->count;
+	return session->ring_radius_ut >= PLANAR_RING_MIN_SIGMA * session->noise_ut;
 }
 
 void calib_session_refresh(struct calib_session *session)
@@ -166,7 +173,8 @@ void calib_session_refresh(struct calib_session *session)
 
 	estimate_centre(session);
 	if (session->config.planar)
-		ring = estimate_ring(session);
+		ring = ring_found(session);
+	session->ring_found = ring;
 	sphere_coverage_reset(&session->coverage);
 	memset(session->azimuth_hits, 0, sizeof(session->azimuth_hits));
 	for (size_t n = 0; n < session->count; n++) {

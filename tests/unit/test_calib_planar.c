@@ -183,6 +183,7 @@ static void site(double field_ut, double incl_deg)
 	CHECK_MSG(res->quality.accepted, "%s", res->quality.reasons);
 	CHECK(res->planar_reference && !strcmp(res->planar_reference, "wmm"));
 	CHECK(strstr(res->meta.method_reason, "from the WMM vertical field") != NULL);
+	CHECK(strstr(res->meta.method_reason, "the vertical picks up") != NULL);
 	printf("  wmm: offset (%.3f, %.3f, %.3f) uT (truth (%.1f, %.1f, %.1f))\n", res->calibration.mag.offset[0],
 	       res->calibration.mag.offset[1], res->calibration.mag.offset[2], hard_iron_ut[0], hard_iron_ut[1],
 	       hard_iron_ut[2]);
@@ -193,6 +194,13 @@ static void site(double field_ut, double incl_deg)
 	printf("  wmm: z offset %.3f uT, wanted %.3f (iron %.1f, z gain %.2f)\n", res->calibration.mag.offset[2], want_z,
 	       hard_iron_ut[2], soft_iron_diag[2]);
 	CHECK_NEAR(res->calibration.mag.offset[2], want_z, 0.3);
+	/* This iron has no coupling of the horizontal field into z: the fitted one is noise,
+	 * within 4 sigma (test_calib_planar_couple pins a real one). */
+	printf("  wmm: coupling (%.4f, %.4f) +- (%.4f, %.4f)\n", res->planar_coupling.coupling[0],
+	       res->planar_coupling.coupling[1], res->planar_coupling.sigma[0], res->planar_coupling.sigma[1]);
+	CHECK(res->planar_coupling.applied);
+	CHECK(fabs(res->planar_coupling.coupling[0]) <= 4.0 * res->planar_coupling.sigma[0] + 1e-4);
+	CHECK(fabs(res->planar_coupling.coupling[1]) <= 4.0 * res->planar_coupling.sigma[1] + 1e-4);
 	{
 		double dip_sum = 0.0, field_sum = 0.0;
 

@@ -21,6 +21,17 @@ static struct sample field_sample(const double dir[3], const double offset[3], d
 	return s;
 }
 
+static double lcg_gaussian(uint64_t *state)
+{
+	double u1, u2;
+
+	*state = *state * 6364136223846793005ULL + 1442695040888963407ULL;
+	u1 = ((double)(*state >> 11) + 1.0) / 9007199254740993.0;
+	*state = *state * 6364136223846793005ULL + 1442695040888963407ULL;
+	u2 = (double)(*state >> 11) / 9007199254740992.0;
+	return sqrt(-2.0 * log(u1)) * cos(2.0 * M_PI * u2);
+}
+
 /* 200 s of one pose at 100 Hz with the simulator's sensor noise (0.3 uT per axis, Box-Muller
  * from a fixed LCG): the noise cloud fills in the first seconds (14 samples at 0.7 deg, a
  * 0.63 uT chord in a 0.3 uT cloud) and afterwards only its rare Gaussian tails add any (12
@@ -41,15 +52,8 @@ static void lingering_with_noise(void)
 
 		memset(&s, 0, sizeof(s));
 		s.has_mag = true;
-		for (int a = 0; a < 3; a++) {
-			double u1, u2;
-
-			state = state * 6364136223846793005ULL + 1442695040888963407ULL;
-			u1 = ((double)(state >> 11) + 1.0) / 9007199254740993.0;
-			state = state * 6364136223846793005ULL + 1442695040888963407ULL;
-			u2 = (double)(state >> 11) / 9007199254740992.0;
-			s.mag_ut[a] = pose[a] + 0.3 * sqrt(-2.0 * log(u1)) * cos(2.0 * M_PI * u2);
-		}
+		for (int a = 0; a < 3; a++)
+			s.mag_ut[a] = pose[a] + 0.3 * lcg_gaussian(&state);
 		calib_session_offer(&session, &s);
 		if (i == 999)
 			after_10s = session.count;
@@ -58,6 +62,57 @@ static void lingering_with_noise(void)
 	CHECK_MSG(session.count <= 40, "lingering kept %zu samples", session.count);
 	CHECK_MSG(session.count - after_10s <= 15, "lingering kept %zu samples after the first 10 s",
 		  session.count - after_10s);
+	calib_session_free(&session);
+}
+
+/* Planar mode, 0.6 uT of noise (twice the datasheet's), 400 Hz, refreshed every 0.5 s as
+ * `headingd calibrate` does. A robot standing still 10 s: its noise cloud's azimuths about
+ * the cloud's own middle fill every sector (the box-centre count reached the goal in 0.5 s,
+ * and a 17 %-of-a-turn recording was fitted): no coverage at all. Then it turns at 20 deg/s
+ * on a 10.6 uT ring (25 uT / -65 deg): after a quarter turn the progress shows a quarter to
+ * a half (a short arc's circle is pulled towards it), the goal not before three quarters of
+ * a turn (the fit's own check needs 75 %) and by the end of 20 s (400 deg). */
+static void planar_still_is_no_turn(void)
+{
+	struct calib_session_config cfg;
+	struct calib_session session;
+	const double centre[3] = { -32.0, 27.0, -1.6 };
+	uint64_t state = 777;
+	double max_still = 0.0, quarter = 0.0;
+	bool goal_early = false;
+
+	calib_session_config_defaults(&cfg);
+	cfg.planar = true;
+	cfg.field_radius_ut = 25.0;
+	CHECK_INT_EQ(calib_session_init(&session, &cfg), 0);
+	for (int i = 1; i <= 400 * 30; i++) {
+		double t = i / 400.0, az = t < 10.0 ? 0.0 : 20.0 * (t - 10.0) * RAD_PER_DEG;
+		struct sample s;
+
+		memset(&s, 0, sizeof(s));
+		s.has_mag = true;
+		s.mag_ut[0] = centre[0] + 10.6 * cos(az) + 0.6 * lcg_gaussian(&state);
+		s.mag_ut[1] = centre[1] + 10.6 * sin(az) + 0.6 * lcg_gaussian(&state);
+		s.mag_ut[2] = centre[2] + 0.6 * lcg_gaussian(&state);
+		calib_session_offer(&session, &s);
+		if (i % 200)
+			continue;
+		calib_session_refresh(&session);
+		if (t <= 10.0)
+			max_still = fmax(max_still, calib_session_coverage(&session));
+		if (fabs(t - 14.5) < 1e-9)
+			quarter = calib_session_coverage(&session);
+		if (t < 23.5 && calib_session_goal_reached(&session))
+			goal_early = true;
+	}
+	fprintf(stderr, "planar: still %.3f at most, %.3f after a quarter turn, %.3f after 20 s of turning "
+		"(ring %.2f uT, noise %.2f)\n", max_still, quarter, calib_session_coverage(&session),
+		session.ring_radius_ut, session.noise_ut);
+	CHECK_MSG(max_still == 0.0, "a still robot covered %.3f of a turn", max_still);
+	CHECK_MSG(quarter > 0.2 && quarter <= 0.5, "a quarter turn shows %.3f", quarter);
+	CHECK(!goal_early);
+	CHECK(calib_session_goal_reached(&session));
+	CHECK_NEAR(session.ring_radius_ut, 10.6, 0.2);
 	calib_session_free(&session);
 }
 
@@ -83,6 +138,7 @@ int main(void)
 	}
 	CHECK_INT_EQ(session.count, 1);
 	lingering_with_noise();
+	planar_still_is_no_turn();
 	calib_session_refresh(&session);
 	CHECK(!calib_session_goal_reached(&session));
 	calib_session_guidance(&session, guidance, sizeof(guidance));

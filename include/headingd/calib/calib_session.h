@@ -9,7 +9,10 @@
  * hold samples, with the worst missing direction as guidance. Planar mode (a ground robot
  * that can only yaw) counts 10-degree sectors of azimuth about the x/y centre of a fitted
  * circle instead, once that circle is a ring and not the noise cloud of a sensor standing
- * still (whose azimuths about its own middle fill every sector). */
+ * still (whose azimuths about its own middle fill every sector): its radius at least 8x the
+ * noise seen between successive readings. While the arc is short its centre is pulled
+ * towards the arc, so the progress runs ahead (a quarter turn after standing still shows
+ * about half); the goal comes with the circle. */
 #ifndef HEADINGD_CALIB_SESSION_H
 #define HEADINGD_CALIB_SESSION_H
 
@@ -37,10 +40,14 @@ struct calib_session {
 	struct sphere_coverage coverage;   /* recomputed by calib_session_refresh */
 	unsigned azimuth_hits[36];         /* planar: 10-degree sectors, recomputed likewise */
 	double centre_ut[3];               /* current centre estimate */
-	double ring_centre_ut[2];          /* planar: x/y centre of the least-squares circle */
-	double ring_radius_ut;             /* planar: its mean radius, and the RMS of the */
-	double ring_scatter_ut;            /* distances about it; sectors count only when the
-	                                      ring is 3x wider than its scatter (a turn, not noise) */
+	bool ring_found;                   /* planar: the last refresh found a ring: a fitted */
+	double ring_centre_ut[2];          /* circle (x/y centre, mean radius) at least 8x */
+	double ring_radius_ut;             /* wider than the noise */
+	double noise_ut;                   /* planar: per-axis noise from successive readings */
+	double noise_sum_sq_ut2;           /* sum of |successive x/y difference|^2 */
+	size_t noise_pairs;
+	double last_mag_ut[3];
+	bool has_last;
 };
 
 void calib_session_config_defaults(struct calib_session_config *cfg);
