@@ -4,7 +4,7 @@
  * Soft iron in the vertical row makes the sensor's vertical reading pick up a share of the
  * horizontal field: z = offset + k1 Bx + k2 By + Bz. The in-plane fit cannot see it (it only
  * looks at the ring), and left in it makes the dip the gates see swing with the heading (at
- * 42 uT / -13 deg a 5 % coupling swings it by +-1.6 deg). A level turn does identify it: the
+ * 42 uT / -13 deg a 5 % coupling swings it by +-2.7 deg). A level turn does identify it: the
  * true vertical component is constant while the robot turns, so regressing the calibrated
  * vertical component (along each sample's own gravity, the way the engine measures the dip)
  * on the calibrated horizontal field gives k and its uncertainty. A tilt of the sensor on the

@@ -15,6 +15,7 @@
  *   - the sensor mounted 5 deg nose-up on the robot: the tilt is the accelerometer's to see,
  *     not coupling (a regression on the sensor's z alone would take tan 5 deg = 0.087): the
  *     same coupling within 0.006;
+ *   - a 4 uT motor switching on and off while it turns: the fit is rejected on its residual;
  *   - then a level drive (the simulator's drive, 60 s, tilts up to 0.5 deg) through the
  *     default engine with the site's reference: >= 99 % of the samples after 2 s valid and the
  *     valid samples' heading error p95 <= 2 deg at 42 and 51 uT (<= 2 deg for the 1-s means at
@@ -77,7 +78,8 @@ static void to_sample(const struct sim_world_state *w, struct sample *s)
 	memcpy(s->accel_mps2, w->accel_mps2, sizeof(s->accel_mps2));
 }
 
-static int calibrate(double field_ut, double incl_deg, double mount_pitch_deg, struct calib_pipeline_result *res)
+static int calibrate_board(double field_ut, double incl_deg, double mount_pitch_deg, double motor_ut,
+			   struct calib_pipeline_result *res)
 {
 	enum { N = (int)(TURN_S * RATE_HZ) };
 	static struct sample turn[N];
@@ -89,6 +91,10 @@ static int calibrate(double field_ut, double incl_deg, double mount_pitch_deg, s
 	p.motion = SIM_MOTION_SPIN;
 	p.spin_rate_dps = 20.0;
 	p.pitch_deg = mount_pitch_deg;
+	/* a motor running half of each second: a disturbance the residual must refuse */
+	p.disruptor_ut[0] = p.disruptor_ut[1] = motor_ut;
+	p.disruptor_period_s = motor_ut > 0.0 ? 1.0 : 0.0;
+	p.disruptor_duty = 0.5;
 	for (int i = 0; i < N; i++) {
 		struct sim_world_state w;
 
@@ -104,8 +110,15 @@ static int calibrate(double field_ut, double incl_deg, double mount_pitch_deg, s
 		CHECK_MSG(0, "%s", err.text);
 		return -1;
 	}
-	CHECK_MSG(res->quality.accepted, "%s", res->quality.reasons);
-	return res->quality.accepted ? 0 : -1;
+	return res->quality.accepted ? 0 : 1;
+}
+
+static int calibrate(double field_ut, double incl_deg, double mount_pitch_deg, struct calib_pipeline_result *res)
+{
+	int rc = calibrate_board(field_ut, incl_deg, mount_pitch_deg, 0.0, res);
+
+	CHECK_MSG(rc == 0, "%s", res->quality.reasons);
+	return rc;
 }
 
 static int cmp_double(const void *a, const void *b)
@@ -205,6 +218,11 @@ static void site(double field_ut, double incl_deg)
 		CHECK_NEAR(pc->coupling[0], want[0], 2.0 * COUPLING_TOL);
 		CHECK_NEAR(pc->coupling[1], want[1], 2.0 * COUPLING_TOL);
 	}
+	/* The residual is judged against the total field now (0.6 uT of noise at 25 uT passes as
+	 * in a tumble); a 4 uT motor switching on and off while turning still fails it. */
+	CHECK_INT_EQ(calibrate_board(field_ut, incl_deg, 0.0, 4.0, res), 1);
+	printf("  with a 4 uT motor: %s\n", res->quality.reasons);
+	CHECK(res->quality.reject & CALIB_REJECT_RESIDUAL);
 	free(res);
 }
 

@@ -35,7 +35,8 @@
  *
  * usage: bench_availability [--rate HZ] [--site 51|42|25] [--part dlhc|agr] [--noise 1|2]
  *                           [--calib tumble|planar] [--no-lag]
- * each option narrows the grid (default: all of it). */
+ * each option narrows the grid (default: all of it). A rejected fit's verdict goes to stderr;
+ * BENCH_FIT_REASON=1 prints every fit's reason there too. */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>

@@ -12,8 +12,11 @@
  *   diagonal   6: offset + per-axis scale (axis-aligned soft iron).
  *   sphere     4: offset + one scale (hard iron only).
  *   planar     5: samples near one plane (a ground robot that only yaws): in-plane offset and
- *                 2x2 scale; the out-of-plane offset is not identifiable and is left at 0,
- *                 the out-of-plane axis unscaled.
+ *                 2x2 scale; the out-of-plane offset is not in the ring and is left at 0, the
+ *                 out-of-plane axis unscaled. The pipeline then takes that offset from the
+ *                 WMM's vertical field (calib_fit_planar_set_vertical) and fits the horizontal
+ *                 field's coupling into the vertical with the accelerometer's help
+ *                 (calib_fit_planar_couple), which makes W non-symmetric.
  *   minmax     6: the classic baseline: offsets (max+min)/2, gains from (max-min).
  *   auto         the ladder (calib_ladder.c): decide from the sample distribution what can be
  *                 identified, try the richest model and step down, saying which and why.
