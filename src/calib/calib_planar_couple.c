@@ -20,8 +20,9 @@
 
 #include "headingd/base/vec3.h"
 
-/* A coupling above this is no soft iron a board shows (it is a 14 deg tilt's worth): the
- * robot rocked with the heading while it turned (an uneven floor), so none is applied. */
+/* A coupling above this is no soft iron a board shows: it is what a magnetometer tilted 14
+ * deg against the accelerometer would show (a wrong axis mapping), so none is applied. A
+ * small tilt between the two is coupling in the accelerometer's frame, and rightly removed. */
 #define PLANAR_COUPLING_MAX 0.25
 
 /* Two unit vectors completing up to a right-handed orthonormal basis: p1 the x axis (the y
@@ -104,9 +105,9 @@ int calib_fit_planar_couple(struct calib_fit_result *res, const double (*mag)[3]
 	}
 	if (!(out->magnitude <= PLANAR_COUPLING_MAX)) {
 		snprintf(out->verdict, sizeof(out->verdict),
-			 "the vertical field changes with the heading by %.3f of the horizontal (more than %.2f): the "
-			 "robot rocked while it turned; turn it on level ground (not applied)", out->magnitude,
-			 PLANAR_COUPLING_MAX);
+			 "the vertical field changes with the heading by %.3f of the horizontal (more than %.2f, a "
+			 "14 deg tilt of the magnetometer against the accelerometer): check the axis mapping "
+			 "([mount]); not applied", out->magnitude, PLANAR_COUPLING_MAX);
 		return error_info_set(err, -EDOM, "%s", out->verdict);
 	}
 	/* W' = (I - up g') W: only the vertical component changes, by what the horizontal puts in. */
@@ -119,7 +120,7 @@ int calib_fit_planar_couple(struct calib_fit_result *res, const double (*mag)[3]
 			w_new[r][col] = sum;
 		}
 	/* The vertical level: the site's (WMM) when given, else the recording's as it was. */
-	target = isfinite(vertical_up_ut) ? vertical_up_ut : NAN;
+	target = vertical_up_ut;
 	{
 		struct calib_model m = res->model;
 

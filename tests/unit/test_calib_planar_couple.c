@@ -16,6 +16,8 @@
  *     not coupling (a regression on the sensor's z alone would take tan 5 deg = 0.087): the
  *     same coupling within 0.006;
  *   - a 4 uT motor switching on and off while it turns: the fit is rejected on its residual;
+ *   - the magnetometer pitched 20 deg against the accelerometer (a wrong axis mapping, ~0.36):
+ *     refused, and the reason says to check the mapping;
  *   - then a level drive (the simulator's drive, 60 s, tilts up to 0.5 deg) through the
  *     default engine with the site's reference: >= 99 % of the samples after 2 s valid and the
  *     valid samples' heading error p95 <= 2 deg at 42 and 51 uT (<= 2 deg for the 1-s means at
@@ -40,6 +42,9 @@
 static const double soft[3][3] = { { 1.06, -0.04, 0.03 }, { -0.04, 0.95, 0.05 }, { 0.03, 0.05, 1.02 } };
 static const double hard_ut[3] = { -32.0, 27.0, 21.0 }, misalign_deg[3] = { -0.2, 0.35, 0.25 };
 
+/* extra pitch of the magnetometer against the accelerometer (a wrong axis mapping) */
+static double mis_pitch_extra_deg;
+
 static void board(double field_ut, double incl_deg, struct sim_params *p)
 {
 	double inc = incl_deg * RAD_PER_DEG;
@@ -50,6 +55,7 @@ static void board(double field_ut, double incl_deg, struct sim_params *p)
 	memcpy(p->hard_iron_ut, hard_ut, sizeof(hard_ut));
 	memcpy(p->soft_iron, soft, sizeof(soft));
 	memcpy(p->misalignment_deg, misalign_deg, sizeof(misalign_deg));
+	p->misalignment_deg[1] += mis_pitch_extra_deg;
 	p->earth_field_ned_ut[0] = field_ut * cos(inc);
 	p->earth_field_ned_ut[1] = 0.0;
 	p->earth_field_ned_ut[2] = field_ut * sin(inc);
@@ -226,8 +232,27 @@ static void site(double field_ut, double incl_deg)
 	free(res);
 }
 
+/* The magnetometer pitched 20 deg against the accelerometer: a coupling of ~0.36, no soft
+ * iron; refused (not applied, the reason says why), the calibration otherwise made. */
+static void wrong_mapping(void)
+{
+	struct calib_pipeline_result *res = calloc(1, sizeof(*res));
+
+	if (!res)
+		return;
+	mis_pitch_extra_deg = 20.0;
+	CHECK(calibrate_board(42.0, -13.0, 0.0, 0.0, res) >= 0);
+	printf("magnetometer pitched 20 deg: %s\n", res->planar_coupling.verdict);
+	CHECK(!res->planar_coupling.applied);
+	CHECK(res->planar_coupling.magnitude > 0.3);
+	CHECK(strstr(res->meta.method_reason, "check the axis mapping") != NULL);
+	mis_pitch_extra_deg = 0.0;
+	free(res);
+}
+
 int main(void)
 {
+	wrong_mapping();
 	site(42.0, -13.0);
 	site(51.0, 66.0);
 	site(25.0, -65.0);

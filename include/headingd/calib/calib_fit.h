@@ -116,9 +116,11 @@ int calib_fit_planar_set_vertical(struct calib_fit_result *res, const double (*r
  * with the heading, and the offset moves (along W'^-1 up) so its mean is vertical_up_ut (the
  * WMM's, up positive) or, when that is NAN, stays the recording's. mag and acc are paired
  * rows (raw uT, m/s^2). This W is no longer symmetric: the level turn tells the vertical's
- * coupling apart from a rotation, because gravity fixes the vertical. Returns 0, -EINVAL (not
- * planar, no accelerometer) or -EDOM (no turn, or a coupling over 0.25: the robot rocked with
- * the heading; not applied), with out->verdict saying which; res changes only on 0. */
+ * coupling apart from a rotation, because gravity fixes the vertical (a small tilt of the
+ * magnetometer against the accelerometer is removed with it). Returns 0, -EINVAL (not planar,
+ * no accelerometer) or -EDOM (no turn, or a coupling over 0.25: a wrong axis mapping; not
+ * applied), with err saying which (and out->verdict on 0 and for the coupling refused); res
+ * changes only on 0. */
 struct calib_planar_coupling {
 	bool applied;
 	double coupling[3];        /* k in the sensor frame (perpendicular to up): the vertical
