@@ -1,6 +1,6 @@
 /* calib_fit: hard/soft-iron (and accelerometer) calibration fits over arrays of samples.
  *
- * Model (calib_model.h): corrected = W * (raw - b), W symmetric. Every fit returns b, W,
+ * Model (calib_model.h): corrected = W * (raw - b), W symmetric but for planar. Every fit returns b, W,
  * the fitted radius and the field the output is scaled to: the expected field when one is
  * given (WMM total field for the magnetometer, 9.80665 m/s^2 for the accelerometer), or the
  * fitted radius when it is 0 (unknown).

@@ -1,9 +1,12 @@
 /* calib_model: the correction a calibration applies, m = W * (m_raw - b).
  *
- * b is the hard-iron offset (or accelerometer bias), W a symmetric 3x3 soft-iron
- * (or scale) matrix. The magnetometer additionally gets a small rotation A into the
- * accelerometer frame (the part of the error an ellipsoid cannot see, because W is
- * symmetric): m_aligned = A * W * (m_raw - b). Pure data and pure functions. */
+ * b is the hard-iron offset (or accelerometer bias), W a 3x3 soft-iron (or scale)
+ * matrix: symmetric from the sphere, diagonal and ellipsoid fits, not from a planar one
+ * (its vertical row also takes out the horizontal field's coupling into z, which a level
+ * turn identifies: calib_fit_planar_couple). The magnetometer additionally gets a small
+ * rotation A into the accelerometer frame (the part of the error an ellipsoid cannot see,
+ * because its W is symmetric): m_aligned = A * W * (m_raw - b). Pure data and pure
+ * functions; nothing here assumes W symmetric. */
 #ifndef HEADINGD_CALIB_MODEL_H
 #define HEADINGD_CALIB_MODEL_H
 
