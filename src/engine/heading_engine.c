@@ -27,6 +27,7 @@ void heading_engine_config_defaults(struct heading_engine_config *cfg)
 	/* 50 ms: with 3 mm/s of encoder noise at 50 Hz the best of 0-0.2 s (test_motion's table:
 	 * RMS 0.43 deg against 0.60 for a plain difference and 3.5 without odometry) */
 	cfg->motion_accel_window_s = 0.05;
+	disruptor_model_config_defaults(&cfg->disruptors);
 }
 
 static void reference_none(struct heading_reference *ref)
@@ -61,6 +62,7 @@ void heading_engine_init(struct heading_engine *engine, const struct heading_eng
 	gate_local_reset(&engine->local);
 	gate_noise_reset(&engine->noise);
 	motion_state_reset(&engine->motion);
+	disruptor_set_reset(&engine->disruptors);
 	engine->have_good = false;
 	engine->good_raw_heading_deg = NAN;
 	engine->good_heading_deg = NAN;
@@ -211,6 +213,41 @@ void heading_engine_sensor_restarted(struct heading_engine *engine)
 	gate_tilt_reset(&engine->tilt);
 	gate_local_reset(&engine->local);
 	gate_noise_reset(&engine->noise);
+	engine->disruptors.have_previous = false;
+}
+
+const struct disruptor_model *heading_engine_disruptor(const struct heading_engine *engine, unsigned i)
+{
+	return i < DISRUPTOR_MODEL_LINES_MAX ? &engine->disruptors.lines[i] : NULL;
+}
+
+void heading_engine_set_disruptor(struct heading_engine *engine, unsigned i, const struct disruptor_model *m)
+{
+	if (i >= DISRUPTOR_MODEL_LINES_MAX)
+		return;
+	if (m)
+		engine->disruptors.lines[i] = *m;
+	else
+		disruptor_model_reset(&engine->disruptors.lines[i]);
+}
+
+/* What the disruptor models learn from: the field expected here (local averages, else the
+ * site's) and the vertical the tilt used. */
+static void disruptor_observe(struct heading_engine *engine, const struct gate_inputs *in, unsigned lines,
+			      double t_s, const double mag_body[3], const double accel_filtered[3], bool attitude_ok,
+			      bool published)
+{
+	struct disruptor_observation obs;
+
+	if (!lines)
+		return;
+	obs.t_s = t_s;
+	memcpy(obs.mag_body_ut, mag_body, sizeof(obs.mag_body_ut));
+	if (vec3_normalize(accel_filtered, obs.up) <= 0.0)
+		return;
+	obs.field_ut = in->has_local ? in->local_field_ut : in->expected_field_ut;
+	obs.dip_deg = in->has_local ? in->local_dip_deg : in->has_expected_dip ? in->expected_dip_deg : NAN;
+	disruptor_set_observe(&engine->disruptors, &engine->config.disruptors, lines, &obs, attitude_ok, published);
 }
 
 int heading_engine_set_motion(struct heading_engine *engine, const struct motion_input *in)
@@ -218,16 +255,17 @@ int heading_engine_set_motion(struct heading_engine *engine, const struct motion
 	return motion_state_update(&engine->motion, in, engine->config.motion_accel_window_s);
 }
 
-void heading_engine_step(struct heading_engine *engine, const struct sample *s, bool disruptor_active,
-			 struct heading_output *out)
+static void engine_step(struct heading_engine *engine, const struct sample *s, bool disruptor_active,
+			unsigned lines, struct heading_output *out)
 {
 	const struct heading_engine_config *cfg = &engine->config;
-	double mag_cal[3], accel_cal[3], mag_body[3], accel_body[3], accel_filtered[3];
+	double mag_cal[3], accel_cal[3], mag_body[3], accel_body[3], accel_filtered[3], mag_raw_body[3];
 	double up[3], motion_mps2[3];
 	struct tilt_solution tilt;
 	struct gate_inputs in;
 	unsigned fired;
-	bool trusted, has_up;
+	enum disruptor_set_verdict verdict;
+	bool trusted, has_up, fresh;
 	int rc;
 
 	if ((!s->has_accel || !s->has_mag) && s->saturated) {
@@ -249,8 +287,14 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 	/* calibration is defined in the sensor frame it was fitted in, so it comes first */
 	calibration_apply_mag(&engine->calibration, s->mag_ut, mag_cal);
 	calibration_apply_accel(&engine->calibration, s->accel_mps2, accel_cal);
-	mount_apply(&cfg->mount, mag_cal, mag_body);
+	mount_apply(&cfg->mount, mag_cal, mag_raw_body);
 	mount_apply(&cfg->mount, accel_cal, accel_body);
+	/* a learnt disruptor's field out before anything looks at the field; an unlearnt one holds */
+	fresh = memcmp(s->mag_ut, engine->last_mag_raw_ut, sizeof(s->mag_ut)) != 0;
+	verdict = disruptor_set_correct(&engine->disruptors, &cfg->disruptors, s->t_s, lines, mag_raw_body, fresh,
+					mag_body);
+	if (verdict == DISRUPTOR_SET_HOLD)
+		disruptor_active = true;
 	/* the robot's own acceleration is no part of gravity: out before the low-pass, so that
 	 * both pass through the same filter */
 	if (motion_state_body_accel(&engine->motion, s->t_s, cfg->motion_max_age_s, motion_mps2) == 0) {
@@ -266,6 +310,14 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 	out->roll_deg = tilt.roll_deg;
 	out->field_ut = tilt.field_ut;
 	out->dip_deg = tilt.dip_deg;
+	if (verdict == DISRUPTOR_SET_SKIP) {
+		/* the reading may predate the line's switching: one sample held, no gate */
+		memcpy(engine->last_mag_raw_ut, s->mag_ut, sizeof(engine->last_mag_raw_ut));
+		output_hold(engine, out);
+		out->reject = HEADING_REJECT_DISRUPTOR;
+		finish_output(engine, out);
+		return;
+	}
 
 	memset(&in, 0, sizeof(in));
 	in.field_ut = tilt.field_ut;
@@ -300,13 +352,16 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 		 * the poll rate) would look noiseless. Held-off samples count: were they left out,
 		 * a sensor whose noise fires the configured tolerances before the estimate is
 		 * ready would hold itself off and never learn it (0.3 % valid at 400 Hz). */
-		if (memcmp(s->mag_ut, engine->last_mag_raw_ut, sizeof(s->mag_ut)) != 0)
+		if (fresh)
 			gate_noise_update(&engine->noise, cfg->gates.local_time_constant_s, s->t_s, tilt.field_ut,
 					  tilt.dip_deg, !fired && rc == 0);
 		memcpy(engine->last_mag_raw_ut, s->mag_ut, sizeof(engine->last_mag_raw_ut));
 		gate_local_update(&engine->local, &cfg->gates, s->t_s, tilt.field_ut, tilt.dip_deg, trusted && rc == 0,
 				  gate_local_field_fires(&cfg->gates, in.field_ut, in.has_local, in.local_field_ut) ||
 					  gate_local_dip_fires(&cfg->gates, in.dip_deg, in.has_local, in.local_dip_deg));
+		disruptor_observe(engine, &in, lines, s->t_s, mag_raw_body, accel_filtered,
+				  rc == 0 && !(fired & (HEADING_REJECT_GRAVITY | HEADING_REJECT_SATURATED | HEADING_REJECT_TILT)),
+				  trusted && rc == 0);
 		if (rc != 0)
 			fired |= HEADING_REJECT_SENSOR;
 		if (trusted) {
@@ -325,4 +380,16 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 	}
 
 	finish_output(engine, out);
+}
+
+void heading_engine_step(struct heading_engine *engine, const struct sample *s, bool disruptor_active,
+			 struct heading_output *out)
+{
+	engine_step(engine, s, disruptor_active, 0u, out);
+}
+
+void heading_engine_step_lines(struct heading_engine *engine, const struct sample *s, unsigned lines_active,
+			       struct heading_output *out)
+{
+	engine_step(engine, s, false, lines_active, out);
 }

@@ -14,6 +14,7 @@
 #include <stdbool.h>
 
 #include "headingd/engine/calib_model.h"
+#include "headingd/engine/disruptor_model.h"
 #include "headingd/engine/heading.h"
 #include "headingd/engine/gates.h"
 #include "headingd/engine/gate_noise.h"
@@ -30,6 +31,7 @@ struct heading_engine_config {
 	bool require_calibration;         /* flag headings invalid (UNCALIBRATED) without one */
 	double motion_max_age_s;          /* odometry older than this corrects nothing (motion.h) */
 	double motion_accel_window_s;     /* dv/dt: least-squares slope over this much odometry */
+	struct disruptor_model_config disruptors; /* learnt disruptor fields (disruptor_model.h) */
 };
 
 /* Engine state: owned by the caller, only touched by the functions below. */
@@ -48,6 +50,7 @@ struct heading_engine {
 	struct gate_noise noise;       /* the sensor's noise here (gate_noise.h) */
 	double last_mag_raw_ut[3];     /* the last reading, to tell a fresh one from a repeat */
 	struct motion_state motion;    /* the robot's odometry, when it sends any (motion.h) */
+	struct disruptor_set disruptors; /* the [disruptors] lines' learnt fields */
 	bool have_good;
 	double good_raw_heading_deg;   /* last trusted tilt heading (the rate gate's reference) */
 	double good_heading_deg;       /* last trusted output (smoothed) heading */
@@ -97,9 +100,23 @@ void heading_engine_sensor_restarted(struct heading_engine *engine);
  * or -1 for a report motion_state_update refuses. */
 int heading_engine_set_motion(struct heading_engine *engine, const struct motion_input *in);
 
-/* Process one sample. disruptor_active comes from the GPIO lines (daemon) or false. */
+/* Process one sample. disruptor_active: a disruptor without a model is active (the gate
+ * holds), or false. */
 void heading_engine_step(struct heading_engine *engine, const struct sample *s, bool disruptor_active,
 			 struct heading_output *out);
+/* The same with the [disruptors] lines by index (bit i = line i active, at most
+ * DISRUPTOR_MODEL_LINES_MAX): each line's field is learnt while it is active
+ * (disruptor_model.h); a learnt one is subtracted before the tilt and the gates, so the
+ * heading is published; a line still learning (or with config.disruptors.learn off) holds
+ * the heading as disruptor_active does. */
+void heading_engine_step_lines(struct heading_engine *engine, const struct sample *s, unsigned lines_active,
+			       struct heading_output *out);
+
+/* Line i's model (for status and saving), or NULL past the last line. */
+const struct disruptor_model *heading_engine_disruptor(const struct heading_engine *engine, unsigned i);
+/* Replace line i's model by a saved one (disruptor_model_refit'ed), or forget it (NULL):
+ * the line holds again until it is learnt afresh. */
+void heading_engine_set_disruptor(struct heading_engine *engine, unsigned i, const struct disruptor_model *m);
 
 /* No fresh sample at t_s (bus error, sensor absent): an invalid output holding the last good
  * heading with REJECT_SENSOR. */
