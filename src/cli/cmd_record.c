@@ -1,7 +1,9 @@
 /* cmd_record: `headingd record --output RAW.csv [--socket PATH] [--count N] [--duration S]`:
  * raw samples from the running daemon in the raw CSV format that `fit` and `replay` read.
  * On the simulator the daemon adds ground truth, written as true_heading_mag, true_pitch,
- * true_roll columns so recordings can be scored. */
+ * true_roll columns so recordings can be scored; with [disruptors] lines, a disruptor_NAME
+ * column each (0/1: the line's state at the sample), so that `replay` learns their fields
+ * offline as the daemon does. */
 #include <getopt.h>
 #include <jansson.h>
 #include <stdio.h>
@@ -13,6 +15,19 @@
 #include "headingd/publish/socket/socket_client.h"
 #include "headingd/publish/socket/socket_protocol.h"
 #include "headingd/base/clock.h"
+
+/* This row's lines in the header's order (a name the row lacks: inactive). */
+static unsigned record_lines(char header[][RAW_CSV_DISRUPTOR_NAME_MAX], size_t header_count, const char **names,
+			     size_t count, unsigned lines)
+{
+	unsigned out = 0;
+
+	for (size_t i = 0; i < header_count; i++)
+		for (size_t j = 0; j < count; j++)
+			if (!strcmp(header[i], names[j]) && ((lines >> j) & 1u))
+				out |= 1u << i;
+	return out;
+}
 
 int cmd_record_main(int argc, char **argv)
 {
@@ -30,6 +45,8 @@ int cmd_record_main(int argc, char **argv)
 	long count = -1, written = 0;
 	double duration_s = -1.0, start_s;
 	bool header_done = false;
+	char line_names[RAW_CSV_DISRUPTORS_MAX][RAW_CSV_DISRUPTOR_NAME_MAX];
+	size_t line_count = 0;
 	FILE *out;
 	int opt, rc;
 
@@ -87,12 +104,21 @@ int cmd_record_main(int argc, char **argv)
 		cls = json_string_value(json_object_get(msg, "class"));
 		if (cls && !strcmp(cls, "RAW") && socket_protocol_parse_raw(msg, &s, &truth, &has_truth, NULL) == 0 &&
 		    s.has_accel && s.has_mag) {
+			const char *names[RAW_CSV_DISRUPTORS_MAX];
+			unsigned lines;
+			size_t n = socket_protocol_parse_raw_lines(msg, names, RAW_CSV_DISRUPTORS_MAX, &lines);
+
 			if (!header_done) {
+				/* the daemon's [disruptors] lines, in its order, one column each */
 				fprintf(out, "# recorded by headingd record from %s\n", path);
-				raw_csv_write_header(out, has_truth);
+				line_count = n;
+				for (size_t i = 0; i < n; i++)
+					snprintf(line_names[i], sizeof(line_names[i]), "%s", names[i]);
+				raw_csv_write_header_lines(out, has_truth, names, n);
 				header_done = true;
 			}
-			raw_csv_write_row(out, &s, has_truth ? &truth : NULL);
+			raw_csv_write_row_lines(out, &s, has_truth ? &truth : NULL,
+						record_lines(line_names, line_count, names, n, lines), line_count);
 			written++;
 		} else if (cls && !strcmp(cls, "ERROR")) {
 			fprintf(stderr, "headingd record: %s\n", json_string_value(json_object_get(msg, "message")));

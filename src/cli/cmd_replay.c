@@ -18,7 +18,9 @@
  * both column groups is an error, and so is a malformed number (with its line, before anything
  * is printed). With a [location], the geomagnetic reference is
  * computed once, at the site and the recording's date (--date, default today). The
- * disruptor gate never fires here: a recording holds no GPIO state. */
+ * recording's disruptor_NAME columns are the [disruptors] lines, in header order: their
+ * fields are learnt and subtracted as in the daemon, and what was learnt is said on stderr
+ * at the end; without them the disruptor gate never fires. */
 #include <errno.h>
 #include <getopt.h>
 #include <math.h>
@@ -207,6 +209,22 @@ static char *output_room(struct output_buffer *o)
 	return o->data + o->len;
 }
 
+/* What the engine learnt of the recording's disruptor lines, on stderr. */
+static void replay_disruptors_report(const struct heading_engine *engine, const struct raw_csv_columns *cols)
+{
+	for (size_t i = 0; i < cols->disruptor_count; i++) {
+		const struct disruptor_model *m = heading_engine_disruptor(engine, (unsigned)i);
+
+		if (m->have_fit)
+			fprintf(stderr, "headingd replay: disruptor %s: %s, field %.2f, %.2f, %.2f uT (1-sigma %.2f uT), "
+				"%ld samples, %lu drops\n", cols->disruptor_names[i], disruptor_model_state_name(m->state),
+				m->field_ut[0], m->field_ut[1], m->field_ut[2], m->worst_sigma_ut, m->samples, m->drops);
+		else
+			fprintf(stderr, "headingd replay: disruptor %s: %s, %ld samples, %lu drops\n",
+				cols->disruptor_names[i], disruptor_model_state_name(m->state), m->samples, m->drops);
+	}
+}
+
 int cmd_replay_main(int argc, char **argv)
 {
 	struct replay_options opts;
@@ -292,7 +310,7 @@ int cmd_replay_main(int argc, char **argv)
 										   row.row.motion.yaw_rate_dps, s->t_s });
 		if (!s->has_accel || !s->has_mag)
 			continue;
-		heading_engine_step(&engine, s, false, &out);
+		heading_engine_step_lines(&engine, s, row.row.disruptors, &out);
 		if (log && output_log_write(log, &out, &row, &err) < 0) {
 			fprintf(stderr, "headingd replay: %s\n", err.text);
 			goto out;
@@ -311,6 +329,7 @@ int cmd_replay_main(int argc, char **argv)
 		fprintf(stderr, "headingd replay: cannot write to stdout\n");
 		goto out;
 	}
+	replay_disruptors_report(&engine, cols);
 	const struct raw_csv_counts *counts = raw_input_counts(&in);
 	if (counts->rows_without_mag || counts->rows_without_accel)
 		fprintf(stderr, "headingd replay: %s: skipped %zu of %zu rows: %zu without a magnetometer reading "

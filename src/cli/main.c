@@ -15,6 +15,7 @@ static const struct command commands[] = {
 	{ "probe", cmd_probe_main, "detect the LSM303 on a bus and print one sample" },
 	{ "calibrate", cmd_calibrate_main, "recalibrate through the running daemon (or --standalone)" },
 	{ "status", cmd_status_main, "show the running daemon's status" },
+	{ "disruptor", cmd_disruptor_main, "forget the field the daemon learnt for a [disruptors] line" },
 	{ "watch", cmd_watch_main, "live view of heading, pitch, roll, field and gates" },
 	{ "record", cmd_record_main, "record raw samples from the daemon to CSV" },
 	{ "fit", cmd_fit_main, "fit a calibration to a raw recording (CSV or LCM log)" },

@@ -66,6 +66,7 @@ int raw_input_next(struct raw_input *in, struct raw_input_row *row, struct error
 	row->row.sample = in->log.samples[i];
 	row->row.truth = (struct raw_truth){ NAN, NAN, NAN };
 	row->row.motion = (struct raw_motion){ NAN, NAN };
+	row->row.disruptors = 0;   /* a log holds no line states */
 	row->has_times = i < in->times.count;
 	row->utime_us = row->has_times ? in->times.utime_us[i] : 0;
 	row->event_us = row->has_times ? in->times.event_us[i] : 0;

@@ -184,7 +184,7 @@ static int handler(void *user, const char *section, const char *name, const char
 		list_sections(valid, sizeof(valid));
 		return fail(st, st->lineno, "unknown section [%s]; valid sections: %s", section, valid);
 	}
-	if (!strcmp(section, "disruptors"))
+	if (!strcmp(section, "disruptors") && !config_key_find(section, name))
 		return handle_disruptor(st, name, value);
 
 	const struct config_key *key = config_key_find(section, name);

@@ -344,11 +344,14 @@ static const struct config_key keys[] = {
 	K_INT("socket", "max_clients_per_uid", socket.max_clients_per_uid, 0, 1024),
 	K_INT("socket", "reserved_clients", socket.reserved_clients, 0, 1023),
 
+	/* [disruptors]: besides its free `name = line` keys (config.c) */
+	K_BOOL("disruptors", "learn", engine.disruptors.learn),
+
 	/* [log] */
 	K_CUSTOM("log", "level", log_level, parse_log_level, "error, warning, info or debug"),
 };
 
-/* [disruptors] has no fixed keys: config.c handles it. */
+/* [disruptors] has one fixed key (learn); its other names are lines, which config.c handles. */
 static const char *const section_names[] = {
 	"sensor", "sim", "location", "mount", "filter", "gates", "calibration", "lcm", "motion", "socket",
 	"disruptors", "log", NULL,

@@ -25,6 +25,7 @@
 #include "headingd/config/site_reference.h"
 #include "headingd/daemon/daemon_calibration.h"
 #include "headingd/daemon/daemon_config.h"
+#include "headingd/daemon/daemon_disruptors.h"
 #include "headingd/daemon/daemon_motion.h"
 #include "headingd/daemon/daemon_note.h"
 #include "headingd/daemon/daemon_status.h"
@@ -64,6 +65,7 @@ struct daemon {
 	struct lcm_publisher lcm;
 	struct daemon_motion motion;          /* odometry in */
 	struct gpio_line_set *disruptors;
+	struct daemon_disruptors disruptor_models; /* their learnt fields, saved */
 	int signal_fd;
 	int timer_fd;
 	struct gpio_line_set *drdy;           /* data-ready line, NULL = timer polling */
@@ -163,17 +165,35 @@ static void reference_close(struct daemon *d)
 /* --- one sample --- */
 
 static void publish(struct daemon *d, const struct heading_output *out, const struct sample *s,
-		    const struct raw_truth *truth, bool has_truth)
+		    const struct raw_truth *truth, bool has_truth, unsigned lines)
 {
 	int64_t utime = clock_realtime_us();
 
 	socket_server_broadcast_heading(d->server, out, utime);
 	lcm_publisher_publish_heading(&d->lcm, out, utime);
 	if (s) {
-		if (socket_server_wants_raw(d->server))
-			socket_server_broadcast_raw(d->server, s, has_truth ? truth : NULL);
+		if (socket_server_wants_raw(d->server)) {
+			/* the lines by name, for `headingd record`'s disruptor columns */
+			const char *names[CONFIG_DISRUPTORS_MAX];
+
+			for (size_t i = 0; i < d->cfg.disruptor_count; i++)
+				names[i] = d->cfg.disruptors[i].name;
+			socket_server_broadcast_raw(d->server, s, has_truth ? truth : NULL, names,
+						    d->cfg.disruptor_count, lines);
+		}
 		lcm_publisher_publish_raw(&d->lcm, s, utime);
 	}
+}
+
+/* The [disruptors] lines active now, bit i = line i (as configured and opened). */
+static unsigned disruptor_lines_active(const struct daemon *d)
+{
+	unsigned lines = 0;
+
+	for (size_t i = 0; d->disruptors && i < gpio_line_set_count(d->disruptors) && i < DISRUPTOR_MODEL_LINES_MAX; i++)
+		if (gpio_line_set_active(d->disruptors, i))
+			lines |= 1u << i;
+	return lines;
 }
 
 /* One poll of the sensor and, when it has new data, one heading out. Called by the sample
@@ -185,6 +205,7 @@ static void process_sample(struct daemon *d)
 	struct sample s;
 	bool has_truth;
 	double now = clock_monotonic_s();
+	unsigned lines;
 	int rc;
 
 	d->last_tick_s = now;
@@ -198,13 +219,13 @@ static void process_sample(struct daemon *d)
 		 * not yet noticed), say so on the outputs rather than go silent. */
 		if (sensor_link_data_overdue(&d->sensor, now)) {
 			heading_engine_step_missing(&d->engine, now, &out);
-			publish(d, &out, NULL, NULL, false);
+			publish(d, &out, NULL, NULL, false, 0);
 		}
 		return;
 	}
 	if (rc < 0) {
 		heading_engine_step_missing(&d->engine, now, &out);
-		publish(d, &out, NULL, NULL, false);
+		publish(d, &out, NULL, NULL, false, 0);
 		status_line_update(d);
 		return;
 	}
@@ -214,8 +235,10 @@ static void process_sample(struct daemon *d)
 		heading_engine_sensor_restarted(&d->engine);
 	}
 	daemon_status_rate_add(&d->status, now);
-	heading_engine_step(&d->engine, &s, gpio_line_set_any_active(d->disruptors), &out);
-	publish(d, &out, &s, &truth, has_truth);
+	lines = disruptor_lines_active(d);
+	heading_engine_step_lines(&d->engine, &s, lines, &out);
+	daemon_disruptors_tick(&d->disruptor_models, &d->cfg, &d->engine, now, false);
+	publish(d, &out, &s, &truth, has_truth, lines);
 	daemon_calibration_offer(&d->calibration, &s, d->server, now);
 	/* The STATUS line of a working sensor is refreshed by the watchdog tick (4 Hz), not
 	 * formatted 100 times a second; failures above update it at once. */
@@ -278,6 +301,9 @@ static json_t *on_control(void *user, const struct socket_command *cmd, const st
 			return socket_protocol_build_error("reload", d->status.last_error);
 		return json_pack("{s:s,s:s,s:s}", "class", "RELOAD", "result", "ok", "config", d->cfg.source);
 	}
+	if (cmd->kind == SOCKET_CMD_DISRUPTOR)
+		return daemon_disruptors_command(&d->disruptor_models, &d->cfg, &d->engine, cmd->args,
+						 clock_monotonic_s());
 	if (cmd->kind == SOCKET_CMD_CALIBRATE)
 		return daemon_calibration_command(&d->calibration, &d->cfg.calibration,
 						  d->sensor.dev.part ? d->sensor.dev.part->name : "", cmd, peer,
@@ -613,6 +639,7 @@ static int daemon_open(struct daemon *d, struct error_info *err)
 	if (rc < 0)
 		return rc;
 	daemon_calibration_load(&d->calibration, d->cfg.calibration.file);
+	daemon_disruptors_load(&d->disruptor_models, &d->cfg, &d->engine, note_of(d));
 	rc = socket_open(d, err);
 	if (rc < 0)
 		return rc;
@@ -641,6 +668,8 @@ static void daemon_close(struct daemon *d)
 	sampling_close(d);
 	fd_close(&d->loop, &d->signal_fd);
 	disruptors_close(d);
+	if (d->sensor_ready)
+		daemon_disruptors_tick(&d->disruptor_models, &d->cfg, &d->engine, clock_monotonic_s(), true);
 	daemon_motion_close(&d->motion);
 	lcm_publisher_close(&d->lcm);
 	socket_close(d);
@@ -705,11 +734,14 @@ static int daemon_reload(struct daemon *d)
 		daemon_motion_open(&d->motion, &fresh.motion, fresh.lcm.url, clock_monotonic_s());
 	}
 	disruptors_close(d);
+	/* saved under the old names, loaded under the new: lines may be renamed or reordered */
+	daemon_disruptors_tick(&d->disruptor_models, &d->cfg, &d->engine, clock_monotonic_s(), true);
 	d->cfg = fresh;
 	log_set_level(d->cfg.log_level);
 	heading_engine_set_config(&d->engine, &d->cfg.engine);
 	sampling_reset(d);
 	daemon_calibration_load(&d->calibration, d->cfg.calibration.file);
+	daemon_disruptors_load(&d->disruptor_models, &d->cfg, &d->engine, note_of(d));
 	reference_close(d);
 	reference_update(d, clock_monotonic_s());
 	disruptors_open(d);

@@ -5,6 +5,8 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "headingd/daemon/daemon_disruptors.h"
+
 #define RATE_WINDOW_S 2.0
 
 void daemon_status_note_error(struct daemon_status *st, const char *text)
@@ -59,7 +61,8 @@ void daemon_status_line_update(struct daemon_status *st, const struct daemon_sta
 }
 
 /* {"sampling": "timer"|"drdy", "drdy": spec|null, "disruptors": [...], "disruptor_active"}:
- * how the sensor is read and the state of each disruptor line, for `headingd status`. */
+ * how the sensor is read and the state of each disruptor line (with its learnt field,
+ * daemon_disruptors_status), for `headingd status`. */
 static json_t *gpio_status(const struct daemon_status_sources *src)
 {
 	const struct headingd_config *cfg = src->cfg;
@@ -69,12 +72,13 @@ static json_t *gpio_status(const struct daemon_status_sources *src)
 
 	for (size_t i = 0; i < cfg->disruptor_count; i++) {
 		gpio_line_spec_format(&cfg->disruptors[i].line.spec, spec, sizeof(spec));
-		json_array_append_new(lines, json_pack("{s:s,s:s,s:o,s:I}", "name", cfg->disruptors[i].name, "line",
+		json_array_append_new(lines, json_pack("{s:s,s:s,s:o,s:I,s:o}", "name", cfg->disruptors[i].name, "line",
 						       spec, "active",
 						       lines_open ? json_boolean(gpio_line_set_active(lines_open, i))
 								  : json_null(),
 						       "edges",
-						       (json_int_t)(lines_open ? gpio_line_set_edges(lines_open, i) : 0)));
+						       (json_int_t)(lines_open ? gpio_line_set_edges(lines_open, i) : 0),
+						       "model", daemon_disruptors_status(src->engine, cfg, i)));
 	}
 	if (cfg->sensor.drdy.configured)
 		gpio_line_spec_format(&cfg->sensor.drdy.spec, spec, sizeof(spec));

@@ -24,6 +24,7 @@ enum raw_column {
 	COL_SPEED, COL_YAW_RATE,
 	COL_KNOWN_COUNT,
 	COL_IGNORED = -1,
+	COL_DISRUPTOR_FIRST = 1000,   /* + k: the k-th disruptor_NAME column */
 };
 
 static const char *const column_names[COL_KNOWN_COUNT] = {
@@ -127,13 +128,35 @@ static int parse_header(const char *s, size_t n, const char *name, unsigned long
 	bool more = true;
 
 	memset(h, 0, sizeof(*h));
+	out->disruptor_count = 0;
 	while (next_field(&s, &n, &more, &field, &flen)) {
 		if (h->columns == RAW_CSV_MAX_COLUMNS)
 			return error_info_set(err, -EINVAL,
 					      "%s:%lu: header has more than %d columns: is this a raw-sample CSV "
 					      "(t,ax,ay,az,mx,my,mz)?", name, lineno, RAW_CSV_MAX_COLUMNS);
 		int col = column_lookup(field, flen);
-		if (col != COL_IGNORED) {
+		size_t prefix = strlen(RAW_CSV_DISRUPTOR_PREFIX);
+		if (col == COL_IGNORED && flen > prefix && !memcmp(field, RAW_CSV_DISRUPTOR_PREFIX, prefix)) {
+			size_t k = out->disruptor_count;
+
+			if (flen - prefix >= RAW_CSV_DISRUPTOR_NAME_MAX)
+				return error_info_set(err, -EINVAL, "%s:%lu: column '%.*s': a disruptor name has at "
+						      "most %d characters", name, lineno, (int)flen, field,
+						      RAW_CSV_DISRUPTOR_NAME_MAX - 1);
+			for (size_t j = 0; j < k; j++)
+				if (strlen(out->disruptor_names[j]) == flen - prefix &&
+				    !memcmp(out->disruptor_names[j], field + prefix, flen - prefix))
+					return error_info_set(err, -EINVAL, "%s:%lu: column '%.*s' appears twice in "
+							      "the header; remove one", name, lineno, (int)flen, field);
+			if (k == RAW_CSV_DISRUPTORS_MAX)
+				return error_info_set(err, -EINVAL, "%s:%lu: more than %d disruptor_ columns (as many "
+						      "as [disruptors] lines); drop some", name, lineno,
+						      RAW_CSV_DISRUPTORS_MAX);
+			memcpy(out->disruptor_names[k], field + prefix, flen - prefix);
+			out->disruptor_names[k][flen - prefix] = '\0';
+			out->disruptor_count++;
+			col = COL_DISRUPTOR_FIRST + (int)k;
+		} else if (col != COL_IGNORED) {
 			if (h->present[col])
 				return error_info_set(err, -EINVAL,
 						      "%s:%lu: column '%s' appears twice in the header; "
@@ -241,8 +264,23 @@ static int grow(struct raw_recording *out, size_t *capacity, struct error_info *
 	return 0;
 }
 
+/* A disruptor cell: 1 (the line was active) or 0. */
+static int parse_line_state(const char *field, size_t flen, int k, const struct raw_csv_columns *cols,
+			    const char *name, unsigned long lineno, unsigned *lines, struct error_info *err)
+{
+	if (flen == 1 && (field[0] == '0' || field[0] == '1')) {
+		if (field[0] == '1')
+			*lines |= 1u << k;
+		return 0;
+	}
+	return error_info_set(err, -EINVAL, "%s:%lu: column %s%s: '%.*s' is not 0 or 1 (the line inactive or "
+			      "active)", name, lineno, RAW_CSV_DISRUPTOR_PREFIX, cols->disruptor_names[k],
+			      (int)(flen > 20 ? 20 : flen), field);
+}
+
 static int parse_row(const char *s, size_t n, const char *name, unsigned long lineno, const struct header *h,
-		     bool convert, double values[COL_KNOWN_COUNT], struct error_info *err)
+		     const struct raw_csv_columns *cols, bool convert, double values[COL_KNOWN_COUNT],
+		     unsigned *lines, struct error_info *err)
 {
 	const char *field;
 	size_t flen;
@@ -257,6 +295,12 @@ static int parse_row(const char *s, size_t n, const char *name, unsigned long li
 		int col = h->map[column++];
 		if (col == COL_IGNORED)
 			continue;
+		if (col >= COL_DISRUPTOR_FIRST) {
+			int rc = parse_line_state(field, flen, col - COL_DISRUPTOR_FIRST, cols, name, lineno, lines, err);
+			if (rc < 0)
+				return rc;
+			continue;
+		}
 		int rc = parse_number(field, flen, col, name, lineno, convert, &values[col], err);
 		if (rc < 0)
 			return rc;
@@ -315,8 +359,9 @@ static int line_consume(struct csv_state *st, const char *line, size_t n, unsign
 	for (int i = 0; i < COL_KNOWN_COUNT; i++)
 		values[i] = NAN;
 	bool accel_here = false, mag_here = false;
+	unsigned lines = 0;
 
-	int rc = parse_row(line, n, st->name, lineno, &st->h, row != NULL, values, err);
+	int rc = parse_row(line, n, st->name, lineno, &st->h, &st->columns, row != NULL, values, &lines, err);
 	if (rc == 0 && st->columns.has_accel)
 		rc = sensor_group_present(&values[COL_AX], COL_AX, st->name, lineno, &accel_here, err);
 	if (rc == 0 && st->columns.has_mag)
@@ -350,6 +395,7 @@ static int line_consume(struct csv_state *st, const char *line, size_t n, unsign
 		.speed_mps = values[COL_SPEED],
 		.yaw_rate_dps = values[COL_YAW_RATE],
 	};
+	row->disruptors = lines;
 	st->counts.rows++;
 	return 1;
 }
@@ -646,23 +692,39 @@ void raw_recording_free(struct raw_recording *rec)
 	memset(rec, 0, sizeof(*rec));
 }
 
+int raw_csv_write_header_lines(FILE *out, bool with_truth, const char *const *names, size_t count)
+{
+	if (fprintf(out, "t,ax,ay,az,mx,my,mz%s", with_truth ? ",true_heading_mag,true_pitch,true_roll" : "") < 0)
+		return -EIO;
+	for (size_t i = 0; i < count && i < RAW_CSV_DISRUPTORS_MAX; i++)
+		if (fprintf(out, "," RAW_CSV_DISRUPTOR_PREFIX "%s", names[i]) < 0)
+			return -EIO;
+	return fputc('\n', out) == EOF ? -EIO : 0;
+}
+
 int raw_csv_write_header(FILE *out, bool with_truth)
 {
-	if (fprintf(out, "t,ax,ay,az,mx,my,mz%s\n", with_truth ? ",true_heading_mag,true_pitch,true_roll" : "") < 0)
-		return -EIO;
-	return 0;
+	return raw_csv_write_header_lines(out, with_truth, NULL, 0);
 }
 
 /* %.9g keeps a value to ~1e-9 relative, far below sensor resolution, so replaying a recording
  * reproduces the daemon's headings. Unknown truth is written as "nan", which the parser reads
  * back as unknown. */
-int raw_csv_write_row(FILE *out, const struct sample *s, const struct raw_truth *truth)
+int raw_csv_write_row_lines(FILE *out, const struct sample *s, const struct raw_truth *truth, unsigned lines,
+			    size_t count)
 {
 	int n = fprintf(out, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g", s->t_s, s->accel_mps2[0], s->accel_mps2[1],
 			s->accel_mps2[2], s->mag_ut[0], s->mag_ut[1], s->mag_ut[2]);
 	if (n >= 0 && truth)
 		n = fprintf(out, ",%.6f,%.6f,%.6f", truth->heading_mag_deg, truth->pitch_deg, truth->roll_deg);
+	for (size_t i = 0; n >= 0 && i < count && i < RAW_CSV_DISRUPTORS_MAX; i++)
+		n = fputs((lines >> i) & 1u ? ",1" : ",0", out) == EOF ? -1 : n;
 	if (n >= 0)
 		n = fputc('\n', out) == EOF ? -1 : n;
 	return n < 0 ? -EIO : 0;
+}
+
+int raw_csv_write_row(FILE *out, const struct sample *s, const struct raw_truth *truth)
+{
+	return raw_csv_write_row_lines(out, s, truth, 0, 0);
 }

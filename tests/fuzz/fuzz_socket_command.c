@@ -39,6 +39,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 		case SOCKET_CMD_RELOAD:
 			FUZZ_REQUIRE(cmd.requires_auth, "reload without authorisation");
 			break;
+		case SOCKET_CMD_DISRUPTOR:
+			FUZZ_REQUIRE(cmd.requires_auth, "disruptor without authorisation");
+			FUZZ_REQUIRE(cmd.action && strcmp(cmd.action, "forget") == 0 &&
+					     json_is_string(json_object_get(cmd.args, "name")),
+				     "disruptor: action or name");
+			break;
 		case SOCKET_CMD_WATCH:
 		case SOCKET_CMD_POLL:
 		case SOCKET_CMD_STATUS:

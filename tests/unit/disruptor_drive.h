@@ -21,6 +21,7 @@
 
 #include "headingd/base/vec3.h"
 #include "headingd/engine/heading_engine.h"
+#include "headingd/recording/raw_csv.h"
 #include "headingd/sensor/lsm303.h"
 #include "headingd/sim/sim_lsm303.h"
 
@@ -86,19 +87,80 @@ static inline void disruptor_drive_params(const struct disruptor_drive_cell *c, 
 	p->disruptor_duty = DISRUPTOR_DRIVE_DUTY;
 }
 
+/* The simulated part read through the driver, as the daemon reads it. */
+struct disruptor_drive_rig {
+	struct sim_params p;
+	struct sim_lsm303 *sim;
+	struct bus bus;
+	struct lsm303 dev;
+};
+
+static inline int disruptor_drive_open(const struct disruptor_drive_cell *c, uint64_t seed,
+				       struct disruptor_drive_rig *rig)
+{
+	struct lsm303_settings settings;
+	struct error_info err;
+
+	disruptor_drive_params(c, seed, &rig->p);
+	rig->sim = sim_lsm303_create(&rig->p, SIM_CLOCK_VIRTUAL);
+	if (!rig->sim)
+		return -1;
+	sim_lsm303_bus(rig->sim, &rig->bus);
+	lsm303_settings_defaults(&settings);
+	settings.accel_odr_hz = c->rate_hz > 100.0 ? c->rate_hz : 100.0;
+	settings.mag_odr_hz = c->rate_hz;
+	settings.mag_range_gauss = 1.9;
+	if (lsm303_open(&rig->dev, &rig->bus, &settings, &err) < 0) {
+		fprintf(stderr, "disruptor_drive: %s\n", err.text);
+		sim_lsm303_destroy(rig->sim);
+		return -1;
+	}
+	return 0;
+}
+
+/* The drive as `headingd record` writes it: t, the readings, the truth and one disruptor_motor
+ * column, for duration_s. 0 or -1. */
+static inline int disruptor_drive_record(const struct disruptor_drive_cell *c, uint64_t seed, double duration_s,
+					 const char *path)
+{
+	static const char *const names[1] = { "motor" };
+	struct disruptor_drive_rig rig;
+	FILE *f = fopen(path, "w");
+	int rc = 0;
+
+	if (!f || disruptor_drive_open(c, seed, &rig) < 0) {
+		if (f)
+			fclose(f);
+		return -1;
+	}
+	fprintf(f, "# the simulated drive with a flagged motor (tests/unit/disruptor_drive.h)\n");
+	rc = raw_csv_write_header_lines(f, true, names, 1);
+	for (long k = 1; rc == 0 && (double)k / c->rate_hz < duration_s; k++) {
+		double t = (double)k / c->rate_hz;
+		struct sim_world_state truth;
+		struct sample s;
+
+		sim_lsm303_set_time(rig.sim, t);
+		if (lsm303_sample_read(&rig.dev, &s, NULL) != 0 || !s.has_accel || !s.has_mag)
+			continue;
+		s.t_s = t;
+		sim_lsm303_truth_read(rig.sim, 0x1E, &truth);
+		rc = raw_csv_write_row_lines(f, &s,
+					     &(struct raw_truth){ truth.heading_deg, truth.pitch_deg, truth.roll_deg },
+					     disruptor_drive_line_on(t) ? 1u : 0u, 1);
+	}
+	sim_lsm303_destroy(rig.sim);
+	return fclose(f) == 0 && rc == 0 ? 0 : -1;
+}
+
 /* 0, or -1 when the driver would not open the simulated part. */
 static inline int disruptor_drive_run(const struct disruptor_drive_cell *c, const struct disruptor_drive_plan *plan,
 				      struct disruptor_drive_result *r)
 {
-	struct lsm303_settings settings;
 	struct heading_engine_config cfg;
 	struct heading_reference ref;
 	struct heading_engine *engine;
-	struct sim_params p;
-	struct sim_lsm303 *sim;
-	struct error_info err;
-	struct bus bus;
-	struct lsm303 dev;
+	struct disruptor_drive_rig rig;
 	double t = 0.0, sq_on = 0.0, sq_off = 0.0;
 	long n_on = 0, n_off = 0, k = 0;
 	bool changed = false;
@@ -106,20 +168,8 @@ static inline int disruptor_drive_run(const struct disruptor_drive_cell *c, cons
 
 	memset(r, 0, sizeof(*r));
 	r->learnt_at_s = r->dropped_at_s = r->held_at_s = NAN;
-	disruptor_drive_params(c, plan->seed, &p);
-	sim = sim_lsm303_create(&p, SIM_CLOCK_VIRTUAL);
-	if (!sim)
+	if (disruptor_drive_open(c, plan->seed, &rig) < 0)
 		return -1;
-	sim_lsm303_bus(sim, &bus);
-	lsm303_settings_defaults(&settings);
-	settings.accel_odr_hz = c->rate_hz > 100.0 ? c->rate_hz : 100.0;
-	settings.mag_odr_hz = c->rate_hz;
-	settings.mag_range_gauss = 1.9;
-	if (lsm303_open(&dev, &bus, &settings, &err) < 0) {
-		fprintf(stderr, "disruptor_drive: %s\n", err.text);
-		sim_lsm303_destroy(sim);
-		return -1;
-	}
 	heading_engine_config_defaults(&cfg);
 	cfg.disruptors.learn = plan->learn;
 	memset(&ref, 0, sizeof(ref));
@@ -128,7 +178,7 @@ static inline int disruptor_drive_run(const struct disruptor_drive_cell *c, cons
 	ref.inclination_deg = c->inclination_deg;
 	engine = calloc(1, sizeof(*engine));
 	if (!engine) {
-		sim_lsm303_destroy(sim);
+		sim_lsm303_destroy(rig.sim);
 		return -1;
 	}
 	heading_engine_init(engine, &cfg, NULL, &ref);
@@ -143,12 +193,12 @@ static inline int disruptor_drive_run(const struct disruptor_drive_cell *c, cons
 
 		t = (double)++k / c->rate_hz;
 		if (!changed && plan->change_at_s >= 0.0 && t >= plan->change_at_s) {
-			vec3_add(p.disruptor_ut, plan->second_ut, p.disruptor_ut);
-			sim_lsm303_set_params(sim, &p);
+			vec3_add(rig.p.disruptor_ut, plan->second_ut, rig.p.disruptor_ut);
+			sim_lsm303_set_params(rig.sim, &rig.p);
 			changed = true;
 		}
-		sim_lsm303_set_time(sim, t);
-		if (lsm303_sample_read(&dev, &s, NULL) != 0)
+		sim_lsm303_set_time(rig.sim, t);
+		if (lsm303_sample_read(&rig.dev, &s, NULL) != 0)
 			continue;
 		s.t_s = t;
 		on = disruptor_drive_line_on(t);
@@ -163,7 +213,7 @@ static inline int disruptor_drive_run(const struct disruptor_drive_cell *c, cons
 			r->dropped_at_s = t;
 		if (t < DISRUPTOR_DRIVE_SETTLE_S)
 			continue;
-		sim_lsm303_truth_read(sim, 0x1E, &truth);
+		sim_lsm303_truth_read(rig.sim, 0x1E, &truth);
 		err_deg = out.valid ? angle_diff_deg(out.heading_mag_deg, truth.heading_deg) : 0.0;
 		if (changed) {
 			/* held by the gate: the model is gone (a skipped switching is no hold) */
@@ -198,7 +248,7 @@ static inline int disruptor_drive_run(const struct disruptor_drive_cell *c, cons
 	r->rms_on_deg = n_on ? sqrt(sq_on / (double)n_on) : NAN;
 	r->rms_off_deg = n_off ? sqrt(sq_off / (double)n_off) : NAN;
 	free(engine);
-	sim_lsm303_destroy(sim);
+	sim_lsm303_destroy(rig.sim);
 	return rc;
 }
 

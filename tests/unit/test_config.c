@@ -105,6 +105,7 @@ static const struct {
 	{ "socket", "idle_timeout_s", "30" },
 	{ "socket", "max_clients_per_uid", "3" },
 	{ "socket", "reserved_clients", "1" },
+	{ "disruptors", "learn", "off" },
 	{ "log", "level", "debug" },
 };
 #define TEST_VALUE_COUNT (sizeof(test_values) / sizeof(test_values[0]))
@@ -354,6 +355,7 @@ static void test_errors(void)
 	expect_error("rate_hz = 50\n", "x.conf:1: 'rate_hz' is outside any section");
 	expect_error("[sensor]\nthis is not a key\n", "x.conf:2: not 'key = value', '[section]' or a comment");
 	expect_error("[disruptors]\nmotor = \n", "x.conf:2: [disruptors] motor = : empty GPIO line");
+	expect_error("[disruptors]\nlearn = GPIO1\n", "x.conf:2: [disruptors] learn = GPIO1: 'GPIO1' is not a boolean");
 	expect_error("[disruptors]\nmotor = GPIO1\nmotor = GPIO2\n", "x.conf:3: [disruptors] motor given twice (first at line 2)");
 	expect_error("[disruptors]\nmotor = gpiochip0:1:2:active-low\n", "unknown option '2'");
 	expect_error("[disruptors]\na=GPIO1\nb=GPIO2\nc=GPIO3\nd=GPIO4\ne=GPIO5\nf=GPIO6\ng=GPIO7\nh=GPIO8\ni=GPIO9\n",

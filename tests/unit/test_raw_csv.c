@@ -434,6 +434,65 @@ static void test_odometry_columns(void)
 /* Issue 13 item 7: a file over the bound is refused from its size, at once (a sparse file
  * of 1 GiB + 1 byte must not be read: max RSS stays far below it); one of exactly the
  * bound is read. */
+/* disruptor_NAME columns: written by the writer, read back by name and state (the streaming
+ * rows carry them); a cell other than 0 or 1, a name twice, more than the lines there can be
+ * are errors naming the column or the limit. */
+static void test_disruptor_columns(void)
+{
+	static const char *const names[2] = { "left", "pump-2" };
+	char path[] = "/tmp/test_raw_csv_lines_XXXXXX";
+	int fd = mkstemp(path);
+	struct raw_csv_reader *r = NULL;
+	struct raw_recording rec;
+	struct error_info err;
+	struct raw_row row;
+	unsigned states[3] = { 0u, 2u, 3u };
+	FILE *f;
+
+	CHECK(fd >= 0);
+	if (fd < 0)
+		return;
+	f = fdopen(fd, "w");
+	struct sample s = { .t_s = 1.0, .accel_mps2 = { 0, 0, 9.8 }, .mag_ut = { 20, 0, -45 }, .has_accel = true,
+			    .has_mag = true };
+	CHECK_INT_EQ(raw_csv_write_header_lines(f, false, names, 2), 0);
+	for (int i = 0; i < 3; i++) {
+		s.t_s = 1.0 + 0.01 * i;
+		CHECK_INT_EQ(raw_csv_write_row_lines(f, &s, NULL, states[i], 2), 0);
+	}
+	fclose(f);
+	CHECK_INT_EQ(raw_csv_reader_open(path, &r, &err), 0);
+	if (r) {
+		const struct raw_csv_columns *c = raw_csv_reader_columns(r);
+
+		CHECK_INT_EQ(c->disruptor_count, 2);
+		CHECK(!strcmp(c->disruptor_names[0], "left") && !strcmp(c->disruptor_names[1], "pump-2"));
+		for (int i = 0; i < 3; i++) {
+			CHECK_INT_EQ(raw_csv_reader_next(r, &row, &err), 1);
+			CHECK_INT_EQ(row.disruptors, states[i]);
+		}
+		CHECK_INT_EQ(raw_csv_reader_next(r, &row, &err), 0);
+		raw_csv_reader_close(r);
+	}
+	unlink(path);
+
+	/* the header the writer gives, and the same columns read whole (checked, not kept) */
+	CHECK_INT_EQ(parse("t,ax,ay,az,mx,my,mz,disruptor_m\n0,0,0,9.8,20,0,-45,1\n", &rec, &err), 0);
+	CHECK_INT_EQ(rec.count, 1);
+	raw_recording_free(&rec);
+	CHECK_INT_EQ(parse("t,ax,ay,az,mx,my,mz,disruptor_m\n0,0,0,9.8,20,0,-45,2\n", &rec, &err), -EINVAL);
+	CHECK_MSG(strstr(err.text, "x.csv:2: column disruptor_m: '2' is not 0 or 1") != NULL, "%s", err.text);
+	CHECK_INT_EQ(parse("t,ax,ay,az,mx,my,mz,disruptor_m\n0,0,0,9.8,20,0,-45,\n", &rec, &err), -EINVAL);
+	CHECK_INT_EQ(parse("t,mx,my,mz,disruptor_m,disruptor_m\n", &rec, &err), -EINVAL);
+	CHECK_MSG(strstr(err.text, "'disruptor_m' appears twice") != NULL, "%s", err.text);
+	CHECK_INT_EQ(parse("mx,my,mz,disruptor_a,disruptor_b,disruptor_c,disruptor_d,disruptor_e,disruptor_f,"
+			   "disruptor_g,disruptor_h,disruptor_i\n", &rec, &err), -EINVAL);
+	CHECK_MSG(strstr(err.text, "more than 8 disruptor_ columns") != NULL, "%s", err.text);
+	/* "disruptor_" alone names no line: an unknown column, ignored */
+	CHECK_INT_EQ(parse("mx,my,mz,disruptor_\n20,0,-45,x\n", &rec, &err), 0);
+	raw_recording_free(&rec);
+}
+
 static void test_size_bound(void)
 {
 	const char *text = "t,ax,ay,az,mx,my,mz\n0,0,0,9.8,20,0,-45\n";
@@ -539,6 +598,7 @@ int main(void)
 	test_bom();
 	test_mutations();
 	test_write_read_roundtrip();
+	test_disruptor_columns();
 	test_shared_recordings();
 	test_size_bound();
 	CHECK_MSG(stream_compared > 3000 && stream_differed == 0, "%lu of %lu texts differ between the stream and "

@@ -12,5 +12,6 @@ int cmd_status_main(int argc, char **argv);
 int cmd_watch_main(int argc, char **argv);
 int cmd_record_main(int argc, char **argv);
 int cmd_calibrate_main(int argc, char **argv);
+int cmd_disruptor_main(int argc, char **argv);
 
 #endif

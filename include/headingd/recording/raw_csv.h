@@ -4,7 +4,11 @@
  * t (s), ax, ay, az (m/s^2, specific force), mx, my, mz (uT); optional ground truth from the
  * simulator: true_heading_mag, true_pitch, true_roll (deg); optional odometry (motion.h):
  * speed_mps, yaw_rate_dps (a report on the rows where speed_mps is a number; `replay` hands
- * it to the engine before that row's sample). Unknown columns are ignored.
+ * it to the engine before that row's sample); optional [disruptors] lines: a column
+ * disruptor_NAME per line (at most RAW_CSV_DISRUPTORS_MAX, in header order), 1 on the rows where
+ * the line was active and 0 where not (nothing else), which `replay` hands to the engine as the
+ * daemon does with its GPIO lines (engine/disruptor_model.h: the fields are learnt offline).
+ * Unknown columns are ignored.
  * Any of the column groups may be absent (mag-only files have just mx,my,mz), but a group is
  * all three columns or none, and a file needs accel or mag. Blank lines are skipped, CRLF line
  * ends are accepted, fields may be padded with spaces. Ground-truth and odometry fields may be
@@ -30,6 +34,9 @@
 /* Bounds: at 100 Hz, 10 million rows are ~28 hours of recording (~1 GB of samples). */
 #define RAW_CSV_MAX_ROWS 10000000
 #define RAW_CSV_MAX_FILE_BYTES (1024ul * 1024ul * 1024ul)
+#define RAW_CSV_DISRUPTORS_MAX 8
+#define RAW_CSV_DISRUPTOR_NAME_MAX 64
+#define RAW_CSV_DISRUPTOR_PREFIX "disruptor_"
 
 struct raw_motion {
 	double speed_mps, yaw_rate_dps;  /* NaN speed: no report on this row */
@@ -52,6 +59,8 @@ struct raw_csv_columns {
 	bool has_time, has_accel, has_mag;
 	bool has_truth;   /* any of true_heading_mag, true_pitch, true_roll */
 	bool has_motion;  /* a speed_mps column */
+	size_t disruptor_count;   /* disruptor_NAME columns, in header order */
+	char disruptor_names[RAW_CSV_DISRUPTORS_MAX][RAW_CSV_DISRUPTOR_NAME_MAX];  /* NAME */
 };
 
 /* Rows read so far, and those lacking a reading (their group's cells empty). */
@@ -62,11 +71,14 @@ struct raw_csv_counts {
 };
 
 /* One data row: the sample, and the truth and odometry (NaN when the columns are absent
- * or the cells empty). */
+ * or the cells empty), and the disruptor lines (bit i = the i-th disruptor column is 1).
+ * The whole-text parser (raw_csv_parse) checks the disruptor cells but keeps no lines:
+ * only the streaming reader's rows carry them. */
 struct raw_row {
 	struct sample sample;
 	struct raw_truth truth;
 	struct raw_motion motion;
+	unsigned disruptors;
 };
 
 /* Streaming: memory is RAW_CSV_STREAM_BUFFER whatever the file's length; a line longer than
@@ -106,5 +118,10 @@ size_t raw_recording_rows_incomplete(const struct raw_recording *rec);
  * Return 0 or -EIO. */
 int raw_csv_write_header(FILE *out, bool with_truth);
 int raw_csv_write_row(FILE *out, const struct sample *s, const struct raw_truth *truth);
+/* The same with disruptor_NAME columns after them, one per name (count at most
+ * RAW_CSV_DISRUPTORS_MAX), and on each row the lines (bit i = names[i] active) as 0/1. */
+int raw_csv_write_header_lines(FILE *out, bool with_truth, const char *const *names, size_t count);
+int raw_csv_write_row_lines(FILE *out, const struct sample *s, const struct raw_truth *truth, unsigned lines,
+			    size_t count);
 
 #endif

@@ -41,6 +41,7 @@ struct command_spec {
 
 static const char *const watch_fields[] = { "enable", "raw", NULL };
 static const char *const no_fields[] = { NULL };
+static const char *const disruptor_fields[] = { "action", "name", NULL };
 
 static const struct command_spec command_specs[] = {
 	{ "watch", SOCKET_CMD_WATCH, false, watch_fields },
@@ -49,6 +50,7 @@ static const struct command_spec command_specs[] = {
 	{ "version", SOCKET_CMD_VERSION, false, no_fields },
 	{ "reload", SOCKET_CMD_RELOAD, true, no_fields },
 	{ "calibrate", SOCKET_CMD_CALIBRATE, true, NULL },
+	{ "disruptor", SOCKET_CMD_DISRUPTOR, true, disruptor_fields },
 };
 
 static bool field_allowed(const char *const *fields, const char *key)
@@ -147,7 +149,7 @@ int socket_protocol_parse_command(const char *line, size_t len, struct socket_co
 	if (!json_is_string(cmd)) {
 		json_decref(root);
 		return error_info_set(err, -EINVAL,
-				      "missing \"cmd\" string: use watch, poll, status, version, reload or calibrate");
+				      "missing \"cmd\" string: use watch, poll, status, version, reload, calibrate or disruptor");
 	}
 	for (i = 0; i < sizeof(command_specs) / sizeof(command_specs[0]); i++)
 		if (strcmp(json_string_value(cmd), command_specs[i].name) == 0)
@@ -156,7 +158,7 @@ int socket_protocol_parse_command(const char *line, size_t len, struct socket_co
 		/* The unknown name is not echoed: it is arbitrary client input. */
 		json_decref(root);
 		return error_info_set(err, -EINVAL,
-				      "unknown cmd: use watch, poll, status, version, reload or calibrate");
+				      "unknown cmd: use watch, poll, status, version, reload, calibrate or disruptor");
 	}
 	out->name = spec->name;
 	if (spec->fields) {
@@ -165,7 +167,9 @@ int socket_protocol_parse_command(const char *line, size_t len, struct socket_co
 			if (!field_allowed(spec->fields, key)) {
 				json_decref(root);
 				return error_info_set(err, -EINVAL, "%s: unknown field (allowed: %s)", spec->name,
-						      spec->kind == SOCKET_CMD_WATCH ? "enable, raw" : "none");
+						      spec->kind == SOCKET_CMD_WATCH ? "enable, raw"
+						      : spec->kind == SOCKET_CMD_DISRUPTOR ? "action, name"
+											   : "none");
 			}
 		}
 	}
@@ -194,6 +198,17 @@ int socket_protocol_parse_command(const char *line, size_t len, struct socket_co
 		out->action = json_string_value(action);
 		/* Reading progress changes nothing; everything else does. */
 		out->requires_auth = strcmp(out->action, "progress") != 0;
+	}
+	if (spec->kind == SOCKET_CMD_DISRUPTOR) {
+		json_t *action = json_object_get(root, "action");
+
+		if (!json_is_string(action) || strcmp(json_string_value(action), "forget") != 0 ||
+		    !json_is_string(json_object_get(root, "name"))) {
+			json_decref(root);
+			return error_info_set(err, -EINVAL, "disruptor: give \"action\": \"forget\" and the line's "
+					      "\"name\" (as in [disruptors])");
+		}
+		out->action = json_string_value(action);
 	}
 	out->kind = spec->kind;
 	out->args = root;
@@ -332,6 +347,39 @@ json_t *socket_protocol_build_raw(const struct sample *s, const struct raw_truth
 		f |= set_real(obj, "true_roll", truth->roll_deg);
 	}
 	return finish(obj, f);
+}
+
+int socket_protocol_raw_add_lines(json_t *raw, const char *const *names, size_t count, unsigned lines)
+{
+	json_t *obj = json_object();
+	int f = 0;
+
+	if (!obj)
+		return -1;
+	for (size_t i = 0; i < count && i < 32; i++)
+		f |= json_object_set_new(obj, names[i], json_integer((lines >> i) & 1u));
+	f |= json_object_set_new(raw, "disruptors", obj);
+	return f ? -1 : 0;
+}
+
+size_t socket_protocol_parse_raw_lines(const json_t *obj, const char **names, size_t max, unsigned *lines)
+{
+	json_t *d = json_object_get(obj, "disruptors"), *v;
+	const char *key;
+	size_t n = 0;
+
+	*lines = 0;
+	if (!json_is_object(d))
+		return 0;
+	json_object_foreach(d, key, v) {
+		if (n == max || n == 32)
+			break;
+		names[n] = key;
+		if (json_is_integer(v) && json_integer_value(v) == 1)
+			*lines |= 1u << n;
+		n++;
+	}
+	return n;
 }
 
 json_t *socket_protocol_build_watch(bool enable, bool raw)

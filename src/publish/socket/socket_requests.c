@@ -98,6 +98,7 @@ enum socket_request_outcome socket_requests_handle_line(const struct socket_requ
 		break;
 	case SOCKET_CMD_RELOAD:
 	case SOCKET_CMD_CALIBRATE:
+	case SOCKET_CMD_DISRUPTOR:
 		outcome = handle_control(ctx, &cmd);
 		break;
 	}

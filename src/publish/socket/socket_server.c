@@ -675,7 +675,8 @@ void socket_server_broadcast_heading(struct socket_server *srv, const struct hea
 		broadcast(srv, srv->heading_line.text, srv->heading_line.len, false);
 }
 
-void socket_server_broadcast_raw(struct socket_server *srv, const struct sample *s, const struct raw_truth *truth)
+void socket_server_broadcast_raw(struct socket_server *srv, const struct sample *s, const struct raw_truth *truth,
+				 const char *const *line_names, size_t line_count, unsigned lines)
 {
 	json_t *obj;
 	size_t len;
@@ -684,6 +685,10 @@ void socket_server_broadcast_raw(struct socket_server *srv, const struct sample 
 	if (srv->stats.raw_watchers == 0)
 		return;
 	obj = socket_protocol_build_raw(s, truth);
+	if (obj && line_count && socket_protocol_raw_add_lines(obj, line_names, line_count, lines) < 0) {
+		json_decref(obj);
+		obj = NULL;
+	}
 	line = obj ? socket_protocol_serialize(obj, &len) : NULL;
 	json_decref(obj);
 	if (!line)

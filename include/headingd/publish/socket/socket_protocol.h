@@ -51,6 +51,7 @@ enum socket_command_kind {
 	SOCKET_CMD_VERSION,
 	SOCKET_CMD_RELOAD,
 	SOCKET_CMD_CALIBRATE,
+	SOCKET_CMD_DISRUPTOR,  /* {"cmd":"disruptor","action":"forget","name":NAME}: drop a learnt field */
 };
 
 struct socket_command {
@@ -60,7 +61,7 @@ struct socket_command {
 	/* watch */
 	bool watch_enable;       /* default true */
 	bool watch_raw;          /* default false: also stream RAW objects */
-	/* calibrate */
+	/* calibrate, disruptor */
 	const char *action;      /* points into args; valid while args is held */
 	json_t *args;            /* the whole command object (owned reference), NULL for NONE */
 };
@@ -82,6 +83,9 @@ json_t *socket_protocol_build_version(void);
 json_t *socket_protocol_build_heading(const struct heading_output *h, int64_t utime_us);
 /* truth may be NULL (a real sensor). */
 json_t *socket_protocol_build_raw(const struct sample *s, const struct raw_truth *truth);
+/* Add the [disruptors] lines to a RAW object: "disruptors": {NAME: 0|1, ...} in names' order
+ * (bit i of lines = names[i] active). -1 when out of memory. */
+int socket_protocol_raw_add_lines(json_t *raw, const char *const *names, size_t count, unsigned lines);
 json_t *socket_protocol_build_watch(bool enable, bool raw);
 /* cmd may be NULL. */
 json_t *socket_protocol_build_error(const char *cmd, const char *message);
@@ -159,5 +163,8 @@ int socket_protocol_parse_heading(const json_t *obj, struct heading_output *h, i
 /* Read a RAW object back; *has_truth tells whether truth was present (truth may be NULL). */
 int socket_protocol_parse_raw(const json_t *obj, struct sample *s, struct raw_truth *truth,
 			      bool *has_truth, struct error_info *err);
+/* A RAW object's lines: the number of entries in its "disruptors" object (0 without one, at
+ * most max), their names (pointers into obj, valid while it is held) and states (bit i). */
+size_t socket_protocol_parse_raw_lines(const json_t *obj, const char **names, size_t max, unsigned *lines);
 
 #endif

@@ -107,9 +107,11 @@ int socket_server_dispatch(struct socket_server *srv);
 /* Send a HEADING to every watcher and keep it for poll. */
 void socket_server_broadcast_heading(struct socket_server *srv, const struct heading_output *h,
 				     int64_t utime_us);
-/* Send a RAW object to the watchers that asked for raw (truth may be NULL). */
+/* Send a RAW object to the watchers that asked for raw (truth may be NULL), with the
+ * [disruptors] lines (line_count names, bit i of lines = names[i] active; 0 names: none). */
 void socket_server_broadcast_raw(struct socket_server *srv, const struct sample *s,
-				 const struct raw_truth *truth);
+				 const struct raw_truth *truth, const char *const *line_names, size_t line_count,
+				 unsigned lines);
 /* Whether anybody watches raw samples (skip building them otherwise). */
 bool socket_server_wants_raw(const struct socket_server *srv);
 /* Send any object to one client (calibration progress). -ENOENT when it has gone, -ENOMEM. */
