@@ -150,6 +150,8 @@ void daemon_disruptors_load(struct daemon_disruptors *dd, const struct headingd_
 
 		if (!o)
 			continue;
+		if (json_integer_value(json_object_get(o, "samples")) == 0)
+			continue;   /* nothing learnt: as good as absent */
 		if (model_from_json(o, &m) < 0) {
 			log_warning("disruptor %s: its saved model in %s is damaged; it learns afresh",
 				    cfg->disruptors[i].name, dd->path);
@@ -210,8 +212,10 @@ void daemon_disruptors_tick(struct daemon_disruptors *dd, const struct headingd_
 		const struct disruptor_model *m = heading_engine_disruptor(engine, (unsigned)i);
 
 		if (dd->have_saved && m->state != dd->saved_state[i])
-			log_info("disruptor %s: %s (%ld samples, 1-sigma %.2f uT)", cfg->disruptors[i].name,
-				 disruptor_model_state_name(m->state), m->samples, m->have_fit ? m->worst_sigma_ut : NAN);
+			log_info("disruptor %s: %s (%ld samples%s)", cfg->disruptors[i].name,
+				 disruptor_model_state_name(m->state), m->samples,
+				 m->state == DISRUPTOR_MODEL_DROPPED ? ": it stopped fitting; the line holds while it "
+								       "learns afresh" : "");
 	}
 	remember_saved(dd, cfg, engine, now_s);
 }

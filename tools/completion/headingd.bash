@@ -5,7 +5,7 @@
 # tests/e2e/test_completion.sh checks the options against the getopt tables of
 # src/cli/cmd_*.c.
 
-_headingd_commands="run probe calibrate status watch record fit replay declination version"
+_headingd_commands="run probe calibrate status disruptor watch record fit replay declination version"
 
 # The long options of each command (as its getopt table has them).
 _headingd_options() {
@@ -15,6 +15,7 @@ _headingd_options() {
 		"--mag-offset-cancellation --help" ;;
 	calibrate) echo "--socket --method --accel --report --yes --timeout --rollback --standalone --config --help" ;;
 	status) echo "--socket --json --help" ;;
+	disruptor) echo "forget --socket --help" ;;
 	watch) echo "--socket --count --json --help" ;;
 	record) echo "--output --socket --count --duration --help" ;;
 	fit) echo "--input --channel --output --method --expected-field --range --max-residual --sensor-part" \
