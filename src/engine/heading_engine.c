@@ -359,8 +359,10 @@ static void engine_step(struct heading_engine *engine, const struct sample *s, b
 		gate_local_update(&engine->local, &cfg->gates, s->t_s, tilt.field_ut, tilt.dip_deg, trusted && rc == 0,
 				  gate_local_field_fires(&cfg->gates, in.field_ut, in.has_local, in.local_field_ut) ||
 					  gate_local_dip_fires(&cfg->gates, in.dip_deg, in.has_local, in.local_dip_deg));
+		/* a repeated reading is no new evidence about the field (nor about a misfit) */
 		disruptor_observe(engine, &in, lines, s->t_s, mag_raw_body, accel_filtered,
-				  rc == 0 && !(fired & (HEADING_REJECT_GRAVITY | HEADING_REJECT_SATURATED | HEADING_REJECT_TILT)),
+				  fresh && rc == 0 &&
+					  !(fired & (HEADING_REJECT_GRAVITY | HEADING_REJECT_SATURATED | HEADING_REJECT_TILT)),
 				  trusted && rc == 0);
 		if (rc != 0)
 			fired |= HEADING_REJECT_SENSOR;

@@ -3,7 +3,7 @@
  *
  * The register-level simulator read through the LSM303 driver, as the daemon reads it: a
  * clean board (no iron: the engine runs uncalibrated, so what is measured is the motor's
- * effect alone) at a site (|B|, inclination), DLHC or AGR, datasheet noise times a factor,
+ * effect alone; or, iron, a board with hard and soft iron and its exact calibration) at a site (|B|, inclination), DLHC or AGR, datasheet noise times a factor,
  * polled at a rate, on the simulator's drive (turns up to ~30 deg/s, tilts up to 2 deg). A
  * motor adds DISRUPTOR_DRIVE_MOTOR_UT (8 uT) in the sensor frame while on: 1.5 s of every
  * 5 s (30 %), and the [disruptors] line says so, read at the poll as the daemon reads its
@@ -37,7 +37,12 @@ struct disruptor_drive_cell {
 	enum sim_part part;
 	double noise_scale;
 	double rate_hz;
+	bool iron;   /* the board has hard and soft iron, and the engine its exact calibration */
 };
+
+/* The iron of a small robot (bench_availability's board, soft iron symmetric). */
+static const double DISRUPTOR_DRIVE_HARD_UT[3] = { -32.0, 27.0, 21.0 };
+static const double DISRUPTOR_DRIVE_SOFT[3][3] = { { 1.06, -0.04, 0.03 }, { -0.04, 0.95, 0.05 }, { 0.03, 0.05, 1.02 } };
 
 struct disruptor_drive_plan {
 	bool learn;               /* [disruptors] learn */
@@ -82,6 +87,10 @@ static inline void disruptor_drive_params(const struct disruptor_drive_cell *c, 
 	p->earth_field_ned_ut[0] = c->field_ut * cos(inc);
 	p->earth_field_ned_ut[1] = 0.0;
 	p->earth_field_ned_ut[2] = c->field_ut * sin(inc);
+	if (c->iron) {
+		memcpy(p->hard_iron_ut, DISRUPTOR_DRIVE_HARD_UT, sizeof(p->hard_iron_ut));
+		memcpy(p->soft_iron, DISRUPTOR_DRIVE_SOFT, sizeof(p->soft_iron));
+	}
 	memcpy(p->disruptor_ut, DISRUPTOR_DRIVE_MOTOR_UT, sizeof(p->disruptor_ut));
 	p->disruptor_period_s = DISRUPTOR_DRIVE_PERIOD_S;
 	p->disruptor_duty = DISRUPTOR_DRIVE_DUTY;
@@ -181,7 +190,19 @@ static inline int disruptor_drive_run(const struct disruptor_drive_cell *c, cons
 		sim_lsm303_destroy(rig.sim);
 		return -1;
 	}
-	heading_engine_init(engine, &cfg, NULL, &ref);
+	if (c->iron) {
+		/* the exact calibration: W = S^-1, b = h (the motor's field is then W d in the body) */
+		struct calibration cal;
+
+		calibration_identity(&cal);
+		cal.has_mag = true;
+		memcpy(cal.mag.offset, DISRUPTOR_DRIVE_HARD_UT, sizeof(cal.mag.offset));
+		mat3_invert(DISRUPTOR_DRIVE_SOFT, cal.mag.matrix);
+		cal.field_reference_ut = c->field_ut;
+		heading_engine_init(engine, &cfg, &cal, &ref);
+	} else {
+		heading_engine_init(engine, &cfg, NULL, &ref);
+	}
 
 	while (t < plan->duration_s) {
 		struct heading_output out;

@@ -228,9 +228,10 @@ static void test_drive_second_motor(const struct disruptor_drive_cell *c, double
 int main(void)
 {
 	static const struct disruptor_drive_cell cells[] = {
-		{ 51.0, 66.0, SIM_PART_LSM303DLHC, 1.0, 100.0 },
-		{ 25.0, -65.0, SIM_PART_LSM303AGR, 2.0, 50.0 },   /* the slowest to learn (41 s) */
-		{ 42.0, -13.0, SIM_PART_LSM303AGR, 1.0, 400.0 },
+		{ 51.0, 66.0, SIM_PART_LSM303DLHC, 1.0, 100.0, false },
+		{ 25.0, -65.0, SIM_PART_LSM303AGR, 2.0, 50.0, false },   /* the slowest to learn (41 s) */
+		{ 42.0, -13.0, SIM_PART_LSM303AGR, 1.0, 400.0, false },
+		{ 51.0, 66.0, SIM_PART_LSM303AGR, 1.0, 100.0, true },   /* through a soft-iron calibration */
 	};
 
 	test_learns_when_turning();

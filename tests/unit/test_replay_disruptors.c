@@ -77,7 +77,7 @@ static void replay(const char *csv, const char *conf, struct tally *t)
 
 int main(void)
 {
-	const struct disruptor_drive_cell cell = { 51.0, 66.0, SIM_PART_LSM303DLHC, 1.0, 100.0 };
+	const struct disruptor_drive_cell cell = { 51.0, 66.0, SIM_PART_LSM303DLHC, 1.0, 100.0, false };
 	char dir[] = "/tmp/test_replay_disruptors_XXXXXX", csv[128], conf[128], rm[200];
 	struct tally on, off;
 	FILE *f;

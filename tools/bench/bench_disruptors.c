@@ -6,8 +6,8 @@
  * three sites, both parts, datasheet noise and twice that, at 50 / 100 / 400 Hz:
  *
  *   before   [disruptors] learn = off: the line holds the heading (as before issue 15)
- *   learnt   learn = on: when the model was learnt (s of driving), its 1-sigma, the error of
- *            the learnt field; from 60 s on: valid share of all samples and of those with the
+ *   learnt   learn = on: when the model was learnt (s of driving), its worst-direction
+ *            1-sigma (uT), the error of the learnt field (uT); from 60 s on: valid share of all samples and of those with the
  *            line on, the RMS error against the truth with the line on and off, and how many
  *            valid samples were more than 2 deg off (line on)
  *   second   from 100 s a second motor (6 uT across the first) on the same line: starting with
@@ -15,7 +15,10 @@
  *            change to the first held sample and to the model's drop, and the valid samples
  *            published more than 2 deg off in between
  *
- * usage: bench_disruptors [--rate HZ] [--site 51|42|25] [--part dlhc|agr] [--noise 1|2] */
+ * --iron: the board has hard and soft iron (bench_availability's) and the engine its exact
+ * calibration, so the motor's field is seen through the soft-iron correction.
+ *
+ * usage: bench_disruptors [--rate HZ] [--site 51|42|25] [--part dlhc|agr] [--noise 1|2] [--iron] */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -45,10 +48,17 @@ int main(int argc, char **argv)
 {
 	static const double rates[] = { 50.0, 100.0, 400.0 };
 	double only_rate = 0.0, only_noise = 0.0;
+	bool iron = false;
 	const char *only_site = NULL, *only_part = NULL;
 
-	for (int i = 1; i + 1 < argc; i += 2) {
-		if (!strcmp(argv[i], "--rate"))
+	for (int i = 1; i < argc; i += 2) {
+		if (!strcmp(argv[i], "--iron")) {
+			iron = true;
+			i--;
+		} else if (i + 1 == argc) {
+			fprintf(stderr, "bench_disruptors: %s needs a value\n", argv[i]);
+			return 2;
+		} else if (!strcmp(argv[i], "--rate"))
 			only_rate = atof(argv[i + 1]);
 		else if (!strcmp(argv[i], "--site"))
 			only_site = argv[i + 1];
@@ -58,7 +68,7 @@ int main(int argc, char **argv)
 			only_noise = atof(argv[i + 1]);
 		else {
 			fprintf(stderr, "usage: bench_disruptors [--rate HZ] [--site 51|42|25] [--part dlhc|agr] "
-					"[--noise 1|2]\n");
+					"[--noise 1|2] [--iron]\n");
 			return 2;
 		}
 	}
@@ -77,7 +87,7 @@ int main(int argc, char **argv)
 				for (size_t ri = 0; ri < sizeof(rates) / sizeof(rates[0]); ri++) {
 					struct disruptor_drive_cell c = { sites[si].field_ut, sites[si].inclination_deg,
 									  part ? SIM_PART_LSM303AGR : SIM_PART_LSM303DLHC,
-									  noise, rates[ri] };
+									  noise, rates[ri], iron };
 					struct disruptor_drive_plan plan = { false, 120.0, 60.0, -1.0, { 0, 0, 0 }, 5 };
 					struct disruptor_drive_result before, after, edge, mid;
 					double derr[3];
@@ -94,7 +104,13 @@ int main(int argc, char **argv)
 					disruptor_drive_run(&c, &plan, &edge);
 					plan.change_at_s = 100.75;
 					disruptor_drive_run(&c, &plan, &mid);
-					vec3_sub(after.learnt_field_ut, DISRUPTOR_DRIVE_MOTOR_UT, derr);
+					/* the field the engine sees: through the calibration's W = S^-1 */
+					double expected[3], w[3][3];
+
+					memcpy(expected, DISRUPTOR_DRIVE_MOTOR_UT, sizeof(expected));
+					if (iron && mat3_invert(DISRUPTOR_DRIVE_SOFT, w) == 0)
+						mat3_mul_vec(w, DISRUPTOR_DRIVE_MOTOR_UT, expected);
+					vec3_sub(after.learnt_field_ut, expected, derr);
 					printf("%-7s %-4s %4.1fx %4.0f | %6.1f%% | %6.1fs %6.3f %6.3f | %6.2f%% %6.2f%% %6.2f %6.2f "
 					       "%5.1f/%4.1f%% | %10.2fs %10.2fs %4ld | %10.2fs %10.2fs %4ld\n",
 					       sites[si].name, part ? "AGR" : "DLHC", noise, rates[ri],
