@@ -47,6 +47,18 @@ static void test_valid_commands(void)
 	CHECK(cmd.kind == SOCKET_CMD_RELOAD && cmd.requires_auth);
 	socket_command_release(&cmd);
 
+	/* disruptor forget NAME: authorised only; anything else is refused saying what to give */
+	CHECK_INT_EQ(parse("{\"cmd\":\"disruptor\",\"action\":\"forget\",\"name\":\"left\"}", &cmd, &err), 0);
+	CHECK(cmd.kind == SOCKET_CMD_DISRUPTOR && cmd.requires_auth && !strcmp(cmd.action, "forget"));
+	CHECK(!strcmp(json_string_value(json_object_get(cmd.args, "name")), "left"));
+	socket_command_release(&cmd);
+	CHECK_INT_EQ(parse("{\"cmd\":\"disruptor\",\"action\":\"learn\",\"name\":\"left\"}", &cmd, &err), -EINVAL);
+	CHECK(strstr(err.text, "\"action\": \"forget\"") != NULL);
+	CHECK_INT_EQ(parse("{\"cmd\":\"disruptor\",\"action\":\"forget\"}", &cmd, &err), -EINVAL);
+	CHECK_INT_EQ(parse("{\"cmd\":\"disruptor\",\"action\":\"forget\",\"name\":\"a\",\"x\":1}", &cmd, &err),
+		     -EINVAL);
+	CHECK(strstr(err.text, "allowed: action, name") != NULL);
+
 	/* calibrate: the whole object is handed on, every action but progress needs auth */
 	CHECK_INT_EQ(parse("{\"cmd\":\"calibrate\",\"action\":\"start\",\"method\":\"ellipsoid\",\"timeout\":60}",
 			   &cmd, &err), 0);
@@ -396,6 +408,20 @@ static void test_raw(void)
 	CHECK_INT_EQ(socket_protocol_parse_raw(obj, &back, NULL, &has_truth, &err), 0);
 	CHECK(!has_truth && back.has_temperature);
 	CHECK_NEAR(back.temperature_c, 21.5, 1e-12);
+	/* the [disruptors] lines ride along by name */
+	{
+		static const char *const names[2] = { "left", "right" };
+		const char *got[4];
+		unsigned lines = 0;
+
+		CHECK_INT_EQ(socket_protocol_parse_raw_lines(obj, got, 4, &lines), 0);
+		CHECK_INT_EQ(socket_protocol_raw_add_lines(obj, names, 2, 2u), 0);
+		json_t *again = wire(json_incref(obj));
+		CHECK_INT_EQ(socket_protocol_parse_raw_lines(again, got, 4, &lines), 2);
+		CHECK(!strcmp(got[0], "left") && !strcmp(got[1], "right"));
+		CHECK_INT_EQ(lines, 2u);
+		json_decref(again);
+	}
 	/* a HEADING is not a RAW */
 	CHECK_INT_EQ(socket_protocol_parse_heading(obj, &(struct heading_output){ 0 }, NULL, &err), -EINVAL);
 	json_decref(obj);
