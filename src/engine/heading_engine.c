@@ -27,6 +27,8 @@ void heading_engine_config_defaults(struct heading_engine_config *cfg)
 	/* 50 ms: with 3 mm/s of encoder noise at 50 Hz the best of 0-0.2 s (test_motion's table:
 	 * RMS 0.43 deg against 0.60 for a plain difference and 3.5 without odometry) */
 	cfg->motion_accel_window_s = 0.05;
+	hard_iron_tracker_config_defaults(&cfg->hard_iron);
+	cfg->hard_iron.enabled = false;
 }
 
 static void reference_none(struct heading_reference *ref)
@@ -61,6 +63,7 @@ void heading_engine_init(struct heading_engine *engine, const struct heading_eng
 	gate_local_reset(&engine->local);
 	gate_noise_reset(&engine->noise);
 	motion_state_reset(&engine->motion);
+	hard_iron_tracker_init(&engine->hard_iron, &engine->config.hard_iron);
 	engine->have_good = false;
 	engine->good_raw_heading_deg = NAN;
 	engine->good_heading_deg = NAN;
@@ -84,12 +87,16 @@ void heading_engine_set_calibration(struct heading_engine *engine, const struct 
 	gate_tilt_reset(&engine->tilt);
 	gate_local_reset(&engine->local);
 	gate_noise_reset(&engine->noise);
+	/* what it learnt was a change of the old calibration */
+	hard_iron_tracker_init(&engine->hard_iron, &engine->config.hard_iron);
+	engine->hard_iron_holding = false;
 }
 
 void heading_engine_set_config(struct heading_engine *engine, const struct heading_engine_config *cfg)
 {
 	/* Filters and the last good heading carry over; the new tolerances apply from the next sample. */
 	engine->config = *cfg;
+	hard_iron_tracker_set_config(&engine->hard_iron, &cfg->hard_iron);
 }
 
 void heading_engine_set_reference(struct heading_engine *engine, const struct heading_reference *ref)
@@ -122,6 +129,19 @@ static bool expected_dip_deg(const struct heading_engine *engine, double *dip_de
 		return true;
 	}
 	return false;
+}
+
+/* The tracker's reference: the calibration's own field and dip (what the calibrated field
+ * looked like when it was fitted: for a planar fit the WMM's), else the gates'. */
+static bool hard_iron_reference(const struct heading_engine *engine, double *field_ut, double *dip_deg)
+{
+	if (engine->calibration.field_reference_ut > 0.0 && engine->calibration.has_dip_reference) {
+		*field_ut = engine->calibration.field_reference_ut;
+		*dip_deg = engine->calibration.dip_reference_deg;
+		return true;
+	}
+	*field_ut = expected_field_ut(engine);
+	return *field_ut > 0.0 && expected_dip_deg(engine, dip_deg);
 }
 
 static void output_clear(struct heading_output *out, double t_s)
@@ -223,11 +243,13 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 {
 	const struct heading_engine_config *cfg = &engine->config;
 	double mag_cal[3], accel_cal[3], mag_body[3], accel_body[3], accel_filtered[3];
-	double up[3], motion_mps2[3];
+	double up[3], motion_mps2[3], mag_seen[3];
 	struct tilt_solution tilt;
-	struct gate_inputs in;
+	struct gate_inputs in, site_in;
+	struct gate_config site_gates;
+	struct hard_iron_input hi;
 	unsigned fired;
-	bool trusted, has_up;
+	bool trusted, has_up, fresh, tracking, holding;
 	int rc;
 
 	if ((!s->has_accel || !s->has_mag) && s->saturated) {
@@ -251,6 +273,11 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 	calibration_apply_accel(&engine->calibration, s->accel_mps2, accel_cal);
 	mount_apply(&cfg->mount, mag_cal, mag_body);
 	mount_apply(&cfg->mount, accel_cal, accel_body);
+	/* the hard-iron change learnt since the calibration (none without one) */
+	tracking = engine->calibration.has_mag && engine->hard_iron.state != HARD_IRON_OFF;
+	memcpy(mag_seen, mag_body, sizeof(mag_seen));
+	if (tracking)
+		hard_iron_tracker_correct(&engine->hard_iron, mag_seen, mag_body);
 	/* the robot's own acceleration is no part of gravity: out before the low-pass, so that
 	 * both pass through the same filter */
 	if (motion_state_body_accel(&engine->motion, s->t_s, cfg->motion_max_age_s, motion_mps2) == 0) {
@@ -287,6 +314,17 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 	in.tilt_heading_shift_deg =
 		has_up ? gate_tilt_heading_shift_deg(&engine->tilt, s->t_s, mag_body, tilt.heading_deg) : NAN;
 	fired = gate_evaluate_all(&cfg->gates, &in);
+	/* The tracker learns from the samples the gates trust against the site at twice the
+	 * field and dip tolerances (and gravity, rate, disruptor, saturation, tilt as they are),
+	 * not against the local averages: those are what a stale offset breaks (after a 5 uT
+	 * step |m| swings with the heading and the local gates hold 60 % of the samples for as
+	 * long as it lasts), and at 25 uT the same step moves |m| by 20 %, past the site's
+	 * 15 %, at a third of the headings. What passes that it weighs down itself. */
+	site_in = in;
+	site_in.has_local = false;
+	site_gates = cfg->gates;
+	site_gates.field_tolerance_pct *= 2.0;
+	site_gates.dip_tolerance_deg *= 2.0;
 	gate_tilt_update(&engine->tilt, &cfg->gates, s->t_s, has_up, up, fired != 0,
 			 (fired & HEADING_REJECT_TILT) != 0);
 
@@ -300,7 +338,8 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 		 * the poll rate) would look noiseless. Held-off samples count: were they left out,
 		 * a sensor whose noise fires the configured tolerances before the estimate is
 		 * ready would hold itself off and never learn it (0.3 % valid at 400 Hz). */
-		if (memcmp(s->mag_ut, engine->last_mag_raw_ut, sizeof(s->mag_ut)) != 0)
+		fresh = memcmp(s->mag_ut, engine->last_mag_raw_ut, sizeof(s->mag_ut)) != 0;
+		if (fresh)
 			gate_noise_update(&engine->noise, cfg->gates.local_time_constant_s, s->t_s, tilt.field_ut,
 					  tilt.dip_deg, !fired && rc == 0);
 		memcpy(engine->last_mag_raw_ut, s->mag_ut, sizeof(engine->last_mag_raw_ut));
@@ -309,6 +348,26 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 					  gate_local_dip_fires(&cfg->gates, in.dip_deg, in.has_local, in.local_dip_deg));
 		if (rc != 0)
 			fired |= HEADING_REJECT_SENSOR;
+		if (tracking) {
+			memset(&hi, 0, sizeof(hi));
+			hi.t_s = s->t_s;
+			memcpy(hi.mag_ut, mag_seen, sizeof(hi.mag_ut));
+			memcpy(hi.accel_mps2, accel_filtered, sizeof(hi.accel_mps2));
+			hi.heading_deg = tilt.heading_deg;
+			hi.trusted = rc == 0 && fresh && hard_iron_reference(engine, &hi.field_ut, &hi.dip_deg) &&
+				     gate_evaluate_all(&site_gates, &site_in) == 0;
+			hard_iron_tracker_update(&engine->hard_iron, &hi);
+			holding = hard_iron_tracker_holding(&engine->hard_iron, s->t_s);
+			/* the local averages learnt the field of the stale offset: a step resolved,
+			 * they start afresh from the corrected field */
+			if (engine->hard_iron_holding && !holding)
+				gate_local_reset(&engine->local);
+			engine->hard_iron_holding = holding;
+			if (trusted && holding) {
+				trusted = false;
+				fired |= HEADING_REJECT_FIELD;
+			}
+		}
 		if (trusted) {
 			engine->good_raw_heading_deg = tilt.heading_deg;
 			engine->good_heading_deg = heading_filter_smoother_step(

@@ -17,6 +17,7 @@
 #include "headingd/engine/heading.h"
 #include "headingd/engine/gates.h"
 #include "headingd/engine/gate_noise.h"
+#include "headingd/engine/hard_iron_tracker.h"
 #include "headingd/engine/motion.h"
 #include "headingd/engine/heading_filter.h"
 #include "headingd/engine/mount.h"
@@ -30,6 +31,7 @@ struct heading_engine_config {
 	bool require_calibration;         /* flag headings invalid (UNCALIBRATED) without one */
 	double motion_max_age_s;          /* odometry older than this corrects nothing (motion.h) */
 	double motion_accel_window_s;     /* dv/dt: least-squares slope over this much odometry */
+	struct hard_iron_tracker_config hard_iron; /* hard_iron_tracker.h; enabled false = off */
 };
 
 /* Engine state: owned by the caller, only touched by the functions below. */
@@ -48,6 +50,8 @@ struct heading_engine {
 	struct gate_noise noise;       /* the sensor's noise here (gate_noise.h) */
 	double last_mag_raw_ut[3];     /* the last reading, to tell a fresh one from a repeat */
 	struct motion_state motion;    /* the robot's odometry, when it sends any (motion.h) */
+	struct hard_iron_tracker hard_iron; /* the offset change learnt since the calibration */
+	bool hard_iron_holding;        /* it held the last sample (hard_iron_tracker_holding) */
 	bool have_good;
 	double good_raw_heading_deg;   /* last trusted tilt heading (the rate gate's reference) */
 	double good_heading_deg;       /* last trusted output (smoothed) heading */
@@ -66,9 +70,13 @@ struct heading_engine {
  *   gate: the computed heading is reported, but valid stays false.
  * - CALIBRATION (the stored calibration was refused: heading_engine_set_calibration_refused)
  *   is a flag like UNCALIBRATED, whatever require_calibration says.
+ * - hard iron (hard_iron_tracker.h): with a magnetometer calibration the tracker's
+ *   correction is taken off the calibrated field before the tilt and the gates; while it has
+ *   seen a step it cannot resolve yet, a sample the gates trust is held with FIELD (the
+ *   field does not fit the calibration), without a hold-off of its own.
  * pitch, roll, field and dip always describe the current sample (NaN when missing). */
 
-/* Sensible defaults: identity mount, gates on (field 15 %, dip 5 deg, gravity 0.6 m/s^2,
+/* Sensible defaults: hard-iron tracking off (the shell turns it on), identity mount, gates on (field 15 %, dip 5 deg, gravity 0.6 m/s^2,
  * rate 180 deg/s + 5 deg, each at least 5 sigma of the noise; hold-off 2 x the firing
  * within 0.1..0.5 s) except tilt (ground robots; off), accel low-pass
  * 5 Hz, smoothing off, calibration not required. (mount_config_parse_remap is in mount.h.) */

@@ -1,0 +1,132 @@
+/* hard_iron_tracker: learn a change of the hard-iron offset while the robot drives and turns
+ * (a payload added, a bumped magnet, a battery swapped, the LSM303AGR's offset drifting with
+ * temperature), from the samples the gates trust, and correct it gradually.
+ *
+ * Model: the calibrated field in the body frame is m = R^T f + delta + noise, with f the
+ * Earth field, R the attitude and delta the offset change since the calibration. With the
+ * vertical u known from the accelerometer (u = a/|a|, up), m - delta has
+ *   a constant magnitude F:        |m|^2 = 2 m . delta + c,      c = F^2 - |delta|^2
+ *   a known vertical component:    m . u - U = u . delta,        U = -F_ref sin(I) (up +)
+ * both linear in (delta, c). A level robot sees u constant, so the first rows alone cannot
+ * tell delta_z from c: the second pins the offset along the vertical to the reference (the
+ * calibration's own field and dip, which for a planar fit are the WMM's), as the planar
+ * calibration does; a robot that tilts (a tumble calibration's) adds 3-D information through
+ * the first rows.
+ *
+ * The rows are means over heading sectors (12 of 30 deg, by the corrected heading), each an
+ * exponential mean over time_constant_s of its samples: every heading counts once whatever
+ * the time spent there, the coverage is the number of sectors with data, and one sector's
+ * moment (a magnet that the gates missed) is one row among up to 12. The fit's covariance is
+ * the normal matrix's inverse times the residual variance (at least a floor).
+ *
+ * States:
+ *   TRACKING  the applied correction fits; the fit runs on; when it differs from the applied
+ *             correction by more than decide_sigmas of its uncertainty (and min_change_ut)
+ *             with min_coverage_deg of headings, the correction slews towards it at
+ *             track_slew_ut_per_s (a temperature drift: no heading jump).
+ *   SUSPECT   the residuals against the applied correction changed abruptly and persistently
+ *             (a step: a fast/slow change detector over detect_persist_s of trusted samples;
+ *             a magnet passing for 2 s is too short). The sectors start afresh, the engine
+ *             holds the heading (at most hold_max_s), and once the fresh fit has the coverage
+ *             and precision it is either applied (slewed at step_slew_ut_per_s while still
+ *             held) or, matching the old correction, dismissed.
+ *   APPLIED   like TRACKING, with a correction in force that the calibration does not hold
+ *             (the daemon persists it as a new calibration generation).
+ * Pure functions over a caller-owned struct; no I/O, no globals. */
+#ifndef HEADINGD_HARD_IRON_TRACKER_H
+#define HEADINGD_HARD_IRON_TRACKER_H
+
+#include <stdbool.h>
+
+#define HARD_IRON_SECTORS 12
+
+enum hard_iron_state {
+	HARD_IRON_OFF,
+	HARD_IRON_TRACKING,
+	HARD_IRON_SUSPECT,
+	HARD_IRON_APPLIED,
+};
+
+struct hard_iron_tracker_config {
+	bool enabled;
+	double time_constant_s;       /* of each heading sector's mean */
+	double min_coverage_deg;      /* headings seen before a decision */
+	double decide_sigmas;         /* a change needs this many sigma of the estimate... */
+	double min_change_ut;         /* ...and this much */
+	double max_sigma_ut;          /* an estimate less precise than this decides nothing */
+	double detect_ut;             /* change detector: residual shift seen as a step */
+	double detect_persist_s;      /* ...for this long (trusted samples) */
+	double reject_ut;             /* tracking: samples further than this from the model are
+	                               * left out of the sectors (robust weighting) */
+	double track_slew_ut_per_s;   /* how fast the correction follows a slow drift */
+	double step_slew_ut_per_s;    /* ...and a detected step (while the heading is held) */
+	double hold_max_s;            /* a suspicion holds the heading at most this long */
+};
+
+struct hard_iron_sector {
+	double weight_s;              /* data in the mean, exponentially forgotten */
+	double t_s;                   /* its last sample */
+	double m_ut[3];               /* mean field */
+	double m2_ut2;                /* mean |m|^2 */
+	double up[3];                 /* mean vertical (unit vector, up) */
+	double m_up_ut;               /* mean m . up */
+};
+
+/* One sample as the engine sees it. */
+struct hard_iron_input {
+	double t_s;
+	double mag_ut[3];             /* calibrated body field, BEFORE the tracker's correction */
+	double accel_mps2[3];         /* the (filtered) specific force the tilt used */
+	double heading_deg;           /* the corrected tilt heading (for the sector) */
+	double field_ut;              /* expected |m| (calibration reference or WMM) */
+	double dip_deg;               /* expected dip */
+	bool trusted;                 /* the gates trusted it (fresh reading, no hold-off) */
+};
+
+struct hard_iron_tracker {
+	struct hard_iron_tracker_config config;
+	enum hard_iron_state state;
+	struct hard_iron_sector sector[HARD_IRON_SECTORS];
+	double applied_ut[3];         /* the correction subtracted now */
+	double target_ut[3];          /* where it slews to */
+	bool fast_slew;               /* towards a detected step */
+	/* the last fit */
+	bool has_estimate;
+	double estimate_ut[3];
+	double sigma_ut[3];           /* 1-sigma per axis */
+	double coverage_deg;
+	double fit_field_ut;          /* F of the fit */
+	/* change detector: fast and slow means of the vertical and horizontal residuals */
+	bool detector_ready;
+	double fast_ut[2], slow_ut[2];
+	double persist_s;
+	double last_t_s;
+	double suspect_since_s;
+	unsigned long accepted;       /* corrections applied (a step resolved, a drift followed) */
+	unsigned long detections;     /* steps seen */
+	unsigned long dismissed;      /* suspicions the fresh fit did not confirm */
+};
+
+/* Defaults: enabled; 30 s sectors; 180 deg coverage; 4 sigma and 0.5 uT; 0.5 uT precision;
+ * detector 1.5 uT over 3 s; reject 3 uT; slews 0.1 and 2 uT/s; hold at most 60 s. */
+void hard_iron_tracker_config_defaults(struct hard_iron_tracker_config *cfg);
+
+/* Start afresh (a new calibration): no correction, TRACKING (OFF when disabled). */
+void hard_iron_tracker_init(struct hard_iron_tracker *t, const struct hard_iron_tracker_config *cfg);
+/* A changed configuration: the state and correction carry over (OFF clears them). */
+void hard_iron_tracker_set_config(struct hard_iron_tracker *t, const struct hard_iron_tracker_config *cfg);
+
+/* out = mag - the correction in force (in place allowed). */
+void hard_iron_tracker_correct(const struct hard_iron_tracker *t, const double mag_ut[3], double out_ut[3]);
+
+/* One sample: feeds the detector and the sectors (trusted ones only), refits, decides, slews. */
+void hard_iron_tracker_update(struct hard_iron_tracker *t, const struct hard_iron_input *in);
+
+/* Whether the engine should hold the heading at t_s: a step was seen and is not resolved
+ * yet (for at most hold_max_s), or the correction is still slewing towards one. */
+bool hard_iron_tracker_holding(const struct hard_iron_tracker *t, double t_s);
+
+/* "off", "tracking", "suspect", "applied". */
+const char *hard_iron_state_name(enum hard_iron_state s);
+
+#endif
