@@ -117,19 +117,22 @@ static void residuals(const double m_ut[3], const double correction_ut[3], const
 static void sector_add(struct hard_iron_sector *s, double tc_s, double t_s, double dt_s, const double m_ut[3],
 		       const double up[3])
 {
-	double a;
+	double a, v, h[3];
 
 	if (s->weight_s > 0.0)
 		s->weight_s *= exp(-fmax(0.0, t_s - s->t_s) / tc_s);
 	s->weight_s += dt_s;
 	s->t_s = t_s;
 	a = dt_s / s->weight_s;
+	v = vec3_dot(m_ut, up);
+	for (int i = 0; i < 3; i++)
+		h[i] = m_ut[i] - v * up[i];
 	for (int i = 0; i < 3; i++) {
-		s->m_ut[i] += a * (m_ut[i] - s->m_ut[i]);
+		s->h_ut[i] += a * (h[i] - s->h_ut[i]);
 		s->up[i] += a * (up[i] - s->up[i]);
 	}
-	s->m2_ut2 += a * (vec3_dot(m_ut, m_ut) - s->m2_ut2);
-	s->m_up_ut += a * (vec3_dot(m_ut, up) - s->m_up_ut);
+	s->h2_ut2 += a * (vec3_dot(h, h) - s->h2_ut2);
+	s->m_up_ut += a * (v - s->m_up_ut);
 }
 
 /* Invert the symmetric positive 4x4 n (Gauss-Jordan with partial pivoting); -1 if singular. */
@@ -177,7 +180,7 @@ static int invert4(double n[UNKNOWNS][UNKNOWNS], double inv[UNKNOWNS][UNKNOWNS])
 }
 
 /* Least squares over the sectors' rows (hard_iron_tracker.h): offset, its sigma, coverage. */
-static void fit(struct hard_iron_tracker *t, double t_s, double field_ut, double up_ut)
+static void fit(struct hard_iron_tracker *t, double t_s, double horizontal_ut, double up_ut)
 {
 	double n[UNKNOWNS][UNKNOWNS] = { { 0 } }, inv[UNKNOWNS][UNKNOWNS], b[UNKNOWNS] = { 0 }, x[UNKNOWNS] = { 0 };
 	double rows[2 * HARD_IRON_SECTORS][UNKNOWNS + 1], rss = 0.0, s2;
@@ -191,13 +194,13 @@ static void fit(struct hard_iron_tracker *t, double t_s, double field_ut, double
 
 		if (s->weight_s < SECTOR_MIN_WEIGHT_S || t_s - s->t_s > max_age_s)
 			continue;
-		/* |m|^2 = 2 m . delta + c, scaled by 1 / 2F so that both rows are in uT */
+		/* |h|^2 = 2 h . delta + c, scaled by 1 / 2H so that both rows are in uT */
 		for (int j = 0; j < 3; j++) {
-			ra[j] = s->m_ut[j] / field_ut;
+			ra[j] = s->h_ut[j] / horizontal_ut;
 			rb[j] = s->up[j];
 		}
-		ra[3] = 0.5 / field_ut;
-		ra[4] = 0.5 * s->m2_ut2 / field_ut;
+		ra[3] = 0.5 / horizontal_ut;
+		ra[4] = 0.5 * s->h2_ut2 / horizontal_ut;
 		rb[3] = 0.0;
 		rb[4] = s->m_up_ut - up_ut;
 		nrows += 2;
@@ -229,7 +232,7 @@ static void fit(struct hard_iron_tracker *t, double t_s, double field_ut, double
 		t->estimate_ut[i] = x[i];
 		t->sigma_ut[i] = sqrt(fmax(0.0, inv[i][i] * s2));
 	}
-	t->fit_field_ut = sqrt(fmax(0.0, x[3] + vec3_dot(x, x)));
+	t->fit_horizontal_ut = sqrt(fmax(0.0, x[3] + x[0] * x[0] + x[1] * x[1]));
 	t->has_estimate = true;
 }
 
@@ -341,7 +344,8 @@ void hard_iron_tracker_update(struct hard_iron_tracker *t, const struct hard_iro
 	}
 	sector = (int)floor(angle_wrap_360_deg(in->heading_deg) / (360.0 / HARD_IRON_SECTORS)) % HARD_IRON_SECTORS;
 	sector_add(&t->sector[sector], cfg->time_constant_s, in->t_s, dt_s > 0.0 ? dt_s : 1e-3, in->mag_ut, up);
-	fit(t, in->t_s, in->field_ut, up_ut);
+	/* near a magnetic pole the horizontal field is lost anyway: keep the scale sane */
+	fit(t, in->t_s, fmax(horizontal_ut, 1.0), up_ut);
 	if (t->fast_slew || !fit_decides(t, &differs))
 		return;
 	if (t->state == HARD_IRON_SUSPECT) {

@@ -14,6 +14,9 @@
  *            agr_uncomp_tempco_ut_per_c (0.1 uT/C here, on each axis, as sim_lsm303_regs
  *            adds it) while the board warms by 20 C from 60 s on (exponentially, 150 s),
  *            to 600 s
+ *   residual no event, but a calibration that is not exact: 2 % of soft iron and 0.5 deg of
+ *            misalignment it does not know of (what a real fit leaves, bench_calibration),
+ *            600 s: what tracking must not "correct"
  *
  * Columns: pre: mean |error| of the valid samples in the 30 s before the event (before the
  * step; for warmup the first 60 s); err: mean |error| in the last 30 s; worst: the largest
@@ -44,9 +47,9 @@
 #define WARMUP_TAU_S 150.0
 #define WARMUP_START_S 60.0
 
-enum scenario { SC_STEP, SC_MAGNET, SC_WARMUP, SC_COUNT };
-static const char *const scenario_names[SC_COUNT] = { "step", "magnet", "warmup" };
-static const double scenario_end_s[SC_COUNT] = { 300.0, 300.0, 600.0 };
+enum scenario { SC_STEP, SC_MAGNET, SC_WARMUP, SC_RESIDUAL, SC_COUNT };
+static const char *const scenario_names[SC_COUNT] = { "step", "magnet", "warmup", "residual" };
+static const double scenario_end_s[SC_COUNT] = { 300.0, 300.0, 600.0, 600.0 };
 
 struct site {
 	const char *name;
@@ -111,7 +114,7 @@ static void run(enum scenario sc, const struct site *site, double noise, double 
 	struct calibration cal;
 	struct sim_params p;
 	double inc = site->inclination_deg * RAD_PER_DEG, end_s = scenario_end_s[sc];
-	double event_s = sc == SC_WARMUP ? WARMUP_START_S : EVENT_S, pre_from_s = event_s - 30.0;
+	double event_s = sc == SC_WARMUP || sc == SC_RESIDUAL ? WARMUP_START_S : EVENT_S, pre_from_s = event_s - 30.0;
 	double pre_sum = 0.0, end_sum = 0.0, win_sum = 0.0, win_end = event_s + WINDOW_S, last_bad_win = event_s;
 	struct heading_filter_lowpass twin_lowpass;
 	long judged = 0, judged_over = 0;
@@ -129,6 +132,14 @@ static void run(enum scenario sc, const struct site *site, double noise, double 
 	p.accel_noise_mps2 *= noise;
 	p.earth_field_ned_ut[0] = site->field_ut * cos(inc);
 	p.earth_field_ned_ut[2] = site->field_ut * sin(inc);
+	if (sc == SC_RESIDUAL) {
+		static const double soft[3][3] = { { 1.02, -0.01, 0.005 }, { -0.01, 0.985, 0.01 },
+						   { 0.005, 0.01, 1.01 } };
+
+		memcpy(p.soft_iron, soft, sizeof(soft));
+		p.misalignment_deg[0] = 0.3;
+		p.misalignment_deg[1] = -0.4;
+	}
 	memset(&ref, 0, sizeof(ref));
 	ref.has_location = true;
 	ref.total_field_ut = site->field_ut;

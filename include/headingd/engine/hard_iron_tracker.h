@@ -4,14 +4,19 @@
  *
  * Model: the calibrated field in the body frame is m = R^T f + delta + noise, with f the
  * Earth field, R the attitude and delta the offset change since the calibration. With the
- * vertical u known from the accelerometer (u = a/|a|, up), m - delta has
- *   a constant magnitude F:        |m|^2 = 2 m . delta + c,      c = F^2 - |delta|^2
- *   a known vertical component:    m . u - U = u . delta,        U = -F_ref sin(I) (up +)
- * both linear in (delta, c). A level robot sees u constant, so the first rows alone cannot
- * tell delta_z from c: the second pins the offset along the vertical to the reference (the
- * calibration's own field and dip, which for a planar fit are the WMM's), as the planar
- * calibration does; a robot that tilts (a tumble calibration's) adds 3-D information through
- * the first rows.
+ * vertical u known from the accelerometer (u = a/|a|, up) and h = m - (m . u) u the
+ * horizontal part of m, m - delta has
+ *   a constant horizontal magnitude H:  |h|^2 = 2 h . delta + c,   c = H^2 - |delta_h|^2
+ *   a known vertical component:         m . u - U = u . delta,     U = -F_ref sin(I) (up +)
+ * both linear in (delta, c) (the first with |delta_h|^2 taken as constant: tilts are small).
+ * The horizontal part is what the heading is made of, so that is what the first rows fit: a
+ * sphere fit of |m| instead would read what a calibration leaves of soft iron and
+ * misalignment as an offset (soft-iron cross terms move |m| by twice the offset they make of
+ * the vertical field, a misalignment moves it not at all), which in bench_hard_iron's
+ * "residual" run doubled the heading error. The first rows cannot see the offset along the
+ * vertical: the second pins it to the reference (the calibration's own field and dip, which
+ * for a planar fit are the WMM's), as the planar calibration does; a robot that tilts (a
+ * tumble calibration's) adds 3-D information through the first rows.
  *
  * The rows are means over heading sectors (12 of 30 deg, by the corrected heading), each an
  * exponential mean over time_constant_s of its samples: every heading counts once whatever
@@ -66,8 +71,8 @@ struct hard_iron_tracker_config {
 struct hard_iron_sector {
 	double weight_s;              /* data in the mean, exponentially forgotten */
 	double t_s;                   /* its last sample */
-	double m_ut[3];               /* mean field */
-	double m2_ut2;                /* mean |m|^2 */
+	double h_ut[3];               /* mean horizontal part of the field */
+	double h2_ut2;                /* mean |h|^2 */
 	double up[3];                 /* mean vertical (unit vector, up) */
 	double m_up_ut;               /* mean m . up */
 };
@@ -95,7 +100,7 @@ struct hard_iron_tracker {
 	double estimate_ut[3];
 	double sigma_ut[3];           /* 1-sigma per axis */
 	double coverage_deg;
-	double fit_field_ut;          /* F of the fit */
+	double fit_horizontal_ut;     /* H of the fit */
 	/* change detector: fast and slow means of the vertical and horizontal residuals */
 	bool detector_ready;
 	double fast_ut[2], slow_ut[2];
