@@ -91,6 +91,16 @@ static int parse_sensor_part(const struct config_key *key, const char *value, vo
 	return -EINVAL;
 }
 
+static int parse_hard_iron(const struct config_key *key, const char *value, void *dst, char *why,
+			   size_t why_len)
+{
+	(void)key;
+	if (config_hard_iron_parse(value, dst) == 0)
+		return 0;
+	snprintf(why, why_len, "'%s' is not a hard-iron tracking mode", value);
+	return -EINVAL;
+}
+
 static int parse_sim_part(const struct config_key *key, const char *value, void *dst, char *why, size_t why_len)
 {
 	(void)key;
@@ -321,6 +331,12 @@ static const struct config_key keys[] = {
 	K_DOUBLE("calibration", "max_residual_pct", calibration.max_residual_pct, 0.1, 50),
 	K_BOOL("calibration", "require", engine.require_calibration),
 
+	/* [tracking] */
+	K_CUSTOM("tracking", "hard_iron", tracking.hard_iron, parse_hard_iron, "auto, on or off"),
+	K_DOUBLE("tracking", "hard_iron_min_coverage_deg", engine.hard_iron.min_coverage_deg, 90, 360),
+	K_DOUBLE("tracking", "hard_iron_hold_max_s", engine.hard_iron.hold_max_s, 0, 600),
+	K_DOUBLE("tracking", "hard_iron_save_interval_s", tracking.hard_iron_save_interval_s, 0, 86400),
+
 	/* [lcm] */
 	K_STRING("lcm", "url", lcm.url, true, "an LCM provider URL such as udpm://239.255.76.67:7667?ttl=0"),
 	K_STRING("lcm", "channel", lcm.channel, true, "a channel name"),
@@ -350,7 +366,8 @@ static const struct config_key keys[] = {
 
 /* [disruptors] has no fixed keys: config.c handles it. */
 static const char *const section_names[] = {
-	"sensor", "sim", "location", "mount", "filter", "gates", "calibration", "lcm", "motion", "socket",
+	"sensor", "sim", "location", "mount", "filter", "gates", "calibration", "tracking", "lcm", "motion",
+	"socket",
 	"disruptors", "log", NULL,
 };
 

@@ -38,6 +38,9 @@ void config_defaults(struct headingd_config *cfg)
 	snprintf(cfg->calibration.file, sizeof(cfg->calibration.file), "/var/lib/headingd/calibration.json");
 	cfg->calibration.max_residual_pct = 3.0;
 
+	cfg->tracking.hard_iron = CONFIG_HARD_IRON_AUTO;
+	cfg->tracking.hard_iron_save_interval_s = 600.0;
+
 	snprintf(cfg->lcm.url, sizeof(cfg->lcm.url), "udpm://239.255.76.67:7667?ttl=0");
 	snprintf(cfg->lcm.channel, sizeof(cfg->lcm.channel), "HEADING");
 	/* Raw samples are for logging: off unless asked for (each costs a second message). */
@@ -55,6 +58,30 @@ void config_defaults(struct headingd_config *cfg)
 	cfg->socket.reserved_clients = 2;
 
 	cfg->log_level = LOG_LEVEL_INFO;
+}
+
+static const char *const hard_iron_names[] = { "auto", "on", "off" };
+
+const char *config_hard_iron_name(enum config_hard_iron mode)
+{
+	return (unsigned)mode < sizeof(hard_iron_names) / sizeof(hard_iron_names[0]) ? hard_iron_names[mode] : "?";
+}
+
+int config_hard_iron_parse(const char *text, enum config_hard_iron *out)
+{
+	for (unsigned i = 0; i < sizeof(hard_iron_names) / sizeof(hard_iron_names[0]); i++)
+		if (strcasecmp(text, hard_iron_names[i]) == 0) {
+			*out = (enum config_hard_iron)i;
+			return 0;
+		}
+	return -EINVAL;
+}
+
+bool config_hard_iron_enabled(enum config_hard_iron mode, const char *method)
+{
+	if (mode == CONFIG_HARD_IRON_ON)
+		return true;
+	return mode == CONFIG_HARD_IRON_AUTO && method && strcmp(method, "planar") == 0;
 }
 
 static const char *const sensor_part_names[] = { "auto", "lsm303dlhc", "lsm303agr" };

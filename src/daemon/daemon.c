@@ -217,6 +217,7 @@ static void process_sample(struct daemon *d)
 	heading_engine_step(&d->engine, &s, gpio_line_set_any_active(d->disruptors), &out);
 	publish(d, &out, &s, &truth, has_truth);
 	daemon_calibration_offer(&d->calibration, &s, d->server, now);
+	daemon_calibration_hard_iron_tick(&d->calibration, d->cfg.calibration.file, now);
 	/* The STATUS line of a working sensor is refreshed by the watchdog tick (4 Hz), not
 	 * formatted 100 times a second; failures above update it at once. */
 }
@@ -612,6 +613,7 @@ static int daemon_open(struct daemon *d, struct error_info *err)
 	rc = fd_watch(d, daemon_calibration_fd(&d->calibration), on_fit_finished, err);
 	if (rc < 0)
 		return rc;
+	daemon_calibration_set_tracking(&d->calibration, &d->cfg.tracking);
 	daemon_calibration_load(&d->calibration, d->cfg.calibration.file);
 	rc = socket_open(d, err);
 	if (rc < 0)
@@ -709,6 +711,7 @@ static int daemon_reload(struct daemon *d)
 	log_set_level(d->cfg.log_level);
 	heading_engine_set_config(&d->engine, &d->cfg.engine);
 	sampling_reset(d);
+	daemon_calibration_set_tracking(&d->calibration, &d->cfg.tracking);
 	daemon_calibration_load(&d->calibration, d->cfg.calibration.file);
 	reference_close(d);
 	reference_update(d, clock_monotonic_s());

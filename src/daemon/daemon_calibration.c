@@ -27,6 +27,7 @@
 #include "headingd/calib/calib_file.h"
 #include "headingd/calib/calib_pipeline.h"
 #include "headingd/base/log.h"
+#include "headingd/base/vec3.h"
 
 #define PROGRESS_INTERVAL_S 0.5
 
@@ -57,12 +58,26 @@ int daemon_calibration_init(struct daemon_calibration *c, struct heading_engine 
 	memset(c, 0, sizeof(*c));
 	c->engine = engine;
 	c->note = note;
+	c->hard_iron.mode = CONFIG_HARD_IRON_AUTO;
+	c->hard_iron.saved_s = NAN;
 	return daemon_fit_worker_init(&c->worker, err);
 }
 
 int daemon_calibration_fd(const struct daemon_calibration *c)
 {
 	return daemon_fit_worker_fd(&c->worker);
+}
+
+/* Tracking on or off for the calibration just loaded (config_hard_iron_enabled). */
+static void hard_iron_policy(struct daemon_calibration *c)
+{
+	struct heading_engine_config cfg = c->engine->config;
+	bool on = c->info.loaded && config_hard_iron_enabled(c->hard_iron.mode, c->info.method);
+
+	cfg.hard_iron.enabled = on;
+	heading_engine_set_config(c->engine, &cfg);
+	c->hard_iron.detections_seen = c->hard_iron.accepted_seen = c->hard_iron.dismissed_seen = 0;
+	c->hard_iron.undecided_logged = false;
 }
 
 /* A damaged file (rc < 0, not -ENOENT): with a good calibration in force (a reload, an
@@ -87,6 +102,7 @@ static void refuse_file(struct daemon_calibration *c, const struct error_info *e
 	calibration_identity(&none);
 	heading_engine_set_calibration(c->engine, &none);
 	heading_engine_set_calibration_refused(c->engine, true);
+	hard_iron_policy(c);
 }
 
 void daemon_calibration_load(struct daemon_calibration *c, const char *path)
@@ -115,6 +131,7 @@ void daemon_calibration_load(struct daemon_calibration *c, const char *path)
 	}
 	heading_engine_set_calibration(c->engine, &cal);
 	heading_engine_set_calibration_refused(c->engine, false);
+	hard_iron_policy(c);
 }
 
 /* --- recalibration --- */
@@ -380,6 +397,138 @@ static json_t *action_rollback(struct daemon_calibration *c, const char *path)
 									? c->info.problem
 									: "the restored calibration could not be loaded");
 	return reply("rollback", "rolled-back", "path", json_string(path));
+}
+
+/* --- hard-iron tracking --- */
+
+void daemon_calibration_set_tracking(struct daemon_calibration *c, const struct config_tracking *cfg)
+{
+	c->hard_iron.mode = cfg->hard_iron;
+	c->hard_iron.save_interval_s = cfg->hard_iron_save_interval_s;
+}
+
+/* The file at path with the tracker's correction folded into its offset: the engine takes
+ * body = M * A * W * (raw - b) - delta (M the mount's rotation), which is
+ * M * A * W * (raw - b') with b' = b + (A W)^-1 M^T delta. */
+static int hard_iron_save(struct daemon_calibration *c, const char *path, double now_s)
+{
+	const struct hard_iron_tracker *t = &c->engine->hard_iron;
+	struct calibration cal;
+	struct calib_file_meta meta;
+	struct error_info err;
+	double mount[3][3], aw[3][3], aw_inv[3][3], sensor_ut[3], raw_ut[3];
+	char *text = NULL, reason[160];
+	size_t len = 0;
+	FILE *out;
+	int rc;
+
+	if (calib_file_read_path(path, &cal, &meta, &err) < 0) {
+		log_warning("hard iron: the correction was not saved: %s", err.text);
+		return -1;
+	}
+	if (memcmp(&cal.mag, &c->engine->calibration.mag, sizeof(cal.mag)) != 0) {
+		log_warning("hard iron: the correction was not saved: %s is not the calibration in force (changed "
+			    "on disk?); reload the daemon or recalibrate", path);
+		return -1;
+	}
+	for (int j = 0; j < 3; j++) {
+		double e[3] = { j == 0, j == 1, j == 2 }, col[3];
+
+		mount_apply(&c->engine->config.mount, e, col);
+		for (int i = 0; i < 3; i++)
+			mount[i][j] = col[i];
+	}
+	mat3_mul_vec_transposed(mount, t->applied_ut, sensor_ut);
+	mat3_mul(cal.mag_alignment, cal.mag.matrix, aw);
+	if (mat3_invert(aw, aw_inv) != 0) {
+		log_warning("hard iron: the correction was not saved: the calibration's matrix is singular");
+		return -1;
+	}
+	mat3_mul_vec(aw_inv, sensor_ut, raw_ut);
+	vec3_add(cal.mag.offset, raw_ut, cal.mag.offset);
+	snprintf(reason, sizeof(reason), "; hard iron tracked while driving: offset changed by %.2f, %.2f, %.2f uT",
+		 raw_ut[0], raw_ut[1], raw_ut[2]);
+	if (strlen(meta.method_reason) + strlen(reason) < sizeof(meta.method_reason))
+		strcat(meta.method_reason, reason);
+	meta.created[0] = '\0';
+	out = open_memstream(&text, &len);
+	if (!out) {
+		log_warning("hard iron: the correction was not saved: out of memory");
+		return -1;
+	}
+	rc = calib_file_write(out, &cal, &meta, &err);
+	if (fclose(out) != 0 && rc == 0) {
+		rc = -1;
+		snprintf(err.text, sizeof(err.text), "out of memory");
+	}
+	if (rc == 0)
+		rc = atomic_file_replace(path, text, len, 0644, true, &err);
+	free(text);
+	if (rc < 0) {
+		log_warning("hard iron: the correction was not saved: %s", err.text);
+		return -1;
+	}
+	c->hard_iron.saved_s = now_s;
+	c->hard_iron.saves++;
+	log_info("hard iron: saved the offset change (%.2f, %.2f, %.2f uT in the sensor frame) to %s as a new "
+		 "calibration (previous kept as %s.bak: `headingd calibrate --rollback` undoes it)",
+		 raw_ut[0], raw_ut[1], raw_ut[2], path, path);
+	daemon_calibration_load(c, path);
+	return 0;
+}
+
+void daemon_calibration_hard_iron_tick(struct daemon_calibration *c, const char *path, double now_s)
+{
+	const struct hard_iron_tracker *t = &c->engine->hard_iron;
+	struct daemon_hard_iron *h = &c->hard_iron;
+	double lag[3];
+
+	if (t->state == HARD_IRON_OFF)
+		return;
+	if (t->detections != h->detections_seen) {
+		h->detections_seen = t->detections;
+		h->undecided_logged = false;
+		log_warning("hard iron: the field stopped fitting the calibration (the offset moved?): headings held "
+			    "until %.0f deg of headings decide it, at most %.0f s",
+			    t->config.min_coverage_deg, t->config.hold_max_s);
+	}
+	if (t->dismissed != h->dismissed_seen) {
+		h->dismissed_seen = t->dismissed;
+		log_info("hard iron: the shift was not confirmed (%.0f deg of headings): the calibration stands",
+			 t->coverage_deg);
+	}
+	if (t->accepted != h->accepted_seen) {
+		h->accepted_seen = t->accepted;
+		log_info("hard iron: applying an offset change of %.2f, %.2f, %.2f uT (+- %.2f, %.2f, %.2f; %.0f deg "
+			 "of headings), gradually",
+			 t->target_ut[0], t->target_ut[1], t->target_ut[2], t->sigma_ut[0], t->sigma_ut[1],
+			 t->sigma_ut[2], t->coverage_deg);
+	}
+	if (t->state == HARD_IRON_SUSPECT && !h->undecided_logged && !hard_iron_tracker_holding(t, t->last_t_s)) {
+		h->undecided_logged = true;
+		log_warning("hard iron: cannot decide (%.0f deg of headings seen): headings published again, status "
+			    "says \"suspect\"; drive a turn, or recalibrate", t->coverage_deg);
+	}
+	vec3_sub(t->target_ut, t->applied_ut, lag);
+	if (t->state != HARD_IRON_APPLIED || t->fast_slew || vec3_norm(lag) > 1e-3 || c->recal.active ||
+	    !c->info.loaded || !(h->save_interval_s > 0.0) || vec3_norm(t->applied_ut) < 2.0 * t->config.min_change_ut)
+		return;
+	if (isfinite(h->saved_s) && now_s - h->saved_s < h->save_interval_s)
+		return;
+	if (hard_iron_save(c, path, now_s) < 0)
+		h->saved_s = now_s;   /* try again an interval later, not at every sample */
+}
+
+json_t *daemon_calibration_hard_iron_status(const struct daemon_calibration *c)
+{
+	const struct hard_iron_tracker *t = &c->engine->hard_iron;
+
+	return json_pack("{s:s,s:[f,f,f],s:[f,f,f],s:f,s:I,s:I,s:I,s:I}", "state", hard_iron_state_name(t->state),
+			 "offset_change_ut", t->applied_ut[0], t->applied_ut[1], t->applied_ut[2], "sigma_ut",
+			 t->has_estimate ? t->sigma_ut[0] : 0.0, t->has_estimate ? t->sigma_ut[1] : 0.0,
+			 t->has_estimate ? t->sigma_ut[2] : 0.0, "coverage_deg", t->coverage_deg, "detections",
+			 (json_int_t)t->detections, "accepted", (json_int_t)t->accepted, "dismissed",
+			 (json_int_t)t->dismissed, "saves", (json_int_t)c->hard_iron.saves);
 }
 
 json_t *daemon_calibration_command(struct daemon_calibration *c, const struct config_calibration *cfg,

@@ -116,9 +116,10 @@ void daemon_status_report(struct daemon_status *st, const struct daemon_status_s
 	out->lcm_errors = src->lcm->counters.publish_errors + src->lcm->counters.connect_failures;
 	out->last_error = st->last_error[0] ? st->last_error : (sensor->last_error.text[0] ? sensor->last_error.text : NULL);
 	json_decref(st->extra);
-	st->extra = json_pack("{s:o,s:o,s:I}", "gpio", gpio_status(src), "motion",
+	st->extra = json_pack("{s:o,s:o,s:I,s:o}", "gpio", gpio_status(src), "motion",
 			      daemon_motion_status(src->motion, engine->counters.motion_corrected, now_s),
-			      "calibration_files_refused", (json_int_t)src->calibration->files_refused);
+			      "calibration_files_refused", (json_int_t)src->calibration->files_refused, "hard_iron",
+			      daemon_calibration_hard_iron_status(src->calibration));
 	out->extra = st->extra;
 }
 

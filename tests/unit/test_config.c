@@ -89,6 +89,10 @@ static const struct {
 	{ "calibration", "file", "/tmp/cal.json" },
 	{ "calibration", "max_residual_pct", "1.5" },
 	{ "calibration", "require", "true" },
+	{ "tracking", "hard_iron", "off" },
+	{ "tracking", "hard_iron_min_coverage_deg", "240" },
+	{ "tracking", "hard_iron_hold_max_s", "20" },
+	{ "tracking", "hard_iron_save_interval_s", "0" },
 	{ "lcm", "url", "memq://" },
 	{ "lcm", "channel", "HDG" },
 	{ "lcm", "raw_channel", "HEADING_RAW" },
@@ -150,6 +154,13 @@ static void test_defaults(void)
 	CHECK_INT_EQ(cfg.socket.max_clients_per_uid, 8);
 	CHECK_INT_EQ(cfg.socket.reserved_clients, 2);
 	CHECK(!strcmp(cfg.calibration.file, "/var/lib/headingd/calibration.json"));
+	CHECK_INT_EQ(cfg.tracking.hard_iron, CONFIG_HARD_IRON_AUTO);
+	CHECK_NEAR(cfg.tracking.hard_iron_save_interval_s, 600.0, 0.0);
+	/* auto: on after a planar calibration only */
+	CHECK(config_hard_iron_enabled(CONFIG_HARD_IRON_AUTO, "planar"));
+	CHECK(!config_hard_iron_enabled(CONFIG_HARD_IRON_AUTO, "ellipsoid"));
+	CHECK(config_hard_iron_enabled(CONFIG_HARD_IRON_ON, "ellipsoid"));
+	CHECK(!config_hard_iron_enabled(CONFIG_HARD_IRON_OFF, "planar"));
 	CHECK_INT_EQ(cfg.disruptor_count, 0);
 	CHECK_INT_EQ(cfg.log_level, LOG_LEVEL_INFO);
 	/* engine and simulator defaults come from their modules */

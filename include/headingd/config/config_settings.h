@@ -73,6 +73,20 @@ struct config_calibration {
 	/* `require` lands in engine.require_calibration */
 };
 
+/* [tracking] hard_iron (engine/hard_iron_tracker.h): auto = on after a planar calibration
+ * (a ground robot that only yaws: what bench_hard_iron measured), off after any other. */
+enum config_hard_iron {
+	CONFIG_HARD_IRON_AUTO,
+	CONFIG_HARD_IRON_ON,
+	CONFIG_HARD_IRON_OFF,
+};
+
+struct config_tracking {
+	enum config_hard_iron hard_iron;
+	double hard_iron_save_interval_s;  /* an accepted change is saved at most this often; 0 = never */
+	/* min_coverage_deg and hold_max_s land in engine.hard_iron */
+};
+
 struct config_lcm {
 	char url[CONFIG_URL_MAX];
 	int url_line;                        /* where the file set url (0 = default): its checker,
@@ -109,6 +123,7 @@ struct headingd_config {
 	struct config_location location;
 	struct heading_engine_config engine;   /* [mount], [filter], [gates], [calibration] require */
 	struct config_calibration calibration;
+	struct config_tracking tracking;
 	struct config_lcm lcm;
 	struct config_motion motion;
 	struct config_socket socket;
@@ -123,6 +138,12 @@ void config_defaults(struct headingd_config *cfg);
 /* Parse a GPIO line spec ("GPIO27", "gpiochip0:17", "...:active-low") with
  * gpio_line_spec_parse. 0 or -EINVAL with err saying what is valid. */
 int config_gpio_line_parse(const char *text, struct config_gpio_line *out, struct error_info *err);
+
+/* "auto", "on", "off" ("?" for anything else); parse: any case, 0 or -EINVAL. */
+const char *config_hard_iron_name(enum config_hard_iron mode);
+int config_hard_iron_parse(const char *text, enum config_hard_iron *out);
+/* Whether [tracking] hard_iron = mode tracks after a calibration fitted with method. */
+bool config_hard_iron_enabled(enum config_hard_iron mode, const char *method);
 
 /* "auto", "lsm303dlhc", "lsm303agr" ("?" for anything else). */
 const char *config_sensor_part_name(enum config_sensor_part part);

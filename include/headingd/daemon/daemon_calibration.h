@@ -56,8 +56,21 @@ struct daemon_recalibration {
 	char *candidate_json;        /* the file text to save on apply */
 };
 
+/* Hard-iron tracking as the daemon runs it: whether it is on for the calibration in force,
+ * what it logged, and the saves of what it learnt. */
+struct daemon_hard_iron {
+	enum config_hard_iron mode;      /* [tracking] hard_iron */
+	double save_interval_s;          /* [tracking] hard_iron_save_interval_s */
+	double saved_s;                  /* monotonic time of the last save, NaN = none yet */
+	unsigned long saves;
+	/* the tracker's counters as last logged */
+	unsigned long detections_seen, accepted_seen, dismissed_seen;
+	bool undecided_logged;           /* the hold ran out on this suspicion and that was said */
+};
+
 struct daemon_calibration {
 	struct daemon_calibration_info info;
+	struct daemon_hard_iron hard_iron;
 	struct daemon_recalibration recal;
 	struct heading_engine *engine;   /* where a loaded calibration goes; its site reference */
 	struct daemon_note note;         /* a refused file is noted here */
@@ -91,6 +104,17 @@ json_t *daemon_calibration_command(struct daemon_calibration *c, const struct co
 				   const struct socket_peer *peer, double now_s);
 /* The client that started a recalibration went away: cancel it (a fit running is dropped). */
 void daemon_calibration_client_gone(struct daemon_calibration *c, uint64_t client_id);
+/* [tracking]: hard_iron mode and save interval; they apply from the next
+ * daemon_calibration_load (which turns the engine's tracking on or off for the calibration it
+ * loads: config_hard_iron_enabled). */
+void daemon_calibration_set_tracking(struct daemon_calibration *c, const struct config_tracking *cfg);
+/* After each sample at monotonic now_s: log what the tracker decided, and save a correction
+ * it has applied as a new calibration generation at path (the atomic save of apply, the file
+ * before it kept as .bak for `calibrate --rollback`), at most once per save interval. */
+void daemon_calibration_hard_iron_tick(struct daemon_calibration *c, const char *path, double now_s);
+/* The status object's "hard_iron": {"state","offset_change_ut":[3],"sigma_ut":[3],
+ * "coverage_deg","detections","accepted","dismissed","saves"} (new reference). */
+json_t *daemon_calibration_hard_iron_status(const struct daemon_calibration *c);
 /* Cancels a fit running and waits for its thread (at most one fit step). */
 void daemon_calibration_free(struct daemon_calibration *c);
 
