@@ -18,7 +18,7 @@
  * noise away, not the slow errors (a tilt error of 0.3 deg moves the vertical of a 20 uT
  * horizontal field by 0.1 uT). */
 #define FIT_SIGMA_FLOOR_UT 0.1
-/* The change detector's fast mean (s); the slow one uses the sectors' time constant. */
+/* The change detector's fast mean (s). */
 #define DETECT_FAST_S 1.0
 /* Gaps between trusted samples count as at most this much time. */
 #define MAX_STEP_S 0.1
@@ -244,7 +244,10 @@ static bool fit_decides(const struct hard_iron_tracker *t, bool *differs)
 	double d[3], z = 0.0, sigma_max = 0.0;
 
 	*differs = false;
-	if (!t->has_estimate || t->coverage_deg + 1e-9 < cfg->min_coverage_deg)
+	/* a step seen is decided on min_coverage_deg; a drift can wait for a whole turn (half a
+	 * turn of a tilted robot read a planar calibration's limits as 0.7 uT: bench_availability) */
+	if (!t->has_estimate ||
+	    t->coverage_deg + 1e-9 < (t->state == HARD_IRON_SUSPECT ? cfg->min_coverage_deg : 360.0))
 		return false;
 	vec3_sub(t->estimate_ut, t->applied_ut, d);
 	for (int i = 0; i < 3; i++) {
@@ -256,6 +259,8 @@ static bool fit_decides(const struct hard_iron_tracker *t, bool *differs)
 	*differs = z > cfg->decide_sigmas && vec3_norm(d) > cfg->min_change_ut;
 	return true;
 }
+
+static void baselines_clear(struct hard_iron_tracker *t);
 
 static enum hard_iron_state settled_state(const struct hard_iron_tracker *t)
 {
@@ -274,8 +279,8 @@ static void slew(struct hard_iron_tracker *t, double dt_s)
 		if (t->fast_slew) {
 			t->fast_slew = false;
 			t->state = settled_state(t);
-			/* the detector starts again from the new correction */
-			t->detector_ready = false;
+			/* the residuals are judged afresh under the new correction */
+			baselines_clear(t);
 		}
 		return;
 	}
@@ -283,24 +288,51 @@ static void slew(struct hard_iron_tracker *t, double dt_s)
 		t->applied_ut[i] += d[i] * (step / len);
 }
 
-/* Fast/slow means of the residuals; true when the shift between them persisted. */
-static bool detector_step(struct hard_iron_tracker *t, double dt_s, const double r[2])
+/* The residuals this heading sector showed so far under the correction in force: what the
+ * calibration leaves (a residual soft iron makes |h| swing with the heading by a percent or
+ * two, a tilted robot shows the offset along its own z) is no change. */
+static void baseline_add(struct hard_iron_sector *s, double tc_s, double t_s, double dt_s, const double r[2])
+{
+	double a;
+
+	if (s->baseline_weight_s > 0.0)
+		s->baseline_weight_s *= exp(-fmax(0.0, t_s - s->baseline_t_s) / tc_s);
+	s->baseline_weight_s += dt_s;
+	s->baseline_t_s = t_s;
+	a = dt_s / s->baseline_weight_s;
+	for (int i = 0; i < 2; i++)
+		s->baseline_ut[i] += a * (r[i] - s->baseline_ut[i]);
+}
+
+static bool baseline_ready(const struct hard_iron_tracker *t, const struct hard_iron_sector *s, double t_s)
+{
+	return s->baseline_weight_s >= SECTOR_MIN_WEIGHT_S &&
+	       t_s - s->baseline_t_s <= SECTOR_MAX_AGE_TC * t->config.time_constant_s;
+}
+
+static void baselines_clear(struct hard_iron_tracker *t)
+{
+	for (int i = 0; i < HARD_IRON_SECTORS; i++)
+		t->sector[i].baseline_weight_s = 0.0;
+	t->detector_ready = false;
+}
+
+/* A fast mean of the residuals' departure from their sector's baseline; true when it has
+ * exceeded detect_ut for detect_persist_s (net, of trusted samples). */
+static bool detector_step(struct hard_iron_tracker *t, double dt_s, const double shift[2])
 {
 	const struct hard_iron_tracker_config *cfg = &t->config;
-	double af = 1.0 - exp(-dt_s / DETECT_FAST_S), as = 1.0 - exp(-dt_s / cfg->time_constant_s);
+	double a = 1.0 - exp(-dt_s / DETECT_FAST_S);
 
 	if (!t->detector_ready) {
-		memcpy(t->fast_ut, r, sizeof(t->fast_ut));
-		memcpy(t->slow_ut, r, sizeof(t->slow_ut));
+		memcpy(t->fast_ut, shift, sizeof(t->fast_ut));
 		t->persist_s = 0.0;
 		t->detector_ready = true;
 		return false;
 	}
-	for (int i = 0; i < 2; i++) {
-		t->fast_ut[i] += af * (r[i] - t->fast_ut[i]);
-		t->slow_ut[i] += as * (r[i] - t->slow_ut[i]);
-	}
-	if (hypot(t->fast_ut[0] - t->slow_ut[0], t->fast_ut[1] - t->slow_ut[1]) > cfg->detect_ut)
+	for (int i = 0; i < 2; i++)
+		t->fast_ut[i] += a * (shift[i] - t->fast_ut[i]);
+	if (hypot(t->fast_ut[0], t->fast_ut[1]) > cfg->detect_ut)
 		t->persist_s += dt_s;
 	else
 		t->persist_s = fmax(0.0, t->persist_s - dt_s);
@@ -311,7 +343,8 @@ void hard_iron_tracker_update(struct hard_iron_tracker *t, const struct hard_iro
 {
 	const struct hard_iron_tracker_config *cfg = &t->config;
 	double dt_s, up[3], up_ut, horizontal_ut, r[2];
-	bool detected, differs;
+	struct hard_iron_sector *s;
+	bool differs;
 	int sector;
 
 	if (t->state == HARD_IRON_OFF)
@@ -325,25 +358,30 @@ void hard_iron_tracker_update(struct hard_iron_tracker *t, const struct hard_iro
 
 	reference_components(in, &up_ut, &horizontal_ut);
 	residuals(in->mag_ut, t->applied_ut, up, up_ut, horizontal_ut, r);
-	if (t->state != HARD_IRON_SUSPECT && !t->fast_slew) {
-		/* robust weighting: a sample far from what the model says now (a disturbance the
-		 * gates let through, or the shift a step makes before it is seen) teaches nothing */
-		bool outlier = t->detector_ready &&
-			       hypot(r[0] - t->slow_ut[0], r[1] - t->slow_ut[1]) > cfg->reject_ut;
-
-		detected = detector_step(t, dt_s, r);
-		if (detected) {
-			t->state = HARD_IRON_SUSPECT;
-			t->suspect_since_s = in->t_s;
-			t->detections++;
-			sectors_clear(t);
-			return;
-		}
-		if (outlier)
-			return;
-	}
 	sector = (int)floor(angle_wrap_360_deg(in->heading_deg) / (360.0 / HARD_IRON_SECTORS)) % HARD_IRON_SECTORS;
-	sector_add(&t->sector[sector], cfg->time_constant_s, in->t_s, dt_s > 0.0 ? dt_s : 1e-3, in->mag_ut, up);
+	s = &t->sector[sector];
+	dt_s = dt_s > 0.0 ? dt_s : 1e-3;
+	if (t->state != HARD_IRON_SUSPECT && !t->fast_slew) {
+		if (baseline_ready(t, s, in->t_s)) {
+			double shift[2] = { r[0] - s->baseline_ut[0], r[1] - s->baseline_ut[1] };
+
+			if (detector_step(t, dt_s, shift)) {
+				t->state = HARD_IRON_SUSPECT;
+				t->suspect_since_s = in->t_s;
+				t->detections++;
+				sectors_clear(t);
+				baselines_clear(t);
+				return;
+			}
+			/* robust weighting: a sample far from what this heading showed so far (a
+			 * disturbance the gates let through, or a step before it is seen) teaches
+			 * nothing */
+			if (hypot(shift[0], shift[1]) > cfg->reject_ut)
+				return;
+		}
+		baseline_add(s, cfg->time_constant_s, in->t_s, dt_s, r);
+	}
+	sector_add(s, cfg->time_constant_s, in->t_s, dt_s, in->mag_ut, up);
 	/* near a magnetic pole the horizontal field is lost anyway: keep the scale sane */
 	fit(t, in->t_s, fmax(horizontal_ut, 1.0), up_ut);
 	if (t->fast_slew || !fit_decides(t, &differs))
@@ -356,7 +394,7 @@ void hard_iron_tracker_update(struct hard_iron_tracker *t, const struct hard_iro
 		} else {
 			t->dismissed++;
 			t->state = settled_state(t);
-			t->detector_ready = false;
+			baselines_clear(t);
 		}
 		return;
 	}

@@ -29,9 +29,11 @@
  *             correction by more than decide_sigmas of its uncertainty (and min_change_ut)
  *             with min_coverage_deg of headings, the correction slews towards it at
  *             track_slew_ut_per_s (a temperature drift: no heading jump).
- *   SUSPECT   the residuals against the applied correction changed abruptly and persistently
- *             (a step: a fast/slow change detector over detect_persist_s of trusted samples;
- *             a magnet passing for 2 s is too short). The sectors start afresh, the engine
+ *   SUSPECT   the residuals against the applied correction (|h| - H and m . u - U) left what
+ *             the same heading sector showed before, persistently (a step: a 1-s mean of the
+ *             departure above detect_ut for detect_persist_s of trusted samples; a magnet
+ *             passing for 2 s is too short; what the calibration leaves, a heading-dependent
+ *             residual, is in the sectors' baselines and no change). The sectors start afresh, the engine
  *             holds the heading (at most hold_max_s), and once the fresh fit has the coverage
  *             and precision it is either applied (slewed at step_slew_ut_per_s while still
  *             held) or, matching the old correction, dismissed.
@@ -75,6 +77,9 @@ struct hard_iron_sector {
 	double h2_ut2;                /* mean |h|^2 */
 	double up[3];                 /* mean vertical (unit vector, up) */
 	double m_up_ut;               /* mean m . up */
+	/* the residuals (vertical, horizontal) this sector showed under the correction in
+	 * force: the change detector's reference */
+	double baseline_weight_s, baseline_t_s, baseline_ut[2];
 };
 
 /* One sample as the engine sees it. */
@@ -101,9 +106,9 @@ struct hard_iron_tracker {
 	double sigma_ut[3];           /* 1-sigma per axis */
 	double coverage_deg;
 	double fit_horizontal_ut;     /* H of the fit */
-	/* change detector: fast and slow means of the vertical and horizontal residuals */
+	/* change detector: fast mean of the residuals' departure from their sector's baseline */
 	bool detector_ready;
-	double fast_ut[2], slow_ut[2];
+	double fast_ut[2];
 	double persist_s;
 	double last_t_s;
 	double suspect_since_s;
