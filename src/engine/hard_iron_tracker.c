@@ -42,9 +42,12 @@ void hard_iron_tracker_config_defaults(struct hard_iron_tracker_config *cfg)
 	cfg->hold_max_s = 60.0;
 }
 
+/* The fit's data (a sector with no weight restarts its means with its next sample); the
+ * detector's baselines stay. */
 static void sectors_clear(struct hard_iron_tracker *t)
 {
-	memset(t->sector, 0, sizeof(t->sector));
+	for (int i = 0; i < HARD_IRON_SECTORS; i++)
+		t->sector[i].weight_s = 0.0;
 	t->has_estimate = false;
 	t->coverage_deg = 0.0;
 }
@@ -339,6 +342,29 @@ static bool detector_step(struct hard_iron_tracker *t, double dt_s, const double
 	return t->persist_s >= cfg->detect_persist_s;
 }
 
+/* While suspect: the fast mean of the departure from the old baselines goes on; true once it
+ * has stayed within detect_ut for detect_persist_s over at least a quarter turn of sectors (a
+ * step's horizontal part vanishes only near two headings, across the field's direction). */
+static bool suspicion_lifted(struct hard_iron_tracker *t, double dt_s, int sector, const double shift[2])
+{
+	const struct hard_iron_tracker_config *cfg = &t->config;
+	double a = 1.0 - exp(-dt_s / DETECT_FAST_S);
+	int seen = 0;
+
+	for (int i = 0; i < 2; i++)
+		t->fast_ut[i] += a * (shift[i] - t->fast_ut[i]);
+	if (hypot(t->fast_ut[0], t->fast_ut[1]) > cfg->detect_ut) {
+		t->back_s = 0.0;
+		t->back_sectors = 0;
+		return false;
+	}
+	t->back_s += dt_s;
+	t->back_sectors |= 1u << sector;
+	for (int i = 0; i < HARD_IRON_SECTORS; i++)
+		seen += (t->back_sectors >> i) & 1u;
+	return t->back_s >= cfg->detect_persist_s && seen >= HARD_IRON_SECTORS / 4 + 1;
+}
+
 void hard_iron_tracker_update(struct hard_iron_tracker *t, const struct hard_iron_input *in)
 {
 	const struct hard_iron_tracker_config *cfg = &t->config;
@@ -361,6 +387,20 @@ void hard_iron_tracker_update(struct hard_iron_tracker *t, const struct hard_iro
 	sector = (int)floor(angle_wrap_360_deg(in->heading_deg) / (360.0 / HARD_IRON_SECTORS)) % HARD_IRON_SECTORS;
 	s = &t->sector[sector];
 	dt_s = dt_s > 0.0 ? dt_s : 1e-3;
+	if (t->state == HARD_IRON_SUSPECT && !t->fast_slew && baseline_ready(t, s, in->t_s)) {
+		double shift[2] = { r[0] - s->baseline_ut[0], r[1] - s->baseline_ut[1] };
+
+		if (suspicion_lifted(t, dt_s, sector, shift)) {
+			/* the field is back to what the correction in force says, over a quarter
+			 * turn: the iron has gone (the robot drove past it); what the fresh sectors
+			 * hold is partly its field */
+			t->dismissed++;
+			t->state = settled_state(t);
+			sectors_clear(t);
+			t->detector_ready = false;
+			return;
+		}
+	}
 	if (t->state != HARD_IRON_SUSPECT && !t->fast_slew) {
 		if (baseline_ready(t, s, in->t_s)) {
 			double shift[2] = { r[0] - s->baseline_ut[0], r[1] - s->baseline_ut[1] };
@@ -369,8 +409,11 @@ void hard_iron_tracker_update(struct hard_iron_tracker *t, const struct hard_iro
 				t->state = HARD_IRON_SUSPECT;
 				t->suspect_since_s = in->t_s;
 				t->detections++;
+				t->back_s = 0.0;
+				t->back_sectors = 0;
+				/* the baselines stay: they say what the correction in force gives, which
+				 * tells a step from a visit (suspicion_lifted) */
 				sectors_clear(t);
-				baselines_clear(t);
 				return;
 			}
 			/* robust weighting: a sample far from what this heading showed so far (a

@@ -17,7 +17,7 @@
 #include "headingd/sim/sim_world.h"
 #include "headingd/base/vec3.h"
 
-enum event { EV_NONE, EV_STEP, EV_MAGNET, EV_WARMUP };
+enum event { EV_NONE, EV_STEP, EV_MAGNET, EV_WARMUP, EV_VISIT };
 
 struct run {
 	enum event event;
@@ -31,13 +31,14 @@ struct run {
 	double detect_s;           /* event -> first detection (NaN: none) */
 	double valid_late;         /* share published valid from event + 60 s */
 	double applied_error_ut;   /* |correction - true change| at the end */
-	unsigned long detections, accepted;
+	unsigned long detections, accepted, dismissed;
 };
 
 static void change_at(const struct run *r, double t_s, double out_ut[3])
 {
 	memset(out_ut, 0, 3 * sizeof(double));
-	if (r->event == EV_STEP && t_s >= r->event_s) {
+	if ((r->event == EV_STEP && t_s >= r->event_s) ||
+	    (r->event == EV_VISIT && t_s >= r->event_s && t_s < r->event_s + 10.0)) {
 		/* 5 uT, mostly horizontal */
 		out_ut[0] = 5.0 * 0.6 / 0.9695;
 		out_ut[1] = 5.0 * -0.7 / 0.9695;
@@ -143,6 +144,7 @@ static void run_drive(struct run *r)
 	r->applied_error_ut = vec3_norm(applied);
 	r->detections = engine.hard_iron.detections;
 	r->accepted = engine.hard_iron.accepted;
+	r->dismissed = engine.hard_iron.dismissed;
 }
 
 static struct run run_of(enum event ev, double field_ut, double inc_deg, double noise, bool tracking)
@@ -216,6 +218,22 @@ static void test_warmup(double field_ut, double inc_deg, double max_over2)
 	CHECK_MSG(on.valid_late > 0.99, "valid %.3f", on.valid_late);
 }
 
+/* The same 5 uT for 10 s only (iron the robot drove past and left): seen as a step, held,
+ * then dismissed by the fresh fit once the field is back; nothing learnt, and after that
+ * every sample published. */
+static void test_visit(double field_ut, double inc_deg)
+{
+	struct run on = run_of(EV_VISIT, field_ut, inc_deg, 1.0, true);
+
+	printf("visit %.0f uT: detections %lu, dismissed %lu, accepted %lu, valid late %.1f %%, learnt %.2f uT\n",
+	       field_ut, on.detections, on.dismissed, on.accepted, 100.0 * on.valid_late, on.applied_error_ut);
+	CHECK_INT_EQ(on.accepted, 0);
+	CHECK_MSG(on.applied_error_ut < 0.05, "learnt %.2f uT", on.applied_error_ut);
+	CHECK_INT_EQ(on.detections, on.dismissed);
+	CHECK_MSG(on.valid_late > 0.97, "valid %.3f", on.valid_late);
+	CHECK_MSG(on.late_deg < on.pre_deg + 0.2, "late %.2f vs pre %.2f", on.late_deg, on.pre_deg);
+}
+
 /* Nothing happens: tracking changes nothing that matters on a clean drive. */
 static void test_clean(void)
 {
@@ -280,6 +298,8 @@ int main(void)
 	test_magnet(25.0, -65.0);
 	test_warmup(51.0, 66.0, 0.01);
 	test_warmup(25.0, -65.0, 0.08);
+	test_visit(51.0, 66.0);
+	test_visit(25.0, -65.0);
 	test_clean();
 	return check_exit();
 }

@@ -10,6 +10,7 @@
  *
  *   step     at 120 s the hard iron steps by 5 uT (a payload added), the run ends at 300 s
  *   magnet   at 120 s a 20 uT field passes for 2 s (a magnet carried by), ends at 300 s
+ *   visit    the step's 5 uT for 10 s only (iron the robot drives past), ends at 300 s
  *   warmup   the LSM303AGR without its temperature compensation: its offset moves by
  *            agr_uncomp_tempco_ut_per_c (0.1 uT/C here, on each axis, as sim_lsm303_regs
  *            adds it) while the board warms by 20 C from 60 s on (exponentially, 150 s),
@@ -47,9 +48,9 @@
 #define WARMUP_TAU_S 150.0
 #define WARMUP_START_S 60.0
 
-enum scenario { SC_STEP, SC_MAGNET, SC_WARMUP, SC_RESIDUAL, SC_COUNT };
-static const char *const scenario_names[SC_COUNT] = { "step", "magnet", "warmup", "residual" };
-static const double scenario_end_s[SC_COUNT] = { 300.0, 300.0, 600.0, 600.0 };
+enum scenario { SC_STEP, SC_MAGNET, SC_VISIT, SC_WARMUP, SC_RESIDUAL, SC_COUNT };
+static const char *const scenario_names[SC_COUNT] = { "step", "magnet", "visit", "warmup", "residual" };
+static const double scenario_end_s[SC_COUNT] = { 300.0, 300.0, 300.0, 600.0, 600.0 };
 
 struct site {
 	const char *name;
@@ -76,7 +77,7 @@ static void offset_change_at(enum scenario sc, double t_s, double out_ut[3])
 	double k;
 
 	memset(out_ut, 0, 3 * sizeof(double));
-	if (sc == SC_STEP && t_s >= EVENT_S) {
+	if ((sc == SC_STEP && t_s >= EVENT_S) || (sc == SC_VISIT && t_s >= EVENT_S && t_s < EVENT_S + 10.0)) {
 		k = 5.0 / vec3_norm(step_dir);
 		vec3_scale(step_dir, k, out_ut);
 	} else if (sc == SC_WARMUP && t_s >= WARMUP_START_S) {
@@ -199,13 +200,13 @@ static void run(enum scenario sc, const struct site *site, double noise, double 
 			win_n++;
 		}
 		win_all++;
-		if (getenv("BENCH_TRACE") && fmod(t + 1e-9, 1.0) < 1.0 / rate_hz && tracking) {
+		if (getenv("BENCH_TRACE") && fmod(t + 1e-9, 0.5) < 1.0 / rate_hz && tracking) {
 			const struct hard_iron_tracker *h = &engine.hard_iron;
 
-			fprintf(stderr, "t %.0f %s cov %.0f est %.2f %.2f %.2f sig %.2f %.2f %.2f app %.2f %.2f %.2f valid %d rej %x err %.2f\n",
+			fprintf(stderr, "t %.0f %s cov %.0f est %.2f %.2f %.2f sig %.2f %.2f %.2f app %.2f %.2f %.2f valid %d rej %x err %.2f back %.1f %x fast %.2f %.2f\n",
 				t, hard_iron_state_name(h->state), h->coverage_deg, h->estimate_ut[0], h->estimate_ut[1],
 				h->estimate_ut[2], h->sigma_ut[0], h->sigma_ut[1], h->sigma_ut[2], h->applied_ut[0],
-				h->applied_ut[1], h->applied_ut[2], out.valid, out.reject, err);
+				h->applied_ut[1], h->applied_ut[2], out.valid, out.reject, err, h->back_s, h->back_sectors, h->fast_ut[0], h->fast_ut[1]);
 		}
 		if (t >= win_end) {
 			/* a window is back when half of it is published, within 0.5 deg of before */

@@ -36,7 +36,9 @@
  *             residual, is in the sectors' baselines and no change). The sectors start afresh, the engine
  *             holds the heading (at most hold_max_s), and once the fresh fit has the coverage
  *             and precision it is either applied (slewed at step_slew_ut_per_s while still
- *             held) or, matching the old correction, dismissed.
+ *             held) or, matching the old correction, dismissed. It is dismissed as well
+ *             when the residuals return to the old sectors' baselines for detect_persist_s
+ *             over a quarter turn (iron the robot drove past and left).
  *   APPLIED   like TRACKING, with a correction in force that the calibration does not hold
  *             (the daemon persists it as a new calibration generation).
  * Pure functions over a caller-owned struct; no I/O, no globals. */
@@ -110,6 +112,10 @@ struct hard_iron_tracker {
 	bool detector_ready;
 	double fast_ut[2];
 	double persist_s;
+	/* while suspect: how long, and over which sectors, the field has been back to what the
+	 * correction in force says (a visit, not a step) */
+	double back_s;
+	unsigned back_sectors;
 	double last_t_s;
 	double suspect_since_s;
 	unsigned long accepted;       /* corrections applied (a step resolved, a drift followed) */
