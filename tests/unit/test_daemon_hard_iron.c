@@ -153,6 +153,17 @@ static void test_policy(const char *dir)
 	engine.hard_iron.state = HARD_IRON_APPLIED;
 	daemon_calibration_hard_iron_tick(&c, path, 10.0);
 	CHECK_INT_EQ(c.hard_iron.saves, 0);
+	/* what status says */
+	{
+		json_t *st = daemon_calibration_hard_iron_status(&c);
+
+		CHECK(st != NULL);
+		CHECK(!strcmp(json_string_value(json_object_get(st, "state")), "applied"));
+		CHECK_NEAR(json_real_value(json_array_get(json_object_get(st, "offset_change_ut"), 0)), 0.3, 1e-12);
+		CHECK(json_is_real(json_object_get(st, "coverage_deg")));
+		CHECK(json_is_integer(json_object_get(st, "saves")));
+		json_decref(st);
+	}
 	daemon_calibration_free(&c);
 }
 
