@@ -27,11 +27,14 @@
  * the step is detected: "det" is that delay, s); >2: share of those published samples more
  * than 2 deg from their twin; back: seconds after the event until every later 5-s window's
  * mean |error| is within 0.5 deg of pre ("-" never); valid: share of samples after the event
- * published valid; dUT: |applied correction - true offset change| at the end, uT.
+ * published valid; dUT: |applied correction - true offset change| at the end, uT; det, acc:
+ * steps seen, corrections accepted; state: the tracker's at the end; us: CPU per sample in
+ * heading_engine_step (off - on is the tracker's cost).
  *
  * usage: bench_hard_iron [--rate HZ] [--site 51|42|25] [--noise 1|2] [--scenario NAME] */
 #include <math.h>
 #include <stdio.h>
+#include <time.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -64,6 +67,7 @@ static const struct site sites[] = {
 };
 
 struct result {
+	double engine_us;         /* CPU per sample in heading_engine_step */
 	double pre_deg, end_deg, worst_deg, over2, back_s, detect_s, valid, offset_error_ut;
 	unsigned long detections, accepted;
 	const char *state;
@@ -121,7 +125,7 @@ static void run(enum scenario sc, const struct site *site, double noise, double 
 	long judged = 0, judged_over = 0;
 	long pre_n = 0, end_n = 0, win_n = 0, win_all = 0, after_n = 0, after_valid = 0;
 	long n = (long)llround(end_s * rate_hz);
-	double detected_s = NAN, applied[3], change[3], d[3];
+	double detected_s = NAN, applied[3], change[3], d[3], engine_s = 0.0;
 
 	memset(r, 0, sizeof(*r));
 	sim_params_defaults(&p);
@@ -160,6 +164,7 @@ static void run(enum scenario sc, const struct site *site, double noise, double 
 		double t = i / rate_hz, err, twin_accel[3], twin_err = NAN;
 		struct sim_world_state w, twin;
 		struct tilt_solution twin_tilt;
+		struct timespec c0, c1;
 		struct sample s;
 		struct heading_output out;
 
@@ -171,7 +176,10 @@ static void run(enum scenario sc, const struct site *site, double noise, double 
 		s.has_accel = s.has_mag = true;
 		memcpy(s.accel_mps2, w.accel_mps2, sizeof(s.accel_mps2));
 		memcpy(s.mag_ut, w.mag_ut, sizeof(s.mag_ut));
+		clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c0);
 		heading_engine_step(&engine, &s, false, &out);
+		clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c1);
+		engine_s += (double)(c1.tv_sec - c0.tv_sec) + 1e-9 * (double)(c1.tv_nsec - c0.tv_nsec);
 		if (tracking && isnan(detected_s) && t >= event_s && engine.hard_iron.detections > 0)
 			detected_s = t;
 		err = out.valid ? fabs(angle_diff_deg(out.heading_mag_deg, w.heading_deg)) : NAN;
@@ -218,6 +226,7 @@ static void run(enum scenario sc, const struct site *site, double noise, double 
 			win_end += WINDOW_S;
 		}
 	}
+	r->engine_us = 1e6 * engine_s / (double)n;
 	r->pre_deg = pre_n ? pre_sum / pre_n : NAN;
 	r->end_deg = end_n ? end_sum / end_n : NAN;
 	r->back_s = last_bad_win >= end_s - WINDOW_S ? NAN : last_bad_win - event_s;
@@ -246,8 +255,9 @@ static void print_row(const char *label, const struct result *r)
 		snprintf(det, sizeof(det), "-");
 	else
 		snprintf(det, sizeof(det), "%.1f", r->detect_s);
-	printf("%-34s %6.2f %6.2f %6.2f %5.1f%% %5s %5s %6.1f%% %5.2f %3lu %3lu %s\n", label, r->pre_deg,
-	       r->end_deg, r->worst_deg, 100.0 * r->over2, back, det, 100.0 * r->valid, r->offset_error_ut, r->detections, r->accepted, r->state);
+	printf("%-34s %6.2f %6.2f %6.2f %5.1f%% %5s %5s %6.1f%% %5.2f %3lu %3lu %-8s %5.2f\n", label, r->pre_deg,
+	       r->end_deg, r->worst_deg, 100.0 * r->over2, back, det, 100.0 * r->valid, r->offset_error_ut,
+	       r->detections, r->accepted, r->state, r->engine_us);
 }
 
 int main(int argc, char **argv)
@@ -272,8 +282,8 @@ int main(int argc, char **argv)
 			return 2;
 		}
 	}
-	printf("%-34s %6s %6s %6s %6s %5s %5s %7s %5s %3s %3s %s\n", "scenario site noise rate tracking", "pre",
-	       "err", "worst", ">2", "back", "det", "valid", "dUT", "det", "acc", "state");
+	printf("%-34s %6s %6s %6s %6s %5s %5s %7s %5s %3s %3s %-8s %5s\n", "scenario site noise rate tracking", "pre",
+	       "err", "worst", ">2", "back", "det", "valid", "dUT", "det", "acc", "state", "us");
 	for (int sc = 0; sc < SC_COUNT; sc++) {
 		if (only_scenario && strcmp(only_scenario, scenario_names[sc]) != 0)
 			continue;
