@@ -144,6 +144,43 @@ static bool hard_iron_reference(const struct heading_engine *engine, double *fie
 	return *field_ut > 0.0 && expected_dip_deg(engine, dip_deg);
 }
 
+/* One sample for the hard-iron tracker (mag_seen: the body field before its correction);
+ * returns whether it holds the heading.
+ * It learns from the samples the gates trust against the site at twice the field and dip
+ * tolerances (and gravity, rate, disruptor, saturation, tilt as they are), not against the
+ * local averages: those are what a stale offset breaks (after a 5 uT step |m| swings with the
+ * heading and the local gates hold 60 % of the samples for as long as it lasts), and at
+ * 25 uT the same step moves |m| by 20 %, past the site's 15 %, at a third of the headings.
+ * What passes that, it weighs down itself. */
+static bool hard_iron_track(struct heading_engine *engine, double t_s, const double mag_seen[3],
+			    const double accel_filtered[3], const struct gate_inputs *in, double heading_deg,
+			    bool usable)
+{
+	struct gate_inputs site_in = *in;
+	struct gate_config site_gates = engine->config.gates;
+	struct hard_iron_input hi;
+	bool holding;
+
+	site_in.has_local = false;
+	site_gates.field_tolerance_pct *= 2.0;
+	site_gates.dip_tolerance_deg *= 2.0;
+	memset(&hi, 0, sizeof(hi));
+	hi.t_s = t_s;
+	memcpy(hi.mag_ut, mag_seen, sizeof(hi.mag_ut));
+	memcpy(hi.accel_mps2, accel_filtered, sizeof(hi.accel_mps2));
+	hi.heading_deg = heading_deg;
+	hi.trusted = usable && hard_iron_reference(engine, &hi.field_ut, &hi.dip_deg) &&
+		     gate_evaluate_all(&site_gates, &site_in) == 0;
+	hard_iron_tracker_update(&engine->hard_iron, &hi);
+	holding = hard_iron_tracker_holding(&engine->hard_iron, t_s);
+	/* the local averages learnt the field of the stale offset: a step resolved, they start
+	 * afresh from the corrected field */
+	if (engine->hard_iron_holding && !holding)
+		gate_local_reset(&engine->local);
+	engine->hard_iron_holding = holding;
+	return holding;
+}
+
 static void output_clear(struct heading_output *out, double t_s)
 {
 	memset(out, 0, sizeof(*out));
@@ -245,11 +282,9 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 	double mag_cal[3], accel_cal[3], mag_body[3], accel_body[3], accel_filtered[3];
 	double up[3], motion_mps2[3], mag_seen[3];
 	struct tilt_solution tilt;
-	struct gate_inputs in, site_in;
-	struct gate_config site_gates;
-	struct hard_iron_input hi;
+	struct gate_inputs in;
 	unsigned fired;
-	bool trusted, has_up, fresh, tracking, holding;
+	bool trusted, has_up, fresh, tracking;
 	int rc;
 
 	if ((!s->has_accel || !s->has_mag) && s->saturated) {
@@ -314,17 +349,6 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 	in.tilt_heading_shift_deg =
 		has_up ? gate_tilt_heading_shift_deg(&engine->tilt, s->t_s, mag_body, tilt.heading_deg) : NAN;
 	fired = gate_evaluate_all(&cfg->gates, &in);
-	/* The tracker learns from the samples the gates trust against the site at twice the
-	 * field and dip tolerances (and gravity, rate, disruptor, saturation, tilt as they are),
-	 * not against the local averages: those are what a stale offset breaks (after a 5 uT
-	 * step |m| swings with the heading and the local gates hold 60 % of the samples for as
-	 * long as it lasts), and at 25 uT the same step moves |m| by 20 %, past the site's
-	 * 15 %, at a third of the headings. What passes that it weighs down itself. */
-	site_in = in;
-	site_in.has_local = false;
-	site_gates = cfg->gates;
-	site_gates.field_tolerance_pct *= 2.0;
-	site_gates.dip_tolerance_deg *= 2.0;
 	gate_tilt_update(&engine->tilt, &cfg->gates, s->t_s, has_up, up, fired != 0,
 			 (fired & HEADING_REJECT_TILT) != 0);
 
@@ -348,25 +372,10 @@ void heading_engine_step(struct heading_engine *engine, const struct sample *s, 
 					  gate_local_dip_fires(&cfg->gates, in.dip_deg, in.has_local, in.local_dip_deg));
 		if (rc != 0)
 			fired |= HEADING_REJECT_SENSOR;
-		if (tracking) {
-			memset(&hi, 0, sizeof(hi));
-			hi.t_s = s->t_s;
-			memcpy(hi.mag_ut, mag_seen, sizeof(hi.mag_ut));
-			memcpy(hi.accel_mps2, accel_filtered, sizeof(hi.accel_mps2));
-			hi.heading_deg = tilt.heading_deg;
-			hi.trusted = rc == 0 && fresh && hard_iron_reference(engine, &hi.field_ut, &hi.dip_deg) &&
-				     gate_evaluate_all(&site_gates, &site_in) == 0;
-			hard_iron_tracker_update(&engine->hard_iron, &hi);
-			holding = hard_iron_tracker_holding(&engine->hard_iron, s->t_s);
-			/* the local averages learnt the field of the stale offset: a step resolved,
-			 * they start afresh from the corrected field */
-			if (engine->hard_iron_holding && !holding)
-				gate_local_reset(&engine->local);
-			engine->hard_iron_holding = holding;
-			if (trusted && holding) {
-				trusted = false;
-				fired |= HEADING_REJECT_FIELD;
-			}
+		if (tracking && hard_iron_track(engine, s->t_s, mag_seen, accel_filtered, &in, tilt.heading_deg,
+						rc == 0 && fresh) && trusted) {
+			trusted = false;
+			fired |= HEADING_REJECT_FIELD;
 		}
 		if (trusted) {
 			engine->good_raw_heading_deg = tilt.heading_deg;
