@@ -28,6 +28,8 @@ void heading_engine_config_defaults(struct heading_engine_config *cfg)
 	 * RMS 0.43 deg against 0.60 for a plain difference and 3.5 without odometry) */
 	cfg->motion_accel_window_s = 0.05;
 	disruptor_model_config_defaults(&cfg->disruptors);
+	hard_iron_tracker_config_defaults(&cfg->hard_iron);
+	cfg->hard_iron.enabled = false;
 }
 
 static void reference_none(struct heading_reference *ref)
@@ -63,6 +65,7 @@ void heading_engine_init(struct heading_engine *engine, const struct heading_eng
 	gate_noise_reset(&engine->noise);
 	motion_state_reset(&engine->motion);
 	disruptor_set_reset(&engine->disruptors);
+	hard_iron_tracker_init(&engine->hard_iron, &engine->config.hard_iron);
 	engine->have_good = false;
 	engine->good_raw_heading_deg = NAN;
 	engine->good_heading_deg = NAN;
@@ -86,12 +89,16 @@ void heading_engine_set_calibration(struct heading_engine *engine, const struct 
 	gate_tilt_reset(&engine->tilt);
 	gate_local_reset(&engine->local);
 	gate_noise_reset(&engine->noise);
+	/* what it learnt was a change of the old calibration */
+	hard_iron_tracker_init(&engine->hard_iron, &engine->config.hard_iron);
+	engine->hard_iron_holding = false;
 }
 
 void heading_engine_set_config(struct heading_engine *engine, const struct heading_engine_config *cfg)
 {
 	/* Filters and the last good heading carry over; the new tolerances apply from the next sample. */
 	engine->config = *cfg;
+	hard_iron_tracker_set_config(&engine->hard_iron, &cfg->hard_iron);
 }
 
 void heading_engine_set_reference(struct heading_engine *engine, const struct heading_reference *ref)
@@ -124,6 +131,56 @@ static bool expected_dip_deg(const struct heading_engine *engine, double *dip_de
 		return true;
 	}
 	return false;
+}
+
+/* The tracker's reference: the calibration's own field and dip (what the calibrated field
+ * looked like when it was fitted: for a planar fit the WMM's), else the gates'. */
+static bool hard_iron_reference(const struct heading_engine *engine, double *field_ut, double *dip_deg)
+{
+	if (engine->calibration.field_reference_ut > 0.0 && engine->calibration.has_dip_reference) {
+		*field_ut = engine->calibration.field_reference_ut;
+		*dip_deg = engine->calibration.dip_reference_deg;
+		return true;
+	}
+	*field_ut = expected_field_ut(engine);
+	return *field_ut > 0.0 && expected_dip_deg(engine, dip_deg);
+}
+
+/* One sample for the hard-iron tracker (mag_seen: the body field before its correction);
+ * returns whether it holds the heading.
+ * It learns from the samples the gates trust against the site at twice the field and dip
+ * tolerances (and gravity, rate, disruptor, saturation, tilt as they are), not against the
+ * local averages: those are what a stale offset breaks (after a 5 uT step |m| swings with the
+ * heading and the local gates hold 60 % of the samples for as long as it lasts), and at
+ * 25 uT the same step moves |m| by 20 %, past the site's 15 %, at a third of the headings.
+ * What passes that, it weighs down itself. */
+static bool hard_iron_track(struct heading_engine *engine, double t_s, const double mag_seen[3],
+			    const double accel_filtered[3], const struct gate_inputs *in, double heading_deg,
+			    bool usable)
+{
+	struct gate_inputs site_in = *in;
+	struct gate_config site_gates = engine->config.gates;
+	struct hard_iron_input hi;
+	bool holding;
+
+	site_in.has_local = false;
+	site_gates.field_tolerance_pct *= 2.0;
+	site_gates.dip_tolerance_deg *= 2.0;
+	memset(&hi, 0, sizeof(hi));
+	hi.t_s = t_s;
+	memcpy(hi.mag_ut, mag_seen, sizeof(hi.mag_ut));
+	memcpy(hi.accel_mps2, accel_filtered, sizeof(hi.accel_mps2));
+	hi.heading_deg = heading_deg;
+	hi.trusted = usable && hard_iron_reference(engine, &hi.field_ut, &hi.dip_deg) &&
+		     gate_evaluate_all(&site_gates, &site_in) == 0;
+	hard_iron_tracker_update(&engine->hard_iron, &hi);
+	holding = hard_iron_tracker_holding(&engine->hard_iron, t_s);
+	/* the local averages learnt the field of the stale offset: a step resolved, they start
+	 * afresh from the corrected field */
+	if (engine->hard_iron_holding && !holding)
+		gate_local_reset(&engine->local);
+	engine->hard_iron_holding = holding;
+	return holding;
 }
 
 static void output_clear(struct heading_output *out, double t_s)
@@ -260,13 +317,13 @@ static void engine_step(struct heading_engine *engine, const struct sample *s, b
 {
 	const struct heading_engine_config *cfg = &engine->config;
 	double mag_cal[3], accel_cal[3], mag_body[3], accel_body[3], accel_filtered[3], mag_raw_body[3];
-	double up[3], motion_mps2[3];
+	double up[3], motion_mps2[3], mag_tracked[3], mag_seen[3];
 	struct tilt_solution tilt;
 	struct gate_inputs in;
 	struct gate_config effective;
 	unsigned fired, warmup;
 	enum disruptor_set_verdict verdict;
-	bool trusted, has_up, fresh;
+	bool trusted, has_up, fresh, tracking;
 	int rc;
 
 	if ((!s->has_accel || !s->has_mag) && s->saturated) {
@@ -290,12 +347,22 @@ static void engine_step(struct heading_engine *engine, const struct sample *s, b
 	calibration_apply_accel(&engine->calibration, s->accel_mps2, accel_cal);
 	mount_apply(&cfg->mount, mag_cal, mag_raw_body);
 	mount_apply(&cfg->mount, accel_cal, accel_body);
+	/* the hard-iron change learnt since the calibration (none without one) first: it is the
+	 * robot's own, at every moment */
+	tracking = engine->calibration.has_mag && engine->hard_iron.state != HARD_IRON_OFF;
+	memcpy(mag_tracked, mag_raw_body, sizeof(mag_tracked));
+	if (tracking)
+		hard_iron_tracker_correct(&engine->hard_iron, mag_raw_body, mag_tracked);
 	/* a learnt disruptor's field out before anything looks at the field; an unlearnt one holds */
 	fresh = memcmp(s->mag_ut, engine->last_mag_raw_ut, sizeof(s->mag_ut)) != 0;
-	verdict = disruptor_set_correct(&engine->disruptors, &cfg->disruptors, s->t_s, lines, mag_raw_body, fresh,
+	verdict = disruptor_set_correct(&engine->disruptors, &cfg->disruptors, s->t_s, lines, mag_tracked, fresh,
 					mag_body);
 	if (verdict == DISRUPTOR_SET_HOLD)
 		disruptor_active = true;
+	/* what the tracker judges: the field without its own correction, but without a learnt
+	 * disruptor's (else a motor running would look like a hard-iron step) */
+	for (int i = 0; i < 3; i++)
+		mag_seen[i] = mag_body[i] + (mag_raw_body[i] - mag_tracked[i]);
 	/* the robot's own acceleration is no part of gravity: out before the low-pass, so that
 	 * both pass through the same filter */
 	if (motion_state_body_accel(&engine->motion, s->t_s, cfg->motion_max_age_s, motion_mps2) == 0) {
@@ -365,12 +432,17 @@ static void engine_step(struct heading_engine *engine, const struct sample *s, b
 				  gate_local_field_fires(&cfg->gates, in.field_ut, in.has_local, in.local_field_ut) ||
 					  gate_local_dip_fires(&cfg->gates, in.dip_deg, in.has_local, in.local_dip_deg));
 		/* a repeated reading is no new evidence about the field (nor about a misfit) */
-		disruptor_observe(engine, &in, lines, s->t_s, mag_raw_body, accel_filtered,
+		disruptor_observe(engine, &in, lines, s->t_s, mag_tracked, accel_filtered,
 				  fresh && rc == 0 &&
 					  !(fired & (HEADING_REJECT_GRAVITY | HEADING_REJECT_SATURATED | HEADING_REJECT_TILT)),
 				  trusted && rc == 0);
 		if (rc != 0)
 			fired |= HEADING_REJECT_SENSOR;
+		if (tracking && hard_iron_track(engine, s->t_s, mag_seen, accel_filtered, &in, tilt.heading_deg,
+						rc == 0 && fresh) && trusted) {
+			trusted = false;
+			fired |= HEADING_REJECT_FIELD;
+		}
 		if (trusted && warmup) {
 			output_hold(engine, out);
 			out->reject = warmup;

@@ -2,6 +2,7 @@
  * `replay`, the daemon and the tests all drive:
  *
  *   calibration (A*W*(m-b), accel model) -> mounting (axis remap + boresight)
+ *   -> hard-iron change learnt since the calibration (hard_iron_tracker.h; when enabled)
  *   -> accelerometer low-pass -> tilt compensation (East = m x a, North = a x East)
  *   -> gates (field, dip, gravity, rate, disruptor, saturation, hold-off)
  *   -> output smoother (correct across 0/360) -> true and grid north.
@@ -18,6 +19,7 @@
 #include "headingd/engine/heading.h"
 #include "headingd/engine/gates.h"
 #include "headingd/engine/gate_noise.h"
+#include "headingd/engine/hard_iron_tracker.h"
 #include "headingd/engine/motion.h"
 #include "headingd/engine/heading_filter.h"
 #include "headingd/engine/mount.h"
@@ -32,6 +34,7 @@ struct heading_engine_config {
 	double motion_max_age_s;          /* odometry older than this corrects nothing (motion.h) */
 	double motion_accel_window_s;     /* dv/dt: least-squares slope over this much odometry */
 	struct disruptor_model_config disruptors; /* learnt disruptor fields (disruptor_model.h) */
+	struct hard_iron_tracker_config hard_iron; /* hard_iron_tracker.h; enabled false = off */
 };
 
 /* Engine state: owned by the caller, only touched by the functions below. */
@@ -51,6 +54,8 @@ struct heading_engine {
 	double last_mag_raw_ut[3];     /* the last reading, to tell a fresh one from a repeat */
 	struct motion_state motion;    /* the robot's odometry, when it sends any (motion.h) */
 	struct disruptor_set disruptors; /* the [disruptors] lines' learnt fields */
+	struct hard_iron_tracker hard_iron; /* the offset change learnt since the calibration */
+	bool hard_iron_holding;        /* it held the last sample (hard_iron_tracker_holding) */
 	bool have_good;
 	double good_raw_heading_deg;   /* last trusted tilt heading (the rate gate's reference) */
 	double good_heading_deg;       /* last trusted output (smoothed) heading */
@@ -69,9 +74,13 @@ struct heading_engine {
  *   gate: the computed heading is reported, but valid stays false.
  * - CALIBRATION (the stored calibration was refused: heading_engine_set_calibration_refused)
  *   is a flag like UNCALIBRATED, whatever require_calibration says.
+ * - hard iron (hard_iron_tracker.h): with a magnetometer calibration the tracker's
+ *   correction is taken off the calibrated field before the tilt and the gates; while it has
+ *   seen a step it cannot resolve yet, a sample the gates trust is held with FIELD (the
+ *   field does not fit the calibration), without a hold-off of its own.
  * pitch, roll, field and dip always describe the current sample (NaN when missing). */
 
-/* Sensible defaults: identity mount, gates on (field 15 %, dip 5 deg, gravity 0.6 m/s^2,
+/* Sensible defaults: hard-iron tracking off (the shell turns it on), identity mount, gates on (field 15 %, dip 5 deg, gravity 0.6 m/s^2,
  * rate 180 deg/s + 5 deg, each at least 5 sigma of the noise; hold-off 2 x the firing
  * within 0.1..0.5 s) except tilt (ground robots; off), accel low-pass
  * 5 Hz, smoothing off, calibration not required. (mount_config_parse_remap is in mount.h.) */
