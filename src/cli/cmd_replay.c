@@ -2,8 +2,9 @@
  * [--format json|csv] [--calibration CAL.json] [--config CONF] [--date YYYY-MM-DD]`: run a raw
  * recording through the same heading engine the daemon uses and print one compact JSON object
  * per sample (or, with --format csv, a header and one CSV row of the same fields), in input
- * order. A CSV is streamed twice, a checking pass and the replay, in memory independent of
- * its length. --output also writes each heading as a headingd.heading_t event on [lcm]
+ * order. The input is read once, in memory independent of its length: rows are parsed in
+ * blocks of REPLAY_BLOCK_ROWS, and a block's headings are computed and printed only after
+ * every line of it parsed. --output also writes each heading as a headingd.heading_t event on [lcm]
  * channel into an LCM log, with the original times (from a log: the raw sample's utime and
  * the event's timestamp; from a CSV: t), for lcm-logplayer.
  *
@@ -15,8 +16,11 @@
  * declination/convergence without a [location], heading_mag before the first good sample.
  * Rows lacking accel or mag (their cells empty: a sensor read slower than the other) cannot
  * give a tilt-compensated heading: they are skipped and counted on stderr. A file without
- * both column groups is an error, and so is a malformed number (with its line, before anything
- * is printed). With a [location], the geomagnetic reference is
+ * both column groups is an error, and so is a malformed line: the error names it, and what
+ * was printed before is the headings of the blocks before its block, each right (none for a
+ * recording of up to REPLAY_BLOCK_ROWS rows; a second checking pass, so that a longer one
+ * printed nothing either, cost ~28 % of replay's time); the message says how many, the exit
+ * status is 1 and an --output log is removed. With a [location], the geomagnetic reference is
  * computed once, at the site and the recording's date (--date, default today). The
  * disruptor gate never fires here: a recording holds no GPIO state. */
 #include <errno.h>
@@ -26,6 +30,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "headingd/calib/calib_file.h"
 #include "headingd/cli/commands.h"
@@ -172,22 +177,17 @@ static int output_log_write(struct lcm_heading_log *log, const struct heading_ou
 	return lcm_heading_log_write(log, out, utime_us, event_us, err);
 }
 
-/* A first pass reads every row, so that a malformed line anywhere is an error before a
- * single heading is printed (what a pipeline into a file relies on), in bounded memory. */
-static int input_check(struct raw_input *in, const char *path, struct error_info *err)
-{
-	if (!in->csv)   /* a log was read and checked whole */
-		return 0;
-	int rc = raw_csv_reader_check(in->csv, err);
-	return rc < 0 ? rc : raw_input_rewind(in, path, err);
-}
-
 /* Lines are formatted straight into one buffer that goes to stdout in large writes: a
  * stdio call per line (its locking) was a visible share of replay's time. */
 struct output_buffer {
 	char data[1 << 17];
 	size_t len;
+	size_t lines;   /* heading lines formatted so far (all of them written once flushed) */
 };
+
+/* Rows parsed ahead of their headings: ~0.5 MB of CSV, ~1 MB of parsed rows, and 40 s of a
+ * 100 Hz recording (a short recording with a bad line prints nothing). */
+#define REPLAY_BLOCK_ROWS 4096
 
 static int output_flush(struct output_buffer *o)
 {
@@ -207,6 +207,34 @@ static char *output_room(struct output_buffer *o)
 	return o->data + o->len;
 }
 
+/* One row: the odometry to the engine, and a sample with both sensors to a heading line
+ * (and the --output log). 0, or a negative errno (said). */
+static int replay_row(struct heading_engine *engine, const struct raw_input_row *row,
+		      const struct raw_csv_columns *cols, struct lcm_heading_log *log, enum replay_format format,
+		      struct output_buffer *output)
+{
+	const struct sample *s = &row->row.sample;
+	struct heading_output out;
+	struct error_info err;
+	char *room;
+
+	if (cols->has_motion && isfinite(row->row.motion.speed_mps))
+		heading_engine_set_motion(engine, &(struct motion_input){ s->t_s, row->row.motion.speed_mps,
+									  row->row.motion.yaw_rate_dps, s->t_s });
+	if (!s->has_accel || !s->has_mag)
+		return 0;
+	heading_engine_step(engine, s, false, &out);
+	if (log && output_log_write(log, &out, row, &err) < 0) {
+		fprintf(stderr, "headingd replay: %s\n", err.text);
+		return err.code;
+	}
+	if (!(room = output_room(output)))
+		return -EIO;
+	output->len += replay_output_line(format, &out, cols->has_truth ? &row->row.truth : NULL, room);
+	output->lines++;
+	return 0;
+}
+
 int cmd_replay_main(int argc, char **argv)
 {
 	struct replay_options opts;
@@ -218,6 +246,7 @@ int cmd_replay_main(int argc, char **argv)
 	struct heading_engine engine;
 	struct error_info err;
 	static struct output_buffer output;
+	static struct raw_input_row block[REPLAY_BLOCK_ROWS];
 	char *room;
 	int status = 1;
 
@@ -260,8 +289,7 @@ int cmd_replay_main(int argc, char **argv)
 		goto out;
 	}
 
-	if (raw_input_open(opts.input, opts.channel, opts.config, &in, &err) < 0 ||
-	    input_check(&in, opts.input, &err) < 0) {
+	if (raw_input_open(opts.input, opts.channel, opts.config, &in, &err) < 0) {
 		fprintf(stderr, "headingd replay: %s\n", err.text);
 		goto out;
 	}
@@ -283,28 +311,23 @@ int cmd_replay_main(int argc, char **argv)
 		goto out;
 	output.len += replay_output_header(opts.format, cols->has_truth, room);
 	heading_engine_init(&engine, &cfg->engine, opts.calibration ? &cal : NULL, &ref);
-	struct raw_input_row row;
-	while ((rc = raw_input_next(&in, &row, &err)) == 1) {
-		const struct sample *s = &row.row.sample;
-		struct heading_output out;
-		if (cols->has_motion && isfinite(row.row.motion.speed_mps))
-			heading_engine_set_motion(&engine, &(struct motion_input){ s->t_s, row.row.motion.speed_mps,
-										   row.row.motion.yaw_rate_dps, s->t_s });
-		if (!s->has_accel || !s->has_mag)
-			continue;
-		heading_engine_step(&engine, s, false, &out);
-		if (log && output_log_write(log, &out, &row, &err) < 0) {
-			fprintf(stderr, "headingd replay: %s\n", err.text);
+	do {
+		size_t rows = 0;
+
+		while (rows < REPLAY_BLOCK_ROWS && (rc = raw_input_next(&in, &block[rows], &err)) == 1)
+			rows++;
+		if (rc < 0) {   /* the block's headings are not printed: those before it are right */
+			if (output_flush(&output) == 0)
+				fflush(stdout);
+			fprintf(stderr, "headingd replay: %s; replay stopped: stdout has the %zu headings of the rows "
+				"before the %d-row block holding this line, each right (none when it is the first "
+				"block)\n", err.text, output.lines, REPLAY_BLOCK_ROWS);
 			goto out;
 		}
-		if (!(room = output_room(&output)))
-			goto out;
-		output.len += replay_output_line(opts.format, &out, cols->has_truth ? &row.row.truth : NULL, room);
-	}
-	if (rc < 0) {   /* the file changed since the first pass */
-		fprintf(stderr, "headingd replay: %s\n", err.text);
-		goto out;
-	}
+		for (size_t i = 0; i < rows; i++)
+			if (replay_row(&engine, &block[i], cols, log, opts.format, &output) < 0)
+				goto out;
+	} while (rc == 1);
 	if (output_flush(&output) < 0)
 		goto out;
 	if (fflush(stdout) != 0) {
@@ -316,15 +339,19 @@ int cmd_replay_main(int argc, char **argv)
 		fprintf(stderr, "headingd replay: %s: skipped %zu of %zu rows: %zu without a magnetometer reading "
 			"(mx,my,mz empty), %zu without an accelerometer reading (ax,ay,az empty)\n", opts.input,
 			counts->rows_incomplete, counts->rows, counts->rows_without_mag, counts->rows_without_accel);
-	if (lcm_heading_log_close(log, &err) < 0) {
-		log = NULL;
+	rc = lcm_heading_log_close(log, &err);
+	log = NULL;
+	if (rc < 0) {
 		fprintf(stderr, "headingd replay: %s\n", err.text);
+		unlink(opts.output);
 		goto out;
 	}
-	log = NULL;
 	status = 0;
 out:
-	lcm_heading_log_close(log, NULL);
+	if (log) {   /* half a replay is not a log of the recording: remove it */
+		lcm_heading_log_close(log, NULL);
+		unlink(opts.output);
+	}
 	raw_input_close(&in);
 	free(cfg);
 	return status;

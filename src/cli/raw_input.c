@@ -46,49 +46,35 @@ int raw_input_open(const char *path, const char *channel, const char *config_pat
 	}
 	rc = channel_choose(channel, config_path, chosen, sizeof(chosen), err);
 	if (rc == 0)
-		rc = raw_lcmlog_read_file(path, chosen, &in->log, &in->times, err);
+		rc = raw_lcmlog_reader_open(path, chosen, &in->log, err);
 	if (rc < 0)
 		return rc;
-	in->columns = (struct raw_csv_columns){ .has_time = true, .has_accel = in->log.has_accel,
-						.has_mag = in->log.has_mag };
+	in->columns = (struct raw_csv_columns){ .has_time = true, .has_accel = true, .has_mag = true };
 	return 0;
 }
 
 int raw_input_next(struct raw_input *in, struct raw_input_row *row, struct error_info *err)
 {
+	struct raw_lcmlog_sample s;
+
 	row->has_times = false;
 	if (in->csv)
 		return raw_csv_reader_next(in->csv, &row->row, err);
-
-	size_t i = in->counts.rows;
-	if (i == in->log.count)
-		return 0;
-	row->row.sample = in->log.samples[i];
+	int rc = raw_lcmlog_reader_next(in->log, &s, err);
+	if (rc <= 0)
+		return rc;
+	row->row.sample = s.sample;
 	row->row.truth = (struct raw_truth){ NAN, NAN, NAN };
 	row->row.motion = (struct raw_motion){ NAN, NAN };
-	row->has_times = i < in->times.count;
-	row->utime_us = row->has_times ? in->times.utime_us[i] : 0;
-	row->event_us = row->has_times ? in->times.event_us[i] : 0;
-	bool no_accel = in->columns.has_accel && !row->row.sample.has_accel;
-	bool no_mag = in->columns.has_mag && !row->row.sample.has_mag;
+	row->has_times = true;
+	row->utime_us = s.utime_us;
+	row->event_us = s.event_us;
+	bool no_accel = !s.sample.has_accel, no_mag = !s.sample.has_mag;
 	in->counts.rows_without_accel += no_accel;
 	in->counts.rows_without_mag += no_mag;
 	in->counts.rows_incomplete += no_accel || no_mag;
 	in->counts.rows++;
 	return 1;
-}
-
-int raw_input_rewind(struct raw_input *in, const char *path, struct error_info *err)
-{
-	memset(&in->counts, 0, sizeof(in->counts));
-	if (!in->csv)
-		return 0;
-	raw_csv_reader_close(in->csv);
-	in->csv = NULL;
-	int rc = raw_csv_reader_open(path, &in->csv, err);
-	if (rc == 0)
-		in->columns = *raw_csv_reader_columns(in->csv);
-	return rc;
 }
 
 const struct raw_csv_columns *raw_input_columns(const struct raw_input *in)
@@ -104,7 +90,6 @@ const struct raw_csv_counts *raw_input_counts(const struct raw_input *in)
 void raw_input_close(struct raw_input *in)
 {
 	raw_csv_reader_close(in->csv);
-	raw_recording_free(&in->log);
-	raw_lcmlog_times_free(&in->times);
+	raw_lcmlog_reader_close(in->log);
 	memset(in, 0, sizeof(*in));
 }

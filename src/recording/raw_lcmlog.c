@@ -3,7 +3,7 @@
  * liblcm does the reading (lcm_eventlog_read_next_event) and lcm-gen's code the decoding;
  * this file only keeps what the API does not: where each event starts, so that an event
  * liblcm gives up on can be told apart from the clean end of the file and reported by its
- * byte offset. */
+ * byte offset. One event is in memory at a time. */
 #include "headingd/recording/raw_lcmlog.h"
 
 #include <errno.h>
@@ -30,15 +30,6 @@ int raw_lcmlog_detect(const char *path)
 	size_t got = fread(head, 1, sizeof(head), f);
 	fclose(f);
 	return got == sizeof(head) && !memcmp(head, lcmlog_sync_word, sizeof(head));
-}
-
-void raw_lcmlog_times_free(struct raw_lcmlog_times *times)
-{
-	if (!times)
-		return;
-	free(times->utime_us);
-	free(times->event_us);
-	memset(times, 0, sizeof(*times));
 }
 
 /* The channels seen in the log, with their event counts, for the "no such channel" message. */
@@ -88,33 +79,6 @@ static void channel_tally_free(struct channel_tally *t)
 	t->count = 0;
 }
 
-/* Room for one more sample in out and times (geometric growth, capped). */
-static int reserve(struct raw_recording *out, struct raw_lcmlog_times *times, size_t *capacity,
-		   const char *path, struct error_info *err)
-{
-	if (out->count < *capacity)
-		return 0;
-	if (*capacity == RAW_LCMLOG_MAX_SAMPLES)
-		return error_info_set(err, -EFBIG, "%s: more than %d raw samples; split the log (lcm-logger "
-				      "--split-mb) or fit a part of it", path, RAW_LCMLOG_MAX_SAMPLES);
-	size_t cap = *capacity ? *capacity * 2 : 1024;
-	if (cap > RAW_LCMLOG_MAX_SAMPLES)
-		cap = RAW_LCMLOG_MAX_SAMPLES;
-	struct sample *s = realloc(out->samples, cap * sizeof(*s));
-	if (s)
-		out->samples = s;
-	int64_t *u = s ? realloc(times->utime_us, cap * sizeof(*u)) : NULL;
-	if (u)
-		times->utime_us = u;
-	int64_t *e = u ? realloc(times->event_us, cap * sizeof(*e)) : NULL;
-	if (e)
-		times->event_us = e;
-	if (!e)
-		return error_info_set(err, -ENOMEM, "%s: out of memory after %zu raw samples", path, out->count);
-	*capacity = cap;
-	return 0;
-}
-
 /* A raw_sample_t as a sample: NaN vectors are the publisher's "this sensor gave nothing". */
 static void sample_from_message(const headingd_raw_sample_t *msg, struct sample *s)
 {
@@ -135,79 +99,93 @@ static void sample_from_message(const headingd_raw_sample_t *msg, struct sample 
 	s->saturated = (unsigned)msg->saturated;
 }
 
-int raw_lcmlog_read_file(const char *path, const char *channel, struct raw_recording *out,
-			 struct raw_lcmlog_times *times, struct error_info *err)
-{
-	struct raw_lcmlog_times local_times;
-	struct channel_tally tally = { .count = 0 };
-	struct stat st;
-	size_t capacity = 0;
-	unsigned long events = 0;
-	int rc = 0;
+struct raw_lcmlog_reader {
+	lcm_eventlog_t *log;
+	char *path, *channel;
+	long long size;               /* the file's, to tell a cut event from the end */
+	unsigned long events;         /* complete events read, on any channel */
+	size_t samples;               /* raw samples handed out or pending */
+	bool pending;                 /* open read the first sample ahead */
+	struct raw_lcmlog_sample first;
+};
 
-	if (!times)
-		times = &local_times;
-	memset(out, 0, sizeof(*out));
-	memset(times, 0, sizeof(*times));
-	error_info_clear(err);
-	lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
-	if (!log) {
-		rc = errno ? -errno : -EIO;
-		return error_info_set(err, rc, "cannot open %s: %s; check the path and permissions", path,
-				      strerror(-rc));
-	}
-	if (fstat(fileno(log->f), &st) != 0) {
-		rc = error_info_set(err, -errno, "cannot stat %s: %s", path, strerror(errno));
-		goto out;
-	}
+/* The next raw sample on the channel into *out: 1, 0 at the clean end, or a negative errno.
+ * tally, when non-NULL, counts every event's channel (for open's "no such channel"). */
+static int reader_read(struct raw_lcmlog_reader *r, struct raw_lcmlog_sample *out, struct channel_tally *tally,
+		       struct error_info *err)
+{
 	for (;;) {
 		/* liblcm returns NULL both at the end and on an event it cannot read whole: where the
 		 * event began tells the two apart. */
-		off_t start = ftello(log->f);
-		lcm_eventlog_event_t *ev = lcm_eventlog_read_next_event(log);
+		off_t start = ftello(r->log->f);
+		lcm_eventlog_event_t *ev = lcm_eventlog_read_next_event(r->log);
 
 		if (!ev) {
-			if (start >= 0 && start < st.st_size)
-				rc = error_info_set(err, -EINVAL,
-						    "%s: the log ends inside an event at byte %lld (of %lld), "
-						    "after %lu complete events and %zu raw samples on %s: "
-						    "the file was cut short (lcm-logger stopped mid-write?); "
-						    "truncate it to %lld bytes to use the events before",
-						    path, (long long)start, (long long)st.st_size, events,
-						    out->count, channel, (long long)start);
-			break;
+			if (start >= 0 && start < r->size)
+				return error_info_set(err, -EINVAL,
+						      "%s: the log ends inside an event at byte %lld (of %lld), "
+						      "after %lu complete events and %zu raw samples on %s: "
+						      "the file was cut short (lcm-logger stopped mid-write?); "
+						      "truncate it to %lld bytes to use the events before",
+						      r->path, (long long)start, r->size, r->events, r->samples,
+						      r->channel, (long long)start);
+			return 0;
 		}
-		events++;
-		channel_tally_add(&tally, ev->channel);
-		if (strcmp(ev->channel, channel) != 0) {
+		r->events++;
+		if (tally)
+			channel_tally_add(tally, ev->channel);
+		if (strcmp(ev->channel, r->channel) != 0) {
 			lcm_eventlog_free_event(ev);
 			continue;
 		}
 		headingd_raw_sample_t msg;
 		if (headingd_raw_sample_t_decode(ev->data, 0, ev->datalen, &msg) < 0) {
-			rc = error_info_set(err, -EINVAL,
-					    "%s: event %lld at byte %lld on channel %s is not a headingd.raw_sample_t "
-					    "(another type, or an older raw_sample_t.lcm): pass the raw channel "
-					    "with --channel", path, (long long)ev->eventnum, (long long)start, channel);
+			int rc = error_info_set(err, -EINVAL,
+						"%s: event %lld at byte %lld on channel %s is not a headingd.raw_sample_t "
+						"(another type, or an older raw_sample_t.lcm): pass the raw channel "
+						"with --channel", r->path, (long long)ev->eventnum, (long long)start,
+						r->channel);
 			lcm_eventlog_free_event(ev);
-			break;
+			return rc;
 		}
-		rc = reserve(out, times, &capacity, path, err);
-		if (rc == 0) {
-			sample_from_message(&msg, &out->samples[out->count]);
-			out->has_accel = out->has_accel || out->samples[out->count].has_accel;
-			out->has_mag = out->has_mag || out->samples[out->count].has_mag;
-			times->utime_us[out->count] = msg.utime;
-			times->event_us[out->count] = ev->timestamp;
-			out->count++;
-			times->count = out->count;
-		}
+		sample_from_message(&msg, &out->sample);
+		out->utime_us = msg.utime;
+		out->event_us = ev->timestamp;
+		r->samples++;
 		headingd_raw_sample_t_decode_cleanup(&msg);
 		lcm_eventlog_free_event(ev);
-		if (rc < 0)
-			break;
+		return 1;
 	}
-	if (rc == 0 && out->count == 0) {
+}
+
+int raw_lcmlog_reader_open(const char *path, const char *channel, struct raw_lcmlog_reader **out,
+			   struct error_info *err)
+{
+	struct channel_tally tally = { .count = 0 };
+	struct raw_lcmlog_reader *r = calloc(1, sizeof(*r));
+	struct stat st;
+	int rc;
+
+	*out = NULL;
+	error_info_clear(err);
+	if (!r || !(r->path = strdup(path)) || !(r->channel = strdup(channel))) {
+		rc = error_info_set(err, -ENOMEM, "out of memory opening %s", path);
+		goto fail;
+	}
+	errno = 0;
+	r->log = lcm_eventlog_create(path, "r");
+	if (!r->log) {
+		rc = errno ? -errno : -EIO;
+		error_info_set(err, rc, "cannot open %s: %s; check the path and permissions", path, strerror(-rc));
+		goto fail;
+	}
+	if (fstat(fileno(r->log->f), &st) != 0) {
+		rc = error_info_set(err, -errno, "cannot stat %s: %s", path, strerror(errno));
+		goto fail;
+	}
+	r->size = (long long)st.st_size;
+	rc = reader_read(r, &r->first, &tally, err);
+	if (rc == 0) {
 		char list[ERROR_INFO_TEXT_MAX / 2];
 
 		channel_tally_format(&tally, list, sizeof(list));
@@ -216,15 +194,35 @@ int raw_lcmlog_read_file(const char *path, const char *channel, struct raw_recor
 				    "(the daemon publishes raw samples only with [lcm] raw_channel set)",
 				    path, channel, list);
 	}
-	out->has_time = true;
-out:
+	if (rc < 0)
+		goto fail;
+	r->pending = true;
 	channel_tally_free(&tally);
-	lcm_eventlog_destroy(log);
-	if (rc < 0) {
-		raw_recording_free(out);
-		raw_lcmlog_times_free(times);
-	} else if (times == &local_times) {
-		raw_lcmlog_times_free(times);
-	}
+	*out = r;
+	return 0;
+fail:
+	channel_tally_free(&tally);
+	raw_lcmlog_reader_close(r);
 	return rc;
+}
+
+int raw_lcmlog_reader_next(struct raw_lcmlog_reader *r, struct raw_lcmlog_sample *out, struct error_info *err)
+{
+	if (r->pending) {
+		r->pending = false;
+		*out = r->first;
+		return 1;
+	}
+	return reader_read(r, out, NULL, err);
+}
+
+void raw_lcmlog_reader_close(struct raw_lcmlog_reader *r)
+{
+	if (!r)
+		return;
+	if (r->log)
+		lcm_eventlog_destroy(r->log);
+	free(r->path);
+	free(r->channel);
+	free(r);
 }

@@ -13,6 +13,9 @@
 #include <unistd.h>
 
 #include <jansson.h>
+#include <lcm/eventlog.h>
+
+#include "headingd_raw_sample_t.h"
 
 #include "check.h"
 #include "headingd/calib/calib_file.h"
@@ -575,7 +578,7 @@ static void test_format_csv(const char *dir)
 /* Memory does not grow with the recording: replay of 400 000 rows (~45 MB of CSV; the whole
  * file in memory took ~2.2x its size, 88 MB) peaks under 40 MB (getrusage of the child; a
  * release build measures 8 MB, ASan's shadow memory and allocator add ~12 MB), and a bad line
- * at the end is still refused before anything is printed. */
+ * at the end is refused naming its line, after the headings of the blocks before it. */
 static void test_streaming_memory(const char *dir)
 {
 	char csv[512], cmd[2048];
@@ -620,9 +623,92 @@ static void test_streaming_memory(const char *dir)
 	CHECK(r.status != 0);
 	snprintf(want, sizeof(want), "%s:%zu: column my: 'zero' is not a number", csv, rows + 2);
 	CHECK_MSG(strstr(r.err, want) != NULL, "stderr '%s' lacks '%s'", r.err, want);
-	CHECK_INT_EQ(r.lines, 0);
+	/* read once, in blocks of 4096 rows (cmd_replay.c's REPLAY_BLOCK_ROWS): the bad line's
+	 * block prints nothing, the whole blocks before it are printed, each heading right */
+	const size_t printed = rows / 4096 * 4096;
+	snprintf(want, sizeof(want), "stdout has the %zu headings of the rows before", printed);
+	CHECK_MSG(strstr(r.err, want) != NULL, "stderr '%s' lacks '%s'", r.err, want);
+	CHECK_INT_EQ(r.lines, 512);   /* run_replay keeps the first 512 */
+	for (size_t i = 0; i < r.lines; i++)
+		CHECK_NEAR(num(r.objs[i], "t"), (double)i * 0.01, 1e-9);
 	run_free(&r);
+	snprintf(cmd, sizeof(cmd), "'%s' replay --input '%s' 2>/dev/null | tail -n 1",
+		 bin ? bin : HEADINGD_BINARY_DIR "/headingd", csv);
+	p = popen(cmd, "r");
+	char last[4096] = "";
+	CHECK(p != NULL);
+	if (p) {
+		CHECK(fgets(last, sizeof(last), p) != NULL);
+		pclose(p);
+	}
+	json_t *obj = json_loads(last, 0, NULL);
+	CHECK_MSG(obj != NULL, "last line not JSON: %s", last);
+	CHECK_NEAR(num(obj, "t"), (double)(printed - 1) * 0.01, 1e-9);
+	json_decref(obj);
 	unlink(csv);
+}
+
+/* An LCM log is streamed too: 400 000 raw_sample_t events (48 MB; read whole, the samples
+ * and their times took 104 bytes each, 55 MB with the array's doubling) replay under 30 MB,
+ * the issue's bound (release 8.5 MB, ASan ~20 MB),
+ * every sample in order, the NaN-magnetometer ones (1 in 1000) skipped and counted. */
+static void test_lcmlog_streaming_memory(const char *dir)
+{
+	char log_path[512], cmd[2048];
+	const size_t rows = 400000;
+
+	CHECK(rows * (sizeof(struct sample) + 2 * sizeof(int64_t)) > 30u * 1024u * 1024u);
+	snprintf(log_path, sizeof(log_path), "%s/long.lcmlog", dir);
+	lcm_eventlog_t *log = lcm_eventlog_create(log_path, "w");
+	CHECK(log != NULL);
+	if (!log)
+		return;
+	static uint8_t data[256];
+	for (size_t i = 0; i < rows; i++) {
+		headingd_raw_sample_t msg = { .utime = 1700000000000000 + (int64_t)i * 10000,
+					      .accel_mps2 = { 0.0123456, -0.0234567, 9.80665 },
+					      .mag_ut = { 20.0 + (double)(i % 1000) * 1e-4, 0.0012345, -45.123456 },
+					      .temperature_c = NAN };
+		if (i % 1000 == 999)
+			msg.mag_ut[0] = msg.mag_ut[1] = msg.mag_ut[2] = NAN;
+		int len = headingd_raw_sample_t_encode(data, 0, sizeof(data), &msg);
+		lcm_eventlog_event_t ev = { .eventnum = (int64_t)i, .timestamp = msg.utime + 500,
+					    .channellen = 10, .datalen = len, .channel = (char *)"HEADING_RAW", .data = data };
+		ev.channellen = (int32_t)strlen(ev.channel);
+		CHECK(len > 0 && lcm_eventlog_write_event(log, &ev) == 0);
+	}
+	lcm_eventlog_destroy(log);
+
+	const char *bin = getenv("HEADINGD_BIN");
+	char errpath[600];
+	snprintf(errpath, sizeof(errpath), "%s/long.err", dir);
+	snprintf(cmd, sizeof(cmd), "'%s' replay --input '%s' 2>'%s' | tail -n 1", bin ? bin : HEADINGD_BINARY_DIR "/headingd",
+		 log_path, errpath);
+	struct rusage before, after;
+	getrusage(RUSAGE_CHILDREN, &before);
+	FILE *p = popen(cmd, "r");
+	char last[4096] = "";
+	CHECK(p != NULL);
+	if (p) {
+		CHECK(fgets(last, sizeof(last), p) != NULL);
+		pclose(p);
+	}
+	getrusage(RUSAGE_CHILDREN, &after);
+	CHECK_MSG(after.ru_maxrss < 30 * 1024, "replay of a %zu-sample log peaked at %ld KiB", rows, after.ru_maxrss);
+	json_t *obj = json_loads(last, 0, NULL);
+	CHECK_MSG(obj != NULL, "last line not JSON: %s", last);
+	/* the last sample is a NaN one: the last heading is the one before it */
+	CHECK_NEAR(num(obj, "t"), 1700000000.0 + (double)(rows - 2) * 0.01, 2e-6);
+	json_decref(obj);
+	FILE *e = fopen(errpath, "r");
+	char err[4096] = "", want[200];
+	if (e) {
+		err[fread(err, 1, sizeof(err) - 1, e)] = '\0';
+		fclose(e);
+	}
+	snprintf(want, sizeof(want), "skipped %zu of %zu rows: %zu without a magnetometer", rows / 1000, rows, rows / 1000);
+	CHECK_MSG(strstr(err, want) != NULL, "stderr '%s' lacks '%s'", err, want);
+	unlink(log_path);
 }
 
 int main(void)
@@ -641,6 +727,7 @@ int main(void)
 	test_empty_sensor_rows(dir);
 	test_format_csv(dir);
 	test_streaming_memory(dir);
+	test_lcmlog_streaming_memory(dir);
 
 	char cmd[600];
 	snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);

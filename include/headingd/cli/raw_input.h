@@ -1,9 +1,10 @@
 /* raw_input: the recording `fit` and `replay` take as --input: an LCM event log (told by its
  * content, the log's sync word, not by its name) or else a raw CSV, read row by row.
  *
- * A CSV is streamed (raw_csv_reader: memory independent of its length). A log is read whole
- * by raw_lcmlog (its "no such channel" and "cut short" checks need the whole file) and then
- * handed out row by row the same way.
+ * Both are streamed, memory independent of their length: a CSV by raw_csv_reader, a log by
+ * raw_lcmlog_reader (a log without the channel is refused at open; one cut short is an error
+ * when its end is reached). A log's samples always have the accel and mag columns (the
+ * message has both fields): a sample whose vector is NaN counts as a row without it.
  *
  * From a log the raw samples are the headingd.raw_sample_t events on one channel: --channel
  * when given, else the configuration's [lcm] raw_channel (--config), else the daemon's
@@ -20,8 +21,7 @@
 
 struct raw_input {
 	struct raw_csv_reader *csv;     /* a CSV, or NULL */
-	struct raw_recording log;       /* a log's samples */
-	struct raw_lcmlog_times times;  /* and their times */
+	struct raw_lcmlog_reader *log;  /* a log, or NULL */
 	struct raw_csv_columns columns;
 	struct raw_csv_counts counts;   /* a log's, as rows are handed out */
 };
@@ -40,8 +40,6 @@ int raw_input_open(const char *path, const char *channel, const char *config_pat
 		   struct error_info *err);
 /* 1 with the next row, 0 at the end, or a negative errno with err naming FILE:LINE. */
 int raw_input_next(struct raw_input *in, struct raw_input_row *row, struct error_info *err);
-/* Back to the first row (a CSV is opened again from path, which must be the same file). */
-int raw_input_rewind(struct raw_input *in, const char *path, struct error_info *err);
 const struct raw_csv_columns *raw_input_columns(const struct raw_input *in);
 /* The rows handed out so far (all of them once next has returned 0). */
 const struct raw_csv_counts *raw_input_counts(const struct raw_input *in);
