@@ -164,6 +164,7 @@ static int parse_args(int argc, char **argv, struct fit_args *a)
 struct fit_input {
 	size_t rows;        /* rows in the file */
 	size_t kept;        /* handed to the fit */
+	size_t rows_without_mag, rows_without_accel;  /* their cells empty: skipped by that fit */
 	size_t max_samples;
 	bool subsampled;
 };
@@ -282,7 +283,12 @@ static int input_collect(const struct fit_args *a, struct sample_reservoir *res,
 			"(mx,my,mz empty)\n", a->input, counts.rows_without_mag, counts.rows);
 	if (a->accel && !cols.has_accel)
 		fprintf(stderr, "headingd fit: %s has no ax,ay,az columns: accelerometer not calibrated\n", a->input);
+	else if (a->accel && counts.rows_without_accel)
+		fprintf(stderr, "headingd fit: %s: the accelerometer fit skipped %zu of %zu rows without an "
+			"accelerometer reading (ax,ay,az empty)\n", a->input, counts.rows_without_accel, counts.rows);
 	in->rows = counts.rows;
+	in->rows_without_mag = counts.rows_without_mag;
+	in->rows_without_accel = counts.rows_without_accel;
 	in->kept = sample_reservoir_finish(res, samples);
 	in->max_samples = a->max_samples;
 	in->subsampled = sample_reservoir_subsampled(res);
@@ -341,6 +347,8 @@ int cmd_fit_main(int argc, char **argv)
 		if (o) {
 			json_object_set_new(o, "input_rows", json_integer((json_int_t)in.rows));
 			json_object_set_new(o, "subsampled", json_boolean(in.subsampled));
+			json_object_set_new(o, "rows_without_mag", json_integer((json_int_t)in.rows_without_mag));
+			json_object_set_new(o, "rows_without_accel", json_integer((json_int_t)in.rows_without_accel));
 		}
 		json_dumpf(o, stdout, JSON_COMPACT | JSON_REAL_PRECISION(10));
 		putchar('\n');

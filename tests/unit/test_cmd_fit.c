@@ -5,7 +5,9 @@
  *     5 %), and --max-residual on the command line outranks it;
  *   - a tumble through a known hard iron where every other row has its mag cells empty: the
  *     rows are skipped and counted on stderr, the fit recovers the iron (0.3 uT) and the
- *     field (0.5 %). */
+ *     field (0.5 %);
+ *   - the same with --accel and the accelerometer's cells empty on a third of the rows: the
+ *     accelerometer fit's skipped rows are counted (stderr, JSON) and its offset recovered. */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -102,6 +104,17 @@ static void sphere_point(double field_ut, const double iron_ut[3], double m[3])
 	m[2] = field_ut * z + iron_ut[2];
 }
 
+/* dir/name created with the raw CSV header (its path into path), or NULL (a failed check). */
+static FILE *csv_create(const char *name, char *path, size_t size)
+{
+	snprintf(path, size, "%s/%s", dir, name);
+	FILE *f = fopen(path, "w");
+	CHECK(f != NULL);
+	if (f)
+		fprintf(f, "t,ax,ay,az,mx,my,mz\n");
+	return f;
+}
+
 static void test_empty_mag_cells(void)
 {
 	static const double iron_ut[3] = { 12.0, -30.0, 21.0 };
@@ -111,12 +124,9 @@ static void test_empty_mag_cells(void)
 	json_error_t jerr;
 	FILE *f;
 
-	snprintf(csv, sizeof(csv), "%s/tumble.csv", dir);
-	f = fopen(csv, "w");
-	CHECK(f != NULL);
+	f = csv_create("tumble.csv", csv, sizeof(csv));
 	if (!f)
 		return;
-	fprintf(f, "t,ax,ay,az,mx,my,mz\n");
 	for (int i = 0; i < 1200; i++) {
 		double m[3];
 
@@ -147,6 +157,57 @@ static void test_empty_mag_cells(void)
 	snprintf(args, sizeof(args), "--input '%s' --output '%s/t.json'", csv, dir);
 	CHECK_INT_EQ(fit(args), 1);
 	CHECK_MSG(strstr(err_text, "tumble.csv:3: column my: '4o' is not a number") != NULL, "stderr: %s", err_text);
+}
+
+/* --accel on a tumble where the accelerometer was read on two rows of three (its cells empty
+ * on the third): the accelerometer fit skips those 400 rows and says so (stderr, JSON
+ * rows_without_accel; rows_without_mag 0) and recovers its offset (0.02 m/s^2) from the
+ * other 800; the magnetometer fit uses all 1200. */
+static void test_empty_accel_cells(void)
+{
+	static const double iron_ut[3] = { 12.0, -30.0, 21.0 };
+	static const double accel_offset_mps2[3] = { 0.15, -0.25, 0.10 };
+	const double field_ut = 48.0, g = 9.80665;
+	char csv[600], args[1800];
+	json_error_t jerr;
+	FILE *f;
+
+	f = csv_create("accel_gaps.csv", csv, sizeof(csv));
+	if (!f)
+		return;
+	for (int i = 0; i < 1200; i++) {
+		double m[3], a[3];
+
+		sphere_point(field_ut, iron_ut, m);
+		sphere_point(g, accel_offset_mps2, a);
+		if (i % 3 == 1)
+			fprintf(f, "%.3f,,,,%.6f,%.6f,%.6f\n", i * 0.01, m[0], m[1], m[2]);
+		else
+			fprintf(f, "%.3f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f\n", i * 0.01, a[0], a[1], a[2], m[0], m[1], m[2]);
+	}
+	fclose(f);
+	snprintf(args, sizeof(args), "--input '%s' --output '%s/a.json' --accel --no-align --json", csv, dir);
+	CHECK_MSG(fit(args) == 0, "stderr: %s", err_text);
+	CHECK_MSG(strstr(err_text, "the accelerometer fit skipped 400 of 1200 rows without an accelerometer reading") !=
+			  NULL, "stderr: %s", err_text);
+	CHECK_MSG(strstr(err_text, "without a magnetometer") == NULL, "stderr: %s", err_text);
+	json_t *rep = json_loads(out_text, 0, &jerr);
+	CHECK_MSG(rep != NULL, "not JSON: %s", out_text);
+	if (rep) {
+		json_t *off = json_object_get(json_object_get(rep, "accel"), "offset");
+
+		CHECK_INT_EQ(json_integer_value(json_object_get(rep, "rows_without_accel")), 400);
+		CHECK_INT_EQ(json_integer_value(json_object_get(rep, "rows_without_mag")), 0);
+		CHECK_INT_EQ(json_integer_value(json_object_get(rep, "samples")), 1200);
+		CHECK_MSG(json_array_size(off) == 3, "no accel offset: %s", out_text);
+		for (int k = 0; k < 3; k++)
+			CHECK_NEAR(json_number_value(json_array_get(off, k)), accel_offset_mps2[k], 0.02);
+		json_decref(rep);
+	}
+	/* without --accel the accelerometer's gaps are not the fit's business: nothing said */
+	snprintf(args, sizeof(args), "--input '%s' --output '%s/a.json' --no-align", csv, dir);
+	CHECK_MSG(fit(args) == 0, "stderr: %s", err_text);
+	CHECK_MSG(strstr(err_text, "accelerometer fit skipped") == NULL, "stderr: %s", err_text);
 }
 
 /* A recording longer than --max-samples: 60 000 rows of a field of 48 uT through a known hard
@@ -228,6 +289,7 @@ int main(void)
 	}
 	test_residual_limit_from_config();
 	test_empty_mag_cells();
+	test_empty_accel_cells();
 	test_subsampled();
 	snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
 	if (system(cmd) != 0)
