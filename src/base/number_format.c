@@ -7,6 +7,7 @@
  * does in round-to-nearest. Only the quotient's digits are then written. */
 #include "headingd/base/number_format.h"
 
+#include <stdbool.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <string.h>
@@ -105,30 +106,84 @@ static uint64_t scaled_round(uint64_t bits, int d)
 	return q;
 }
 
-size_t number_format_fixed(double x, int decimals, char *buf)
+/* Four digits of c (< 10000) at out: two pairs, independent of each other. */
+static void digits4_write(uint32_t c, char *out)
 {
-	uint64_t bits;
-	size_t n = 0;
+	uint32_t hi = c / 100u, lo = c % 100u;
 
-	buf[0] = '\0';
-	if (decimals < 0 || decimals > NUMBER_FORMAT_MAX_DECIMALS)
-		return 0;
-	memcpy(&bits, &x, sizeof(bits));
-	if (((bits >> 52) & 0x7ffu) == 0x7ffu || !(x < SCALED_LIMIT / (double)pow10_u64[decimals] &&
-						   x > -SCALED_LIMIT / (double)pow10_u64[decimals])) {
-		int len = snprintf(buf, NUMBER_FORMAT_FIXED_SIZE, "%.*f", decimals, x);
-		return len > 0 ? (size_t)len : 0;
+	memcpy(out, digit_pairs + hi * 2u, 2);
+	memcpy(out + 2, digit_pairs + lo * 2u, 2);
+}
+
+/* Exactly k digits of v (v < 10^k), zero-padded: a fraction's digits, whose count is known.
+ * Cut into groups of four from the right, so that only one division per group is in the
+ * chain from v to the last digit (a division per pair made a chain of five for 9 decimals). */
+static void digits_write_exact(uint64_t v, size_t k, char *out)
+{
+	char *p = out + k;
+
+	for (; k >= 4; k -= 4) {
+		p -= 4;
+		digits4_write((uint32_t)(v % 10000u), p);
+		v /= 10000u;
 	}
+	uint32_t w = (uint32_t)v;   /* fewer than four digits left */
+	if (k >= 2) {
+		p -= 2;
+		memcpy(p, digit_pairs + (w % 100u) * 2u, 2);
+		w /= 100u;
+		k -= 2;
+	}
+	if (k)
+		*--p = (char)('0' + w);
+}
+
+/* The fast path for a finite x within the limit. Inlined with decimals a constant (the
+ * callers' usual 6 and 9), the divisions by 10^decimals become multiplications. */
+static inline size_t fixed_write(uint64_t bits, int decimals, char *buf)
+{
 	uint64_t q = scaled_round(bits, decimals);
 	uint64_t unit = pow10_u64[decimals];
+	size_t n = 0;
 
 	if (bits >> 63)
 		buf[n++] = '-';
 	n += digits_write(q / unit, 1, buf + n);
 	if (decimals > 0) {
 		buf[n++] = '.';
-		n += digits_write(q % unit, (size_t)decimals, buf + n);
+		digits_write_exact(q % unit, (size_t)decimals, buf + n);
+		n += (size_t)decimals;
 	}
 	buf[n] = '\0';
 	return n;
+}
+
+/* |x| * 10^decimals below SCALED_LIMIT (NaN fails too). */
+static inline bool fixed_in_range(double x, int decimals)
+{
+	double limit = SCALED_LIMIT / (double)pow10_u64[decimals];
+
+	return x < limit && x > -limit;
+}
+
+size_t number_format_fixed(double x, int decimals, char *buf)
+{
+	uint64_t bits;
+
+	buf[0] = '\0';
+	if (decimals < 0 || decimals > NUMBER_FORMAT_MAX_DECIMALS)
+		return 0;
+	memcpy(&bits, &x, sizeof(bits));
+	if (!fixed_in_range(x, decimals)) {   /* large, infinite or NaN: printf's business */
+		int len = snprintf(buf, NUMBER_FORMAT_FIXED_SIZE, "%.*f", decimals, x);
+		return len > 0 ? (size_t)len : 0;
+	}
+	switch (decimals) {
+	case 6:
+		return fixed_write(bits, 6, buf);
+	case 9:
+		return fixed_write(bits, 9, buf);
+	default:
+		return fixed_write(bits, decimals, buf);
+	}
 }

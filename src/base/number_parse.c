@@ -15,57 +15,71 @@ static const double pow10_exact[23] = {
 
 #define MANTISSA_EXACT_MAX (1ull << 53)
 
-/* Digits from s[*i] on into *d: how many (leading zeros count, and leave *d at 0). */
-static int digits_read(const char *s, size_t n, size_t *i, uint64_t *d)
-{
-	size_t start = *i;
-	uint64_t v = *d;
+/* A run of digits: where it ends, and the value so far. */
+struct digit_run {
+	const char *end;
+	uint64_t value;
+};
 
-	while (*i < n && (unsigned)(s[*i] - '0') < 10u && *i - start < 20) {
-		v = v * 10u + (uint64_t)(s[*i] - '0');
-		(*i)++;
+/* Digits from p on (to at most end, and at most 20 of them) appended to value (leading zeros
+ * count, and leave it at 0). Index and value stay in locals: through pointers, every char
+ * read (which may alias any store) kept them in memory. */
+static inline struct digit_run digits_read(const char *p, const char *end, uint64_t value)
+{
+	const char *limit = end - p > 20 ? p + 20 : end;
+
+	while (p < limit && (unsigned)(*p - '0') < 10u) {
+		value = value * 10u + (uint64_t)(*p - '0');
+		p++;
 	}
-	*d = v;
-	return (int)(*i - start);
+	return (struct digit_run){ p, value };
+}
+
+size_t number_parse_prefix(const char *s, size_t n, double *out)
+{
+	const char *p = s, *end = s + n;
+	bool negative = false;
+	int scale = 0;         /* decimal exponent of the last digit */
+
+	if (p < end && (*p == '-' || *p == '+'))
+		negative = *p++ == '-';
+	struct digit_run run = digits_read(p, end, 0);
+	long digits = run.end - p;
+	p = run.end;
+	if (p < end && *p == '.') {
+		run = digits_read(p + 1, end, run.value);
+		scale = -(int)(run.end - (p + 1));
+		digits -= scale;
+		p = run.end;
+	}
+	/* 19 digits always fit in 64 bits; more (leading zeros or not) are strtod's business */
+	if (digits == 0 || digits > 19)
+		return 0;
+	uint64_t d = run.value;
+	if (p < end && (*p == 'e' || *p == 'E')) {
+		bool exp_negative = false;
+
+		p++;
+		if (p < end && (*p == '-' || *p == '+'))
+			exp_negative = *p++ == '-';
+		struct digit_run e = digits_read(p, end, 0);
+		if (e.end == p || e.end - p > 4)
+			return 0;
+		scale += exp_negative ? -(int)e.value : (int)e.value;
+		p = e.end;
+	}
+	if (d > MANTISSA_EXACT_MAX || (d != 0 && (scale < -22 || scale > 22)))
+		return 0;
+	if (out) {
+		double v = (double)d;
+		if (d != 0)
+			v = scale < 0 ? v / pow10_exact[-scale] : v * pow10_exact[scale];
+		*out = negative ? -v : v;
+	}
+	return (size_t)(p - s);
 }
 
 bool number_parse_fast(const char *s, size_t n, double *out)
 {
-	size_t i = 0;
-	bool negative = false;
-	uint64_t d = 0;
-	int scale = 0;         /* decimal exponent of d's last digit */
-
-	if (i < n && (s[i] == '-' || s[i] == '+'))
-		negative = s[i++] == '-';
-	int int_digits = digits_read(s, n, &i, &d), frac_digits = 0;
-	if (i < n && s[i] == '.') {
-		i++;
-		frac_digits = digits_read(s, n, &i, &d);
-		scale = -frac_digits;
-	}
-	/* 19 digits always fit in 64 bits; more (leading zeros or not) are strtod's business */
-	if (int_digits + frac_digits == 0 || int_digits + frac_digits > 19)
-		return false;
-	if (i < n && (s[i] == 'e' || s[i] == 'E')) {
-		bool exp_negative = false;
-		uint64_t e = 0;
-
-		i++;
-		if (i < n && (s[i] == '-' || s[i] == '+'))
-			exp_negative = s[i++] == '-';
-		int exp_digits = digits_read(s, n, &i, &e);
-		if (exp_digits == 0 || exp_digits > 4)
-			return false;
-		scale += exp_negative ? -(int)e : (int)e;
-	}
-	if (i != n || d > MANTISSA_EXACT_MAX || (d != 0 && (scale < -22 || scale > 22)))
-		return false;
-	if (!out)   /* only asked whether it converts */
-		return true;
-	double v = (double)d;
-	if (d != 0)
-		v = scale < 0 ? v / pow10_exact[-scale] : v * pow10_exact[scale];
-	*out = negative ? -v : v;
-	return true;
+	return n > 0 && number_parse_prefix(s, n, out) == n;
 }

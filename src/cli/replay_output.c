@@ -16,50 +16,55 @@ struct line {
 	bool first;
 };
 
-static void put(struct line *l, const char *s)
+static void put_n(struct line *l, const char *s, size_t n)
 {
-	size_t n = strlen(s);
-
 	memcpy(l->buf + l->len, s, n);
 	l->len += n;
 }
 
-/* The separator and, in JSON, the key. */
-static void key(struct line *l, const char *name)
+static void put(struct line *l, const char *s)
+{
+	put_n(l, s, strlen(s));
+}
+
+/* The separator and, in JSON, the key (its length known: KEY passes a literal's). */
+static void key_n(struct line *l, const char *name, size_t n)
 {
 	if (!l->first)
 		l->buf[l->len++] = ',';
 	l->first = false;
 	if (l->format == REPLAY_FORMAT_JSON) {
-		size_t n = strlen(name);   /* a literal: the compiler knows its length once inlined */
-
 		l->buf[l->len] = '"';
 		memcpy(l->buf + l->len + 1, name, n);
 		memcpy(l->buf + l->len + 1 + n, "\":", 2);
 		l->len += n + 3;
 	}
 }
+#define KEY(name) name, sizeof(name) - 1
 
-static void number(struct line *l, const char *name, double v, int decimals)
+static void number(struct line *l, const char *name, size_t name_len, double v, int decimals)
 {
-	key(l, name);
+	key_n(l, name, name_len);
 	if (isfinite(v))
 		l->len += number_format_fixed(v, decimals, l->buf + l->len);
 	else if (l->format == REPLAY_FORMAT_JSON)
-		put(l, "null");
+		put_n(l, "null", 4);
 }
 
-static void boolean(struct line *l, const char *name, bool v)
+static void boolean(struct line *l, const char *name, size_t name_len, bool v)
 {
-	key(l, name);
-	put(l, v ? "true" : "false");
+	key_n(l, name, name_len);
+	if (v)
+		put_n(l, "true", 4);
+	else
+		put_n(l, "false", 5);
 }
 
 static void reject_list(struct line *l, unsigned reject)
 {
 	bool json = l->format == REPLAY_FORMAT_JSON, any = false;
 
-	key(l, "reject");
+	key_n(l, KEY("reject"));
 	if (json)
 		l->buf[l->len++] = '[';
 	for (unsigned bit = 0; bit < HEADING_REJECT_COUNT; bit++) {
@@ -110,24 +115,24 @@ size_t replay_output_line(enum replay_format format, const struct heading_output
 
 	if (format == REPLAY_FORMAT_JSON)
 		buf[l.len++] = '{';
-	number(&l, "t", out->t_s, REPLAY_OUTPUT_TIME_DECIMALS);
-	number(&l, "heading_mag", out->heading_mag_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
-	number(&l, "heading_true", out->heading_true_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
-	number(&l, "heading_grid", out->heading_grid_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
-	number(&l, "declination", out->declination_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
-	number(&l, "convergence", out->convergence_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
-	number(&l, "pitch", out->pitch_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
-	number(&l, "roll", out->roll_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
-	number(&l, "field", out->field_ut, REPLAY_OUTPUT_FIELD_DECIMALS);
-	number(&l, "dip", out->dip_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
-	boolean(&l, "valid", out->valid);
+	number(&l, KEY("t"), out->t_s, REPLAY_OUTPUT_TIME_DECIMALS);
+	number(&l, KEY("heading_mag"), out->heading_mag_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+	number(&l, KEY("heading_true"), out->heading_true_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+	number(&l, KEY("heading_grid"), out->heading_grid_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+	number(&l, KEY("declination"), out->declination_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+	number(&l, KEY("convergence"), out->convergence_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+	number(&l, KEY("pitch"), out->pitch_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+	number(&l, KEY("roll"), out->roll_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+	number(&l, KEY("field"), out->field_ut, REPLAY_OUTPUT_FIELD_DECIMALS);
+	number(&l, KEY("dip"), out->dip_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+	boolean(&l, KEY("valid"), out->valid);
 	reject_list(&l, out->reject);
-	number(&l, "age", out->age_s, REPLAY_OUTPUT_TIME_DECIMALS);
-	boolean(&l, "declination_flagged", out->declination_flagged);
+	number(&l, KEY("age"), out->age_s, REPLAY_OUTPUT_TIME_DECIMALS);
+	boolean(&l, KEY("declination_flagged"), out->declination_flagged);
 	if (truth) {
-		number(&l, "true_heading_mag", truth->heading_mag_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
-		number(&l, "true_pitch", truth->pitch_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
-		number(&l, "true_roll", truth->roll_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+		number(&l, KEY("true_heading_mag"), truth->heading_mag_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+		number(&l, KEY("true_pitch"), truth->pitch_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
+		number(&l, KEY("true_roll"), truth->roll_deg, REPLAY_OUTPUT_ANGLE_DECIMALS);
 	}
 	if (format == REPLAY_FORMAT_JSON)
 		buf[l.len++] = '}';

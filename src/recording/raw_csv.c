@@ -241,6 +241,18 @@ static int grow(struct raw_recording *out, size_t *capacity, struct error_info *
 	return 0;
 }
 
+/* Columns whose every plain decimal is a good value (parse_number takes it as is). */
+static bool column_plain_number(int col)
+{
+	switch (col) {
+	case COL_T: case COL_AX: case COL_AY: case COL_AZ: case COL_MX: case COL_MY: case COL_MZ:
+	case COL_TRUE_HEADING: case COL_TRUE_PITCH: case COL_TRUE_ROLL: case COL_SPEED: case COL_YAW_RATE:
+		return true;
+	default:
+		return false;
+	}
+}
+
 static int parse_row(const char *s, size_t n, const char *name, unsigned long lineno, const struct header *h,
 		     bool convert, double values[COL_KNOWN_COUNT], struct error_info *err)
 {
@@ -249,12 +261,28 @@ static int parse_row(const char *s, size_t n, const char *name, unsigned long li
 	bool more = true;
 	size_t column = 0;
 
-	while (next_field(&s, &n, &more, &field, &flen)) {
+	for (;;) {
+		/* the recorder's fields, a plain decimal right up to the comma, in one scan: what
+		 * next_field, trim and parse_number would make of them, without the three passes */
+		int col = column < h->columns ? h->map[column] : COL_IGNORED;
+		size_t used = more && column_plain_number(col) ? number_parse_prefix(s, n, convert ? &values[col] : NULL)
+							       : 0;
+		if (used && (used == n || s[used] == ',')) {
+			if (!convert)
+				values[col] = 0.0;
+			column++;
+			more = used < n;
+			s += used + more;
+			n -= used + more;
+			continue;
+		}
+		if (!next_field(&s, &n, &more, &field, &flen))
+			break;
 		if (column == h->columns)
 			return error_info_set(err, -EINVAL,
 					      "%s:%lu: more fields than the header's %zu columns; check for a "
 					      "stray comma", name, lineno, h->columns);
-		int col = h->map[column++];
+		col = h->map[column++];
 		if (col == COL_IGNORED)
 			continue;
 		int rc = parse_number(field, flen, col, name, lineno, convert, &values[col], err);

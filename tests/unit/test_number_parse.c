@@ -92,6 +92,21 @@ int main(void)
 	      !number_parse_fast(" 1", 2, &v) && !number_parse_fast("9007199254740993", 16, &v) && v == 42.0);
 	/* n bounds the text: the rest of a CSV line is not read */
 	CHECK(number_parse_fast("2.5,7", 3, &v) && v == 2.5);
+	/* digits are read eight and four at a time: random texts of digits and their neighbours
+	 * in ASCII ('/' 0x2F, ':' 0x3A, and bytes that differ from a digit in one bit), every
+	 * length to 24, so that a non-digit sits at each place of a group; an accepted text must
+	 * still be strtod's whole text and bits */
+	static const char alphabet[] = "0123456789012345678901234567890123456789/:.-e\x10\xb0pqy";
+	unsigned long random_converted = converted;
+	for (int i = 0; i < 300000; i++) {
+		size_t len = 1 + rng_next() % 24;
+		for (size_t k = 0; k < len; k++)
+			text[k] = alphabet[rng_next() % (sizeof(alphabet) - 1)];
+		text[len] = '\0';
+		compare(text);
+	}
+	CHECK_MSG(converted - random_converted > 30000, "only %lu random texts converted", converted - random_converted);
+	CHECK_INT_EQ(wrong, 0);
 	printf("%lu converted, %lu declined\n", converted, declined);
 	return check_exit();
 }

@@ -16,5 +16,10 @@
  * is not a plain decimal in the exact range (then *out is untouched). out NULL: only whether
  * it would convert (a checking pass, without the conversion's division). */
 bool number_parse_fast(const char *s, size_t n, double *out);
+/* The same for the number at the start of s[0..n): the length of the longest text of the
+ * grammar there, with its value in *out (out NULL: not converted); the caller judges what
+ * follows (a CSV's comma). 0 when there is none or it is outside the exact range (*out then
+ * untouched): the caller asks strtod about the whole field. */
+size_t number_parse_prefix(const char *s, size_t n, double *out);
 
 #endif
