@@ -79,9 +79,50 @@ static void stream_check(const char *text, size_t len)
 	unlink(path);
 }
 
+/* A field that is a plain decimal right up to its comma is parsed in one scan, any other
+ * through the general path (split, trim, parse): the same text with a space after every
+ * comma and newline (which trimming removes, and which sends every field the general way)
+ * gives the same rows bit for bit, or the same error. */
+static unsigned long padded_compared, padded_differed;
+
+static void padded_check(const char *text, size_t len)
+{
+	char *padded = malloc(2 * len + 1);
+	size_t n = 0;
+
+	if (!padded)
+		return;
+	for (size_t i = 0; i < len; i++) {
+		padded[n++] = text[i];
+		if (text[i] == ',' || text[i] == '\n')
+			padded[n++] = ' ';
+	}
+	struct raw_recording a, b;
+	struct error_info ea, eb;
+	int ra = raw_csv_parse(text, len, "x.csv", &a, &ea), rb = raw_csv_parse(padded, n, "x.csv", &b, &eb);
+	bool same = ra == rb;
+	if (same && ra == 0) {
+		same = a.count == b.count && a.has_truth == b.has_truth && a.has_motion == b.has_motion &&
+		       a.rows_without_accel == b.rows_without_accel && a.rows_without_mag == b.rows_without_mag;
+		for (size_t i = 0; same && i < a.count; i++)
+			same = !memcmp(&a.samples[i], &b.samples[i], sizeof(a.samples[i])) &&
+			       (!a.has_truth || !memcmp(&a.truth[i], &b.truth[i], sizeof(a.truth[i]))) &&
+			       (!a.has_motion || !memcmp(&a.motion[i], &b.motion[i], sizeof(a.motion[i])));
+	} else if (same) {
+		same = !strcmp(ea.text, eb.text);
+	}
+	padded_compared++;
+	if (!same && padded_differed++ < 10)
+		fprintf(stderr, "padded text differs: %d '%s' vs %d '%s'\n", ra, ra ? ea.text : "", rb, rb ? eb.text : "");
+	raw_recording_free(&a);
+	raw_recording_free(&b);
+	free(padded);
+}
+
 static int parse(const char *text, struct raw_recording *rec, struct error_info *err)
 {
 	stream_check(text, strlen(text));
+	padded_check(text, strlen(text));
 	return raw_csv_parse(text, strlen(text), "x.csv", rec, err);
 }
 
@@ -310,6 +351,7 @@ static void test_mutations(void)
 		struct raw_recording rec;
 		struct error_info err;
 		stream_check(buf, n);
+		padded_check(buf, n);
 		int rc = raw_csv_parse(buf, n, "x.csv", &rec, &err);
 		if (rc == 0) {
 			accepted++;
@@ -541,6 +583,8 @@ int main(void)
 	test_write_read_roundtrip();
 	test_shared_recordings();
 	test_size_bound();
+	CHECK_MSG(padded_compared > 3000 && padded_differed == 0, "%lu of %lu texts differ from the same with spaces "
+		  "after the commas", padded_differed, padded_compared);
 	CHECK_MSG(stream_compared > 3000 && stream_differed == 0, "%lu of %lu texts differ between the stream and "
 		  "the whole-text parser", stream_differed, stream_compared);
 	return check_exit();
