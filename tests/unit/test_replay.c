@@ -651,7 +651,8 @@ static void test_streaming_memory(const char *dir)
 /* An LCM log is streamed too: 400 000 raw_sample_t events (48 MB; read whole, the samples
  * and their times took 104 bytes each, 55 MB with the array's doubling) replay under 30 MB,
  * the issue's bound (release 8.5 MB, ASan ~20 MB),
- * every sample in order, the NaN-magnetometer ones (1 in 1000) skipped and counted. */
+ * every sample in order, the NaN-magnetometer ones (1 in 1000) skipped and counted; fit
+ * reads all of it in the same bound. */
 static void test_lcmlog_streaming_memory(const char *dir)
 {
 	char log_path[512], cmd[2048];
@@ -707,6 +708,23 @@ static void test_lcmlog_streaming_memory(const char *dir)
 		fclose(e);
 	}
 	snprintf(want, sizeof(want), "skipped %zu of %zu rows: %zu without a magnetometer", rows / 1000, rows, rows / 1000);
+	CHECK_MSG(strstr(err, want) != NULL, "stderr '%s' lacks '%s'", err, want);
+
+	/* fit reads the same log through (its verdict on a motionless log is not the point) */
+	snprintf(cmd, sizeof(cmd), "'%s' fit --input '%s' --output '%s/long.cal.json' --max-samples 5000 >/dev/null 2>'%s'",
+		 bin ? bin : HEADINGD_BINARY_DIR "/headingd", log_path, dir, errpath);
+	CHECK(system(cmd) != -1);
+	getrusage(RUSAGE_CHILDREN, &after);
+	CHECK_MSG(after.ru_maxrss < 30 * 1024, "fit of a %zu-sample log peaked at %ld KiB", rows, after.ru_maxrss);
+	e = fopen(errpath, "r");
+	err[0] = '\0';
+	if (e) {
+		err[fread(err, 1, sizeof(err) - 1, e)] = '\0';
+		fclose(e);
+	}
+	snprintf(want, sizeof(want), "skipped %zu of %zu rows without a magnetometer", rows / 1000, rows);
+	CHECK_MSG(strstr(err, want) != NULL, "stderr '%s' lacks '%s'", err, want);
+	snprintf(want, sizeof(want), "%zu rows, more than --max-samples 5000", rows);
 	CHECK_MSG(strstr(err, want) != NULL, "stderr '%s' lacks '%s'", err, want);
 	unlink(log_path);
 }
