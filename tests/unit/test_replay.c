@@ -113,14 +113,17 @@ static void run_replay(const char *args, struct run *r)
 	CHECK(p != NULL);
 	if (!p)
 		return;
+	/* the first 512 lines are kept; the rest only drained (parsing hundreds of thousands of
+	 * them grew this process, whose size its next popen child inherits until it execs, into
+	 * the children's ru_maxrss under ASan) */
 	while (fgets(line, sizeof(line), p)) {
+		if (r->lines == 512)
+			continue;
 		json_error_t jerr;
 		json_t *obj = json_loads(line, 0, &jerr);
 		CHECK_MSG(obj != NULL, "not JSON: %s", line);
-		if (obj && r->lines < 512)
+		if (obj)
 			r->objs[r->lines++] = obj;
-		else
-			json_decref(obj);
 	}
 	int st = pclose(p);
 	r->status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
@@ -683,8 +686,11 @@ static void test_lcmlog_streaming_memory(const char *dir)
 	const char *bin = getenv("HEADINGD_BIN");
 	char errpath[600];
 	snprintf(errpath, sizeof(errpath), "%s/long.err", dir);
-	snprintf(cmd, sizeof(cmd), "'%s' replay --input '%s' 2>'%s' | tail -n 1", bin ? bin : HEADINGD_BINARY_DIR "/headingd",
-		 log_path, errpath);
+	/* liblcm allocates each event it reads and the reader frees it: an ASan build's quarantine
+	 * of freed memory (up to 256 MB) would be measured instead of what the reader holds */
+	const char *asan = "ASAN_OPTIONS=\"${ASAN_OPTIONS:+$ASAN_OPTIONS:}quarantine_size_mb=1\"";
+	snprintf(cmd, sizeof(cmd), "%s '%s' replay --input '%s' 2>'%s' | tail -n 1", asan,
+		 bin ? bin : HEADINGD_BINARY_DIR "/headingd", log_path, errpath);
 	struct rusage before, after;
 	getrusage(RUSAGE_CHILDREN, &before);
 	FILE *p = popen(cmd, "r");
@@ -711,8 +717,8 @@ static void test_lcmlog_streaming_memory(const char *dir)
 	CHECK_MSG(strstr(err, want) != NULL, "stderr '%s' lacks '%s'", err, want);
 
 	/* fit reads the same log through (its verdict on a motionless log is not the point) */
-	snprintf(cmd, sizeof(cmd), "'%s' fit --input '%s' --output '%s/long.cal.json' --max-samples 5000 >/dev/null 2>'%s'",
-		 bin ? bin : HEADINGD_BINARY_DIR "/headingd", log_path, dir, errpath);
+	snprintf(cmd, sizeof(cmd), "%s '%s' fit --input '%s' --output '%s/long.cal.json' --max-samples 5000 >/dev/null "
+		 "2>'%s'", asan, bin ? bin : HEADINGD_BINARY_DIR "/headingd", log_path, dir, errpath);
 	CHECK(system(cmd) != -1);
 	getrusage(RUSAGE_CHILDREN, &after);
 	CHECK_MSG(after.ru_maxrss < 30 * 1024, "fit of a %zu-sample log peaked at %ld KiB", rows, after.ru_maxrss);

@@ -1,7 +1,8 @@
 /* bench_replay: the cost of `headingd replay` and `headingd fit` (prints numbers; not a test).
  *
- *   bench_replay [--bin HEADINGD] [--rows N[,N...]] [--fit-only] [--replay-only]
+ *   bench_replay [--bin HEADINGD] [--rows N[,N...]] [--fit-only] [--replay-only] [--no-lcmlog]
  *   bench_replay --generate N PATH     (only write the N-row CSV, for comparing builds)
+ *   bench_replay --generate-lcmlog N PATH   (the same samples as an LCM log)
  *
  * Replay: for each row count (default 100000,1000000,10000000) a raw CSV with ground truth
  * is generated from the simulator's world model (sim_world_at: a driving robot at 100 Hz,
@@ -9,9 +10,10 @@
  * then `headingd replay` (JSON and --format csv, stdout to /dev/null) and `headingd fit`
  * run on it as child processes (stdout and stderr to /dev/null; a failure shows as its exit
  * status): wall time, samples/s and the child's peak RSS (getrusage of the reaped child).
- * The file is deleted afterwards. samples/s includes the process start (~8 ms) and replay's
- * two passes over a CSV (the checking pass, then the replay). One recording scenario for
- * the throughput; the fit's scenarios below vary the field.
+ * The same samples are also written as an LCM log (headingd.raw_sample_t on HEADING_RAW,
+ * as the daemon publishes them) and replayed. The files are deleted afterwards. samples/s
+ * includes the process start (~8 ms); replay reads its input once. One recording scenario
+ * for the throughput; the fit's scenarios below vary the field.
  * Fit: calib_pipeline_run in this process on 1 k / 10 k / 100 k samples of a tumble at
  * 25 uT/-65 deg, 42 uT/-13 deg and 51 uT/66 deg (hard and soft iron), with and without the
  * alignment, the median of 5 runs (3 at 100 k) in ms. */
@@ -31,6 +33,10 @@
 #include "headingd/recording/raw_csv.h"
 #include "headingd/sim/sim_world.h"
 
+#include <lcm/eventlog.h>
+
+#include "headingd_raw_sample_t.h"
+
 static double now_s(void)
 {
 	struct timespec ts;
@@ -47,9 +53,30 @@ static void field_set(struct sim_params *p, double total_ut, double dip_deg)
 	p->earth_field_ned_ut[2] = total_ut * sin(dip_deg * RAD_PER_DEG);
 }
 
+/* The recording's i-th row: a driving robot at 100 Hz, 51 uT / 66 deg, hard iron. */
+static void recording_row(long i, struct sample *s, struct raw_truth *truth)
+{
+	static struct sim_params p;
+	static bool ready;
+	struct sim_world_state st;
+
+	if (!ready) {
+		sim_params_defaults(&p);
+		p.motion = SIM_MOTION_DRIVE;
+		field_set(&p, 51.0, 66.0);
+		p.hard_iron_ut[0] = 12.0;
+		p.hard_iron_ut[1] = -8.0;
+		ready = true;
+	}
+	sim_world_at(&p, (double)i * 0.01, &st);
+	*s = (struct sample){ .t_s = st.t_s, .has_accel = true, .has_mag = true };
+	memcpy(s->accel_mps2, st.accel_mps2, sizeof(s->accel_mps2));
+	memcpy(s->mag_ut, st.mag_ut, sizeof(s->mag_ut));
+	*truth = (struct raw_truth){ st.heading_deg, st.pitch_deg, st.roll_deg };
+}
+
 static int csv_generate(const char *path, long rows)
 {
-	struct sim_params p;
 	FILE *f = fopen(path, "w");
 	static char buf[1 << 20];
 
@@ -58,22 +85,12 @@ static int csv_generate(const char *path, long rows)
 		return -1;
 	}
 	setvbuf(f, buf, _IOFBF, sizeof(buf));
-	sim_params_defaults(&p);
-	p.motion = SIM_MOTION_DRIVE;
-	field_set(&p, 51.0, 66.0);
-	p.hard_iron_ut[0] = 12.0;
-	p.hard_iron_ut[1] = -8.0;
 	raw_csv_write_header(f, true);
 	for (long i = 0; i < rows; i++) {
-		struct sim_world_state st;
-		struct sample s = { 0 };
+		struct sample s;
 		struct raw_truth truth;
 
-		sim_world_at(&p, (double)i * 0.01, &st);
-		s.t_s = st.t_s;
-		memcpy(s.accel_mps2, st.accel_mps2, sizeof(s.accel_mps2));
-		memcpy(s.mag_ut, st.mag_ut, sizeof(s.mag_ut));
-		truth = (struct raw_truth){ st.heading_deg, st.pitch_deg, st.roll_deg };
+		recording_row(i, &s, &truth);
 		if (raw_csv_write_row(f, &s, &truth) < 0)
 			break;
 	}
@@ -83,6 +100,41 @@ static int csv_generate(const char *path, long rows)
 		return -1;
 	}
 	return 0;
+}
+
+/* The same rows as headingd.raw_sample_t events on HEADING_RAW, 1 ms after their utime. */
+static int lcmlog_generate(const char *path, long rows)
+{
+	lcm_eventlog_t *log = lcm_eventlog_create(path, "w");
+	uint8_t data[256];
+	int rc = 0;
+
+	if (!log) {
+		fprintf(stderr, "bench_replay: cannot create %s: %s\n", path, strerror(errno));
+		return -1;
+	}
+	for (long i = 0; i < rows && rc == 0; i++) {
+		struct sample s;
+		struct raw_truth truth;
+		headingd_raw_sample_t msg = { .temperature_c = NAN };
+
+		recording_row(i, &s, &truth);
+		msg.utime = 1700000000000000 + (int64_t)llround(s.t_s * 1e6);
+		memcpy(msg.accel_mps2, s.accel_mps2, sizeof(msg.accel_mps2));
+		memcpy(msg.mag_ut, s.mag_ut, sizeof(msg.mag_ut));
+		int len = headingd_raw_sample_t_encode(data, 0, sizeof(data), &msg);
+		lcm_eventlog_event_t ev = { .eventnum = i, .timestamp = msg.utime + 1000, .channellen = 11,
+					    .datalen = len, .channel = (char *)"HEADING_RAW", .data = data };
+		rc = len > 0 ? lcm_eventlog_write_event(log, &ev) : -1;
+	}
+	if (rc == 0 && (fflush(log->f) != 0 || ferror(log->f)))
+		rc = -1;
+	lcm_eventlog_destroy(log);
+	if (rc != 0) {
+		fprintf(stderr, "bench_replay: writing %s failed (disk full?)\n", path);
+		unlink(path);
+	}
+	return rc;
 }
 
 /* Run argv with stdout to /dev/null; wall seconds and the child's peak RSS in MB. */
@@ -115,10 +167,21 @@ static int run_child(const char *const argv[], double *wall_s, double *rss_mb)
 	return 0;
 }
 
-static void bench_replay_rows(const char *bin, long rows)
+/* One command's line of the table: wall time, rate and the child's peak RSS. */
+static void bench_line(const char *what, const char *const argv[], long rows, const char *unit)
+{
+	double wall, rss;
+
+	if (run_child(argv, &wall, &rss) == 0)
+		printf("%-12s %9ld rows  %7.2f s  %10.0f %-10s max RSS %6.1f MB\n", what, rows, wall,
+		       (double)rows / wall, unit, rss);
+	fflush(stdout);
+}
+
+static void bench_replay_rows(const char *bin, long rows, bool lcmlog)
 {
 	char path[128], cal[160];
-	double t0 = now_s(), wall, rss;
+	double t0 = now_s();
 
 	snprintf(path, sizeof(path), "/tmp/bench_replay_%d_%ld.csv", (int)getpid(), rows);
 	snprintf(cal, sizeof(cal), "%s.cal.json", path);
@@ -126,18 +189,22 @@ static void bench_replay_rows(const char *bin, long rows)
 		return;
 	fprintf(stderr, "  (generated %ld rows in %.1f s)\n", rows, now_s() - t0);
 	const char *json[] = { bin, "replay", "--input", path, NULL };
-	if (run_child(json, &wall, &rss) == 0)
-		printf("replay json  %9ld rows  %7.2f s  %10.0f samples/s  max RSS %6.1f MB\n", rows, wall,
-		       (double)rows / wall, rss);
+	bench_line("replay json", json, rows, "samples/s");
 	const char *csv[] = { bin, "replay", "--input", path, "--format", "csv", NULL };
-	if (run_child(csv, &wall, &rss) == 0)
-		printf("replay csv   %9ld rows  %7.2f s  %10.0f samples/s  max RSS %6.1f MB\n", rows, wall,
-		       (double)rows / wall, rss);
+	bench_line("replay csv", csv, rows, "samples/s");
 	const char *fit[] = { bin, "fit", "--input", path, "--output", cal, NULL };
-	if (run_child(fit, &wall, &rss) == 0)
-		printf("fit          %9ld rows  %7.2f s  %10.0f rows/s     max RSS %6.1f MB\n", rows, wall,
-		       (double)rows / wall, rss);
-	fflush(stdout);
+	bench_line("fit", fit, rows, "rows/s");
+	unlink(path);
+	unlink(cal);
+	if (!lcmlog)
+		return;
+	snprintf(path, sizeof(path), "/tmp/bench_replay_%d_%ld.lcmlog", (int)getpid(), rows);
+	t0 = now_s();
+	if (lcmlog_generate(path, rows) < 0)
+		return;
+	fprintf(stderr, "  (generated a %ld-event log in %.1f s)\n", rows, now_s() - t0);
+	bench_line("replay log", json, rows, "samples/s");
+	bench_line("fit log", fit, rows, "rows/s");
 	unlink(path);
 	unlink(cal);
 }
@@ -213,7 +280,7 @@ int main(int argc, char **argv)
 {
 	const char *bin = HEADINGD_SOURCE_DIR "/build/headingd";
 	const char *rows = "100000,1000000,10000000";
-	bool replay = true, fit = true;
+	bool replay = true, fit = true, lcmlog = true;
 
 	for (int i = 1; i < argc; i++) {
 		if (!strcmp(argv[i], "--bin") && i + 1 < argc)
@@ -222,13 +289,18 @@ int main(int argc, char **argv)
 			rows = argv[++i];
 		else if (!strcmp(argv[i], "--generate") && i + 2 < argc)
 			return csv_generate(argv[i + 2], atol(argv[i + 1])) < 0;
+		else if (!strcmp(argv[i], "--generate-lcmlog") && i + 2 < argc)
+			return lcmlog_generate(argv[i + 2], atol(argv[i + 1])) < 0;
+		else if (!strcmp(argv[i], "--no-lcmlog"))
+			lcmlog = false;
 		else if (!strcmp(argv[i], "--fit-only"))
 			replay = false;
 		else if (!strcmp(argv[i], "--replay-only"))
 			fit = false;
 		else {
 			fprintf(stderr, "usage: bench_replay [--bin HEADINGD] [--rows N[,N...]] [--fit-only] "
-					"[--replay-only]\n       bench_replay --generate N PATH\n");
+					"[--replay-only] [--no-lcmlog]\n       bench_replay --generate N PATH\n"
+					"       bench_replay --generate-lcmlog N PATH\n");
 			return 2;
 		}
 	}
@@ -241,7 +313,7 @@ int main(int argc, char **argv)
 				fprintf(stderr, "bench_replay: --rows '%s': give row counts like 100000,1000000\n", rows);
 				return 2;
 			}
-			bench_replay_rows(bin, n);
+			bench_replay_rows(bin, n, lcmlog);
 			r = *end == ',' ? end + 1 : end;
 		}
 	}
