@@ -9,7 +9,9 @@
  * datasheet noise, field 51 uT / dip 66 deg; %.9g as `headingd record` writes) into /tmp,
  * then `headingd replay` (JSON and --format csv, stdout to /dev/null) and `headingd fit`
  * run on it as child processes (stdout and stderr to /dev/null; a failure shows as its exit
- * status): wall time, samples/s and the child's peak RSS (getrusage of the reaped child).
+ * status): wall time, samples/s, the child's CPU time and samples per CPU second (on a
+ * shared machine wall time also measures the others' load) and its peak RSS (getrusage of
+ * the reaped child).
  * The same samples are also written as an LCM log (headingd.raw_sample_t on HEADING_RAW,
  * as the daemon publishes them) and replayed. The files are deleted afterwards. samples/s
  * includes the process start (~8 ms); replay reads its input once. One recording scenario
@@ -137,8 +139,9 @@ static int lcmlog_generate(const char *path, long rows)
 	return rc;
 }
 
-/* Run argv with stdout to /dev/null; wall seconds and the child's peak RSS in MB. */
-static int run_child(const char *const argv[], double *wall_s, double *rss_mb)
+/* Run argv with stdout to /dev/null; wall seconds, the child's CPU seconds (user + system)
+ * and its peak RSS in MB. */
+static int run_child(const char *const argv[], double *wall_s, double *cpu_s, double *rss_mb)
 {
 	double t0 = now_s();
 	pid_t pid = fork();
@@ -160,6 +163,8 @@ static int run_child(const char *const argv[], double *wall_s, double *rss_mb)
 		return -1;
 	*wall_s = now_s() - t0;
 	*rss_mb = (double)ru.ru_maxrss / 1024.0;
+	*cpu_s = (double)(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+		 (double)(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) / 1e6;
 	if (!WIFEXITED(status) || (WEXITSTATUS(status) != 0 && WEXITSTATUS(status) != 2)) {
 		fprintf(stderr, "bench_replay: %s %s failed (status %d)\n", argv[0], argv[1], status);
 		return -1;
@@ -167,14 +172,15 @@ static int run_child(const char *const argv[], double *wall_s, double *rss_mb)
 	return 0;
 }
 
-/* One command's line of the table: wall time, rate and the child's peak RSS. */
+/* One command's line of the table: wall time and rate, CPU time and the rate per CPU second
+ * (what other load on a shared machine does not change), and the child's peak RSS. */
 static void bench_line(const char *what, const char *const argv[], long rows, const char *unit)
 {
-	double wall, rss;
+	double wall, cpu, rss;
 
-	if (run_child(argv, &wall, &rss) == 0)
-		printf("%-12s %9ld rows  %7.2f s  %10.0f %-10s max RSS %6.1f MB\n", what, rows, wall,
-		       (double)rows / wall, unit, rss);
+	if (run_child(argv, &wall, &cpu, &rss) == 0)
+		printf("%-12s %9ld rows  %7.2f s  %10.0f %-10s cpu %7.2f s  %10.0f per cpu s  max RSS %6.1f MB\n",
+		       what, rows, wall, (double)rows / wall, unit, cpu, (double)rows / cpu, rss);
 	fflush(stdout);
 }
 
