@@ -43,6 +43,10 @@
 #include "headingd/publish/lcm/lcm_heading_log.h"
 #include "headingd/recording/raw_csv.h"
 
+/* Rows parsed ahead of their headings: ~0.5 MB of CSV, ~1 MB of parsed rows, and 40 s of a
+ * 100 Hz recording (a short recording with a bad line prints nothing). */
+#define REPLAY_BLOCK_ROWS 4096
+
 struct replay_options {
 	const char *input;
 	const char *calibration;
@@ -62,7 +66,8 @@ static void usage(FILE *out)
 		"\n"
 		"Compute headings for a raw recording with the daemon's engine: one JSON object per\n"
 		"sample that has accel and mag, in input order, on stdout (rows with the mag or accel\n"
-		"cells empty are skipped and counted on stderr).\n"
+		"cells empty are skipped and counted on stderr). A malformed line is an error naming it\n"
+		"(exit 1), after the headings of the whole %d-row blocks before it (--output removed).\n"
 		"  --input FILE         the recording: a raw CSV (t,ax,ay,az,mx,my,mz; see headingd record)\n"
 		"                       or an LCM log (lcm-logger), told apart by content\n"
 		"  --channel NAME       the log's channel of headingd.raw_sample_t (default: CONF's\n"
@@ -73,7 +78,8 @@ static void usage(FILE *out)
 		"                       (empty cells where JSON has null, reject names joined by '|')\n"
 		"  --calibration FILE   calibration JSON (headingd fit); default: uncalibrated\n"
 		"  --config CONF        mount, filter, gate and [location] settings (headingd.conf format)\n"
-		"  --date YYYY-MM-DD    date of the recording for the magnetic model (default: today)\n");
+		"  --date YYYY-MM-DD    date of the recording for the magnetic model (default: today)\n",
+		REPLAY_BLOCK_ROWS);
 }
 
 static int parse_args(int argc, char **argv, struct replay_options *opts)
@@ -185,9 +191,6 @@ struct output_buffer {
 	size_t lines;   /* heading lines formatted so far (all of them written once flushed) */
 };
 
-/* Rows parsed ahead of their headings: ~0.5 MB of CSV, ~1 MB of parsed rows, and 40 s of a
- * 100 Hz recording (a short recording with a bad line prints nothing). */
-#define REPLAY_BLOCK_ROWS 4096
 
 static int output_flush(struct output_buffer *o)
 {

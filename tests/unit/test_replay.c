@@ -371,6 +371,14 @@ static void test_errors(const char *dir)
 	CHECK_MSG(strstr(r.err, want) != NULL, "stderr '%s' lacks '%s'", r.err, want);
 	CHECK_INT_EQ(r.lines, 0);
 	run_free(&r);
+	/* half a replay is not a log of the recording: an --output log is removed */
+	char log_path[600];
+	snprintf(log_path, sizeof(log_path), "%s/bad_headings.lcmlog", dir);
+	snprintf(args, sizeof(args), "--input '%s' --output '%s'", csv, log_path);
+	run_replay(args, &r);
+	CHECK(r.status != 0);
+	CHECK_MSG(access(log_path, F_OK) != 0, "%s was left behind", log_path);
+	run_free(&r);
 
 	/* mag-only recordings cannot be tilt-compensated */
 	snprintf(csv, sizeof(csv), "%s/magonly.csv", dir);
