@@ -13,6 +13,9 @@
 #include <unistd.h>
 
 #include <jansson.h>
+#include <lcm/eventlog.h>
+
+#include "headingd_raw_sample_t.h"
 
 #include "check.h"
 #include "headingd/calib/calib_file.h"
@@ -110,14 +113,17 @@ static void run_replay(const char *args, struct run *r)
 	CHECK(p != NULL);
 	if (!p)
 		return;
+	/* the first 512 lines are kept; the rest only drained (parsing hundreds of thousands of
+	 * them grew this process, whose size its next popen child inherits until it execs, into
+	 * the children's ru_maxrss under ASan) */
 	while (fgets(line, sizeof(line), p)) {
+		if (r->lines == 512)
+			continue;
 		json_error_t jerr;
 		json_t *obj = json_loads(line, 0, &jerr);
 		CHECK_MSG(obj != NULL, "not JSON: %s", line);
-		if (obj && r->lines < 512)
+		if (obj)
 			r->objs[r->lines++] = obj;
-		else
-			json_decref(obj);
 	}
 	int st = pclose(p);
 	r->status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
@@ -352,6 +358,14 @@ static void test_errors(const char *dir)
 	CHECK_MSG(strstr(r.err, want) != NULL, "stderr '%s' lacks '%s'", r.err, want);
 	CHECK_INT_EQ(r.lines, 0);
 	run_free(&r);
+	/* half a replay is not a log of the recording: an --output log is removed */
+	char log_path[600];
+	snprintf(log_path, sizeof(log_path), "%s/bad_headings.lcmlog", dir);
+	snprintf(args, sizeof(args), "--input '%s' --output '%s'", csv, log_path);
+	run_replay(args, &r);
+	CHECK(r.status != 0);
+	CHECK_MSG(access(log_path, F_OK) != 0, "%s was left behind", log_path);
+	run_free(&r);
 
 	/* mag-only recordings cannot be tilt-compensated */
 	snprintf(csv, sizeof(csv), "%s/magonly.csv", dir);
@@ -562,7 +576,7 @@ static void test_format_csv(const char *dir)
 /* Memory does not grow with the recording: replay of 400 000 rows (~45 MB of CSV; the whole
  * file in memory took ~2.2x its size, 88 MB) peaks under 40 MB (getrusage of the child; a
  * release build measures 8 MB, ASan's shadow memory and allocator add ~12 MB), and a bad line
- * at the end is still refused before anything is printed. */
+ * at the end is refused naming its line, after the headings of the blocks before it. */
 static void test_streaming_memory(const char *dir)
 {
 	char csv[512], cmd[2048];
@@ -607,9 +621,113 @@ static void test_streaming_memory(const char *dir)
 	CHECK(r.status != 0);
 	snprintf(want, sizeof(want), "%s:%zu: column my: 'zero' is not a number", csv, rows + 2);
 	CHECK_MSG(strstr(r.err, want) != NULL, "stderr '%s' lacks '%s'", r.err, want);
-	CHECK_INT_EQ(r.lines, 0);
+	/* read once, in blocks of 4096 rows (cmd_replay.c's REPLAY_BLOCK_ROWS): the bad line's
+	 * block prints nothing, the whole blocks before it are printed, each heading right */
+	const size_t printed = rows / 4096 * 4096;
+	snprintf(want, sizeof(want), "stdout has the %zu headings of the rows before", printed);
+	CHECK_MSG(strstr(r.err, want) != NULL, "stderr '%s' lacks '%s'", r.err, want);
+	CHECK_INT_EQ(r.lines, 512);   /* run_replay keeps the first 512 */
+	for (size_t i = 0; i < r.lines; i++)
+		CHECK_NEAR(num(r.objs[i], "t"), (double)i * 0.01, 1e-9);
 	run_free(&r);
+	snprintf(cmd, sizeof(cmd), "'%s' replay --input '%s' 2>/dev/null | tail -n 1",
+		 bin ? bin : HEADINGD_BINARY_DIR "/headingd", csv);
+	p = popen(cmd, "r");
+	char last[4096] = "";
+	CHECK(p != NULL);
+	if (p) {
+		CHECK(fgets(last, sizeof(last), p) != NULL);
+		pclose(p);
+	}
+	json_t *obj = json_loads(last, 0, NULL);
+	CHECK_MSG(obj != NULL, "last line not JSON: %s", last);
+	CHECK_NEAR(num(obj, "t"), (double)(printed - 1) * 0.01, 1e-9);
+	json_decref(obj);
 	unlink(csv);
+}
+
+/* An LCM log is streamed too: 400 000 raw_sample_t events (48 MB; read whole, the samples
+ * and their times took 104 bytes each, 55 MB with the array's doubling) replay under 30 MB,
+ * the issue's bound (release 8.5 MB, ASan ~20 MB),
+ * every sample in order, the NaN-magnetometer ones (1 in 1000) skipped and counted; fit
+ * reads all of it in the same bound. */
+static void test_lcmlog_streaming_memory(const char *dir)
+{
+	char log_path[512], cmd[2048];
+	const size_t rows = 400000;
+
+	CHECK(rows * (sizeof(struct sample) + 2 * sizeof(int64_t)) > 30u * 1024u * 1024u);
+	snprintf(log_path, sizeof(log_path), "%s/long.lcmlog", dir);
+	lcm_eventlog_t *log = lcm_eventlog_create(log_path, "w");
+	CHECK(log != NULL);
+	if (!log)
+		return;
+	static uint8_t data[256];
+	for (size_t i = 0; i < rows; i++) {
+		headingd_raw_sample_t msg = { .utime = 1700000000000000 + (int64_t)i * 10000,
+					      .accel_mps2 = { 0.0123456, -0.0234567, 9.80665 },
+					      .mag_ut = { 20.0 + (double)(i % 1000) * 1e-4, 0.0012345, -45.123456 },
+					      .temperature_c = NAN };
+		if (i % 1000 == 999)
+			msg.mag_ut[0] = msg.mag_ut[1] = msg.mag_ut[2] = NAN;
+		int len = headingd_raw_sample_t_encode(data, 0, sizeof(data), &msg);
+		lcm_eventlog_event_t ev = { .eventnum = (int64_t)i, .timestamp = msg.utime + 500,
+					    .channellen = 10, .datalen = len, .channel = (char *)"HEADING_RAW", .data = data };
+		ev.channellen = (int32_t)strlen(ev.channel);
+		CHECK(len > 0 && lcm_eventlog_write_event(log, &ev) == 0);
+	}
+	lcm_eventlog_destroy(log);
+
+	const char *bin = getenv("HEADINGD_BIN");
+	char errpath[600];
+	snprintf(errpath, sizeof(errpath), "%s/long.err", dir);
+	/* liblcm allocates each event it reads and the reader frees it: an ASan build's quarantine
+	 * of freed memory (up to 256 MB) would be measured instead of what the reader holds */
+	const char *asan = "ASAN_OPTIONS=\"${ASAN_OPTIONS:+$ASAN_OPTIONS:}quarantine_size_mb=1\"";
+	snprintf(cmd, sizeof(cmd), "%s '%s' replay --input '%s' 2>'%s' | tail -n 1", asan,
+		 bin ? bin : HEADINGD_BINARY_DIR "/headingd", log_path, errpath);
+	struct rusage before, after;
+	getrusage(RUSAGE_CHILDREN, &before);
+	FILE *p = popen(cmd, "r");
+	char last[4096] = "";
+	CHECK(p != NULL);
+	if (p) {
+		CHECK(fgets(last, sizeof(last), p) != NULL);
+		pclose(p);
+	}
+	getrusage(RUSAGE_CHILDREN, &after);
+	CHECK_MSG(after.ru_maxrss < 30 * 1024, "replay of a %zu-sample log peaked at %ld KiB", rows, after.ru_maxrss);
+	json_t *obj = json_loads(last, 0, NULL);
+	CHECK_MSG(obj != NULL, "last line not JSON: %s", last);
+	/* the last sample is a NaN one: the last heading is the one before it */
+	CHECK_NEAR(num(obj, "t"), 1700000000.0 + (double)(rows - 2) * 0.01, 2e-6);
+	json_decref(obj);
+	FILE *e = fopen(errpath, "r");
+	char err[4096] = "", want[200];
+	if (e) {
+		err[fread(err, 1, sizeof(err) - 1, e)] = '\0';
+		fclose(e);
+	}
+	snprintf(want, sizeof(want), "skipped %zu of %zu rows: %zu without a magnetometer", rows / 1000, rows, rows / 1000);
+	CHECK_MSG(strstr(err, want) != NULL, "stderr '%s' lacks '%s'", err, want);
+
+	/* fit reads the same log through (its verdict on a motionless log is not the point) */
+	snprintf(cmd, sizeof(cmd), "%s '%s' fit --input '%s' --output '%s/long.cal.json' --max-samples 5000 >/dev/null "
+		 "2>'%s'", asan, bin ? bin : HEADINGD_BINARY_DIR "/headingd", log_path, dir, errpath);
+	CHECK(system(cmd) != -1);
+	getrusage(RUSAGE_CHILDREN, &after);
+	CHECK_MSG(after.ru_maxrss < 30 * 1024, "fit of a %zu-sample log peaked at %ld KiB", rows, after.ru_maxrss);
+	e = fopen(errpath, "r");
+	err[0] = '\0';
+	if (e) {
+		err[fread(err, 1, sizeof(err) - 1, e)] = '\0';
+		fclose(e);
+	}
+	snprintf(want, sizeof(want), "skipped %zu of %zu rows without a magnetometer", rows / 1000, rows);
+	CHECK_MSG(strstr(err, want) != NULL, "stderr '%s' lacks '%s'", err, want);
+	snprintf(want, sizeof(want), "%zu rows, more than --max-samples 5000", rows);
+	CHECK_MSG(strstr(err, want) != NULL, "stderr '%s' lacks '%s'", err, want);
+	unlink(log_path);
 }
 
 int main(void)
@@ -628,6 +746,7 @@ int main(void)
 	test_empty_sensor_rows(dir);
 	test_format_csv(dir);
 	test_streaming_memory(dir);
+	test_lcmlog_streaming_memory(dir);
 
 	char cmd[600];
 	snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
