@@ -2,7 +2,9 @@
  * (round trips through the wire format with a stated tolerance). */
 #include <errno.h>
 #include <math.h>
+#include <stdbool.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -401,52 +403,159 @@ static void test_raw(void)
 	json_decref(obj);
 }
 
-/* The reused HEADING line against the reference path (build a new object, serialise it):
- * byte for byte over 2000 samples whose angles, gate bits, NaN/number changes and utime
- * presence vary, and the buffer growing from empty. */
+/* Whether line holds "key":TEXT followed by ',' or '}', TEXT being printf's "%.*f" of v
+ * (null for a non-finite v): the wire's digits are exactly printf's. */
+static bool line_has_real(const char *line, const char *key, double v, int decimals)
+{
+	char want[400];
+	const char *at;
+
+	if (isfinite(v))
+		snprintf(want, sizeof(want), "\"%s\":%.*f", key, decimals, v);
+	else
+		snprintf(want, sizeof(want), "\"%s\":null", key);
+	at = strstr(line, want);
+	return at && (at[strlen(want)] == ',' || at[strlen(want)] == '}');
+}
+
+/* A real read back from the line against the value sent: null for non-finite, else within
+ * half a unit of the last decimal (plus the parse's own rounding, a few ulp). */
+static bool real_within(const json_t *v, double sent, int decimals)
+{
+	double got, tol;
+
+	if (!isfinite(sent))
+		return json_is_null(v);
+	if (!json_is_number(v))
+		return false;
+	got = json_number_value(v);
+	tol = 0.5 * pow(10.0, -decimals) * (1.0 + 1e-9) + 4.0 * (nextafter(fabs(sent), INFINITY) - fabs(sent));
+	return fabs(got - sent) <= tol;
+}
+
+/* The reused HEADING line (written fixed-point, socket_heading_line_format) against the
+ * values it was given and the reference object (socket_protocol_build_heading): over 2000
+ * samples whose angles, gate bits, NaN/number changes and utime presence vary, plus edge
+ * values (negative zero, rounding to 360, 1e300, subnormals, infinities, utime beyond 2^53),
+ * each line is one JSON object ending in its only newline, with the reference's members in
+ * the reference's order, t and age within 0.5e-6 and the angles and field within 0.5e-9 of
+ * the doubles, each real's text exactly printf's "%.6f" / "%.9f", and it reads back through
+ * the client's parser to the same flags, mask and utime. */
 static void test_heading_line(void)
 {
+	static const double edges[] = { -0.0, 359.9999999995, 359.99999999949, 1e300, -1e300, 4.9e-324,
+					-2.5e-10, 0.5e-9, 1.5e-9, INFINITY, -INFINITY, 1e17, -123456.0000000005 };
+	static const char *const real_keys[] = { "heading_mag", "heading_true", "heading_grid", "declination",
+						 "convergence", "pitch", "roll", "field", "dip" };
 	struct socket_heading_line line = { 0 };
-	unsigned mismatches = 0;
+	unsigned bad_text = 0, bad_json = 0, bad_members = 0, bad_values = 0, bad_digits = 0, bad_back = 0;
+	size_t longest = 0;
 	uint64_t state = 99;
 
-	for (int i = 0; i < 2000; i++) {
-		struct heading_output h;
+	for (int i = 0; i < 2000 + (int)(sizeof(edges) / sizeof(edges[0])); i++) {
+		struct heading_output h, back;
 		double *angles[] = { &h.heading_mag_deg, &h.heading_true_deg, &h.heading_grid_deg,
 				     &h.declination_deg, &h.convergence_deg, &h.pitch_deg, &h.roll_deg,
 				     &h.field_ut, &h.dip_deg, &h.age_s };
 		int64_t utime = (i / 700) % 2 ? 0 : 1700000000000000LL + i * 10000LL;
-		char *reference;
-		size_t len;
+		int64_t utime_back = -1;
+		json_t *obj, *ref;
+		const char *key;
+		json_t *value;
+		void *ref_it;
+		struct error_info err;
 
 		memset(&h, 0, sizeof(h));
 		h.t_s = 1234.5 + i * 0.01;
 		for (size_t k = 0; k < sizeof(angles) / sizeof(angles[0]); k++) {
 			state = state * 6364136223846793005ULL + 1442695040888963407ULL;
-			*angles[k] = (state >> 40) % 17 == 0 ? NAN : (double)(state >> 11) / 9007199254740992.0 * 360.0;
+			*angles[k] = (state >> 40) % 17 == 0 ? NAN : (double)(state >> 11) / 9007199254740992.0 * 360.0 - 90.0;
+		}
+		if (i >= 2000) {
+			/* every real at once at an edge value; utime past 2^53 and negative */
+			double e = edges[i - 2000];
+
+			for (size_t k = 0; k < sizeof(angles) / sizeof(angles[0]); k++)
+				*angles[k] = e;
+			h.t_s = e;
+			utime = i % 2 ? INT64_MAX : -(INT64_C(1) << 60) - 7;
 		}
 		state = state * 6364136223846793005ULL + 1442695040888963407ULL;
 		h.reject = (state >> 33) % 5 == 0 ? (unsigned)(state >> 20) & ((1u << HEADING_REJECT_COUNT) - 1) : 0;
+		if (i == 1999)
+			h.reject = (1u << HEADING_REJECT_COUNT) - 1;
 		h.valid = h.reject == 0;
 		h.declination_flagged = i % 3 == 0;
 		CHECK_INT_EQ(socket_heading_line_format(&line, &h, utime), 0);
-		{
-			json_t *obj = socket_protocol_build_heading(&h, utime);
-
-			reference = socket_protocol_serialize(obj, &len);
+		if (!line.text)
+			break;
+		if (line.len < 2 || strlen(line.text) != line.len || line.text[line.len - 1] != '\n' ||
+		    memchr(line.text, '\n', line.len - 1) != NULL || line.len + 1 > line.cap)
+			bad_text++;
+		if (line.len > longest)
+			longest = line.len;
+		obj = json_loadb(line.text, line.len, JSON_REJECT_DUPLICATES, NULL);
+		if (!json_is_object(obj)) {
+			if (bad_json++ == 0)
+				printf("heading line %d is not a JSON object: %s", i, line.text);
 			json_decref(obj);
+			continue;
 		}
-		if (!reference || len != line.len || memcmp(reference, line.text, len) != 0 ||
-		    line.text[line.len] != '\0') {
-			if (mismatches++ == 0)
-				printf("heading line %d differs:\n  %s  %s", i, reference ? reference : "(null)\n",
-				       line.text);
+		/* the reference's members, in its order, of the same JSON types (reals may be null) */
+		ref = socket_protocol_build_heading(&h, utime);
+		ref_it = json_object_iter(ref);
+		json_object_foreach(obj, key, value) {
+			json_t *r = ref_it ? json_object_iter_value(ref_it) : NULL;
+			bool same_type = r && (json_typeof(r) == json_typeof(value) ||
+					       (json_is_number(r) && json_is_number(value)));
+
+			if (!ref_it || strcmp(json_object_iter_key(ref_it), key) != 0 || !same_type ||
+			    (json_is_string(r) && strcmp(json_string_value(r), json_string_value(value)) != 0) ||
+			    (json_is_array(r) && !json_equal(r, value)) ||
+			    (json_is_integer(r) && !json_equal(r, value))) {
+				if (bad_members++ == 0)
+					printf("heading line %d: member %s differs from the reference\n", i, key);
+			}
+			ref_it = ref_it ? json_object_iter_next(ref, ref_it) : NULL;
 		}
-		free(reference);
+		if (ref_it)
+			bad_members++;
+		json_decref(ref);
+		/* the values, to the stated decimals, and their exact text */
+		if (!real_within(json_object_get(obj, "t"), h.t_s, 6) ||
+		    !real_within(json_object_get(obj, "age"), h.age_s, 6))
+			bad_values++;
+		if (!line_has_real(line.text, "t", h.t_s, 6) || !line_has_real(line.text, "age", h.age_s, 6))
+			bad_digits++;
+		for (size_t k = 0; k < sizeof(real_keys) / sizeof(real_keys[0]); k++) {
+			if (!real_within(json_object_get(obj, real_keys[k]), *angles[k], 9)) {
+				if (bad_values++ == 0)
+					printf("heading line %d: %s %.17g is off: %s", i, real_keys[k], *angles[k], line.text);
+			}
+			if (!line_has_real(line.text, real_keys[k], *angles[k], 9)) {
+				if (bad_digits++ == 0)
+					printf("heading line %d: %s is not printf's %%.9f of %.17g: %s", i, real_keys[k],
+					       *angles[k], line.text);
+			}
+		}
+		/* and the client reads it back */
+		if (isfinite(h.t_s)) {
+			if (socket_protocol_parse_heading(obj, &back, &utime_back, &err) != 0 || utime_back != utime ||
+			    back.valid != h.valid || back.reject != h.reject ||
+			    back.declination_flagged != h.declination_flagged)
+				bad_back++;
+		}
+		json_decref(obj);
 	}
-	CHECK_INT_EQ(mismatches, 0);
+	CHECK_INT_EQ(bad_text, 0);
+	CHECK_INT_EQ(bad_json, 0);
+	CHECK_INT_EQ(bad_members, 0);
+	CHECK_INT_EQ(bad_values, 0);
+	CHECK_INT_EQ(bad_digits, 0);
+	CHECK_INT_EQ(bad_back, 0);
+	printf("heading line: %zu bytes at most over the run\n", longest);
 	socket_heading_line_free(&line);
-	CHECK(line.obj == NULL && line.text == NULL);
+	CHECK(line.text == NULL);
 }
 
 int main(void)

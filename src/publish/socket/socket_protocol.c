@@ -3,18 +3,27 @@
 #include "headingd/publish/socket/socket_protocol.h"
 
 #include <errno.h>
+#include <inttypes.h>
 #include <math.h>
 #include <stddef.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "headingd/base/number_format.h"
 
 #ifndef HEADINGD_VERSION
 #define HEADINGD_VERSION "unknown"
 #endif
 
-/* Significant digits for reals on the wire: 1e-6 deg resolution on headings and 10 us on a
- * day-long monotonic time, without the 17-digit noise of a full round trip. */
+/* Significant digits for the reals of the jansson-built messages (STATUS, RAW, replies):
+ * 1e-6 deg resolution on headings and 10 us on a day-long monotonic time, without the
+ * 17-digit noise of a full round trip. */
 #define SOCKET_REAL_DIGITS 12
+/* The HEADING line's fixed decimals, as `replay` prints them (README "the Unix socket"):
+ * times (t, age) to 1 us, angles and field to 1e-9 deg and uT. */
+#define SOCKET_TIME_DECIMALS 6
+#define SOCKET_ANGLE_DECIMALS 9
 
 static const char *const calibrate_actions[] = {
 	"start", "progress", "cancel", "fit", "apply", "rollback",
@@ -473,82 +482,98 @@ char *socket_protocol_serialize(const json_t *obj, size_t *len)
 	return line;
 }
 
-/* Set a real member in place (no allocation) unless it changes between number and null. */
-static int update_real(json_t *obj, const char *key, double v)
-{
-	json_t *cur = json_object_get(obj, key);
+/* --- the HEADING line, written directly --- */
 
-	if (isfinite(v) && json_is_real(cur))
-		return json_real_set(cur, v);
-	return set_real(obj, key, v);
+/* Worst-case length of a HEADING line: every real at number_format's largest size, utime and
+ * reject_mask at 20 digits with sign, all reject names, the keys and punctuation (under 300
+ * bytes; 512 leaves room). */
+static size_t heading_line_bound(void)
+{
+	size_t n = 512 + (2 + sizeof(heading_reals) / sizeof(heading_reals[0])) * NUMBER_FORMAT_FIXED_SIZE + 2 * 24;
+
+	for (unsigned bit = 0; bit < HEADING_REJECT_COUNT; bit++)
+		n += strlen(heading_reject_name(bit)) + 3; /* quotes and comma */
+	return n;
 }
 
-/* Members in the order socket_protocol_build_heading inserts them: replacing a value keeps
- * its place, so the text matches a freshly built object. */
-static int heading_update(struct socket_heading_line *line, const struct heading_output *h, int64_t utime_us)
+static char *put_text(char *p, const char *text)
 {
-	json_t *obj = line->obj;
-	int f = 0;
+	size_t n = strlen(text);
 
-	f |= update_real(obj, "t", h->t_s);
-	if (utime_us != 0)
-		f |= json_integer_set(json_object_get(obj, "utime"), (json_int_t)utime_us);
-	for (size_t i = 0; i < sizeof(heading_reals) / sizeof(heading_reals[0]); i++)
-		f |= update_real(obj, heading_reals[i].key, heading_real(h, i));
-	f |= json_object_set_new(obj, "valid", json_boolean(h->valid));
-	if (h->reject != line->reject_mask) {
-		f |= reject_array_fill(json_object_get(obj, "reject"), h->reject);
-		f |= json_integer_set(json_object_get(obj, "reject_mask"), (json_int_t)h->reject);
-		line->reject_mask = h->reject;
-	}
-	f |= update_real(obj, "age", h->age_s);
-	f |= json_object_set_new(obj, "declination_flagged", json_boolean(h->declination_flagged));
-	return f;
+	memcpy(p, text, n);
+	return p + n;
+}
+
+/* A real fixed-point to decimals (README "the Unix socket"), or null when not finite. */
+static char *put_real(char *p, double v, int decimals)
+{
+	if (!isfinite(v))
+		return put_text(p, "null");
+	return p + number_format_fixed(v, decimals, p);
+}
+
+/* An integer as JSON writes it: number_format with no decimals is exact below 2^53 (every
+ * int64 the daemon sends: microseconds since 1970 and a reject mask), snprintf beyond. */
+static char *put_integer(char *p, int64_t v)
+{
+	if (v > -(INT64_C(1) << 53) && v < (INT64_C(1) << 53))
+		return p + number_format_fixed((double)v, 0, p);
+	return p + snprintf(p, 24, "%" PRId64, v);
 }
 
 int socket_heading_line_format(struct socket_heading_line *line, const struct heading_output *h,
 			       int64_t utime_us)
 {
-	size_t need;
+	char *p;
 
-	/* "utime" coming or going would move members: build afresh (it does not, in a run). */
-	if (line->obj && line->has_utime == (utime_us != 0)) {
-		if (heading_update(line, h, utime_us) != 0) {
-			json_decref(line->obj);
-			line->obj = NULL;
-		}
-	} else {
-		json_decref(line->obj);
-		line->obj = NULL;
-	}
-	if (!line->obj) {
-		line->obj = socket_protocol_build_heading(h, utime_us);
-		if (!line->obj)
-			return -ENOMEM;
-		line->has_utime = utime_us != 0;
-		line->reject_mask = h->reject;
-	}
-	need = json_dumpb(line->obj, line->text, line->cap, JSON_COMPACT | JSON_REAL_PRECISION(SOCKET_REAL_DIGITS));
-	if (need == 0)
-		return -ENOMEM;
-	if (need + 2 > line->cap) {
-		char *bigger = realloc(line->text, need + 64);
+	if (!line->text) {
+		size_t cap = heading_line_bound();
 
-		if (!bigger)
+		line->text = malloc(cap);
+		if (!line->text)
 			return -ENOMEM;
-		line->text = bigger;
-		line->cap = need + 64;
-		need = json_dumpb(line->obj, line->text, line->cap, JSON_COMPACT | JSON_REAL_PRECISION(SOCKET_REAL_DIGITS));
+		line->cap = cap;
 	}
-	line->text[need] = '\n';
-	line->text[need + 1] = '\0';
-	line->len = need + 1;
+	/* The members and their order are socket_protocol_build_heading's. */
+	p = put_text(line->text, "{\"class\":\"HEADING\",\"t\":");
+	p = put_real(p, h->t_s, SOCKET_TIME_DECIMALS);
+	if (utime_us != 0) {
+		p = put_text(p, ",\"utime\":");
+		p = put_integer(p, utime_us);
+	}
+	for (size_t i = 0; i < sizeof(heading_reals) / sizeof(heading_reals[0]); i++) {
+		*p++ = ',';
+		*p++ = '"';
+		p = put_text(p, heading_reals[i].key);
+		*p++ = '"';
+		*p++ = ':';
+		p = put_real(p, heading_real(h, i), SOCKET_ANGLE_DECIMALS);
+	}
+	p = put_text(p, h->valid ? ",\"valid\":true,\"reject\":[" : ",\"valid\":false,\"reject\":[");
+	for (unsigned bit = 0, first = 1; bit < HEADING_REJECT_COUNT; bit++) {
+		if (!(h->reject & (1u << bit)))
+			continue;
+		if (!first)
+			*p++ = ',';
+		first = 0;
+		/* the gate names are plain identifiers: nothing to escape */
+		*p++ = '"';
+		p = put_text(p, heading_reject_name(bit));
+		*p++ = '"';
+	}
+	p = put_text(p, "],\"reject_mask\":");
+	p = put_integer(p, (int64_t)h->reject);
+	p = put_text(p, ",\"age\":");
+	p = put_real(p, h->age_s, SOCKET_TIME_DECIMALS);
+	p = put_text(p, h->declination_flagged ? ",\"declination_flagged\":true}\n"
+					       : ",\"declination_flagged\":false}\n");
+	*p = '\0';
+	line->len = (size_t)(p - line->text);
 	return 0;
 }
 
 void socket_heading_line_free(struct socket_heading_line *line)
 {
-	json_decref(line->obj);
 	free(line->text);
 	memset(line, 0, sizeof(*line));
 }

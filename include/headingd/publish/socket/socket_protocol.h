@@ -11,6 +11,8 @@
  *            dip (deg), valid, reject (array of heading_reject_name strings), reject_mask,
  *            age (s since the last good heading), declination_flagged. Angles that need a
  *            location (true, grid, declination, convergence) are null without one.
+ *            The daemon writes it with fixed decimals (socket_heading_line below): t and age
+ *            to 6, angles and field to 9.
  *   RAW      one sample for `record` (raw_csv column names): t, ax, ay, az, mx, my, mz,
  *            saturated, optional temp, optional true_heading_mag/true_pitch/true_roll.
  *   STATUS   struct socket_status (see below).
@@ -133,14 +135,13 @@ json_t *socket_protocol_build_status(const struct socket_status *st);
  * and its length in *len, or NULL when out of memory. */
 char *socket_protocol_serialize(const json_t *obj, size_t *len);
 
-/* The HEADING line the daemon sends every sample, kept between samples: the first call
- * builds the object (socket_protocol_build_heading), later ones set its members in place and
- * serialise into the same buffer, so a sample costs no allocation. The text is byte for byte
- * what socket_protocol_serialize(socket_protocol_build_heading(h, utime_us)) gives. */
+/* The HEADING line the daemon sends every sample, once per sample for all watchers and
+ * polls: written straight into a buffer allocated on the first call and reused (no jansson,
+ * no printf of doubles, no allocation per sample). The members, their order and meaning are
+ * socket_protocol_build_heading's; the reals are fixed-point, t and age to 6 decimals (1 us),
+ * the angles and field to 9 (number_format_fixed, rounded as printf rounds), non-finite ones
+ * null; utime and reject_mask integers. */
 struct socket_heading_line {
-	json_t *obj;             /* NULL until the first format */
-	bool has_utime;          /* whether obj holds "utime" */
-	unsigned reject_mask;    /* what obj's "reject" array lists */
 	char *text;              /* the line with its '\n', NUL-terminated */
 	size_t len, cap;
 };
