@@ -169,7 +169,8 @@ static bool dev_data_ready(const struct sim_lsm303 *sim, const struct sim_dev *d
 
 static void dev_latch(struct sim_lsm303 *sim, struct sim_dev *d, double t_sample_s, bool overrun)
 {
-	sim_world_at(&sim->p, t_sample_s, &d->truth);
+	/* Only this chip's quantities: the other chip samples at its own instants. */
+	sim_world_parts_at(&sim->p, t_sample_s, d->is_mag ? SIM_WORLD_MAG : SIM_WORLD_ACCEL, &d->truth);
 	d->have_sample = true;
 	d->read_mask = 0;
 	if (!d->is_mag)

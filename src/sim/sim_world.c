@@ -78,15 +78,13 @@ void sim_world_trajectory(const struct sim_params *p, struct sim_trajectory *out
 	out->drive_tilt_deg = p->drive_tilt_deg;
 }
 
-void sim_world_at(const struct sim_params *p, double t_s, struct sim_world_state *out)
+void sim_world_parts_at(const struct sim_params *p, double t_s, unsigned parts, struct sim_world_state *out)
 {
 	static const double gravity_ned[3] = { 0.0, 0.0, -STANDARD_GRAVITY_MPS2 };
 	struct sim_trajectory trajectory;
 	struct sim_pose pose;
 	double v[3], mis[3][3], m_mis[3];
 	uint64_t tick = noise_tick(t_s);
-	double w_lin = 2.0 * M_PI * LINEAR_ACCEL_HZ * t_s;
-	double w_vib = 2.0 * M_PI * VIBRATION_HZ * t_s;
 
 	memset(out, 0, sizeof(*out));
 	out->t_s = t_s;
@@ -101,34 +99,47 @@ void sim_world_at(const struct sim_params *p, double t_s, struct sim_world_state
 
 	/* Accelerometer: specific force rotated into the body, then the manoeuvre (mostly
 	 * fore-aft), the vibration (mostly vertical) and white noise. */
-	mat3_mul_vec_transposed(pose.r_ned_from_frd, gravity_ned, v);
-	frd_to_flu(v, out->accel_clean_mps2);
-	out->accel_mps2[0] = out->accel_clean_mps2[0] + p->linear_accel_mps2 * sin(w_lin) +
-			     0.3 * p->vibration_mps2 * sin(w_vib);
-	out->accel_mps2[1] = out->accel_clean_mps2[1] + 0.4 * p->linear_accel_mps2 * sin(0.7 * w_lin + 1.0) +
-			     0.3 * p->vibration_mps2 * sin(w_vib + 1.3);
-	out->accel_mps2[2] = out->accel_clean_mps2[2] + p->vibration_mps2 * sin(w_vib + 2.1);
-	for (int i = 0; i < 3; i++)
-		out->accel_mps2[i] += p->accel_noise_mps2 *
-				      sim_noise_gaussian(p->seed, tick, (uint32_t)(NOISE_ACCEL_X + i));
+	if (parts & SIM_WORLD_ACCEL) {
+		double w_lin = 2.0 * M_PI * LINEAR_ACCEL_HZ * t_s;
+		double w_vib = 2.0 * M_PI * VIBRATION_HZ * t_s;
+
+		mat3_mul_vec_transposed(pose.r_ned_from_frd, gravity_ned, v);
+		frd_to_flu(v, out->accel_clean_mps2);
+		out->accel_mps2[0] = out->accel_clean_mps2[0] + p->linear_accel_mps2 * sin(w_lin) +
+				     0.3 * p->vibration_mps2 * sin(w_vib);
+		out->accel_mps2[1] = out->accel_clean_mps2[1] + 0.4 * p->linear_accel_mps2 * sin(0.7 * w_lin + 1.0) +
+				     0.3 * p->vibration_mps2 * sin(w_vib + 1.3);
+		out->accel_mps2[2] = out->accel_clean_mps2[2] + p->vibration_mps2 * sin(w_vib + 2.1);
+		for (int i = 0; i < 3; i++)
+			out->accel_mps2[i] += p->accel_noise_mps2 *
+					      sim_noise_gaussian(p->seed, tick, (uint32_t)(NOISE_ACCEL_X + i));
+	}
 
 	/* Magnetometer: the Earth field in the body (the truth), then the host's iron,
 	 * the mag-to-accel misalignment, the disruptor and noise. */
-	mat3_mul_vec_transposed(pose.r_ned_from_frd, p->earth_field_ned_ut, v);
-	frd_to_flu(v, out->mag_clean_ut);
-	mat3_from_euler_zyx(p->misalignment_deg[0] * RAD_PER_DEG, p->misalignment_deg[1] * RAD_PER_DEG,
-			    p->misalignment_deg[2] * RAD_PER_DEG, mis);
-	mat3_mul_vec(mis, out->mag_clean_ut, m_mis);
-	mat3_mul_vec(p->soft_iron, m_mis, out->mag_ut);
-	vec3_add(out->mag_ut, p->hard_iron_ut, out->mag_ut);
-	out->disruptor_on = disruptor_on_at(p, t_s);
-	if (out->disruptor_on)
-		vec3_add(out->mag_ut, p->disruptor_ut, out->mag_ut);
-	for (int i = 0; i < 3; i++)
-		out->mag_ut[i] += p->mag_noise_ut * sim_noise_gaussian(p->seed, tick, (uint32_t)(NOISE_MAG_X + i));
+	if (parts & SIM_WORLD_MAG) {
+		mat3_mul_vec_transposed(pose.r_ned_from_frd, p->earth_field_ned_ut, v);
+		frd_to_flu(v, out->mag_clean_ut);
+		mat3_from_euler_zyx(p->misalignment_deg[0] * RAD_PER_DEG, p->misalignment_deg[1] * RAD_PER_DEG,
+				    p->misalignment_deg[2] * RAD_PER_DEG, mis);
+		mat3_mul_vec(mis, out->mag_clean_ut, m_mis);
+		mat3_mul_vec(p->soft_iron, m_mis, out->mag_ut);
+		vec3_add(out->mag_ut, p->hard_iron_ut, out->mag_ut);
+		out->disruptor_on = disruptor_on_at(p, t_s);
+		if (out->disruptor_on)
+			vec3_add(out->mag_ut, p->disruptor_ut, out->mag_ut);
+		for (int i = 0; i < 3; i++)
+			out->mag_ut[i] += p->mag_noise_ut *
+					  sim_noise_gaussian(p->seed, tick, (uint32_t)(NOISE_MAG_X + i));
+	}
 
 	/* Temperature: ambient plus a little sensor noise (0.05 C). */
 	out->temperature_c = p->temperature_c + 0.05 * sim_noise_gaussian(p->seed, tick, NOISE_TEMPERATURE);
+}
+
+void sim_world_at(const struct sim_params *p, double t_s, struct sim_world_state *out)
+{
+	sim_world_parts_at(p, t_s, SIM_WORLD_ALL, out);
 }
 
 long sim_world_fault_window_at(const struct sim_params *p, double t_s)

@@ -346,6 +346,62 @@ static void test_fault_window(void)
 	CHECK_INT_EQ(sim_world_fault_at(&p, 2.5), SIM_FAULT_NONE);
 }
 
+/* A chip's part of the world (what the simulator latches per chip) against the whole: over
+ * 2000 instants of a drive with iron, misalignment, a disruptor, linear acceleration and
+ * vibration, every member a part computes is bit for bit sim_world_at's, the others zero. */
+static void test_parts(void)
+{
+	struct sim_params p;
+	unsigned differ = 0, not_zero = 0;
+
+	sim_params_defaults(&p);
+	p.motion = SIM_MOTION_DRIVE;
+	p.hard_iron_ut[0] = 12.0;
+	p.soft_iron[0][1] = p.soft_iron[1][0] = 0.05;
+	p.misalignment_deg[0] = 1.5;
+	p.misalignment_deg[2] = -2.0;
+	p.disruptor_period_s = 3.0;
+	p.disruptor_duty = 0.3;
+	p.disruptor_ut[1] = 8.0;
+	p.linear_accel_mps2 = 0.5;
+	p.vibration_mps2 = 0.2;
+	for (int i = 0; i < 2000; i++) {
+		double t = 0.0123 + i * 0.00731;
+		struct sim_world_state all, acc, mag;
+		static const double zero3[3] = { 0.0, 0.0, 0.0 };
+		bool shared_same;
+
+		sim_world_at(&p, t, &all);
+		sim_world_parts_at(&p, t, SIM_WORLD_ACCEL, &acc);
+		sim_world_parts_at(&p, t, SIM_WORLD_MAG, &mag);
+		for (int k = 0; k < 2; k++) {
+			const struct sim_world_state *w = k == 0 ? &acc : &mag;
+
+			shared_same = memcmp(&w->t_s, &all.t_s, sizeof(double)) == 0 &&
+				      memcmp(&w->heading_deg, &all.heading_deg, sizeof(double)) == 0 &&
+				      memcmp(&w->pitch_deg, &all.pitch_deg, sizeof(double)) == 0 &&
+				      memcmp(&w->roll_deg, &all.roll_deg, sizeof(double)) == 0 &&
+				      memcmp(&w->geo_heading_deg, &all.geo_heading_deg, sizeof(double)) == 0 &&
+				      memcmp(&w->declination_deg, &all.declination_deg, sizeof(double)) == 0 &&
+				      memcmp(&w->temperature_c, &all.temperature_c, sizeof(double)) == 0;
+			if (!shared_same)
+				differ++;
+		}
+		if (memcmp(acc.accel_mps2, all.accel_mps2, sizeof(all.accel_mps2)) != 0 ||
+		    memcmp(acc.accel_clean_mps2, all.accel_clean_mps2, sizeof(all.accel_clean_mps2)) != 0 ||
+		    memcmp(mag.mag_ut, all.mag_ut, sizeof(all.mag_ut)) != 0 ||
+		    memcmp(mag.mag_clean_ut, all.mag_clean_ut, sizeof(all.mag_clean_ut)) != 0 ||
+		    mag.disruptor_on != all.disruptor_on)
+			differ++;
+		if (memcmp(acc.mag_ut, zero3, sizeof(zero3)) != 0 || memcmp(acc.mag_clean_ut, zero3, sizeof(zero3)) != 0 ||
+		    acc.disruptor_on || memcmp(mag.accel_mps2, zero3, sizeof(zero3)) != 0 ||
+		    memcmp(mag.accel_clean_mps2, zero3, sizeof(zero3)) != 0)
+			not_zero++;
+	}
+	CHECK_INT_EQ(differ, 0);
+	CHECK_INT_EQ(not_zero, 0);
+}
+
 int main(void)
 {
 	test_defaults_and_names();
@@ -357,5 +413,6 @@ int main(void)
 	test_tumble();
 	test_drive();
 	test_fault_window();
+	test_parts();
 	return check_exit();
 }

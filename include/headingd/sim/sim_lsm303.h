@@ -72,8 +72,10 @@ double sim_lsm303_time(const struct sim_lsm303 *sim);
  * from whichever was latched later. Before any sample: the world at the current time. */
 void sim_lsm303_truth(const struct sim_lsm303 *sim, struct sim_world_state *out);
 
-/* The full world state latched with the current outputs of one device (addr 0x19 or
- * 0x1E); the world now if that device has not sampled yet. */
+/* The world state latched with the current outputs of one device (addr 0x19 or 0x1E): its
+ * own quantities (accel_* for 0x19; mag_*, disruptor_on for 0x1E) with t_s, the pose,
+ * declination and temperature, the other device's members zero (sim_lsm303_truth joins
+ * both); the whole world now if that device has not sampled yet. */
 void sim_lsm303_truth_of(const struct sim_lsm303 *sim, uint8_t addr, struct sim_world_state *out);
 
 /* The world state of the outputs of one device as they were last read over the bus (what a

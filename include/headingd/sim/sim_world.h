@@ -131,6 +131,20 @@ void sim_params_defaults(struct sim_params *p);
  * (noise is derived from seed and t, not from call order). */
 void sim_world_at(const struct sim_params *p, double t_s, struct sim_world_state *out);
 
+/* The quantities of one chip, for sim_world_parts_at. */
+enum sim_world_part {
+	SIM_WORLD_ACCEL = 1u,  /* accel_clean_mps2, accel_mps2 */
+	SIM_WORLD_MAG = 2u,    /* mag_clean_ut, mag_ut, disruptor_on */
+	SIM_WORLD_ALL = 3u,
+};
+
+/* sim_world_at for some parts only: t_s, the pose angles, declination and temperature
+ * always, the members of the parts not asked for left zero. What it computes is bit for bit
+ * what sim_world_at gives (sim_world_at is this with SIM_WORLD_ALL): the simulator latches
+ * each chip with its own part, as the chips sample at their own instants, which halves the
+ * noise draws and leaves out the other chip's trigonometry. */
+void sim_world_parts_at(const struct sim_params *p, double t_s, unsigned parts, struct sim_world_state *out);
+
 /* Active bus fault at t (SIM_FAULT_NONE when outside the scheduled window). Times are
  * those of the schedule: fault_after_transfers is sim_lsm303's business and ignored here. */
 enum sim_fault sim_world_fault_at(const struct sim_params *p, double t_s);
