@@ -21,6 +21,37 @@ int bus_write(struct bus *bus, uint8_t addr, uint8_t reg, uint8_t value)
 	return bus->ops->write(bus->ctx, addr, reg, value);
 }
 
+int bus_read_batch(struct bus *bus, const struct bus_read_req *reqs, size_t n, size_t *failed)
+{
+	size_t i;
+
+	if (failed)
+		*failed = 0;
+	if (!bus || !bus->ops || !bus->ops->read)
+		return -ENODEV;
+	if (n == 0 || n > BUS_BATCH_MAX)
+		return -EINVAL;
+	for (i = 0; i < n; i++) {
+		if (reqs[i].len == 0 || reqs[i].len > BUS_READ_MAX) {
+			if (failed)
+				*failed = i;
+			return -EINVAL;
+		}
+	}
+	if (n > 1 && bus->ops->read_batch && bus->ops->read_batch(bus->ctx, reqs, n) == 0)
+		return 0;
+	for (i = 0; i < n; i++) {
+		int rc = bus->ops->read(bus->ctx, reqs[i].addr, reqs[i].reg, reqs[i].buf, reqs[i].len);
+
+		if (rc < 0) {
+			if (failed)
+				*failed = i;
+			return rc;
+		}
+	}
+	return 0;
+}
+
 void bus_close(struct bus *bus)
 {
 	if (!bus || !bus->ops)

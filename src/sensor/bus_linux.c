@@ -3,6 +3,7 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <stdbool.h>
 #include <linux/i2c-dev.h>
 #include <linux/i2c.h>
 #include <stdio.h>
@@ -19,6 +20,7 @@
 struct bus_linux {
 	int fd;
 	int slave; /* address last set with I2C_SLAVE, -1 before the first transfer */
+	bool rdwr; /* batches go out as I2C_RDWR: the adapter has I2C_FUNC_I2C and did not refuse */
 };
 
 static int bus_linux_errno(void)
@@ -100,6 +102,47 @@ static int bus_linux_write(void *ctx, uint8_t addr, uint8_t reg, uint8_t value)
 	return bus_linux_smbus(bl, I2C_SMBUS_WRITE, reg, I2C_SMBUS_BYTE_DATA, &data);
 }
 
+size_t bus_linux_rdwr_fill(const struct bus_read_req *reqs, size_t n, uint8_t subs[BUS_BATCH_MAX],
+			   struct i2c_msg msgs[2 * BUS_BATCH_MAX])
+{
+	size_t i;
+
+	for (i = 0; i < n && i < BUS_BATCH_MAX; i++) {
+		subs[i] = reqs[i].reg;
+		msgs[2 * i] = (struct i2c_msg){ .addr = reqs[i].addr, .flags = 0, .len = 1, .buf = &subs[i] };
+		msgs[2 * i + 1] = (struct i2c_msg){
+			.addr = reqs[i].addr, .flags = I2C_M_RD, .len = (uint16_t)reqs[i].len, .buf = reqs[i].buf,
+		};
+	}
+	return 2 * i;
+}
+
+static int bus_linux_read_batch(void *ctx, const struct bus_read_req *reqs, size_t n)
+{
+	struct bus_linux *bl = ctx;
+	struct i2c_msg msgs[2 * BUS_BATCH_MAX];
+	uint8_t subs[BUS_BATCH_MAX];
+	struct i2c_rdwr_ioctl_data data = { .msgs = msgs };
+	int done;
+
+	if (!bl->rdwr || n > BUS_BATCH_MAX)
+		return -EOPNOTSUPP;
+	data.nmsgs = (uint32_t)bus_linux_rdwr_fill(reqs, n, subs, msgs);
+	done = ioctl(bl->fd, I2C_RDWR, &data);
+	if (done < 0) {
+		int rc = bus_linux_errno();
+
+		/* The adapter cannot do plain I2C transfers after all (or i2c-dev refuses the
+		 * batch): the reads one by one from now on, as the SMBus-only adapters get them. */
+		if (rc == -EOPNOTSUPP || rc == -EINVAL || rc == -ENOTTY || rc == -ENOSYS) {
+			bl->rdwr = false;
+			return -EOPNOTSUPP;
+		}
+		return rc;
+	}
+	return (uint32_t)done == data.nmsgs ? 0 : -EIO; /* a short transfer is never data */
+}
+
 static void bus_linux_close(void *ctx)
 {
 	struct bus_linux *bl = ctx;
@@ -115,6 +158,7 @@ static const struct bus_ops bus_linux_ops = {
 	.read = bus_linux_read,
 	.write = bus_linux_write,
 	.close = bus_linux_close,
+	.read_batch = bus_linux_read_batch,
 };
 
 int bus_linux_open(struct bus *bus, const char *path, struct error_info *err)
@@ -160,6 +204,7 @@ int bus_linux_open(struct bus *bus, const char *path, struct error_info *err)
 		return error_info_set(err, -EOPNOTSUPP, "%s (functionality 0x%08lx)",
 				      bus_error_hint(bus, 0, -EOPNOTSUPP, hint, sizeof(hint)), funcs);
 	}
+	bl->rdwr = (funcs & I2C_FUNC_I2C) != 0;
 	bus->ops = &bus_linux_ops;
 	bus->ctx = bl;
 	error_info_clear(err);

@@ -371,31 +371,50 @@ static int16_t word_decode(const uint8_t *b, bool big_endian, uint8_t shift)
 	return (int16_t)((int16_t)u >> shift);
 }
 
-/* 1 = new data decoded into dev->last, 0 = not ready, < 0 = bus error. */
-static int sensor_read(struct lsm303 *dev, enum lsm303_sensor s, struct error_info *err)
+/* A sensor whose status register sits directly before its outputs is read in one burst,
+ * status first; the others read the status, then the outputs when it says ready. */
+static bool sensor_burst(const struct lsm303_sensor_desc *d)
+{
+	return d->status_reg + 1 == d->out_reg;
+}
+
+/* The first read of a sensor (the burst, or the status alone) as a request of a batch. */
+static struct bus_read_req sensor_first_req(const struct lsm303_sensor_desc *d, uint8_t *buf)
+{
+	size_t len = sensor_burst(d) ? LSM303_BURST_MAX : 1;
+
+	return (struct bus_read_req){
+		.addr = d->addr, .reg = len > 1 ? (uint8_t)(d->status_reg | d->autoinc) : d->status_reg,
+		.buf = buf, .len = len,
+	};
+}
+
+static int sensor_read_failed(struct lsm303 *dev, const struct lsm303_sensor_desc *d, int rc,
+			      struct error_info *err)
+{
+	char doing[256];
+
+	snprintf(doing, sizeof(doing), "reading the %s %s at 0x%02x on %s",
+		 dev->part->display_name, d->name, d->addr, dev->bus->name);
+	return bus_failed(dev->bus, d->addr, rc, err, doing);
+}
+
+/* buf holds the sensor's first read (sensor_first_req). 1 = new data decoded into
+ * dev->last, 0 = not ready, < 0 = bus error. */
+static int sensor_read(struct lsm303 *dev, enum lsm303_sensor s, uint8_t buf[LSM303_BURST_MAX],
+		       struct error_info *err)
 {
 	const struct lsm303_sensor_desc *d = &dev->part->sensor[s];
 	const struct lsm303_scale *scale = &d->scales[dev->scale_index[s]];
-	uint8_t buf[LSM303_BURST_MAX];
-	char doing[256];
 	int16_t *raw_out = s == LSM303_SENSOR_ACCEL ? dev->last.accel_raw : dev->last.mag_raw;
 	double *si_out = s == LSM303_SENSOR_ACCEL ? dev->last.accel_mps2 : dev->last.mag_ut;
 	unsigned sat = 0;
-	int rc;
+	int rc = 0;
 
-	if (d->status_reg + 1 == d->out_reg) {
-		/* Status register directly before the outputs: one burst, status first. */
-		rc = regs_read(dev->bus, d, d->status_reg, buf, LSM303_BURST_MAX);
-	} else {
-		rc = regs_read(dev->bus, d, d->status_reg, buf, 1);
-		if (rc == 0 && (buf[0] & d->status_ready))
-			rc = regs_read(dev->bus, d, d->out_reg, buf + 1, LSM303_BURST_MAX - 1);
-	}
-	if (rc < 0) {
-		snprintf(doing, sizeof(doing), "reading the %s %s at 0x%02x on %s",
-			 dev->part->display_name, d->name, d->addr, dev->bus->name);
-		return bus_failed(dev->bus, d->addr, rc, err, doing);
-	}
+	if (!sensor_burst(d) && (buf[0] & d->status_ready))
+		rc = regs_read(dev->bus, d, d->out_reg, buf + 1, LSM303_BURST_MAX - 1);
+	if (rc < 0)
+		return sensor_read_failed(dev, d, rc, err);
 	if (!(buf[0] & d->status_ready))
 		return 0;
 	if (buf[0] & d->status_overrun)
@@ -444,6 +463,9 @@ static int temperature_read(struct lsm303 *dev, struct error_info *err)
 
 int lsm303_sample_read(struct lsm303 *dev, struct sample *out, struct error_info *err)
 {
+	struct bus_read_req reqs[LSM303_SENSOR_COUNT];
+	uint8_t bufs[LSM303_SENSOR_COUNT][LSM303_BURST_MAX];
+	size_t failed = 0;
 	int rc;
 
 	dev->counters.reads++;
@@ -452,8 +474,17 @@ int lsm303_sample_read(struct lsm303 *dev, struct sample *out, struct error_info
 		return error_info_set(err, -EIO, "the %s is not configured (a re-initialisation "
 				      "failed or is pending): re-initialise it",
 				      dev->part ? dev->part->display_name : "LSM303");
+	/* Both sensors' first reads in one bus transaction (on Linux one I2C_RDWR, where the
+	 * adapter can), in the order they were read one by one. */
+	for (int s = 0; s < LSM303_SENSOR_COUNT; s++)
+		reqs[s] = sensor_first_req(&dev->part->sensor[s], bufs[s]);
+	rc = bus_read_batch(dev->bus, reqs, LSM303_SENSOR_COUNT, &failed);
+	if (rc < 0) {
+		dev->counters.errors++;
+		return sensor_read_failed(dev, &dev->part->sensor[failed < LSM303_SENSOR_COUNT ? failed : 0], rc, err);
+	}
 	for (int s = 0; s < LSM303_SENSOR_COUNT; s++) {
-		rc = sensor_read(dev, (enum lsm303_sensor)s, err);
+		rc = sensor_read(dev, (enum lsm303_sensor)s, bufs[s], err);
 		if (rc < 0) {
 			dev->counters.errors++;
 			dev->fresh = 0;
