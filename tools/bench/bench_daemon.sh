@@ -11,7 +11,10 @@
 # 100 Hz daemon pays, large and drifting on a virtual machine), and the same loop writing one
 # line per tick to as many reader processes as the daemon has watchers.
 # Targets: <= 1 % of one core, p99 <= 2 ms, RSS <= 10 MB, and at most 1.5x the floor with
-# the same watchers (printed as "ratio to the floor").
+# the same watchers (printed as "ratio to the floor"). With LCM udpm and its subscriber (the
+# default) a third floor adds, per tick, one LCM-sized UDP multicast datagram to a subscriber
+# process, the kernel's share of publishing on LCM: the daemon over that floor is what its
+# own work costs ("ratio to the floor with the LCM send").
 # For a breakdown of where the time goes, vary the load (defaults are the target's setup):
 #   BENCH_RATE_HZ=HZ (sample rate, default 100; the floors run at the same rate),
 #   BENCH_CLIENTS=N (socket watchers, default 4), BENCH_LCM_URL=URL (default LCM's udpm with
@@ -71,6 +74,10 @@ CONF
 sock="$work/headingd.sock"
 floor_before=$("$build/tools/bench_timer_floor" 5 0 "$rate")
 floor_send_before=$("$build/tools/bench_timer_floor" 5 "$clients" "$rate")
+with_mcast=0
+case "$lcm_url" in udpm://*) [ "$lcm_subscriber" = 1 ] && with_mcast=1 ;; esac
+floor_mcast_before="floor_pct nan"
+[ "$with_mcast" = 1 ] && floor_mcast_before=$("$build/tools/bench_timer_floor" 5 "$clients" "$rate" 1)
 "$build/headingd" run --config "$work/bench.conf" --socket "$sock" --state-dir "$work" --seconds $((secs + 5)) \
 	2>"$work/daemon.log" &
 dpid=$!
@@ -110,13 +117,17 @@ for p in "${pids[@]:1:$clients}"; do wait "$p" || true; done
 wait "$dpid" || true
 floor_after=$("$build/tools/bench_timer_floor" 5 0 "$rate")
 floor_send_after=$("$build/tools/bench_timer_floor" 5 "$clients" "$rate")
+floor_mcast_after="floor_pct nan"
+[ "$with_mcast" = 1 ] && floor_mcast_after=$("$build/tools/bench_timer_floor" 5 "$clients" "$rate" 1)
 echo "load: $rate Hz, $clients socket watchers, LCM $lcm_url, LCM subscriber $([ "$lcm_subscriber" = 1 ] && echo yes || echo no), odometry listener ${BENCH_MOTION_URL:-none}"
 python3 - "$t0" "$t1" "$c0" "$c1" "$s0" "$s1" "$hz" "$rss" "$hwm" "$u0" "$u1" "$n0" "$n1" \
-	"$floor_before" "$floor_after" "$floor_send_before" "$floor_send_after" $(ls "$work"/client*.out 2>/dev/null) <<PY
+	"$floor_before" "$floor_after" "$floor_send_before" "$floor_send_after" "$floor_mcast_before" "$floor_mcast_after" \
+	$(ls "$work"/client*.out 2>/dev/null) <<PY
 import json, sys
 t0, t1, c0, c1, s0, s1, hz, rss, hwm, u0, u1, n0, n1 = map(float, sys.argv[1:14])
 floors = [float(f.split()[1]) for f in sys.argv[14:16]]
 send_floors = [float(f.split()[1]) for f in sys.argv[16:18]]
+mcast_floors = [float(f.split()[1]) for f in sys.argv[18:20]]
 st = json.loads('''$status''')
 wall = t1 - t0
 cpu_s = (c1 - c0) / hz
@@ -139,6 +150,11 @@ print(f"  the same loop writing a 336-byte line to {$clients} reader processes p
       f"{send_floors[0]:.3f} % and {send_floors[1]:.3f} %; the daemon above it: {100 * sched_s / wall - send_floor:.3f} %")
 print(f"ratio to the floor: {100 * sched_s / wall / send_floor:.2f}x (the daemon's schedstat CPU over the mean of the "
       f"{$rate} Hz loop writing to {$clients} readers; target <= 1.5x)")
+if all(f == f for f in mcast_floors):  # measured (not NaN)
+    mcast_floor = sum(mcast_floors) / len(mcast_floors)
+    print(f"  the same loop also sending one 117-byte UDP multicast datagram to a subscriber process per tick "
+          f"(LCM udpm's kernel share): {mcast_floors[0]:.3f} % and {mcast_floors[1]:.3f} %; ratio to the floor with "
+          f"the LCM send: {100 * sched_s / wall / mcast_floor:.2f}x")
 print(f"context switches per sample: {($v1 - $v0) / n:.2f} voluntary (waits for the next tick), "
       f"{($nv1 - $nv0) / n:.2f} involuntary (preempted, e.g. by a client it woke)")
 print(f"RSS: VmRSS {rss / 1024:.2f} MB, VmHWM {hwm / 1024:.2f} MB (target <= 10 MB)")
@@ -148,6 +164,6 @@ try:
           f"{1e3 * perf_ms / n:.1f} us per sample")
 except (OSError, StopIteration, ValueError):
     print("CPU (perf task-clock): perf not available")
-for p in sys.argv[18:]:
+for p in sys.argv[20:]:
     print(f"latency sensor read -> socket client ({p.rsplit('/', 1)[1]}): {open(p).read().strip()} (target p99 <= 2000)")
 PY

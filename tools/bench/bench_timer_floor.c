@@ -5,8 +5,15 @@
  * prints it next to the daemon's CPU: on a virtual machine a wake-up costs several times what
  * it does on a Raspberry Pi, and this floor drifts with the host's load, so the daemon's own
  * share is its CPU minus this one.
- * usage: bench_timer_floor SECONDS [READERS [RATE_HZ]]   (default rate 100 Hz)
+ * With MCAST 1 the loop also sends, per tick, one datagram of an LCM HEADING event's size
+ * over UDP multicast with TTL 0 to a subscriber process (what LCM udpm and its subscriber
+ * cost the kernel: the loopback delivery and the wake-up), on a group and port of its own
+ * (239.255.76.68:7669) so that it never reaches an LCM program.
+ * usage: bench_timer_floor SECONDS [READERS [RATE_HZ [MCAST]]]   (default rate 100 Hz)
  * prints "floor_pct P us_per_tick U" */
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <signal.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -21,6 +28,9 @@
 #define DEFAULT_RATE_HZ 100
 #define MAX_READERS 16
 #define LINE_BYTES 336 /* a HEADING line as headingd sends it */
+#define DATAGRAM_BYTES 117 /* an LCM HEADING event as headingd publishes it (header, channel, message) */
+#define MCAST_GROUP "239.255.76.68"
+#define MCAST_PORT 7669
 
 static double cpu_s(void)
 {
@@ -53,12 +63,60 @@ static int reader_start(void)
 	return pair[0];
 }
 
+/* A child that joins the group and reads its datagrams until killed; returns its pid (the
+ * parent waits for its "joined" byte, so no datagram goes out before it listens). */
+static pid_t mcast_reader_start(void)
+{
+	int ready[2];
+	pid_t pid;
+	char c = 0;
+
+	if (pipe(ready) < 0)
+		return -1;
+	pid = fork();
+	if (pid < 0)
+		return -1;
+	if (pid == 0) {
+		struct sockaddr_in addr = { .sin_family = AF_INET, .sin_port = htons(MCAST_PORT) };
+		struct ip_mreq mreq = { .imr_interface.s_addr = htonl(INADDR_ANY) };
+		int one = 1, fd = socket(AF_INET, SOCK_DGRAM, 0);
+		char buf[2048];
+
+		close(ready[0]);
+		addr.sin_addr.s_addr = htonl(INADDR_ANY);
+		inet_pton(AF_INET, MCAST_GROUP, &mreq.imr_multiaddr);
+		if (fd < 0 || setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one)) < 0 ||
+		    bind(fd, (struct sockaddr *)&addr, sizeof(addr)) < 0 ||
+		    setsockopt(fd, IPPROTO_IP, IP_ADD_MEMBERSHIP, &mreq, sizeof(mreq)) < 0) {
+			perror("bench_timer_floor: the multicast reader cannot join " MCAST_GROUP);
+			_exit(1);
+		}
+		if (write(ready[1], &c, 1) != 1)
+			_exit(1);
+		while (recv(fd, buf, sizeof(buf), 0) >= 0)
+			;
+		_exit(0);
+	}
+	close(ready[1]);
+	if (read(ready[0], &c, 1) != 1) {
+		close(ready[0]);
+		return -1;
+	}
+	close(ready[0]);
+	return pid;
+}
+
 int main(int argc, char **argv)
 {
 	struct epoll_event ev = { .events = EPOLLIN };
 	int seconds = argc > 1 ? atoi(argv[1]) : 5;
 	int readers = argc > 2 ? atoi(argv[2]) : 0;
 	int rate_hz = argc > 3 ? atoi(argv[3]) : DEFAULT_RATE_HZ;
+	int mcast = argc > 4 ? atoi(argv[4]) : 0;
+	struct sockaddr_in group = { .sin_family = AF_INET, .sin_port = htons(MCAST_PORT) };
+	char datagram[DATAGRAM_BYTES];
+	pid_t mcast_pid = -1;
+	int mcast_fd = -1;
 	struct itimerspec period;
 	int reader_fd[MAX_READERS];
 	char line[LINE_BYTES];
@@ -66,9 +124,24 @@ int main(int argc, char **argv)
 	double start, used;
 	long ticks;
 
-	if (seconds <= 0 || readers < 0 || readers > MAX_READERS || rate_hz < 1 || rate_hz > 10000) {
-		fprintf(stderr, "usage: bench_timer_floor SECONDS [READERS (0-%d) [RATE_HZ (1-10000)]]\n", MAX_READERS);
+	if (seconds <= 0 || readers < 0 || readers > MAX_READERS || rate_hz < 1 || rate_hz > 10000 ||
+	    mcast < 0 || mcast > 1) {
+		fprintf(stderr, "usage: bench_timer_floor SECONDS [READERS (0-%d) [RATE_HZ (1-10000) [MCAST (0|1)]]]\n",
+			MAX_READERS);
 		return 1;
+	}
+	if (mcast) {
+		unsigned char ttl = 0;
+
+		inet_pton(AF_INET, MCAST_GROUP, &group.sin_addr);
+		mcast_pid = mcast_reader_start();
+		mcast_fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+		if (mcast_pid < 0 || mcast_fd < 0 ||
+		    setsockopt(mcast_fd, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof(ttl)) < 0) {
+			perror("bench_timer_floor: multicast needs a route (ip route add 224.0.0.0/4 dev lo)");
+			return 1;
+		}
+		memset(datagram, 'x', sizeof(datagram));
 	}
 	memset(&period, 0, sizeof(period));
 	period.it_interval.tv_nsec = 1000000000L / rate_hz;
@@ -101,11 +174,16 @@ int main(int argc, char **argv)
 		for (int i = 0; i < readers; i++)
 			if (send(reader_fd[i], line, sizeof(line), MSG_DONTWAIT | MSG_NOSIGNAL) < 0)
 				perror("bench_timer_floor: send");
+		if (mcast_fd >= 0 && sendto(mcast_fd, datagram, sizeof(datagram), MSG_DONTWAIT,
+					    (struct sockaddr *)&group, sizeof(group)) < 0)
+			perror("bench_timer_floor: sendto " MCAST_GROUP);
 	}
 	used = cpu_s() - start;
 	printf("floor_pct %.3f us_per_tick %.1f\n", 100.0 * used / seconds, 1e6 * used / (double)ticks);
 	for (int i = 0; i < readers; i++)
 		close(reader_fd[i]);
+	if (mcast_pid > 0)
+		kill(mcast_pid, SIGTERM);
 	while (wait(NULL) > 0)
 		;
 	return 0;
