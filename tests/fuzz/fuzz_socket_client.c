@@ -11,7 +11,9 @@
  * (any doubles, NaN and infinities included, any flags), the server's builders turn them into
  * JSON, socket_protocol_serialize makes the line, and the client reads it back. Property: what
  * the daemon sends, its own client reads, with every finite value kept to the 12 digits the
- * line carries and every non-finite one as NaN. */
+ * line carries and every non-finite one as NaN; and the HEADING line the daemon actually
+ * sends (socket_heading_line_format, fixed decimals) reads back to every value within half
+ * its last decimal (6 for t and age, 9 for the rest) and to the same flags, mask and utime. */
 #include <errno.h>
 #include <math.h>
 #include <stdbool.h>
@@ -89,6 +91,50 @@ static void check_heading_kept(const struct heading_output *h, int64_t utime, co
 		     "a HEADING flag changed on the way");
 }
 
+/* b is a (parsed) a printed to decimals: within half the last decimal (and the parse's own
+ * rounding), non-finite as NaN. */
+static bool kept_fixed(double a, double b, int decimals)
+{
+	if (!isfinite(a))
+		return isnan(b);
+	return isfinite(b) &&
+	       fabs(a - b) <= 0.5 * pow(10.0, -decimals) * (1.0 + 1e-9) + 4.0 * (nextafter(fabs(a), INFINITY) - fabs(a));
+}
+
+/* The line the daemon sends for h, read back as a client reads it. */
+static void check_heading_line(const struct heading_output *h, int64_t utime)
+{
+	struct socket_heading_line line = { 0 };
+	struct heading_output b;
+	struct error_info err;
+	int64_t butime = 0;
+	json_error_t jerr;
+	json_t *obj;
+
+	FUZZ_REQUIRE(socket_heading_line_format(&line, h, utime) == 0, "the HEADING line was not written");
+	FUZZ_REQUIRE(line.len > 0 && line.text[line.len - 1] == '\n' && memchr(line.text, '\n', line.len - 1) == NULL &&
+			     line.len < line.cap,
+		     "the HEADING line is not one line inside its buffer");
+	obj = json_loadb(line.text, line.len, JSON_REJECT_DUPLICATES, &jerr);
+	FUZZ_REQUIRE(obj != NULL, "the daemon's HEADING line is not JSON (%s): %s", jerr.text, line.text);
+	FUZZ_REQUIRE(socket_protocol_parse_heading(obj, &b, &butime, &err) == 0, "the HEADING line does not read back: %s",
+		     err.text);
+	FUZZ_REQUIRE(kept_fixed(h->t_s, b.t_s, 6) && kept_fixed(h->age_s, b.age_s, 6) &&
+			     kept_fixed(h->heading_mag_deg, b.heading_mag_deg, 9) &&
+			     kept_fixed(h->heading_true_deg, b.heading_true_deg, 9) &&
+			     kept_fixed(h->heading_grid_deg, b.heading_grid_deg, 9) &&
+			     kept_fixed(h->declination_deg, b.declination_deg, 9) &&
+			     kept_fixed(h->convergence_deg, b.convergence_deg, 9) &&
+			     kept_fixed(h->pitch_deg, b.pitch_deg, 9) && kept_fixed(h->roll_deg, b.roll_deg, 9) &&
+			     kept_fixed(h->field_ut, b.field_ut, 9) && kept_fixed(h->dip_deg, b.dip_deg, 9),
+		     "a HEADING line number is off by more than its decimals: %s", line.text);
+	FUZZ_REQUIRE(h->valid == b.valid && h->reject == b.reject && h->declination_flagged == b.declination_flagged &&
+			     utime == butime,
+		     "a HEADING line flag changed on the way: %s", line.text);
+	json_decref(obj);
+	socket_heading_line_free(&line);
+}
+
 static void check_raw_kept(const struct sample *s, const struct raw_truth *truth, const struct sample *b,
 			   const struct raw_truth *btruth, bool has_truth)
 {
@@ -149,6 +195,7 @@ static void build_mode(const uint8_t *data, size_t size)
 	check_heading_kept(&h, utime, &hb, butime);
 	json_decref(obj);
 	json_decref(back);
+	check_heading_line(&h, utime);
 
 	memset(&s, 0, sizeof(s));
 	s.t_s = take_double(&r);
