@@ -13,7 +13,8 @@
  * the daemon sends, its own client reads, with every finite value kept to the 12 digits the
  * line carries and every non-finite one as NaN; and the HEADING line the daemon actually
  * sends (socket_heading_line_format, fixed decimals) reads back to every value within half
- * its last decimal (6 for t and age, 9 for the rest) and to the same flags, mask and utime. */
+ * its last decimal (6 for t and age, 9 for the rest) and to the same flags, mask and utime,
+ * and the RAW line likewise. */
 #include <errno.h>
 #include <math.h>
 #include <stdbool.h>
@@ -104,7 +105,7 @@ static bool kept_fixed(double a, double b, int decimals)
 /* The line the daemon sends for h, read back as a client reads it. */
 static void check_heading_line(const struct heading_output *h, int64_t utime)
 {
-	struct socket_heading_line line = { 0 };
+	struct socket_line line = { 0 };
 	struct heading_output b;
 	struct error_info err;
 	int64_t butime = 0;
@@ -132,7 +133,36 @@ static void check_heading_line(const struct heading_output *h, int64_t utime)
 			     utime == butime,
 		     "a HEADING line flag changed on the way: %s", line.text);
 	json_decref(obj);
-	socket_heading_line_free(&line);
+	socket_line_free(&line);
+}
+
+/* The RAW line the daemon sends for s, read back as a client reads it. */
+static void check_raw_line(const struct sample *s, const struct raw_truth *truth)
+{
+	struct socket_line line = { 0 };
+	struct sample b;
+	struct raw_truth tb;
+	struct error_info err;
+	bool has_truth = false;
+	json_t *obj;
+
+	FUZZ_REQUIRE(socket_raw_line_format(&line, s, truth) == 0, "the RAW line was not written");
+	obj = json_loadb(line.text, line.len, JSON_REJECT_DUPLICATES, NULL);
+	FUZZ_REQUIRE(obj != NULL && line.len < line.cap, "the daemon's RAW line is not JSON: %s", line.text);
+	FUZZ_REQUIRE(socket_protocol_parse_raw(obj, &b, &tb, &has_truth, &err) == 0, "the RAW line does not read back: %s",
+		     err.text);
+	FUZZ_REQUIRE(kept_fixed(s->t_s, b.t_s, 6) && has_truth == (truth != NULL) && b.saturated == s->saturated,
+		     "RAW line t, truth or saturated changed: %s", line.text);
+	for (int k = 0; k < 3; k++)
+		FUZZ_REQUIRE(kept_fixed(s->has_accel ? s->accel_mps2[k] : NAN, b.accel_mps2[k], 9) &&
+				     kept_fixed(s->has_mag ? s->mag_ut[k] : NAN, b.mag_ut[k], 9),
+			     "RAW line axis %d is off by more than its decimals: %s", k, line.text);
+	if (truth)
+		FUZZ_REQUIRE(kept_fixed(truth->heading_mag_deg, tb.heading_mag_deg, 9) &&
+				     kept_fixed(truth->pitch_deg, tb.pitch_deg, 9) && kept_fixed(truth->roll_deg, tb.roll_deg, 9),
+			     "RAW line truth is off: %s", line.text);
+	json_decref(obj);
+	socket_line_free(&line);
 }
 
 static void check_raw_kept(const struct sample *s, const struct raw_truth *truth, const struct sample *b,
@@ -224,6 +254,7 @@ static void build_mode(const uint8_t *data, size_t size)
 	check_raw_kept(&s, with_truth ? &truth : NULL, &sb, &tb, has_truth);
 	json_decref(obj);
 	json_decref(back);
+	check_raw_line(&s, with_truth ? &truth : NULL);
 }
 
 static void text_mode(const uint8_t *data, size_t size)

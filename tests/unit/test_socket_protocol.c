@@ -447,7 +447,7 @@ static void test_heading_line(void)
 					-2.5e-10, 0.5e-9, 1.5e-9, INFINITY, -INFINITY, 1e17, -123456.0000000005 };
 	static const char *const real_keys[] = { "heading_mag", "heading_true", "heading_grid", "declination",
 						 "convergence", "pitch", "roll", "field", "dip" };
-	struct socket_heading_line line = { 0 };
+	struct socket_line line = { 0 };
 	unsigned bad_text = 0, bad_json = 0, bad_members = 0, bad_values = 0, bad_digits = 0, bad_back = 0;
 	size_t longest = 0;
 	uint64_t state = 99;
@@ -554,8 +554,120 @@ static void test_heading_line(void)
 	CHECK_INT_EQ(bad_digits, 0);
 	CHECK_INT_EQ(bad_back, 0);
 	printf("heading line: %zu bytes at most over the run\n", longest);
-	socket_heading_line_free(&line);
+	socket_line_free(&line);
 	CHECK(line.text == NULL);
+}
+
+/* The RAW line (socket_raw_line_format) against its values and the reference object
+ * (socket_protocol_build_raw): over 1000 samples with and without accel, mag, temperature
+ * and truth, NaN and edge values, one JSON object per line with the reference's members in
+ * its order, t within 0.5e-6 and the rest within 0.5e-9, each real's text printf's, the
+ * client's parse back; and its "t" is the HEADING line's "t" text for the same sample. */
+static void test_raw_line(void)
+{
+	static const char *const keys[] = { "ax", "mx", "ay", "my", "az", "mz" };
+	struct socket_line line = { 0 }, heading = { 0 };
+	unsigned bad_json = 0, bad_members = 0, bad_values = 0, bad_digits = 0, bad_back = 0, bad_t = 0;
+	uint64_t state = 7;
+
+	for (int i = 0; i < 1000; i++) {
+		struct sample s, back;
+		struct raw_truth truth = { 0 }, truth_back;
+		struct heading_output h;
+		bool with_truth = i % 4 != 0, has_truth = false;
+		double vals[6], *each[] = { &s.t_s, &truth.heading_mag_deg, &truth.pitch_deg, &truth.roll_deg,
+					     &s.temperature_c };
+		json_t *obj, *ref, *value;
+		const char *key;
+		void *it;
+		const char *t_raw, *t_head;
+		struct error_info err;
+
+		memset(&s, 0, sizeof(s));
+		for (int k = 0; k < 6; k++) {
+			state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+			vals[k] = (state >> 40) % 23 == 0 ? NAN : ((double)(state >> 11) / 9007199254740992.0 - 0.5) * 200.0;
+		}
+		for (int k = 0; k < 3; k++) {
+			s.accel_mps2[k] = vals[k];
+			s.mag_ut[k] = vals[3 + k];
+		}
+		for (size_t k = 0; k < sizeof(each) / sizeof(each[0]); k++) {
+			state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+			*each[k] = (double)(state >> 11) / 9007199254740992.0 * 1e6 - (k == 0 ? 0.0 : 5e5);
+		}
+		if (i == 1)
+			s.t_s = 1e7 + 0.0000005; /* a 116-day uptime; a tie at the 6th decimal */
+		if (i == 2)
+			truth.pitch_deg = -0.0;
+		s.has_accel = i % 3 != 1;
+		s.has_mag = i % 5 != 2;
+		s.has_temperature = i % 2 == 0;
+		s.saturated = (unsigned)(state >> 50);
+		CHECK_INT_EQ(socket_raw_line_format(&line, &s, with_truth ? &truth : NULL), 0);
+		obj = json_loadb(line.text, line.len, JSON_REJECT_DUPLICATES, NULL);
+		if (!json_is_object(obj) || line.text[line.len - 1] != '\n' || memchr(line.text, '\n', line.len - 1)) {
+			if (bad_json++ == 0)
+				printf("raw line %d is not one JSON object line: %s", i, line.text);
+			json_decref(obj);
+			continue;
+		}
+		ref = socket_protocol_build_raw(&s, with_truth ? &truth : NULL);
+		it = json_object_iter(ref);
+		json_object_foreach(obj, key, value) {
+			json_t *r = it ? json_object_iter_value(it) : NULL;
+
+			if (!it || strcmp(json_object_iter_key(it), key) != 0 ||
+			    !(json_typeof(r) == json_typeof(value) || (json_is_number(r) && json_is_number(value))) ||
+			    ((json_is_integer(r) || json_is_string(r)) && !json_equal(r, value)))
+				bad_members++;
+			it = it ? json_object_iter_next(ref, it) : NULL;
+		}
+		if (it)
+			bad_members++;
+		json_decref(ref);
+		if (!real_within(json_object_get(obj, "t"), s.t_s, 6) || !line_has_real(line.text, "t", s.t_s, 6))
+			bad_values++;
+		for (int k = 0; k < 6; k++) {
+			double v = k % 2 == 0 ? (s.has_accel ? s.accel_mps2[k / 2] : NAN) : (s.has_mag ? s.mag_ut[k / 2] : NAN);
+
+			if (!real_within(json_object_get(obj, keys[k]), v, 9))
+				bad_values++;
+			if (!line_has_real(line.text, keys[k], v, 9))
+				bad_digits++;
+		}
+		if (s.has_temperature && !line_has_real(line.text, "temp", s.temperature_c, 9))
+			bad_digits++;
+		if (with_truth && (!line_has_real(line.text, "true_heading_mag", truth.heading_mag_deg, 9) ||
+				   !line_has_real(line.text, "true_pitch", truth.pitch_deg, 9) ||
+				   !line_has_real(line.text, "true_roll", truth.roll_deg, 9)))
+			bad_digits++;
+		/* a vector with a null axis reads back as absent, as the client reads any RAW */
+		if (socket_protocol_parse_raw(obj, &back, &truth_back, &has_truth, &err) != 0 ||
+		    has_truth != with_truth || back.saturated != s.saturated ||
+		    back.has_accel != (s.has_accel && isfinite(vals[0]) && isfinite(vals[1]) && isfinite(vals[2])) ||
+		    back.has_mag != (s.has_mag && isfinite(vals[3]) && isfinite(vals[4]) && isfinite(vals[5])) ||
+		    back.has_temperature != s.has_temperature)
+			bad_back++;
+		json_decref(obj);
+		/* the HEADING of the same sample: the same "t" text */
+		memset(&h, 0, sizeof(h));
+		h.t_s = s.t_s;
+		CHECK_INT_EQ(socket_heading_line_format(&heading, &h, 0), 0);
+		t_raw = strstr(line.text, "\"t\":");
+		t_head = strstr(heading.text, "\"t\":");
+		if (!t_raw || !t_head || strcspn(t_raw, ",") != strcspn(t_head, ",") ||
+		    strncmp(t_raw, t_head, strcspn(t_raw, ",")) != 0)
+			bad_t++;
+	}
+	CHECK_INT_EQ(bad_json, 0);
+	CHECK_INT_EQ(bad_members, 0);
+	CHECK_INT_EQ(bad_values, 0);
+	CHECK_INT_EQ(bad_digits, 0);
+	CHECK_INT_EQ(bad_back, 0);
+	CHECK_INT_EQ(bad_t, 0);
+	socket_line_free(&line);
+	socket_line_free(&heading);
 }
 
 int main(void)
@@ -565,6 +677,7 @@ int main(void)
 	test_fuzz();
 	test_heading();
 	test_heading_line();
+	test_raw_line();
 	test_version_error_watch();
 	test_status();
 	test_raw();

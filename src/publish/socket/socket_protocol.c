@@ -20,8 +20,8 @@
  * 1e-6 deg resolution on headings and 10 us on a day-long monotonic time, without the
  * 17-digit noise of a full round trip. */
 #define SOCKET_REAL_DIGITS 12
-/* The HEADING line's fixed decimals, as `replay` prints them (README "the Unix socket"):
- * times (t, age) to 1 us, angles and field to 1e-9 deg and uT. */
+/* The HEADING and RAW lines' fixed decimals, as `replay` prints them (README, beside the
+ * socket commands): times (t, age) to 1 us, the other reals to 1e-9 (deg, uT, m/s^2, C). */
 #define SOCKET_TIME_DECIMALS 6
 #define SOCKET_ANGLE_DECIMALS 9
 
@@ -482,18 +482,24 @@ char *socket_protocol_serialize(const json_t *obj, size_t *len)
 	return line;
 }
 
-/* --- the HEADING line, written directly --- */
+/* --- the HEADING and RAW lines, written directly --- */
 
-/* Worst-case length of a HEADING line: every real at number_format's largest size, utime and
- * reject_mask at 20 digits with sign, all reject names, the keys and punctuation (under 300
- * bytes; 512 leaves room). */
-static size_t heading_line_bound(void)
+/* Worst-case length of a HEADING or RAW line: 12 reals at number_format's largest size, two
+ * integers at 20 digits with sign, all reject names, the keys and punctuation (under 300
+ * bytes; 512 leaves room). Allocated once, on a line's first use. */
+static int line_reserve(struct socket_line *line)
 {
-	size_t n = 512 + (2 + sizeof(heading_reals) / sizeof(heading_reals[0])) * NUMBER_FORMAT_FIXED_SIZE + 2 * 24;
+	size_t cap = 512 + 12 * NUMBER_FORMAT_FIXED_SIZE + 2 * 24;
 
+	if (line->text)
+		return 0;
 	for (unsigned bit = 0; bit < HEADING_REJECT_COUNT; bit++)
-		n += strlen(heading_reject_name(bit)) + 3; /* quotes and comma */
-	return n;
+		cap += strlen(heading_reject_name(bit)) + 3; /* quotes and comma */
+	line->text = malloc(cap);
+	if (!line->text)
+		return -ENOMEM;
+	line->cap = cap;
+	return 0;
 }
 
 static char *put_text(char *p, const char *text)
@@ -521,19 +527,13 @@ static char *put_integer(char *p, int64_t v)
 	return p + snprintf(p, 24, "%" PRId64, v);
 }
 
-int socket_heading_line_format(struct socket_heading_line *line, const struct heading_output *h,
+int socket_heading_line_format(struct socket_line *line, const struct heading_output *h,
 			       int64_t utime_us)
 {
 	char *p;
 
-	if (!line->text) {
-		size_t cap = heading_line_bound();
-
-		line->text = malloc(cap);
-		if (!line->text)
-			return -ENOMEM;
-		line->cap = cap;
-	}
+	if (line_reserve(line) < 0)
+		return -ENOMEM;
 	/* The members and their order are socket_protocol_build_heading's. */
 	p = put_text(line->text, "{\"class\":\"HEADING\",\"t\":");
 	p = put_real(p, h->t_s, SOCKET_TIME_DECIMALS);
@@ -572,7 +572,44 @@ int socket_heading_line_format(struct socket_heading_line *line, const struct he
 	return 0;
 }
 
-void socket_heading_line_free(struct socket_heading_line *line)
+int socket_raw_line_format(struct socket_line *line, const struct sample *s, const struct raw_truth *truth)
+{
+	static const char *const axis_keys[3][2] = { { ",\"ax\":", ",\"mx\":" }, { ",\"ay\":", ",\"my\":" },
+						     { ",\"az\":", ",\"mz\":" } };
+	char *p;
+
+	if (line_reserve(line) < 0)
+		return -ENOMEM;
+	/* The members and their order are socket_protocol_build_raw's. */
+	p = put_text(line->text, "{\"class\":\"RAW\",\"t\":");
+	p = put_real(p, s->t_s, SOCKET_TIME_DECIMALS);
+	for (int i = 0; i < 3; i++) {
+		p = put_text(p, axis_keys[i][0]);
+		p = put_real(p, s->has_accel ? s->accel_mps2[i] : NAN, SOCKET_ANGLE_DECIMALS);
+		p = put_text(p, axis_keys[i][1]);
+		p = put_real(p, s->has_mag ? s->mag_ut[i] : NAN, SOCKET_ANGLE_DECIMALS);
+	}
+	p = put_text(p, ",\"saturated\":");
+	p = put_integer(p, (int64_t)s->saturated);
+	if (s->has_temperature) {
+		p = put_text(p, ",\"temp\":");
+		p = put_real(p, s->temperature_c, SOCKET_ANGLE_DECIMALS);
+	}
+	if (truth) {
+		p = put_text(p, ",\"true_heading_mag\":");
+		p = put_real(p, truth->heading_mag_deg, SOCKET_ANGLE_DECIMALS);
+		p = put_text(p, ",\"true_pitch\":");
+		p = put_real(p, truth->pitch_deg, SOCKET_ANGLE_DECIMALS);
+		p = put_text(p, ",\"true_roll\":");
+		p = put_real(p, truth->roll_deg, SOCKET_ANGLE_DECIMALS);
+	}
+	p = put_text(p, "}\n");
+	*p = '\0';
+	line->len = (size_t)(p - line->text);
+	return 0;
+}
+
+void socket_line_free(struct socket_line *line)
 {
 	free(line->text);
 	memset(line, 0, sizeof(*line));

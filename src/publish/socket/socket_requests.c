@@ -61,7 +61,7 @@ enum socket_request_outcome socket_requests_handle_line(const struct socket_requ
 							size_t len)
 {
 	enum socket_request_outcome outcome = SOCKET_REQUEST_DONE;
-	const struct socket_heading_line *latest;
+	const struct socket_line *latest;
 	struct socket_command cmd;
 	struct error_info err;
 	const char *status;

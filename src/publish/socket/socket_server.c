@@ -73,7 +73,8 @@ struct socket_server {
 	uint64_t next_client_id;
 	char *version_line;
 	size_t version_len;
-	struct socket_heading_line heading_line; /* the latest heading serialised, reused */
+	struct socket_line heading_line; /* the latest heading serialised, reused */
+	struct socket_line raw_line;     /* the latest sample's RAW line, reused */
 	bool latest_serialised; /* heading_line holds latest */
 	bool have_latest;       /* the latest heading, kept as a struct so that nobody watching */
 	struct heading_output latest; /* costs no JSON formatting (most of the per-sample CPU) */
@@ -253,7 +254,7 @@ static void origin_set_watch(void *user, bool enable, bool raw)
 	}
 }
 
-static const struct socket_heading_line *origin_latest(void *user)
+static const struct socket_line *origin_latest(void *user)
 {
 	struct request_origin *o = user;
 
@@ -677,19 +678,10 @@ void socket_server_broadcast_heading(struct socket_server *srv, const struct hea
 
 void socket_server_broadcast_raw(struct socket_server *srv, const struct sample *s, const struct raw_truth *truth)
 {
-	json_t *obj;
-	size_t len;
-	char *line;
-
 	if (srv->stats.raw_watchers == 0)
 		return;
-	obj = socket_protocol_build_raw(s, truth);
-	line = obj ? socket_protocol_serialize(obj, &len) : NULL;
-	json_decref(obj);
-	if (!line)
-		return;
-	broadcast(srv, line, len, true);
-	free(line);
+	if (socket_raw_line_format(&srv->raw_line, s, truth) == 0)
+		broadcast(srv, srv->raw_line.text, srv->raw_line.len, true);
 }
 
 bool socket_server_wants_raw(const struct socket_server *srv)
@@ -902,6 +894,7 @@ void socket_server_close(struct socket_server *srv)
 	free(srv->admin_group);
 	free(srv->version_line);
 	free(srv->status_text);
-	socket_heading_line_free(&srv->heading_line);
+	socket_line_free(&srv->heading_line);
+	socket_line_free(&srv->raw_line);
 	free(srv);
 }

@@ -11,10 +11,11 @@
  *            dip (deg), valid, reject (array of heading_reject_name strings), reject_mask,
  *            age (s since the last good heading), declination_flagged. Angles that need a
  *            location (true, grid, declination, convergence) are null without one.
- *            The daemon writes it with fixed decimals (socket_heading_line below): t and age
- *            to 6, angles and field to 9.
+ *            The daemon writes it with fixed decimals (struct socket_line below): t and
+ *            age to 6, angles and field to 9.
  *   RAW      one sample for `record` (raw_csv column names): t, ax, ay, az, mx, my, mz,
- *            saturated, optional temp, optional true_heading_mag/true_pitch/true_roll.
+ *            saturated, optional temp, optional true_heading_mag/true_pitch/true_roll
+ *            (fixed decimals too: t to 6, the rest to 9).
  *   STATUS   struct socket_status (see below).
  *   WATCH    the watch state after a watch command: {"class":"WATCH","enable":..,"raw":..}
  *   ERROR    {"class":"ERROR","message":"..."} (plus "cmd" when the command name was read).
@@ -135,21 +136,24 @@ json_t *socket_protocol_build_status(const struct socket_status *st);
  * and its length in *len, or NULL when out of memory. */
 char *socket_protocol_serialize(const json_t *obj, size_t *len);
 
-/* The HEADING line the daemon sends every sample, once per sample for all watchers and
- * polls: written straight into a buffer allocated on the first call and reused (no jansson,
- * no printf of doubles, no allocation per sample). The members, their order and meaning are
- * socket_protocol_build_heading's; the reals are fixed-point, t and age to 6 decimals (1 us),
- * the angles and field to 9 (number_format_fixed, rounded as printf rounds), non-finite ones
- * null; utime and reject_mask integers. */
-struct socket_heading_line {
+/* The HEADING and RAW lines the daemon sends every sample, once per sample for all watchers
+ * and polls: written straight into a buffer allocated on the first call and reused (no
+ * jansson, no printf of doubles, no allocation per sample). The members, their order and
+ * meaning are socket_protocol_build_heading's and _build_raw's; the reals are fixed-point,
+ * times (t, age) to 6 decimals (1 us), the rest (angles, field, RAW's accel, mag, temp and
+ * truth) to 9 (number_format_fixed, rounded as printf rounds), non-finite ones null; utime,
+ * reject_mask and saturated integers. The HEADING and the RAW of one sample carry the same
+ * "t" text, so a client can pair them by it. */
+struct socket_line {
 	char *text;              /* the line with its '\n', NUL-terminated */
 	size_t len, cap;
 };
 
-/* Zero-initialised is ready. Returns 0 with line->text/len set, or -ENOMEM. */
-int socket_heading_line_format(struct socket_heading_line *line, const struct heading_output *h,
+/* Zero-initialised is ready. Return 0 with line->text/len set, or -ENOMEM. */
+int socket_heading_line_format(struct socket_line *line, const struct heading_output *h,
 			       int64_t utime_us);
-void socket_heading_line_free(struct socket_heading_line *line);
+int socket_raw_line_format(struct socket_line *line, const struct sample *s, const struct raw_truth *truth);
+void socket_line_free(struct socket_line *line);
 
 /* --- the client side (`headingd watch`, `record`, tests) --- */
 /* "HEADING", "ERROR", ... or NULL when obj is not an object with a string "class". */

@@ -23,7 +23,7 @@ struct socket_request_ops {
 	/* Watch headings (raw: RAW objects too), or stop watching. */
 	void (*set_watch)(void *user, bool enable, bool raw);
 	/* The latest HEADING line; NULL before the first heading, or when out of memory. */
-	const struct socket_heading_line *(*latest)(void *user);
+	const struct socket_line *(*latest)(void *user);
 	/* The STATUS line (with its newline): the daemon's status and the server's client
 	 * counters, built at most once per dispatch of the server (a flood of status requests
 	 * costs one build per turn, not one each). NULL when out of memory. */
