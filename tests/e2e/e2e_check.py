@@ -48,9 +48,9 @@ def read_jsonl(path, cls=None):
 
 
 class Truth:
-    """headingd record CSV, looked up by sample time t. The socket prints t with 12
-    significant digits (10 us on a monotonic clock of hours), the CSV with 6 decimals, so a
-    match is the nearest row within 50 us (samples are >= 2.5 ms apart)."""
+    """headingd record CSV, looked up by sample time t. The socket prints t with 6 decimals
+    (1 us), as the CSV does; a match is the nearest row within 50 us (samples are >= 2.5 ms
+    apart), which also takes older captures with 12 significant digits."""
 
     def __init__(self, path):
         with open(path) as f:
