@@ -2,7 +2,9 @@
  * (round trips through the wire format with a stated tolerance). */
 #include <errno.h>
 #include <math.h>
+#include <stdbool.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -427,52 +429,281 @@ static void test_raw(void)
 	json_decref(obj);
 }
 
-/* The reused HEADING line against the reference path (build a new object, serialise it):
- * byte for byte over 2000 samples whose angles, gate bits, NaN/number changes and utime
- * presence vary, and the buffer growing from empty. */
+/* Whether line holds "key":TEXT followed by ',' or '}', TEXT being printf's "%.*f" of v
+ * (null for a non-finite v): the wire's digits are exactly printf's. */
+static bool line_has_real(const char *line, const char *key, double v, int decimals)
+{
+	char want[400];
+	const char *at;
+
+	if (isfinite(v))
+		snprintf(want, sizeof(want), "\"%s\":%.*f", key, decimals, v);
+	else
+		snprintf(want, sizeof(want), "\"%s\":null", key);
+	at = strstr(line, want);
+	return at && (at[strlen(want)] == ',' || at[strlen(want)] == '}');
+}
+
+/* A real read back from the line against the value sent: null for non-finite, else within
+ * half a unit of the last decimal (plus the parse's own rounding, a few ulp). */
+static bool real_within(const json_t *v, double sent, int decimals)
+{
+	double got, tol;
+
+	if (!isfinite(sent))
+		return json_is_null(v);
+	if (!json_is_number(v))
+		return false;
+	got = json_number_value(v);
+	tol = 0.5 * pow(10.0, -decimals) * (1.0 + 1e-9) + 4.0 * (nextafter(fabs(sent), INFINITY) - fabs(sent));
+	return fabs(got - sent) <= tol;
+}
+
+/* The reused HEADING line (written fixed-point, socket_heading_line_format) against the
+ * values it was given and the reference object (socket_protocol_build_heading): over 2000
+ * samples whose angles, gate bits, NaN/number changes and utime presence vary, plus edge
+ * values (negative zero, rounding to 360, 1e300, subnormals, infinities, utime beyond 2^53),
+ * each line is one JSON object ending in its only newline, with the reference's members in
+ * the reference's order, t and age within 0.5e-6 and the angles and field within 0.5e-9 of
+ * the doubles, each real's text exactly printf's "%.6f" / "%.9f", and it reads back through
+ * the client's parser to the same flags, mask and utime. */
 static void test_heading_line(void)
 {
-	struct socket_heading_line line = { 0 };
-	unsigned mismatches = 0;
+	static const double edges[] = { -0.0, 359.9999999995, 359.99999999949, 1e300, -1e300, 4.9e-324,
+					-2.5e-10, 0.5e-9, 1.5e-9, INFINITY, -INFINITY, 1e17, -123456.0000000005 };
+	static const char *const real_keys[] = { "heading_mag", "heading_true", "heading_grid", "declination",
+						 "convergence", "pitch", "roll", "field", "dip" };
+	struct socket_line line = { 0 };
+	unsigned bad_text = 0, bad_json = 0, bad_members = 0, bad_values = 0, bad_digits = 0, bad_back = 0;
+	size_t longest = 0;
 	uint64_t state = 99;
 
-	for (int i = 0; i < 2000; i++) {
-		struct heading_output h;
+	for (int i = 0; i < 2000 + (int)(sizeof(edges) / sizeof(edges[0])); i++) {
+		struct heading_output h, back;
 		double *angles[] = { &h.heading_mag_deg, &h.heading_true_deg, &h.heading_grid_deg,
 				     &h.declination_deg, &h.convergence_deg, &h.pitch_deg, &h.roll_deg,
 				     &h.field_ut, &h.dip_deg, &h.age_s };
 		int64_t utime = (i / 700) % 2 ? 0 : 1700000000000000LL + i * 10000LL;
-		char *reference;
-		size_t len;
+		int64_t utime_back = -1;
+		json_t *obj, *ref;
+		const char *key;
+		json_t *value;
+		void *ref_it;
+		struct error_info err;
 
 		memset(&h, 0, sizeof(h));
 		h.t_s = 1234.5 + i * 0.01;
 		for (size_t k = 0; k < sizeof(angles) / sizeof(angles[0]); k++) {
 			state = state * 6364136223846793005ULL + 1442695040888963407ULL;
-			*angles[k] = (state >> 40) % 17 == 0 ? NAN : (double)(state >> 11) / 9007199254740992.0 * 360.0;
+			*angles[k] = (state >> 40) % 17 == 0 ? NAN : (double)(state >> 11) / 9007199254740992.0 * 360.0 - 90.0;
+		}
+		if (i >= 2000) {
+			/* every real at once at an edge value; utime past 2^53 and negative */
+			double e = edges[i - 2000];
+
+			for (size_t k = 0; k < sizeof(angles) / sizeof(angles[0]); k++)
+				*angles[k] = e;
+			h.t_s = e;
+			utime = i % 2 ? INT64_MAX : -(INT64_C(1) << 60) - 7;
 		}
 		state = state * 6364136223846793005ULL + 1442695040888963407ULL;
 		h.reject = (state >> 33) % 5 == 0 ? (unsigned)(state >> 20) & ((1u << HEADING_REJECT_COUNT) - 1) : 0;
+		if (i == 1999)
+			h.reject = (1u << HEADING_REJECT_COUNT) - 1;
 		h.valid = h.reject == 0;
 		h.declination_flagged = i % 3 == 0;
 		CHECK_INT_EQ(socket_heading_line_format(&line, &h, utime), 0);
-		{
-			json_t *obj = socket_protocol_build_heading(&h, utime);
-
-			reference = socket_protocol_serialize(obj, &len);
+		if (!line.text)
+			break;
+		if (line.len < 2 || strlen(line.text) != line.len || line.text[line.len - 1] != '\n' ||
+		    memchr(line.text, '\n', line.len - 1) != NULL || line.len + 1 > line.cap)
+			bad_text++;
+		if (line.len > longest)
+			longest = line.len;
+		obj = json_loadb(line.text, line.len, JSON_REJECT_DUPLICATES, NULL);
+		if (!json_is_object(obj)) {
+			if (bad_json++ == 0)
+				printf("heading line %d is not a JSON object: %s", i, line.text);
 			json_decref(obj);
+			continue;
 		}
-		if (!reference || len != line.len || memcmp(reference, line.text, len) != 0 ||
-		    line.text[line.len] != '\0') {
-			if (mismatches++ == 0)
-				printf("heading line %d differs:\n  %s  %s", i, reference ? reference : "(null)\n",
-				       line.text);
+		/* the reference's members, in its order, of the same JSON types (reals may be null) */
+		ref = socket_protocol_build_heading(&h, utime);
+		ref_it = json_object_iter(ref);
+		json_object_foreach(obj, key, value) {
+			json_t *r = ref_it ? json_object_iter_value(ref_it) : NULL;
+			bool same_type = r && (json_typeof(r) == json_typeof(value) ||
+					       (json_is_number(r) && json_is_number(value)));
+
+			if (!ref_it || strcmp(json_object_iter_key(ref_it), key) != 0 || !same_type ||
+			    (json_is_string(r) && strcmp(json_string_value(r), json_string_value(value)) != 0) ||
+			    (json_is_array(r) && !json_equal(r, value)) ||
+			    (json_is_integer(r) && !json_equal(r, value))) {
+				if (bad_members++ == 0)
+					printf("heading line %d: member %s differs from the reference\n", i, key);
+			}
+			ref_it = ref_it ? json_object_iter_next(ref, ref_it) : NULL;
 		}
-		free(reference);
+		if (ref_it)
+			bad_members++;
+		json_decref(ref);
+		/* the values, to the stated decimals, and their exact text */
+		if (!real_within(json_object_get(obj, "t"), h.t_s, 6) ||
+		    !real_within(json_object_get(obj, "age"), h.age_s, 6))
+			bad_values++;
+		if (!line_has_real(line.text, "t", h.t_s, 6) || !line_has_real(line.text, "age", h.age_s, 6))
+			bad_digits++;
+		for (size_t k = 0; k < sizeof(real_keys) / sizeof(real_keys[0]); k++) {
+			if (!real_within(json_object_get(obj, real_keys[k]), *angles[k], 9)) {
+				if (bad_values++ == 0)
+					printf("heading line %d: %s %.17g is off: %s", i, real_keys[k], *angles[k], line.text);
+			}
+			if (!line_has_real(line.text, real_keys[k], *angles[k], 9)) {
+				if (bad_digits++ == 0)
+					printf("heading line %d: %s is not printf's %%.9f of %.17g: %s", i, real_keys[k],
+					       *angles[k], line.text);
+			}
+		}
+		/* and the client reads it back */
+		if (isfinite(h.t_s)) {
+			if (socket_protocol_parse_heading(obj, &back, &utime_back, &err) != 0 || utime_back != utime ||
+			    back.valid != h.valid || back.reject != h.reject ||
+			    back.declination_flagged != h.declination_flagged)
+				bad_back++;
+		}
+		json_decref(obj);
 	}
-	CHECK_INT_EQ(mismatches, 0);
-	socket_heading_line_free(&line);
-	CHECK(line.obj == NULL && line.text == NULL);
+	CHECK_INT_EQ(bad_text, 0);
+	CHECK_INT_EQ(bad_json, 0);
+	CHECK_INT_EQ(bad_members, 0);
+	CHECK_INT_EQ(bad_values, 0);
+	CHECK_INT_EQ(bad_digits, 0);
+	CHECK_INT_EQ(bad_back, 0);
+	printf("heading line: %zu bytes at most over the run\n", longest);
+	socket_line_free(&line);
+	CHECK(line.text == NULL);
+}
+
+/* The RAW line (socket_raw_line_format) against its values and the reference object
+ * (socket_protocol_build_raw): over 1000 samples with and without accel, mag, temperature
+ * and truth, NaN and edge values, one JSON object per line with the reference's members in
+ * its order, t within 0.5e-6 and the rest within 0.5e-9, each real's text printf's, the
+ * client's parse back; and its "t" is the HEADING line's "t" text for the same sample. */
+static void test_raw_line(void)
+{
+	static const char *const keys[] = { "ax", "mx", "ay", "my", "az", "mz" };
+	struct socket_line line = { 0 }, heading = { 0 };
+	unsigned bad_json = 0, bad_members = 0, bad_values = 0, bad_digits = 0, bad_back = 0, bad_t = 0;
+	uint64_t state = 7;
+
+	for (int i = 0; i < 1000; i++) {
+		struct sample s, back;
+		struct raw_truth truth = { 0 }, truth_back;
+		struct heading_output h;
+		bool with_truth = i % 4 != 0, has_truth = false;
+		double vals[6], *each[] = { &s.t_s, &truth.heading_mag_deg, &truth.pitch_deg, &truth.roll_deg,
+					     &s.temperature_c };
+		json_t *obj, *ref, *value;
+		const char *key;
+		void *it;
+		const char *t_raw, *t_head;
+		struct error_info err;
+
+		memset(&s, 0, sizeof(s));
+		for (int k = 0; k < 6; k++) {
+			state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+			vals[k] = (state >> 40) % 23 == 0 ? NAN : ((double)(state >> 11) / 9007199254740992.0 - 0.5) * 200.0;
+		}
+		for (int k = 0; k < 3; k++) {
+			s.accel_mps2[k] = vals[k];
+			s.mag_ut[k] = vals[3 + k];
+		}
+		for (size_t k = 0; k < sizeof(each) / sizeof(each[0]); k++) {
+			state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+			*each[k] = (double)(state >> 11) / 9007199254740992.0 * 1e6 - (k == 0 ? 0.0 : 5e5);
+		}
+		if (i == 1)
+			s.t_s = 1e7 + 0.0000005; /* a 116-day uptime; a tie at the 6th decimal */
+		if (i == 2)
+			truth.pitch_deg = -0.0;
+		s.has_accel = i % 3 != 1;
+		s.has_mag = i % 5 != 2;
+		s.has_temperature = i % 2 == 0;
+		s.saturated = (unsigned)(state >> 50);
+		/* every third sample with two disruptor lines (a third, longer name on some) */
+		static const char *const line_names[] = { "wheel_motor", "pump", "winch-0123456789abcdef" };
+		size_t line_count = i % 3 == 0 ? 2 + (i % 2) : 0;
+		unsigned lines = (unsigned)i & 7u;
+
+		CHECK_INT_EQ(socket_raw_line_format(&line, &s, with_truth ? &truth : NULL, line_names, line_count, lines), 0);
+		obj = json_loadb(line.text, line.len, JSON_REJECT_DUPLICATES, NULL);
+		if (!json_is_object(obj) || line.text[line.len - 1] != '\n' || memchr(line.text, '\n', line.len - 1)) {
+			if (bad_json++ == 0)
+				printf("raw line %d is not one JSON object line: %s", i, line.text);
+			json_decref(obj);
+			continue;
+		}
+		ref = socket_protocol_build_raw(&s, with_truth ? &truth : NULL);
+		if (line_count) {
+			CHECK_INT_EQ(socket_protocol_raw_add_lines(ref, line_names, line_count, lines), 0);
+			if (!json_equal(json_object_get(ref, "disruptors"), json_object_get(obj, "disruptors")))
+				bad_members++;
+		}
+		it = json_object_iter(ref);
+		json_object_foreach(obj, key, value) {
+			json_t *r = it ? json_object_iter_value(it) : NULL;
+
+			if (!it || strcmp(json_object_iter_key(it), key) != 0 ||
+			    !(json_typeof(r) == json_typeof(value) || (json_is_number(r) && json_is_number(value))) ||
+			    ((json_is_integer(r) || json_is_string(r)) && !json_equal(r, value)))
+				bad_members++;
+			it = it ? json_object_iter_next(ref, it) : NULL;
+		}
+		if (it)
+			bad_members++;
+		json_decref(ref);
+		if (!real_within(json_object_get(obj, "t"), s.t_s, 6) || !line_has_real(line.text, "t", s.t_s, 6))
+			bad_values++;
+		for (int k = 0; k < 6; k++) {
+			double v = k % 2 == 0 ? (s.has_accel ? s.accel_mps2[k / 2] : NAN) : (s.has_mag ? s.mag_ut[k / 2] : NAN);
+
+			if (!real_within(json_object_get(obj, keys[k]), v, 9))
+				bad_values++;
+			if (!line_has_real(line.text, keys[k], v, 9))
+				bad_digits++;
+		}
+		if (s.has_temperature && !line_has_real(line.text, "temp", s.temperature_c, 9))
+			bad_digits++;
+		if (with_truth && (!line_has_real(line.text, "true_heading_mag", truth.heading_mag_deg, 9) ||
+				   !line_has_real(line.text, "true_pitch", truth.pitch_deg, 9) ||
+				   !line_has_real(line.text, "true_roll", truth.roll_deg, 9)))
+			bad_digits++;
+		/* a vector with a null axis reads back as absent, as the client reads any RAW */
+		if (socket_protocol_parse_raw(obj, &back, &truth_back, &has_truth, &err) != 0 ||
+		    has_truth != with_truth || back.saturated != s.saturated ||
+		    back.has_accel != (s.has_accel && isfinite(vals[0]) && isfinite(vals[1]) && isfinite(vals[2])) ||
+		    back.has_mag != (s.has_mag && isfinite(vals[3]) && isfinite(vals[4]) && isfinite(vals[5])) ||
+		    back.has_temperature != s.has_temperature)
+			bad_back++;
+		json_decref(obj);
+		/* the HEADING of the same sample: the same "t" text */
+		memset(&h, 0, sizeof(h));
+		h.t_s = s.t_s;
+		CHECK_INT_EQ(socket_heading_line_format(&heading, &h, 0), 0);
+		t_raw = strstr(line.text, "\"t\":");
+		t_head = strstr(heading.text, "\"t\":");
+		if (!t_raw || !t_head || strcspn(t_raw, ",") != strcspn(t_head, ",") ||
+		    strncmp(t_raw, t_head, strcspn(t_raw, ",")) != 0)
+			bad_t++;
+	}
+	CHECK_INT_EQ(bad_json, 0);
+	CHECK_INT_EQ(bad_members, 0);
+	CHECK_INT_EQ(bad_values, 0);
+	CHECK_INT_EQ(bad_digits, 0);
+	CHECK_INT_EQ(bad_back, 0);
+	CHECK_INT_EQ(bad_t, 0);
+	socket_line_free(&line);
+	socket_line_free(&heading);
 }
 
 int main(void)
@@ -482,6 +713,7 @@ int main(void)
 	test_fuzz();
 	test_heading();
 	test_heading_line();
+	test_raw_line();
 	test_version_error_watch();
 	test_status();
 	test_raw();
