@@ -24,7 +24,10 @@
  * computed once, at the site and the recording's date (--date, default today). The
  * recording's disruptor_NAME columns are the [disruptors] lines, in header order: their
  * fields are learnt and subtracted as in the daemon, and what was learnt is said on stderr
- * at the end; without them the disruptor gate never fires. */
+ * at the end; without them the disruptor gate never fires. Hard-iron tracking runs as in the
+ * daemon: on or off by CONF's [tracking] hard_iron and the --calibration file's method
+ * (config_hard_iron_apply: auto = after a planar calibration), and what the tracker did
+ * (state, offset change, its sigma, coverage, steps seen) is said on stderr at the end. */
 #include <errno.h>
 #include <getopt.h>
 #include <math.h>
@@ -79,7 +82,9 @@ static void usage(FILE *out)
 		"  --format json|csv    JSON lines (default), or CSV with a header row of the same fields\n"
 		"                       (empty cells where JSON has null, reject names joined by '|')\n"
 		"  --calibration FILE   calibration JSON (headingd fit); default: uncalibrated\n"
-		"  --config CONF        mount, filter, gate and [location] settings (headingd.conf format)\n"
+		"  --config CONF        mount, filter, gate, [tracking] and [location] settings (headingd.conf\n"
+		"                       format); hard-iron tracking as in the daemon ([tracking] hard_iron:\n"
+		"                       auto = after a planar calibration), its outcome said on stderr\n"
 		"  --date YYYY-MM-DD    date of the recording for the magnetic model (default: today)\n",
 		REPLAY_BLOCK_ROWS);
 }
@@ -228,6 +233,25 @@ static void replay_disruptors_report(const struct heading_engine *engine, const 
 	}
 }
 
+/* What the hard-iron tracker did over the recording, on stderr (with a calibration: the
+ * policy's outcome is worth saying even when it is off). The change is in the body frame. */
+static void replay_hard_iron_report(const struct heading_engine *engine, enum config_hard_iron mode,
+				    const char *method)
+{
+	const struct hard_iron_tracker *t = &engine->hard_iron;
+
+	if (t->state == HARD_IRON_OFF) {
+		fprintf(stderr, "headingd replay: hard iron: off ([tracking] hard_iron = %s, calibration %s)\n",
+			config_hard_iron_name(mode), method);
+		return;
+	}
+	fprintf(stderr, "headingd replay: hard iron: %s, offset change %.2f, %.2f, %.2f uT (body frame; 1-sigma "
+		"%.2f, %.2f, %.2f uT), coverage %.0f deg, %lu steps seen, %lu accepted, %lu dismissed\n",
+		hard_iron_state_name(t->state), t->applied_ut[0], t->applied_ut[1], t->applied_ut[2],
+		t->has_estimate ? t->sigma_ut[0] : 0.0, t->has_estimate ? t->sigma_ut[1] : 0.0,
+		t->has_estimate ? t->sigma_ut[2] : 0.0, t->coverage_deg, t->detections, t->accepted, t->dismissed);
+}
+
 /* One row: the odometry to the engine, and a sample with both sensors to a heading line
  * (and the --output log). 0, or a negative errno (said). */
 static int replay_row(struct heading_engine *engine, const struct raw_input_row *row,
@@ -263,6 +287,7 @@ int cmd_replay_main(int argc, char **argv)
 	struct raw_input in = { 0 };
 	struct lcm_heading_log *log = NULL;
 	struct calibration cal;
+	struct calib_file_meta meta;
 	struct heading_reference ref;
 	struct heading_engine engine;
 	struct error_info err;
@@ -300,10 +325,11 @@ int cmd_replay_main(int argc, char **argv)
 	}
 
 	calibration_identity(&cal);
-	if (opts.calibration && calib_file_read_path(opts.calibration, &cal, NULL, &err) < 0) {
+	if (opts.calibration && calib_file_read_path(opts.calibration, &cal, &meta, &err) < 0) {
 		fprintf(stderr, "headingd replay: %s\n", err.text);
 		goto out;
 	}
+	config_hard_iron_apply(cfg->tracking.hard_iron, opts.calibration ? meta.method : NULL, &cfg->engine);
 
 	if (reference_compute(&cfg->location, year, &ref, &err) < 0) {
 		fprintf(stderr, "headingd replay: magnetic model for [location] of %s: %s\n", cfg->source, err.text);
@@ -356,6 +382,8 @@ int cmd_replay_main(int argc, char **argv)
 		goto out;
 	}
 	replay_disruptors_report(&engine, cols);
+	if (opts.calibration)
+		replay_hard_iron_report(&engine, cfg->tracking.hard_iron, meta.method);
 	const struct raw_csv_counts *counts = raw_input_counts(&in);
 	if (counts->rows_without_mag || counts->rows_without_accel)
 		fprintf(stderr, "headingd replay: %s: skipped %zu of %zu rows: %zu without a magnetometer reading "

@@ -265,6 +265,8 @@ static const struct config_key keys[] = {
 	K_DOUBLE("sim", "tumble_rate_dps", sim.tumble_rate_dps, 0, 720),
 	K_DOUBLE("sim", "drive_tilt_deg", sim.drive_tilt_deg, 0, 45),
 	K_DOUBLES("sim", "hard_iron_ut", sim.hard_iron_ut, -1000, 1000),
+	K_DOUBLES("sim", "hard_iron_step_ut", sim.hard_iron_step_ut, -1000, 1000),
+	K_DOUBLE("sim", "hard_iron_step_at_s", sim.hard_iron_step_at_s, 0, 1e6),
 	K_DOUBLES("sim", "soft_iron", sim.soft_iron, -5, 5),
 	K_DOUBLES("sim", "misalignment_deg", sim.misalignment_deg, -10, 10),
 	K_DOUBLE("sim", "noise_ut", sim.mag_noise_ut, 0, 100),

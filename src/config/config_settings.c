@@ -79,9 +79,16 @@ int config_hard_iron_parse(const char *text, enum config_hard_iron *out)
 
 bool config_hard_iron_enabled(enum config_hard_iron mode, const char *method)
 {
+	if (!method)
+		return false;
 	if (mode == CONFIG_HARD_IRON_ON)
 		return true;
-	return mode == CONFIG_HARD_IRON_AUTO && method && strcmp(method, "planar") == 0;
+	return mode == CONFIG_HARD_IRON_AUTO && strcmp(method, "planar") == 0;
+}
+
+void config_hard_iron_apply(enum config_hard_iron mode, const char *method, struct heading_engine_config *engine)
+{
+	engine->hard_iron.enabled = config_hard_iron_enabled(mode, method);
 }
 
 static const char *const sensor_part_names[] = { "auto", "lsm303dlhc", "lsm303agr" };

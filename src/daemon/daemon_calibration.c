@@ -68,13 +68,13 @@ int daemon_calibration_fd(const struct daemon_calibration *c)
 	return daemon_fit_worker_fd(&c->worker);
 }
 
-/* Tracking on or off for the calibration just loaded (config_hard_iron_enabled). */
+/* Tracking on or off for the calibration just loaded (config_hard_iron_apply, which
+ * `headingd replay` applies too). */
 static void hard_iron_policy(struct daemon_calibration *c)
 {
 	struct heading_engine_config cfg = c->engine->config;
-	bool on = c->info.loaded && config_hard_iron_enabled(c->hard_iron.mode, c->info.method);
 
-	cfg.hard_iron.enabled = on;
+	config_hard_iron_apply(c->hard_iron.mode, c->info.loaded ? c->info.method : NULL, &cfg);
 	heading_engine_set_config(c->engine, &cfg);
 	c->hard_iron.detections_seen = c->hard_iron.accepted_seen = c->hard_iron.dismissed_seen = 0;
 	c->hard_iron.undecided_logged = false;

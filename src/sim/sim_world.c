@@ -121,6 +121,8 @@ void sim_world_at(const struct sim_params *p, double t_s, struct sim_world_state
 	mat3_mul_vec(mis, out->mag_clean_ut, m_mis);
 	mat3_mul_vec(p->soft_iron, m_mis, out->mag_ut);
 	vec3_add(out->mag_ut, p->hard_iron_ut, out->mag_ut);
+	if (t_s >= p->hard_iron_step_at_s)
+		vec3_add(out->mag_ut, p->hard_iron_step_ut, out->mag_ut);
 	out->disruptor_on = disruptor_on_at(p, t_s);
 	if (out->disruptor_on)
 		vec3_add(out->mag_ut, p->disruptor_ut, out->mag_ut);

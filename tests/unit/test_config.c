@@ -38,6 +38,8 @@ static const struct {
 	{ "sim", "tumble_rate_dps", "45" },
 	{ "sim", "drive_tilt_deg", "10" },
 	{ "sim", "hard_iron_ut", "10, -20.5, 30" },
+	{ "sim", "hard_iron_step_ut", "3, -4, 0" },
+	{ "sim", "hard_iron_step_at_s", "40" },
 	{ "sim", "soft_iron", "1.1 0.1 0  0.1 0.9 0  0 0 1" },
 	{ "sim", "misalignment_deg", "0.5,0,-0.5" },
 	{ "sim", "noise_ut", "0" },
@@ -164,6 +166,17 @@ static void test_defaults(void)
 	CHECK(!config_hard_iron_enabled(CONFIG_HARD_IRON_AUTO, "ellipsoid"));
 	CHECK(config_hard_iron_enabled(CONFIG_HARD_IRON_ON, "ellipsoid"));
 	CHECK(!config_hard_iron_enabled(CONFIG_HARD_IRON_OFF, "planar"));
+	/* no calibration: nothing to track a change of, whatever the mode */
+	CHECK(!config_hard_iron_enabled(CONFIG_HARD_IRON_ON, NULL));
+	CHECK(!config_hard_iron_enabled(CONFIG_HARD_IRON_AUTO, NULL));
+	{
+		struct heading_engine_config e = engine;
+
+		config_hard_iron_apply(CONFIG_HARD_IRON_AUTO, "planar", &e);
+		CHECK(e.hard_iron.enabled);
+		config_hard_iron_apply(CONFIG_HARD_IRON_AUTO, "ellipsoid", &e);
+		CHECK(!e.hard_iron.enabled);
+	}
 	CHECK_INT_EQ(cfg.disruptor_count, 0);
 	CHECK_INT_EQ(cfg.log_level, LOG_LEVEL_INFO);
 	/* engine and simulator defaults come from their modules */

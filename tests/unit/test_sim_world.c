@@ -163,6 +163,20 @@ static void test_iron_misalignment_disruptor(void)
 	CHECK_NEAR(w.mag_ut[2], -43.0, 1e-9);
 	CHECK_NEAR(w.mag_clean_ut[0], 20.0, 1e-12);
 
+	/* A hard-iron step (1, 2, -4) at 30 s: absent just before, added from then on. */
+	p.hard_iron_step_ut[0] = 1.0;
+	p.hard_iron_step_ut[1] = 2.0;
+	p.hard_iron_step_ut[2] = -4.0;
+	p.hard_iron_step_at_s = 30.0;
+	sim_world_at(&p, 29.999, &w);
+	CHECK_NEAR(w.mag_ut[0], 5.0, 1e-9);
+	CHECK_NEAR(w.mag_ut[2], -43.0, 1e-9);
+	sim_world_at(&p, 30.0, &w);
+	CHECK_NEAR(w.mag_ut[0], 6.0, 1e-9);
+	CHECK_NEAR(w.mag_ut[1], 17.0, 1e-9);
+	CHECK_NEAR(w.mag_ut[2], -47.0, 1e-9);
+	memset(p.hard_iron_step_ut, 0, sizeof(p.hard_iron_step_ut));
+
 	/* Disruptor: on for the first 30% of each 10 s period. */
 	p.disruptor_ut[2] = 100.0;
 	p.disruptor_period_s = 10.0;

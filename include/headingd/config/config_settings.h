@@ -142,8 +142,12 @@ int config_gpio_line_parse(const char *text, struct config_gpio_line *out, struc
 /* "auto", "on", "off" ("?" for anything else); parse: any case, 0 or -EINVAL. */
 const char *config_hard_iron_name(enum config_hard_iron mode);
 int config_hard_iron_parse(const char *text, enum config_hard_iron *out);
-/* Whether [tracking] hard_iron = mode tracks after a calibration fitted with method. */
+/* Whether [tracking] hard_iron = mode tracks after a calibration fitted with method (its
+ * calib_file_meta method; NULL: no calibration loaded, and nothing to track a change of). */
 bool config_hard_iron_enabled(enum config_hard_iron mode, const char *method);
+/* The policy the daemon and `headingd replay` share: engine->hard_iron.enabled set by
+ * config_hard_iron_enabled(mode, method), the rest of engine untouched. */
+void config_hard_iron_apply(enum config_hard_iron mode, const char *method, struct heading_engine_config *engine);
 
 /* "auto", "lsm303dlhc", "lsm303agr" ("?" for anything else). */
 const char *config_sensor_part_name(enum config_sensor_part part);

@@ -106,7 +106,7 @@ json_t *daemon_calibration_command(struct daemon_calibration *c, const struct co
 void daemon_calibration_client_gone(struct daemon_calibration *c, uint64_t client_id);
 /* [tracking]: hard_iron mode and save interval; they apply from the next
  * daemon_calibration_load (which turns the engine's tracking on or off for the calibration it
- * loads: config_hard_iron_enabled). */
+ * loads: config_hard_iron_apply, shared with `headingd replay`). */
 void daemon_calibration_set_tracking(struct daemon_calibration *c, const struct config_tracking *cfg);
 /* After each sample at monotonic now_s: log what the tracker decided, and save a correction
  * it has applied as a new calibration generation at path (the atomic save of apply, the file

@@ -6,7 +6,8 @@
  *   accel_clean = F R^T (0, 0, -g)                    specific force at rest, FLU
  *   accel       = accel_clean + linear + vibration + noise
  *   mag_clean   = F R^T earth_field_ned_ut            the truth, accel (FLU) frame
- *   mag         = S R_mis mag_clean + hard_iron + disruptor (when on) + noise
+ *   mag         = S R_mis mag_clean + hard_iron (+ hard_iron_step from its time) + disruptor
+ *                 (when on) + noise
  * with R_mis = Rz(yaw) Ry(pitch) Rx(roll) of misalignment_deg (maps accel-frame
  * components to mag-frame components) and S = soft_iron.
  *
@@ -66,6 +67,10 @@ struct sim_params {
 	double hard_iron_ut[3];
 	double soft_iron[3][3];         /* S, identity when clean */
 	double misalignment_deg[3];     /* roll, pitch, yaw of the mag frame relative to the accel frame */
+	/* A hard-iron change at a known time (a payload added while driving): from
+	 * hard_iron_step_at_s on, hard_iron_step_ut is added to hard_iron_ut. A zero step is none. */
+	double hard_iron_step_ut[3];
+	double hard_iron_step_at_s;
 
 	/* Noise (1-sigma, per axis, white) at datasheet-like levels. */
 	double mag_noise_ut;
