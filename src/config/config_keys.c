@@ -264,6 +264,7 @@ static const struct config_key keys[] = {
 	K_DOUBLE("sim", "spin_rate_dps", sim.spin_rate_dps, -720, 720),
 	K_DOUBLE("sim", "tumble_rate_dps", sim.tumble_rate_dps, 0, 720),
 	K_DOUBLE("sim", "drive_tilt_deg", sim.drive_tilt_deg, 0, 45),
+	K_DOUBLE("sim", "drive_time_scale", sim.drive_time_scale, 0.1, 10),
 	K_DOUBLES("sim", "hard_iron_ut", sim.hard_iron_ut, -1000, 1000),
 	K_DOUBLES("sim", "hard_iron_step_ut", sim.hard_iron_step_ut, -1000, 1000),
 	K_DOUBLE("sim", "hard_iron_step_at_s", sim.hard_iron_step_at_s, 0, 1e6),

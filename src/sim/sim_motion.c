@@ -125,10 +125,11 @@ void sim_motion_pose_at(const struct sim_trajectory *p, double t_s, struct sim_p
 	}
 	case SIM_MOTION_DRIVE: {
 		double tilt = p->drive_tilt_deg * RAD_PER_DEG;
-		double heading = h0 + harmonic_integral(drive_turn_dps, t_s) * RAD_PER_DEG;
+		double t = p->drive_time_scale * t_s;
+		double heading = h0 + harmonic_integral(drive_turn_dps, t) * RAD_PER_DEG;
 
-		pose_from_euler(heading, tilt * harmonic_sum(drive_pitch, t_s),
-				tilt * harmonic_sum(drive_roll, t_s), out);
+		pose_from_euler(heading, tilt * harmonic_sum(drive_pitch, t), tilt * harmonic_sum(drive_roll, t),
+				out);
 		break;
 	}
 	case SIM_MOTION_STATIC:

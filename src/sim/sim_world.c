@@ -33,6 +33,7 @@ void sim_params_defaults(struct sim_params *p)
 	p->spin_rate_dps = 30.0;
 	p->tumble_rate_dps = 90.0;
 	p->drive_tilt_deg = 5.0;
+	p->drive_time_scale = 1.0;
 	mat3_identity(p->soft_iron);
 	p->mag_noise_ut = 0.3;
 	p->accel_noise_mps2 = 0.02;
@@ -76,6 +77,7 @@ void sim_world_trajectory(const struct sim_params *p, struct sim_trajectory *out
 	out->spin_rate_dps = p->spin_rate_dps;
 	out->tumble_rate_dps = p->tumble_rate_dps;
 	out->drive_tilt_deg = p->drive_tilt_deg;
+	out->drive_time_scale = p->drive_time_scale;
 }
 
 void sim_world_at(const struct sim_params *p, double t_s, struct sim_world_state *out)

@@ -37,6 +37,7 @@ static const struct {
 	{ "sim", "spin_rate_dps", "-45" },
 	{ "sim", "tumble_rate_dps", "45" },
 	{ "sim", "drive_tilt_deg", "10" },
+	{ "sim", "drive_time_scale", "2.5" },
 	{ "sim", "hard_iron_ut", "10, -20.5, 30" },
 	{ "sim", "hard_iron_step_ut", "3, -4, 0" },
 	{ "sim", "hard_iron_step_at_s", "40" },

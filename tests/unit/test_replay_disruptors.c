@@ -15,6 +15,7 @@
 
 #include "check.h"
 #include "disruptor_drive.h"
+#include "replay_run.h"
 
 struct tally {
 	int status;
@@ -23,56 +24,41 @@ struct tally {
 	char err[4096];
 };
 
+/* One replayed heading into the tally. */
+static void tally_line(json_t *o, void *ctx)
+{
+	struct tally *t = ctx;
+	double tt = json_number_value(json_object_get(o, "t"));
+	bool on = disruptor_drive_line_on(tt), valid = json_is_true(json_object_get(o, "valid"));
+
+	if (!o || tt < 60.0)
+		return;
+	t->counted++;
+	t->on_counted += on;
+	if (valid) {
+		double err = angle_diff_deg(json_number_value(json_object_get(o, "heading_mag")),
+					    json_number_value(json_object_get(o, "true_heading_mag")));
+
+		t->valid++;
+		t->on_valid += on;
+		if (on) {
+			t->sq_on += err * err;
+			t->n_on++;
+		} else {
+			t->sq_off += err * err;
+			t->n_off++;
+		}
+	}
+}
+
 static void replay(const char *csv, const char *conf, struct tally *t)
 {
-	const char *bin = getenv("HEADINGD_BIN");
-	char cmd[2048], line[4096], errpath[] = "/tmp/test_replay_disruptors_err_XXXXXX";
-	int efd = mkstemp(errpath);
-	FILE *p, *e;
+	char args[1024];
 
 	memset(t, 0, sizeof(*t));
-	if (efd >= 0)
-		close(efd);
-	snprintf(cmd, sizeof(cmd), "'%s' replay --input '%s' %s%s%s 2>%s", bin ? bin : HEADINGD_BINARY_DIR "/headingd",
-		 csv, conf ? "--config '" : "", conf ? conf : "", conf ? "'" : "", errpath);
-	p = popen(cmd, "r");
-	CHECK(p != NULL);
-	if (!p)
-		return;
-	while (fgets(line, sizeof(line), p)) {
-		json_t *o = json_loads(line, 0, NULL);
-		double tt = json_number_value(json_object_get(o, "t"));
-		bool on = disruptor_drive_line_on(tt), valid = json_is_true(json_object_get(o, "valid"));
-
-		if (o && tt >= 60.0) {
-			t->counted++;
-			t->on_counted += on;
-			if (valid) {
-				double err = angle_diff_deg(json_number_value(json_object_get(o, "heading_mag")),
-							    json_number_value(json_object_get(o, "true_heading_mag")));
-
-				t->valid++;
-				t->on_valid += on;
-				if (on) {
-					t->sq_on += err * err;
-					t->n_on++;
-				} else {
-					t->sq_off += err * err;
-					t->n_off++;
-				}
-			}
-		}
-		json_decref(o);
-	}
-	t->status = pclose(p);
-	e = fopen(errpath, "r");
-	if (e) {
-		size_t n = fread(t->err, 1, sizeof(t->err) - 1, e);
-
-		t->err[n] = '\0';
-		fclose(e);
-	}
-	unlink(errpath);
+	snprintf(args, sizeof(args), "--input '%s' %s%s%s", csv, conf ? "--config '" : "", conf ? conf : "",
+		 conf ? "'" : "");
+	t->status = replay_run(args, tally_line, t, t->err, sizeof(t->err));
 }
 
 int main(void)

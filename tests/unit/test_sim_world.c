@@ -343,6 +343,21 @@ static void test_drive(void)
 	CHECK(max_tilt > 3.0);
 	CHECK_MSG(max_h - min_h > 180.0, "heading wandered over %.1f deg", max_h - min_h);
 	CHECK(max_rate <= 31.0 + 1e-6);
+
+	/* drive_time_scale 2.5: the same poses 2.5 times sooner. */
+	{
+		struct sim_params fast = p;
+		struct sim_world_state a, b;
+
+		fast.drive_time_scale = 2.5;
+		for (double t = 1.0; t < 100.0; t += 7.3) {
+			sim_world_at(&p, t, &a);
+			sim_world_at(&fast, t / 2.5, &b);
+			CHECK_NEAR(angle_diff_deg(a.heading_deg, b.heading_deg), 0.0, 1e-9);
+			CHECK_NEAR(a.pitch_deg, b.pitch_deg, 1e-9);
+			CHECK_NEAR(a.roll_deg, b.roll_deg, 1e-9);
+		}
+	}
 }
 
 static void test_fault_window(void)

@@ -11,7 +11,9 @@
  *         sweeps all of [0, 360). It never exactly repeats.
  * DRIVE   a ground robot: heading wanders (a sum of slow incommensurate turns, up to
  *         ~30 deg/s), pitch and roll are sums of sinusoids bounded by drive_tilt_deg
- *         (the configured pitch_deg/roll_deg are ignored). */
+ *         (the configured pitch_deg/roll_deg are ignored); drive_time_scale k runs the
+ *         same path k times faster (turns up to ~30 k deg/s: a test that must see a turn
+ *         of headings in less wall time). */
 #ifndef HEADINGD_SIM_MOTION_H
 #define HEADINGD_SIM_MOTION_H
 
@@ -29,6 +31,7 @@ struct sim_trajectory {
 	double spin_rate_dps;                    /* SPIN: yaw rate */
 	double tumble_rate_dps;                  /* TUMBLE: rate of the fast roll */
 	double drive_tilt_deg;                   /* DRIVE: max tilt */
+	double drive_time_scale;                 /* DRIVE: how much faster than the default path */
 };
 
 struct sim_pose {

@@ -62,6 +62,7 @@ struct sim_params {
 	double spin_rate_dps;    /* SPIN: yaw rate */
 	double tumble_rate_dps;  /* TUMBLE: rate of the fast roll (whole sphere in ~60 s at 90) */
 	double drive_tilt_deg;   /* DRIVE: max tilt */
+	double drive_time_scale; /* DRIVE: the path run this much faster (1 = turns up to ~30 deg/s) */
 
 	/* Magnetic disturbances of the host, in the sensor frame: m_raw = S * R_mis * m_true + h. */
 	double hard_iron_ut[3];
@@ -129,7 +130,7 @@ struct sim_world_state {
 
 /* Defaults: DLHC, static at heading 0, level, Earth field (20, 0, 45) uT NED,
  * no iron, datasheet-like noise (above), seed 1, 25 C, spin 30 deg/s, tumble 90 deg/s,
- * drive tilt 5 deg, no linear accel/vibration/disruptor/fault. */
+ * drive tilt 5 deg at time scale 1, no linear accel/vibration/disruptor/fault. */
 void sim_params_defaults(struct sim_params *p);
 
 /* Evaluate the world at t_s. Deterministic: the same params and t give the same state
