@@ -33,6 +33,7 @@ void sim_params_defaults(struct sim_params *p)
 	p->spin_rate_dps = 30.0;
 	p->tumble_rate_dps = 90.0;
 	p->drive_tilt_deg = 5.0;
+	p->drive_time_scale = 1.0;
 	mat3_identity(p->soft_iron);
 	p->mag_noise_ut = 0.3;
 	p->accel_noise_mps2 = 0.02;
@@ -76,6 +77,7 @@ void sim_world_trajectory(const struct sim_params *p, struct sim_trajectory *out
 	out->spin_rate_dps = p->spin_rate_dps;
 	out->tumble_rate_dps = p->tumble_rate_dps;
 	out->drive_tilt_deg = p->drive_tilt_deg;
+	out->drive_time_scale = p->drive_time_scale;
 }
 
 void sim_world_parts_at(const struct sim_params *p, double t_s, unsigned parts, struct sim_world_state *out)
@@ -125,6 +127,8 @@ void sim_world_parts_at(const struct sim_params *p, double t_s, unsigned parts, 
 		mat3_mul_vec(mis, out->mag_clean_ut, m_mis);
 		mat3_mul_vec(p->soft_iron, m_mis, out->mag_ut);
 		vec3_add(out->mag_ut, p->hard_iron_ut, out->mag_ut);
+		if (t_s >= p->hard_iron_step_at_s)
+			vec3_add(out->mag_ut, p->hard_iron_step_ut, out->mag_ut);
 		out->disruptor_on = disruptor_on_at(p, t_s);
 		if (out->disruptor_on)
 			vec3_add(out->mag_ut, p->disruptor_ut, out->mag_ut);

@@ -163,6 +163,20 @@ static void test_iron_misalignment_disruptor(void)
 	CHECK_NEAR(w.mag_ut[2], -43.0, 1e-9);
 	CHECK_NEAR(w.mag_clean_ut[0], 20.0, 1e-12);
 
+	/* A hard-iron step (1, 2, -4) at 30 s: absent just before, added from then on. */
+	p.hard_iron_step_ut[0] = 1.0;
+	p.hard_iron_step_ut[1] = 2.0;
+	p.hard_iron_step_ut[2] = -4.0;
+	p.hard_iron_step_at_s = 30.0;
+	sim_world_at(&p, 29.999, &w);
+	CHECK_NEAR(w.mag_ut[0], 5.0, 1e-9);
+	CHECK_NEAR(w.mag_ut[2], -43.0, 1e-9);
+	sim_world_at(&p, 30.0, &w);
+	CHECK_NEAR(w.mag_ut[0], 6.0, 1e-9);
+	CHECK_NEAR(w.mag_ut[1], 17.0, 1e-9);
+	CHECK_NEAR(w.mag_ut[2], -47.0, 1e-9);
+	memset(p.hard_iron_step_ut, 0, sizeof(p.hard_iron_step_ut));
+
 	/* Disruptor: on for the first 30% of each 10 s period. */
 	p.disruptor_ut[2] = 100.0;
 	p.disruptor_period_s = 10.0;
@@ -329,6 +343,21 @@ static void test_drive(void)
 	CHECK(max_tilt > 3.0);
 	CHECK_MSG(max_h - min_h > 180.0, "heading wandered over %.1f deg", max_h - min_h);
 	CHECK(max_rate <= 31.0 + 1e-6);
+
+	/* drive_time_scale 2.5: the same poses 2.5 times sooner. */
+	{
+		struct sim_params fast = p;
+		struct sim_world_state a, b;
+
+		fast.drive_time_scale = 2.5;
+		for (double t = 1.0; t < 100.0; t += 7.3) {
+			sim_world_at(&p, t, &a);
+			sim_world_at(&fast, t / 2.5, &b);
+			CHECK_NEAR(angle_diff_deg(a.heading_deg, b.heading_deg), 0.0, 1e-9);
+			CHECK_NEAR(a.pitch_deg, b.pitch_deg, 1e-9);
+			CHECK_NEAR(a.roll_deg, b.roll_deg, 1e-9);
+		}
+	}
 }
 
 static void test_fault_window(void)

@@ -6,7 +6,8 @@
  *   accel_clean = F R^T (0, 0, -g)                    specific force at rest, FLU
  *   accel       = accel_clean + linear + vibration + noise
  *   mag_clean   = F R^T earth_field_ned_ut            the truth, accel (FLU) frame
- *   mag         = S R_mis mag_clean + hard_iron + disruptor (when on) + noise
+ *   mag         = S R_mis mag_clean + hard_iron (+ hard_iron_step from its time) + disruptor
+ *                 (when on) + noise
  * with R_mis = Rz(yaw) Ry(pitch) Rx(roll) of misalignment_deg (maps accel-frame
  * components to mag-frame components) and S = soft_iron.
  *
@@ -61,11 +62,16 @@ struct sim_params {
 	double spin_rate_dps;    /* SPIN: yaw rate */
 	double tumble_rate_dps;  /* TUMBLE: rate of the fast roll (whole sphere in ~60 s at 90) */
 	double drive_tilt_deg;   /* DRIVE: max tilt */
+	double drive_time_scale; /* DRIVE: the path run this much faster (1 = turns up to ~30 deg/s) */
 
 	/* Magnetic disturbances of the host, in the sensor frame: m_raw = S * R_mis * m_true + h. */
 	double hard_iron_ut[3];
 	double soft_iron[3][3];         /* S, identity when clean */
 	double misalignment_deg[3];     /* roll, pitch, yaw of the mag frame relative to the accel frame */
+	/* A hard-iron change at a known time (a payload added while driving): from
+	 * hard_iron_step_at_s on, hard_iron_step_ut is added to hard_iron_ut. A zero step is none. */
+	double hard_iron_step_ut[3];
+	double hard_iron_step_at_s;
 
 	/* Noise (1-sigma, per axis, white) at datasheet-like levels. */
 	double mag_noise_ut;
@@ -124,7 +130,7 @@ struct sim_world_state {
 
 /* Defaults: DLHC, static at heading 0, level, Earth field (20, 0, 45) uT NED,
  * no iron, datasheet-like noise (above), seed 1, 25 C, spin 30 deg/s, tumble 90 deg/s,
- * drive tilt 5 deg, no linear accel/vibration/disruptor/fault. */
+ * drive tilt 5 deg at time scale 1, no linear accel/vibration/disruptor/fault. */
 void sim_params_defaults(struct sim_params *p);
 
 /* Evaluate the world at t_s. Deterministic: the same params and t give the same state
