@@ -349,6 +349,10 @@ static const struct config_key keys[] = {
 	K_STRING("motion", "url", motion.url, false, "an LCM provider URL, or empty for [lcm] url"),
 	K_DOUBLE("motion", "max_age_s", engine.motion_max_age_s, 0.01, 5),
 	K_DOUBLE("motion", "accel_window_s", engine.motion_accel_window_s, 0, 1),
+	K_BOOL("motion", "yaw_gate", engine.yaw_gate.enabled),
+	K_DOUBLE("motion", "yaw_rate_error_dps", engine.yaw_gate.yaw_rate_error_dps, 0, 90),
+	K_DOUBLE("motion", "yaw_scale_error_pct", engine.yaw_gate.yaw_scale_error_pct, 0, 100),
+	K_DOUBLE("motion", "yaw_hold_s", engine.yaw_gate.hold_s, 0.1, 60),
 
 	/* [socket] */
 	K_STRING("socket", "path", socket.path, true, "an absolute path"),

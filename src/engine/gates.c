@@ -186,9 +186,16 @@ static double at_least(double tolerance, double k_sigma, double factor, bool *ca
 	return k_sigma > tolerance ? k_sigma : tolerance;
 }
 
+double gate_heading_sigma_deg(const struct gate_inputs *in)
+{
+	double dip_deg = in->has_local ? in->local_dip_deg : in->has_expected_dip ? in->expected_dip_deg : NAN;
+
+	return in->has_noise ? gate_noise_heading_sigma_deg(in->dip_sigma_deg, dip_deg) : NAN;
+}
+
 bool gate_config_for_noise(const struct gate_config *cfg, const struct gate_inputs *in, struct gate_config *out)
 {
-	double k = cfg->noise_sigmas, f = cfg->noise_max_factor, field_ut, dip_deg, heading_sigma_deg;
+	double k = cfg->noise_sigmas, f = cfg->noise_max_factor, field_ut;
 	bool capped = false;
 
 	*out = *cfg;
@@ -203,9 +210,7 @@ bool gate_config_for_noise(const struct gate_config *cfg, const struct gate_inpu
 	}
 	out->dip_tolerance_deg = at_least(cfg->dip_tolerance_deg, k * in->dip_sigma_deg, f, &capped);
 	out->local_dip_tolerance_deg = at_least(cfg->local_dip_tolerance_deg, k * in->dip_sigma_deg, f, &capped);
-	dip_deg = in->has_local ? in->local_dip_deg : in->has_expected_dip ? in->expected_dip_deg : NAN;
-	heading_sigma_deg = gate_noise_heading_sigma_deg(in->dip_sigma_deg, dip_deg);
-	out->rate_allowance_deg = at_least(cfg->rate_allowance_deg, k * M_SQRT2 * heading_sigma_deg, f, &capped);
+	out->rate_allowance_deg = at_least(cfg->rate_allowance_deg, k * M_SQRT2 * gate_heading_sigma_deg(in), f, &capped);
 	if (!in->has_local && cfg->warmup_heading_tolerance_deg > 0.0 && in->expected_field_ut > 0.0 &&
 	    in->has_expected_dip) {
 		/* the deviation's noise: the larger of |m|'s and the dip's (as a field rotation) */

@@ -27,6 +27,7 @@ void heading_engine_config_defaults(struct heading_engine_config *cfg)
 	/* 50 ms: with 3 mm/s of encoder noise at 50 Hz the best of 0-0.2 s (test_motion's table:
 	 * RMS 0.43 deg against 0.60 for a plain difference and 3.5 without odometry) */
 	cfg->motion_accel_window_s = 0.05;
+	gate_odometry_config_defaults(&cfg->yaw_gate);
 	disruptor_model_config_defaults(&cfg->disruptors);
 	hard_iron_tracker_config_defaults(&cfg->hard_iron);
 	cfg->hard_iron.enabled = false;
@@ -64,6 +65,7 @@ void heading_engine_init(struct heading_engine *engine, const struct heading_eng
 	gate_local_reset(&engine->local);
 	gate_noise_reset(&engine->noise);
 	motion_state_reset(&engine->motion);
+	gate_odometry_reset(&engine->yaw_gate);
 	disruptor_set_reset(&engine->disruptors);
 	hard_iron_tracker_init(&engine->hard_iron, &engine->config.hard_iron);
 	engine->have_good = false;
@@ -89,6 +91,7 @@ void heading_engine_set_calibration(struct heading_engine *engine, const struct 
 	gate_tilt_reset(&engine->tilt);
 	gate_local_reset(&engine->local);
 	gate_noise_reset(&engine->noise);
+	gate_odometry_reset(&engine->yaw_gate);
 	/* what it learnt was a change of the old calibration */
 	hard_iron_tracker_init(&engine->hard_iron, &engine->config.hard_iron);
 	engine->hard_iron_holding = false;
@@ -270,6 +273,7 @@ void heading_engine_sensor_restarted(struct heading_engine *engine)
 	gate_tilt_reset(&engine->tilt);
 	gate_local_reset(&engine->local);
 	gate_noise_reset(&engine->noise);
+	gate_odometry_reset(&engine->yaw_gate);
 	engine->disruptors.have_previous = false;
 }
 
@@ -407,6 +411,10 @@ static void engine_step(struct heading_engine *engine, const struct sample *s, b
 	in.tilt_heading_shift_deg =
 		has_up ? gate_tilt_heading_shift_deg(&engine->tilt, s->t_s, mag_body, tilt.heading_deg) : NAN;
 	fired = gate_evaluate_all(&cfg->gates, &in);
+	gate_odometry_propagate(&engine->yaw_gate, &cfg->yaw_gate, s->t_s,
+				motion_state_yaw_rate_dps(&engine->motion, s->t_s, cfg->motion_max_age_s));
+	if (rc == 0 && gate_odometry_fires(&engine->yaw_gate, &cfg->yaw_gate, &cfg->gates, &in, s->t_s))
+		fired |= HEADING_REJECT_YAW;
 	/* withheld from publication only: it still teaches the local averages (gates.h) */
 	warmup = gate_warmup_evaluate(&cfg->gates, &in);
 	if (gate_config_for_noise(&cfg->gates, &in, &effective))
@@ -452,6 +460,7 @@ static void engine_step(struct heading_engine *engine, const struct sample *s, b
 				&engine->smoother, cfg->heading_smoothing_s, s->t_s, tilt.heading_deg);
 			engine->good_t_s = s->t_s;
 			engine->have_good = true;
+			gate_odometry_update(&engine->yaw_gate, &cfg->yaw_gate, s->t_s, tilt.heading_deg, true);
 			out->heading_mag_deg = engine->good_heading_deg;
 			out->age_s = 0.0;
 			out->valid = true;

@@ -91,12 +91,22 @@ int motion_state_update(struct motion_state *m, const struct motion_input *in, d
 	return 0;
 }
 
-int motion_state_body_accel(const struct motion_state *m, double t_s, double max_age_s, double accel_mps2[3])
+static bool fresh(const struct motion_state *m, double t_s, double max_age_s)
 {
 	double age = t_s - m->last_arrival_s;
 
+	return m->have && age >= -MOTION_DIFF_MIN_GAP_S && age <= max_age_s;
+}
+
+double motion_state_yaw_rate_dps(const struct motion_state *m, double t_s, double max_age_s)
+{
+	return fresh(m, t_s, max_age_s) ? m->last.yaw_rate_dps : NAN;
+}
+
+int motion_state_body_accel(const struct motion_state *m, double t_s, double max_age_s, double accel_mps2[3])
+{
 	accel_mps2[0] = accel_mps2[1] = accel_mps2[2] = 0.0;
-	if (!m->have || !(age >= -MOTION_DIFF_MIN_GAP_S) || !(age <= max_age_s))
+	if (!fresh(m, t_s, max_age_s))
 		return -1;
 	if (m->have_accel)
 		accel_mps2[0] = m->forward_accel_mps2;

@@ -45,6 +45,7 @@ static void test_reject_bits_match_lcm(void)
 	CHECK_INT_EQ(HEADING_REJECT_UNCALIBRATED, HEADINGD_HEADING_T_REJECT_UNCALIBRATED);
 	CHECK_INT_EQ(HEADING_REJECT_TILT, HEADINGD_HEADING_T_REJECT_TILT);
 	CHECK_INT_EQ(HEADING_REJECT_CALIBRATION, HEADINGD_HEADING_T_REJECT_CALIBRATION);
+	CHECK_INT_EQ(HEADING_REJECT_YAW, HEADINGD_HEADING_T_REJECT_YAW);
 	CHECK(strcmp(heading_reject_name(0), "field") == 0);
 	CHECK(strcmp(heading_reject_name(1), "dip") == 0);
 	CHECK(strcmp(heading_reject_name(2), "gravity") == 0);
@@ -56,7 +57,8 @@ static void test_reject_bits_match_lcm(void)
 	CHECK(strcmp(heading_reject_name(8), "uncalibrated") == 0);
 	CHECK(strcmp(heading_reject_name(9), "tilt") == 0);
 	CHECK(strcmp(heading_reject_name(10), "calibration") == 0);
-	CHECK(strcmp(heading_reject_name(11), "unknown") == 0);
+	CHECK(strcmp(heading_reject_name(11), "yaw") == 0);
+	CHECK(strcmp(heading_reject_name(12), "unknown") == 0);
 }
 
 /* A calibration with hard/soft iron, accel bias/scale and a mag->accel rotation; the raw

@@ -168,6 +168,9 @@ static void drive_run_noisy(double report_hz, double window_s, double noise_mps,
 	memset(r, 0, sizeof(*r));
 	heading_engine_config_defaults(&cfg);
 	cfg.motion_accel_window_s = window_s;
+	/* the correction's error, not what the yaw gate holds of it (it gates the worst of a
+	 * plain difference of noisy speeds: test_gate_odometry) */
+	cfg.yaw_gate.enabled = false;
 	heading_engine_init(&e, &cfg, NULL, NULL);
 	for (int i = 0; i < 20 * (int)RATE_HZ; i++) {
 		double t = i * DT_S, truth = drive_sample(t, &s), err;

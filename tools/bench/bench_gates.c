@@ -18,6 +18,7 @@
  * A second table looks at the accelerometer low-pass alone: heading error against the
  * simulator's truth, ungated, for several corners. */
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -49,13 +50,20 @@ struct scenario {
 	double world_accel_mps2;  /* N/E: amplitude at 0.5 Hz; centripetal: speed, m/s;
 	                           * drive: fore-aft amplitude at 0.5 Hz about 1 m/s, + centripetal */
 	double mount_tilt_deg;    /* the board sits rolled by this much, uncorrected */
+	double step_ut[3];        /* a field that appears at step_from_s (> 0) and stays, body frame */
+	double step_from_s;
 };
 
 struct result {
 	long samples, need, caught, clean_rejected, clean_total, over_rejected, undisturbed;
 	long published_bad;       /* disturbed run: valid, yet > 2 deg from the clean twin */
 	double worst_missed_deg;
+	long need_mid, caught_mid; /* from BENCH_MID_RUN_S on: past the first pulse (on from t = 0,
+	                            * before anything was trusted) and the warm-up */
+	double step_held_s;       /* a step: from its onset to the first valid heading after it */
 };
+
+#define BENCH_MID_RUN_S 2.0
 
 /* Slope of the plane under the robot, radians, and its downhill azimuth: onto a 10 deg
  * ramp in 1 s at 20 s, off it at 50 s; up a 6 deg hill gently (over 20 s) from 70 s,
@@ -154,6 +162,9 @@ static void world_at(const struct sim_params *p, const struct scenario *sc, bool
 		w->accel_clean_mps2[i] = accel_rest[i];
 		w->mag_clean_ut[i] = mag_clean[i];
 	}
+	if (disturbed && sc->step_from_s > 0.0 && t_s >= sc->step_from_s)
+		for (int i = 0; i < 3; i++)
+			w->mag_ut[i] += sc->step_ut[i];
 	if (sc->mount_tilt_deg != 0.0) {
 		/* the sensor rolled against the robot: its z is not the yaw axis */
 		double m[3][3], v[3];
@@ -221,12 +232,33 @@ static void reference_for(const struct sim_params *p, struct heading_reference *
 								    p->earth_field_ned_ut[1])) * DEG_PER_RAD;
 }
 
-/* odometry_hz > 0: the robot reports its speed and yaw rate that often (motion.h), in both
- * runs (the clean twin's speed is 0: it turns on the spot). */
-static void run_at(const struct scenario *sc, const struct bench_site *site, const struct heading_engine_config *cfg,
-		   double odometry_hz, struct result *r)
+/* The robot's odometry: reports at hz (0 = none) whose yaw rate is the truth times (1 + scale),
+ * plus bias_dps, plus white noise of noise_dps (1 sigma per report). */
+struct odometry {
+	double hz, scale, bias_dps, noise_dps;
+};
+
+/* A standard normal deviate from a fixed sequence (xorshift64, Box-Muller): the same in both runs. */
+static double odometry_gauss(uint64_t *state)
 {
-	double next_report_s = 0.0;
+	double u[2];
+
+	for (int i = 0; i < 2; i++) {
+		*state ^= *state << 13;
+		*state ^= *state >> 7;
+		*state ^= *state << 17;
+		u[i] = ((double)(*state >> 11) + 0.5) / 9007199254740992.0;
+	}
+	return sqrt(-2.0 * log(u[0])) * cos(2.0 * M_PI * u[1]);
+}
+
+/* odo: the robot reports its speed and yaw rate (motion.h), in both runs (the clean twin's
+ * speed is 0: it turns on the spot); NULL or hz 0: no odometry. */
+static void run_at(const struct scenario *sc, const struct bench_site *site, const struct heading_engine_config *cfg,
+		   const struct odometry *odo, struct result *r)
+{
+	double next_report_s = 0.0, odometry_hz = odo ? odo->hz : 0.0;
+	uint64_t odometry_rng = 0x2545F4914F6CDD1Dull;
 	struct sim_params dist, clean;
 	struct heading_reference ref;
 	struct heading_engine e_dist, e_clean;
@@ -234,6 +266,7 @@ static void run_at(const struct scenario *sc, const struct bench_site *site, con
 	long n = (long)(BENCH_DURATION_S * BENCH_RATE_HZ);
 
 	memset(r, 0, sizeof(*r));
+	r->step_held_s = NAN;
 	sim_for_site(sc, false, site, &clean);
 	sim_for_site(sc, true, site, &dist);
 	reference_for(&clean, &ref);
@@ -253,7 +286,8 @@ static void run_at(const struct scenario *sc, const struct bench_site *site, con
 		world_at(&dist, sc, true, t, &wd);
 		world_at(&clean, sc, false, t, &wc);
 		if (odometry_hz > 0.0 && t + 1e-9 >= next_report_s) {
-			double yaw = yaw_rate_ccw_dps(&dist, t);
+			double yaw = yaw_rate_ccw_dps(&dist, t) * (1.0 + odo->scale) + odo->bias_dps +
+				     odo->noise_dps * odometry_gauss(&odometry_rng);
 
 			heading_engine_set_motion(&e_dist, &(struct motion_input){ t, drive_speed_mps(sc, true, t), yaw, t });
 			heading_engine_set_motion(&e_clean, &(struct motion_input){ t, drive_speed_mps(sc, false, t), yaw, t });
@@ -263,6 +297,8 @@ static void run_at(const struct scenario *sc, const struct bench_site *site, con
 		sample_from_world(&wc, &scl);
 		heading_engine_step(&e_dist, &sd, sc->flag_disruptor && wd.disruptor_on, &od);
 		heading_engine_step(&e_clean, &scl, false, &oc);
+		if (sc->step_from_s > 0.0 && t >= sc->step_from_s && od.valid && isnan(r->step_held_s))
+			r->step_held_s = t - sc->step_from_s;
 
 		/* what the disturbance does to the (ungated) heading the engine would compute */
 		heading_filter_lowpass_step(&lp_dist, cfg->accel_lowpass_hz, 1.0, t, wd.accel_mps2, a_d);
@@ -277,6 +313,8 @@ static void run_at(const struct scenario *sc, const struct bench_site *site, con
 		r->clean_rejected += !oc.valid;
 		if (effect > BENCH_THRESHOLD_DEG) {
 			r->need++;
+			r->need_mid += t >= BENCH_MID_RUN_S;
+			r->caught_mid += t >= BENCH_MID_RUN_S && !od.valid;
 			if (!od.valid)
 				r->caught++;
 			else if (effect > r->worst_missed_deg)
@@ -291,18 +329,26 @@ static void run_at(const struct scenario *sc, const struct bench_site *site, con
 static void run(const struct scenario *sc, const struct heading_engine_config *cfg, double odometry_hz,
 		struct result *r)
 {
-	run_at(sc, NULL, cfg, odometry_hz, r);
+	const struct odometry odo = { odometry_hz, 0.0, 0.0, 0.0 };
+
+	run_at(sc, NULL, cfg, &odo, r);
+}
+
+static void format_share(char *buf, size_t len, long part, long whole)
+{
+	if (whole)
+		snprintf(buf, len, "%6.2f %%", 100.0 * (double)part / (double)whole);
+	else
+		snprintf(buf, len, "%8s", "-");
 }
 
 static void print_row(const char *config, const struct scenario *sc, const struct result *r)
 {
-	char caught[32];
+	char caught[32], mid[32];
 
-	if (r->need)
-		snprintf(caught, sizeof(caught), "%6.2f %%", 100.0 * (double)r->caught / (double)r->need);
-	else
-		snprintf(caught, sizeof(caught), "%8s", "-");
-	printf("%-12s %-40s %7ld %s %10.1f %8.2f %% %9.2f %% %8.2f %%\n", config, sc->name, r->need, caught,
+	format_share(caught, sizeof(caught), r->caught, r->need);
+	format_share(mid, sizeof(mid), r->caught_mid, r->need_mid);
+	printf("%-12s %-40s %7ld %s %s %10.1f %8.2f %% %9.2f %% %8.2f %%\n", config, sc->name, r->need, caught, mid,
 	       r->worst_missed_deg, 100.0 * (double)r->clean_rejected / (double)r->clean_total,
 	       r->undisturbed ? 100.0 * (double)r->over_rejected / (double)r->undisturbed : 0.0,
 	       100.0 * (double)r->published_bad / (double)r->samples);
@@ -352,30 +398,30 @@ static void lowpass_row(const struct scenario *sc, double corner_hz)
 int main(void)
 {
 	static const struct scenario scenarios[] = {
-		{"clean drive, tilt 0.5", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
-		{"clean drive, tilt 1", 1.0, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
-		{"clean drive, tilt 2", 2.0, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
-		{"clean drive, tilt 5 (sim default)", 5.0, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
-		{"clean drive 0.5 over ramps and hills", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_RAMPS, WA_NONE, 0, 0},
-		{"disruptor 20 uT pulses, flagged", 0.5, {12.0, -14.0, 8.0}, 5.0, 0.2, true, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
-		{"disruptor 20 uT pulses, unflagged", 0.5, {12.0, -14.0, 8.0}, 5.0, 0.2, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
-		{"disruptor 5 uT pulses, unflagged", 0.5, {3.0, -3.5, 2.0}, 5.0, 0.2, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
-		{"body accel 0.5 m/s^2 (sim, 0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0.5, 0, SLOPE_NONE, WA_NONE, 0, 0},
-		{"body accel 2 m/s^2 (sim, 0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 2.0, 0, SLOPE_NONE, WA_NONE, 0, 0},
-		{"N-S accel 0.5 m/s^2 (0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NORTH, 0.5, 0},
-		{"E-W accel 0.5 m/s^2 (0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_EAST, 0.5, 0},
-		{"N-S accel 2 m/s^2 (0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NORTH, 2.0, 0},
-		{"E-W accel 2 m/s^2 (0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_EAST, 2.0, 0},
-		{"E-W accel 0.5 m/s^2 on ramps and hills", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_RAMPS, WA_EAST, 0.5, 0},
-		{"centripetal, 1 m/s in the drive's turns", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_CENTRIPETAL, 1.0, 0},
-		{"driving: 1 m/s +- 0.5 m/s^2 (0.5 Hz), turns", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_DRIVE, 0.5, 0},
-		{"driving as above, on ramps and hills", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_RAMPS, WA_DRIVE, 0.5, 0},
-		{"clean drive 0.5, board rolled 1 deg", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 1.0},
-		{"vibration 2 m/s^2 (25 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 2.0, SLOPE_NONE, WA_NONE, 0, 0},
-		{"mixed: flagged pulses + 2 m/s^2 + vib", 0.5, {12.0, -14.0, 8.0}, 5.0, 0.2, true, 2.0, 1.0, SLOPE_NONE, WA_NONE, 0, 0},
+		{"clean drive, tilt 0.5", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0, {0, 0, 0}, 0},
+		{"clean drive, tilt 1", 1.0, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0, {0, 0, 0}, 0},
+		{"clean drive, tilt 2", 2.0, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0, {0, 0, 0}, 0},
+		{"clean drive, tilt 5 (sim default)", 5.0, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0, {0, 0, 0}, 0},
+		{"clean drive 0.5 over ramps and hills", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_RAMPS, WA_NONE, 0, 0, {0, 0, 0}, 0},
+		{"disruptor 20 uT pulses, flagged", 0.5, {12.0, -14.0, 8.0}, 5.0, 0.2, true, 0, 0, SLOPE_NONE, WA_NONE, 0, 0, {0, 0, 0}, 0},
+		{"disruptor 20 uT pulses, unflagged", 0.5, {12.0, -14.0, 8.0}, 5.0, 0.2, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0, {0, 0, 0}, 0},
+		{"disruptor 5 uT pulses, unflagged", 0.5, {3.0, -3.5, 2.0}, 5.0, 0.2, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0, {0, 0, 0}, 0},
+		{"body accel 0.5 m/s^2 (sim, 0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0.5, 0, SLOPE_NONE, WA_NONE, 0, 0, {0, 0, 0}, 0},
+		{"body accel 2 m/s^2 (sim, 0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 2.0, 0, SLOPE_NONE, WA_NONE, 0, 0, {0, 0, 0}, 0},
+		{"N-S accel 0.5 m/s^2 (0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NORTH, 0.5, 0, {0, 0, 0}, 0},
+		{"E-W accel 0.5 m/s^2 (0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_EAST, 0.5, 0, {0, 0, 0}, 0},
+		{"N-S accel 2 m/s^2 (0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NORTH, 2.0, 0, {0, 0, 0}, 0},
+		{"E-W accel 2 m/s^2 (0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_EAST, 2.0, 0, {0, 0, 0}, 0},
+		{"E-W accel 0.5 m/s^2 on ramps and hills", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_RAMPS, WA_EAST, 0.5, 0, {0, 0, 0}, 0},
+		{"centripetal, 1 m/s in the drive's turns", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_CENTRIPETAL, 1.0, 0, {0, 0, 0}, 0},
+		{"driving: 1 m/s +- 0.5 m/s^2 (0.5 Hz), turns", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_DRIVE, 0.5, 0, {0, 0, 0}, 0},
+		{"driving as above, on ramps and hills", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_RAMPS, WA_DRIVE, 0.5, 0, {0, 0, 0}, 0},
+		{"clean drive 0.5, board rolled 1 deg", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 1.0, {0, 0, 0}, 0},
+		{"vibration 2 m/s^2 (25 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 2.0, SLOPE_NONE, WA_NONE, 0, 0, {0, 0, 0}, 0},
+		{"mixed: flagged pulses + 2 m/s^2 + vib", 0.5, {12.0, -14.0, 8.0}, 5.0, 0.2, true, 2.0, 1.0, SLOPE_NONE, WA_NONE, 0, 0, {0, 0, 0}, 0},
 		/* the noise estimate inflated: vibration tilts the apparent vertical, so the dip
 		 * (and the heading) scatter far more than the magnetometer's noise */
-		{"5 uT pulses + vibration 2 m/s^2 (25 Hz)", 0.5, {3.0, -3.5, 2.0}, 5.0, 0.2, false, 0, 2.0, SLOPE_NONE, WA_NONE, 0, 0},
+		{"5 uT pulses + vibration 2 m/s^2 (25 Hz)", 0.5, {3.0, -3.5, 2.0}, 5.0, 0.2, false, 0, 2.0, SLOPE_NONE, WA_NONE, 0, 0, {0, 0, 0}, 0},
 	};
 	const size_t n_sc = sizeof(scenarios) / sizeof(scenarios[0]);
 	struct heading_engine_config cfgs[10];
@@ -421,7 +467,7 @@ int main(void)
 	printf("no ceiling = default with noise_max_factor 0; no warm-up = default with warmup_heading_tolerance_deg 0\n");
 	printf("tilt N = the drive's own pitch/roll amplitude, degrees (0.5 unless named)\n");
 	printf("targets: caught >= 99 %% of samples moved > 2 deg, false rejections (clean twin run) <= 1 %%\n\n");
-	printf("%-12s %-40s %7s %8s %10s %10s %11s %10s\n", "config", "scenario", ">2deg", "caught", "worst miss",
+	printf("%-12s %-40s %7s %8s %8s %10s %10s %11s %10s\n", "config", "scenario", ">2deg", "caught", "mid-run", "worst miss",
 	       "false rej", "over-rej", "bad out");
 	for (int c = 0; c < 10; c++) {
 		for (size_t i = 0; i < n_sc; i++) {
@@ -445,22 +491,80 @@ int main(void)
 			{ "25/-65 0.3", 25.0, -65.0, 0.3 }, { "25/-65 0.6", 25.0, -65.0, 0.6 },
 		};
 		static const struct scenario across[] = {
-			{"clean drive, tilt 0.5", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
-			{"disruptor 5 uT pulses, unflagged", 0.5, {3.0, -3.5, 2.0}, 5.0, 0.2, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
-			{"5 uT pulses horizontal (body y)", 0.5, {0.0, 5.0, 0.0}, 5.0, 0.2, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
-			{"disruptor 20 uT pulses, unflagged", 0.5, {12.0, -14.0, 8.0}, 5.0, 0.2, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0},
+			{"clean drive, tilt 0.5", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0, {0, 0, 0}, 0},
+			{"disruptor 5 uT pulses, unflagged", 0.5, {3.0, -3.5, 2.0}, 5.0, 0.2, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0, {0, 0, 0}, 0},
+			{"5 uT pulses horizontal (body y)", 0.5, {0.0, 5.0, 0.0}, 5.0, 0.2, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0, {0, 0, 0}, 0},
+			{"disruptor 20 uT pulses, unflagged", 0.5, {12.0, -14.0, 8.0}, 5.0, 0.2, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0, {0, 0, 0}, 0},
+			{"E-W accel 0.5 m/s^2 (0.5 Hz)", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_EAST, 0.5, 0, {0, 0, 0}, 0},
+			{"driving: 1 m/s +- 0.5 m/s^2 (0.5 Hz), turns", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_DRIVE, 0.5, 0, {0, 0, 0}, 0},
 		};
+		/* none; exact at 50 Hz; 50 Hz with 1 deg/s of bias, 1 deg/s of noise and 3 % of scale error */
+		static const struct odometry odos[] = { { 0, 0, 0, 0 }, { 50.0, 0, 0, 0 }, { 50.0, 0.03, 1.0, 1.0 } };
+		static const char *const odo_names[] = { "no odometry", "odometry exact (50 Hz)",
+							 "odometry 1 deg/s bias + 1 deg/s noise + 3 % scale (50 Hz)" };
 
-		printf("magnetic disturbances across sites (field uT / inclination deg, mag noise uT per axis), "
-		       "default gates\n");
-		printf("%-12s %-40s %7s %8s %10s %10s %11s %10s\n", "site noise", "scenario", ">2deg", "caught",
-		       "worst miss", "false rej", "over-rej", "bad out");
+		for (size_t o = 0; o < sizeof(odos) / sizeof(odos[0]); o++) {
+			printf("magnetic disturbances across sites (field uT / inclination deg, mag noise uT per axis), "
+			       "default gates, %s\n", odo_names[o]);
+			printf("%-12s %-40s %7s %8s %8s %10s %10s %11s %10s\n", "site noise", "scenario", ">2deg", "caught", "mid-run",
+			       "worst miss", "false rej", "over-rej", "bad out");
+			for (size_t k = 0; k < sizeof(sites) / sizeof(sites[0]); k++) {
+				for (size_t i = 0; i < sizeof(across) / sizeof(across[0]); i++) {
+					struct result r;
+
+					run_at(&across[i], &sites[k], &cfgs[0], &odos[o], &r);
+					print_row(sites[k].name, &across[i], &r);
+				}
+			}
+			printf("\n");
+		}
+	}
+
+	/* The yaw gate's hold: how long a disturbance across the field that comes to stay is held,
+	 * and what the hold costs on the pulses, for several [motion] yaw_hold_s. */
+	{
+		static const struct bench_site sites[] = {
+			{ "51/66 0.6", 51.0, 66.0, 0.6 }, { "42/-13 0.3", 42.0, -13.0, 0.3 }, { "25/-65 0.6", 25.0, -65.0, 0.6 },
+		};
+		static const struct scenario held[] = {
+			{"5 uT pulses horizontal (body y)", 0.5, {0.0, 5.0, 0.0}, 5.0, 0.2, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0, {0, 0, 0}, 0},
+			{"5 uT horizontal, 3 s in 10 s", 0.5, {0.0, 5.0, 0.0}, 10.0, 0.3, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0, {0, 0, 0}, 0},
+			{"5 uT step across (body y) at 10 s, stays", 0.5, {0, 0, 0}, 0, 0, false, 0, 0, SLOPE_NONE, WA_NONE, 0, 0,
+			 {0.0, 5.0, 0.0}, 10.0},
+		};
+		static const double holds_s[] = { 0.5, 1.0, 2.0, 4.0 };
+		const struct odometry none = { 0, 0, 0, 0 }, noisy = { 50.0, 0.03, 1.0, 1.0 };
+
+		printf("the yaw gate's hold (yaw_hold_s), odometry with 1 deg/s bias + 1 deg/s noise + 3 %% scale; "
+		       "held: from the step's onset to the first valid heading\n");
+		printf("%-6s %-12s %-40s %7s %8s %8s %11s %10s %8s\n", "hold", "site noise", "scenario", ">2deg", "caught",
+		       "mid-run", "over-rej", "bad out", "held");
 		for (size_t k = 0; k < sizeof(sites) / sizeof(sites[0]); k++) {
-			for (size_t i = 0; i < sizeof(across) / sizeof(across[0]); i++) {
-				struct result r;
+			for (size_t i = 0; i < sizeof(held) / sizeof(held[0]); i++) {
+				for (size_t h = 0; h <= sizeof(holds_s) / sizeof(holds_s[0]); h++) {
+					struct heading_engine_config cfg = cfgs[0];
+					struct result r;
+					char hold[16], caught[32], mid[32];
 
-				run_at(&across[i], &sites[k], &cfgs[0], 0.0, &r);
-				print_row(sites[k].name, &across[i], &r);
+					/* the step: the local gates see it as the robot turns, whatever the hold */
+					if (held[i].step_from_s > 0.0 && h < sizeof(holds_s) / sizeof(holds_s[0]) &&
+					    holds_s[h] != cfgs[0].yaw_gate.hold_s)
+						continue;
+					if (h < sizeof(holds_s) / sizeof(holds_s[0])) {
+						cfg.yaw_gate.hold_s = holds_s[h];
+						snprintf(hold, sizeof(hold), "%.1f s", holds_s[h]);
+					} else {
+						snprintf(hold, sizeof(hold), "no odo");
+					}
+					run_at(&held[i], &sites[k], &cfg, h < sizeof(holds_s) / sizeof(holds_s[0]) ? &noisy : &none,
+					       &r);
+					format_share(caught, sizeof(caught), r.caught, r.need);
+					format_share(mid, sizeof(mid), r.caught_mid, r.need_mid);
+					printf("%-6s %-12s %-40s %7ld %s %s %9.2f %% %8.2f %% %6.2f s\n", hold, sites[k].name,
+					       held[i].name, r.need, caught, mid,
+					       r.undisturbed ? 100.0 * (double)r.over_rejected / (double)r.undisturbed : 0.0,
+					       100.0 * (double)r.published_bad / (double)r.samples, r.step_held_s);
+				}
 			}
 		}
 		printf("\n");

@@ -23,7 +23,7 @@ sys.dont_write_bytecode = True  # keep the shipped binding directory free of __p
 
 DEFAULT_URL = "udpm://239.255.76.67:7667?ttl=0"
 REJECT_NAMES = ["field", "dip", "gravity", "rate", "disruptor", "saturated", "holdoff",
-                "sensor", "uncalibrated", "tilt", "calibration"]
+                "sensor", "uncalibrated", "tilt", "calibration", "yaw"]
 
 
 def import_bindings():

@@ -35,7 +35,8 @@ static void on_signal(int sig)
 }
 
 static const char *const reject_names[] = { "field", "dip", "gravity", "rate", "disruptor",
-					    "saturated", "holdoff", "sensor", "uncalibrated", "tilt", "calibration" };
+					    "saturated", "holdoff", "sensor", "uncalibrated", "tilt", "calibration",
+					    "yaw" };
 
 static void print_number(const char *key, double v)
 {

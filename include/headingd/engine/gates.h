@@ -115,6 +115,10 @@ struct gate_inputs {
 	double dip_sigma_deg;          /* and of the dip */
 };
 
+/* One sample's heading noise, 1 sigma, degrees: gate_noise_heading_sigma_deg of in's dip sigma
+ * at the local dip (else the expected one). NaN without in->has_noise. */
+double gate_heading_sigma_deg(const struct gate_inputs *in);
+
 /* The tolerances gate_evaluate_all applies to in: cfg's, each raised to noise_sigmas times
  * the noise where that is larger. |m|'s sigma as a percentage of the field expected (the
  * local average, else the site's); the rate allowance from the heading noise

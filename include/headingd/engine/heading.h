@@ -22,11 +22,13 @@ enum heading_reject {
 	/* the stored calibration was refused (damaged, implausible) and none is in force: a
 	 * heading through no calibration at all must not pass as a calibrated one */
 	HEADING_REJECT_CALIBRATION = 1u << 10,
+	/* the heading disagrees with the turn the robot's odometry reports (gate_odometry.h) */
+	HEADING_REJECT_YAW = 1u << 11,
 };
-#define HEADING_REJECT_COUNT 11
+#define HEADING_REJECT_COUNT 12
 
 /* "field", "dip", "gravity", "rate", "disruptor", "saturated", "holdoff", "sensor",
- * "uncalibrated", "tilt", "calibration": the names replay and the socket use. bit_index 0..10. */
+ * "uncalibrated", "tilt", "calibration", "yaw": the names replay and the socket use. bit_index 0..11. */
 const char *heading_reject_name(unsigned bit_index);
 
 /* The geomagnetic reference at the configured site, from geomag (shell) or absent. */

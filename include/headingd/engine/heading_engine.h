@@ -19,6 +19,7 @@
 #include "headingd/engine/heading.h"
 #include "headingd/engine/gates.h"
 #include "headingd/engine/gate_noise.h"
+#include "headingd/engine/gate_odometry.h"
 #include "headingd/engine/hard_iron_tracker.h"
 #include "headingd/engine/motion.h"
 #include "headingd/engine/heading_filter.h"
@@ -33,6 +34,7 @@ struct heading_engine_config {
 	bool require_calibration;         /* flag headings invalid (UNCALIBRATED) without one */
 	double motion_max_age_s;          /* odometry older than this corrects nothing (motion.h) */
 	double motion_accel_window_s;     /* dv/dt: least-squares slope over this much odometry */
+	struct gate_odometry_config yaw_gate; /* the heading against the odometry's yaw rate */
 	struct disruptor_model_config disruptors; /* learnt disruptor fields (disruptor_model.h) */
 	struct hard_iron_tracker_config hard_iron; /* hard_iron_tracker.h; enabled false = off */
 };
@@ -53,6 +55,7 @@ struct heading_engine {
 	struct gate_noise noise;       /* the sensor's noise here (gate_noise.h) */
 	double last_mag_raw_ut[3];     /* the last reading, to tell a fresh one from a repeat */
 	struct motion_state motion;    /* the robot's odometry, when it sends any (motion.h) */
+	struct gate_odometry yaw_gate; /* its yaw rate's reference heading (gate_odometry.h) */
 	struct disruptor_set disruptors; /* the [disruptors] lines' learnt fields */
 	struct hard_iron_tracker hard_iron; /* the offset change learnt since the calibration */
 	bool hard_iron_holding;        /* it held the last sample (hard_iron_tracker_holding) */
@@ -68,6 +71,8 @@ struct heading_engine {
  *   (HOLDOFF; gate_holdoff_update: 2 x its duration, 0.1 to 0.5 s by default) follows
  *   before the magnetometer is trusted again. The tolerances follow the noise learnt from
  *   the readings (gate_noise.h).
+ * - YAW (gate_odometry.h): while the odometry reports a yaw rate, the heading must follow the
+ *   turn it reports since the last trusted heading; a gate like the others above.
  * - SENSOR: no accel or mag in the sample, or no heading exists (zero vector, field along
  *   gravity, x axis vertical): held like a gate, but no hold-off of its own.
  * - UNCALIBRATED (require_calibration and no magnetometer calibration) is a flag, not a
@@ -105,7 +110,8 @@ void heading_engine_sensor_restarted(struct heading_engine *engine);
 
 /* The robot's odometry (motion.h), whenever a report arrives, on the samples' clock. Until
  * the report is motion_max_age_s old, every sample's accelerometer reading has the robot's
- * linear acceleration taken out before the low-pass and the tilt compensation. Returns 0,
+ * linear acceleration taken out before the low-pass and the tilt compensation, and its heading
+ * must agree with the reported yaw rate (the yaw gate). Returns 0,
  * or -1 for a report motion_state_update refuses. */
 int heading_engine_set_motion(struct heading_engine *engine, const struct motion_input *in);
 

@@ -57,4 +57,8 @@ int motion_state_update(struct motion_state *m, const struct motion_input *in, d
  * there is no fresh report: the caller then corrects nothing. */
 int motion_state_body_accel(const struct motion_state *m, double t_s, double max_age_s, double accel_mps2[3]);
 
+/* The last report's yaw rate (counterclockwise, deg/s) at t_s if it is fresh as above; NaN
+ * otherwise, or when the report had none. */
+double motion_state_yaw_rate_dps(const struct motion_state *m, double t_s, double max_age_s);
+
 #endif

@@ -26,7 +26,8 @@ _Static_assert(HEADING_REJECT_UNCALIBRATED == HEADINGD_HEADING_T_REJECT_UNCALIBR
 	       "reject bit uncalibrated");
 _Static_assert(HEADING_REJECT_TILT == HEADINGD_HEADING_T_REJECT_TILT, "reject bit tilt");
 _Static_assert(HEADING_REJECT_CALIBRATION == HEADINGD_HEADING_T_REJECT_CALIBRATION, "reject bit calibration");
-_Static_assert(HEADING_REJECT_COUNT == 11, "a new reject bit needs a REJECT_* constant in heading_t.lcm");
+_Static_assert(HEADING_REJECT_YAW == HEADINGD_HEADING_T_REJECT_YAW, "reject bit yaw");
+_Static_assert(HEADING_REJECT_COUNT == 12, "a new reject bit needs a REJECT_* constant in heading_t.lcm");
 
 void lcm_publisher_config_defaults(struct lcm_publisher_config *cfg)
 {

@@ -26,6 +26,7 @@ extern "C" {
 #define HEADINGD_HEADING_T_REJECT_UNCALIBRATED 256
 #define HEADINGD_HEADING_T_REJECT_TILT 512
 #define HEADINGD_HEADING_T_REJECT_CALIBRATION 1024
+#define HEADINGD_HEADING_T_REJECT_YAW 2048
 
 typedef struct _headingd_heading_t headingd_heading_t;
 struct _headingd_heading_t

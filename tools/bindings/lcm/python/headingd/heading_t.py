@@ -23,6 +23,7 @@ class heading_t(object):
     REJECT_UNCALIBRATED = 256
     REJECT_TILT = 512
     REJECT_CALIBRATION = 1024
+    REJECT_YAW = 2048
 
     def __init__(self):
         self.utime = 0
