@@ -436,7 +436,11 @@ static void engine_step(struct heading_engine *engine, const struct sample *s, b
 			gate_noise_update(&engine->noise, cfg->gates.local_time_constant_s, s->t_s, tilt.field_ut,
 					  tilt.dip_deg, !fired && rc == 0);
 		memcpy(engine->last_mag_raw_ut, s->mag_ut, sizeof(engine->last_mag_raw_ut));
-		gate_local_update(&engine->local, &cfg->gates, s->t_s, tilt.field_ut, tilt.dip_deg, trusted && rc == 0,
+		/* a sample only the yaw gate holds teaches the local averages: |m| and the dip passed,
+		 * and it judges neither (after a reference seeded on a disturbed heading it holds clean
+		 * ones for yaw_hold_s, and the local averages' warm-up must not wait for it) */
+		gate_local_update(&engine->local, &cfg->gates, s->t_s, tilt.field_ut, tilt.dip_deg,
+				  (trusted || fired == HEADING_REJECT_YAW) && rc == 0,
 				  gate_local_field_fires(&cfg->gates, in.field_ut, in.has_local, in.local_field_ut) ||
 					  gate_local_dip_fires(&cfg->gates, in.dip_deg, in.has_local, in.local_dip_deg));
 		/* a repeated reading is no new evidence about the field (nor about a misfit) */

@@ -4,7 +4,7 @@
  *   calibration (A*W*(m-b), accel model) -> mounting (axis remap + boresight)
  *   -> hard-iron change learnt since the calibration (hard_iron_tracker.h; when enabled)
  *   -> accelerometer low-pass -> tilt compensation (East = m x a, North = a x East)
- *   -> gates (field, dip, gravity, rate, disruptor, saturation, hold-off)
+ *   -> gates (field, dip, gravity, rate, disruptor, saturation, yaw with odometry, hold-off)
  *   -> output smoother (correct across 0/360) -> true and grid north.
  *
  * No I/O and no globals: the shell computes the geomagnetic reference (geomag) and passes it
