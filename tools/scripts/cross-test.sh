@@ -9,7 +9,8 @@
 #   - every tests/*/test_*.sh: bash runs $HEADINGD_BIN, an ARM ELF, directly; without a binfmt_misc
 #     registration (this container has none, and registering one changes the host kernel's
 #     table) the kernel refuses it with ENOEXEC;
-#   - test_replay, test_geomag, test_cmd_fit: they popen()/system() the headingd CLI and wmm_convert_tool
+#   - test_replay, test_replay_disruptors, test_replay_hard_iron, test_geomag, test_cmd_fit: they
+#     popen()/system() the headingd CLI and wmm_convert_tool
 #     through /bin/sh, which is the host's, with the same ENOEXEC;
 #   - test_bus_linux: it drives real i2c-dev ioctls, and qemu-user translates none of them
 #     (I2C_SLAVE/I2C_SMBUS come back ENOSYS instead of the kernel's answer).
@@ -39,7 +40,7 @@ fi
 
 known_default="" # per-arch lists of known failures go here, each reported to its owner
 known=${HEADINGD_CROSS_KNOWN_FAIL-$known_default}
-exclude='^test_(replay|geomag|bus_linux|cmd_fit)$'
+exclude='^test_(replay|replay_disruptors|replay_hard_iron|geomag|bus_linux|cmd_fit)$'
 for script in "$top"/tests/*/test_*.sh; do
 	exclude="$exclude|^$(basename "$script" .sh)\$"
 done
@@ -47,7 +48,7 @@ known_re=""
 for t in $known; do
 	known_re="$known_re${known_re:+|}^$t\$"
 done
-echo "== tests: $arch build under qemu-user (not run here: shell tests, test_replay, test_geomag, test_cmd_fit, test_bus_linux${known:+; known ARM failures run separately: $known})"
+echo "== tests: $arch build under qemu-user (not run here: shell tests, test_replay, test_replay_disruptors, test_replay_hard_iron, test_geomag, test_cmd_fit, test_bus_linux${known:+; known ARM failures run separately: $known})"
 status=0
 ctest --test-dir "$dir" --output-on-failure -j 2 -E "$exclude${known_re:+|$known_re}" || status=1
 if [ -n "$known_re" ]; then
