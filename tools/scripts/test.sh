@@ -7,7 +7,8 @@
 # README's test command and what .ci/run calls.
 #   HEADINGD_SKIP_PACKAGE=1   leave out the package tests (they need Debian's mirror)
 #   HEADINGD_CROSS_ARCHES="arm64 armhf"   cross architectures to test (default arm64; "" = none)
-#   HEADINGD_FUZZ_SECONDS=N   libFuzzer time per parser (default 15)
+#   HEADINGD_FUZZ_SECONDS=N   libFuzzer time per parser (default 10: the run stays under 20 min;
+#                             tools/scripts/fuzz.sh alone fuzzes longer)
 set -euo pipefail
 top=$(cd "$(dirname "$0")/../.." && pwd)
 "$top/tools/scripts/install-deps.sh"
@@ -36,7 +37,7 @@ for arch in ${HEADINGD_CROSS_ARCHES-arm64}; do
 	[ "${HEADINGD_SKIP_PACKAGE:-0}" = 1 ] || debs+=("$top/build-$arch"/headingd_*_"$arch".deb)
 done
 step "fuzz: every parser under libFuzzer + ASan/UBSan, bounded"
-"$top/tools/scripts/fuzz.sh" --seconds "${HEADINGD_FUZZ_SECONDS:-15}" || status=1
+"$top/tools/scripts/fuzz.sh" --seconds "${HEADINGD_FUZZ_SECONDS:-10}" || status=1
 step "libgpiod 2.x: build and test_gpio_lines against bookworm-backports' libgpiod 2.1.3"
 "$top/tools/scripts/check-gpiod2.sh" "$top/build-gpiod2" || status=1
 if [ ${#debs[@]} -gt 0 ]; then
