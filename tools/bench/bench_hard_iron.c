@@ -50,10 +50,13 @@
 #define WARMUP_C 20.0
 #define WARMUP_TAU_S 150.0
 #define WARMUP_START_S 60.0
+/* "early": the step 10 s after start, before the heading sectors have baselines (a payload
+ * added while the robot was off looks the same) */
+#define EARLY_S 10.0
 
-enum scenario { SC_STEP, SC_MAGNET, SC_VISIT, SC_WARMUP, SC_RESIDUAL, SC_COUNT };
-static const char *const scenario_names[SC_COUNT] = { "step", "magnet", "visit", "warmup", "residual" };
-static const double scenario_end_s[SC_COUNT] = { 300.0, 300.0, 300.0, 600.0, 600.0 };
+enum scenario { SC_STEP, SC_MAGNET, SC_VISIT, SC_WARMUP, SC_RESIDUAL, SC_EARLY, SC_COUNT };
+static const char *const scenario_names[SC_COUNT] = { "step", "magnet", "visit", "warmup", "residual", "early" };
+static const double scenario_end_s[SC_COUNT] = { 300.0, 300.0, 300.0, 600.0, 600.0, 300.0 };
 
 struct site {
 	const char *name;
@@ -81,7 +84,8 @@ static void offset_change_at(enum scenario sc, double t_s, double out_ut[3])
 	double k;
 
 	memset(out_ut, 0, 3 * sizeof(double));
-	if ((sc == SC_STEP && t_s >= EVENT_S) || (sc == SC_VISIT && t_s >= EVENT_S && t_s < EVENT_S + 10.0)) {
+	if ((sc == SC_STEP && t_s >= EVENT_S) || (sc == SC_EARLY && t_s >= EARLY_S) ||
+	    (sc == SC_VISIT && t_s >= EVENT_S && t_s < EVENT_S + 10.0)) {
 		k = 5.0 / vec3_norm(step_dir);
 		vec3_scale(step_dir, k, out_ut);
 	} else if (sc == SC_WARMUP && t_s >= WARMUP_START_S) {
@@ -119,7 +123,8 @@ static void run(enum scenario sc, const struct site *site, double noise, double 
 	struct calibration cal;
 	struct sim_params p;
 	double inc = site->inclination_deg * RAD_PER_DEG, end_s = scenario_end_s[sc];
-	double event_s = sc == SC_WARMUP || sc == SC_RESIDUAL ? WARMUP_START_S : EVENT_S, pre_from_s = event_s - 30.0;
+	double event_s = sc == SC_WARMUP || sc == SC_RESIDUAL ? WARMUP_START_S : sc == SC_EARLY ? EARLY_S : EVENT_S;
+	double pre_from_s = fmax(event_s - 30.0, 2.0);
 	double pre_sum = 0.0, end_sum = 0.0, win_sum = 0.0, win_end = event_s + WINDOW_S, last_bad_win = event_s;
 	struct heading_filter_lowpass twin_lowpass;
 	long judged = 0, judged_over = 0;
@@ -278,7 +283,7 @@ int main(int argc, char **argv)
 			only_scenario = argv[i + 1];
 		else {
 			fprintf(stderr, "usage: bench_hard_iron [--rate HZ] [--site 51|42|25] [--noise 1|2] "
-					"[--scenario step|magnet|warmup]\n");
+					"[--scenario step|magnet|visit|warmup|residual|early]\n");
 			return 2;
 		}
 	}
