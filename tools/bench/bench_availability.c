@@ -43,6 +43,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "bench_sites.h"
 #include "headingd/calib/calib_pipeline.h"
 #include "headingd/calib/calib_session.h"
 #include "headingd/engine/heading_engine.h"
@@ -61,19 +62,9 @@ enum scenario_id { SC_STATIC, SC_SPIN15, SC_SPIN40, SC_DRIVE, SC_VIB, SC_RAMPS, 
 static const char *const scenario_names[SC_COUNT] = { "static", "spin15", "spin40", "drive", "vib", "ramps" };
 static const double scenario_duration_s[SC_COUNT] = { 20.0, 30.0, 20.0, 60.0, 60.0, 60.0 };
 
-struct site {
-	const char *name;
-	double field_ut, inclination_deg;
-};
-
-static const struct site sites[] = {
-	{ "51/66", 51.0, 66.0 },
-	{ "42/-13", 42.0, -13.0 },
-	{ "25/-65", 25.0, -65.0 },
-};
 
 struct cell {
-	const struct site *site;
+	const struct bench_field_site *site;
 	enum sim_part part;
 	double noise_scale;
 	bool planar;
@@ -115,7 +106,7 @@ struct tally {
 	double noise_deg;   /* static only */
 };
 
-static void site_field_ned(const struct site *s, double ned[3])
+static void site_field_ned(const struct bench_field_site *s, double ned[3])
 {
 	double inc = s->inclination_deg * RAD_PER_DEG;
 
@@ -142,7 +133,7 @@ static void board_params(const struct cell *c, struct sim_params *p)
 	site_field_ned(c->site, p->earth_field_ned_ut);
 }
 
-static void reference_for(const struct site *s, struct heading_reference *ref)
+static void reference_for(const struct bench_field_site *s, struct heading_reference *ref)
 {
 	memset(ref, 0, sizeof(*ref));
 	ref->has_location = true;
@@ -553,12 +544,12 @@ int main(int argc, char **argv)
 	printf(" %7s %7s %6s %6s %6s %6s %7s  %s\n", "wrong", "sys>2", "p95", "p95_1s", "noise", "lag_ms", "heldok",
 	       "most invalid");
 
-	for (size_t si = 0; si < sizeof(sites) / sizeof(sites[0]); si++)
+	for (size_t si = 0; si < BENCH_FIELD_SITE_COUNT; si++)
 		for (size_t pi = 0; pi < 2; pi++)
 			for (size_t ni = 0; ni < 2; ni++)
 				for (int planar = 0; planar < 2; planar++)
 					for (size_t ri = 0; ri < 3; ri++) {
-						struct cell c = { &sites[si], parts[pi], noise[ni], planar, rates[ri] };
+						struct cell c = { &bench_field_sites[si], parts[pi], noise[ni], planar, rates[ri] };
 						struct calibration cal;
 						struct tally all, t;
 						char method[48], top[48];
@@ -570,7 +561,7 @@ int main(int argc, char **argv)
 						    (o.planar >= 0 && o.planar != planar) ||
 						    (o.rate_hz > 0.0 && o.rate_hz != rates[ri]))
 							continue;
-						printf("%-6s %-4s %-3.0f %-6s %4.0f ", sites[si].name,
+						printf("%-6s %-4s %-3.0f %-6s %4.0f ", bench_field_sites[si].name,
 						       parts[pi] == SIM_PART_LSM303AGR ? "AGR" : "DLHC", noise[ni],
 						       planar ? "planar" : "tumble", rates[ri]);
 						if (calibrate(&c, &cal, method, sizeof(method)) < 0) {

@@ -24,18 +24,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "bench_sites.h"
 #include "../../tests/unit/disruptor_drive.h"
 
-struct site {
-	const char *name;
-	double field_ut, inclination_deg;
-};
-
-static const struct site sites[] = {
-	{ "51/66", 51.0, 66.0 },
-	{ "25/-65", 25.0, -65.0 },
-	{ "42/-13", 42.0, -13.0 },
-};
 
 static const double second_ut[3] = { -3.0, -2.2, 4.7 };  /* 6 uT, about 90 deg from the first */
 
@@ -75,8 +66,8 @@ int main(int argc, char **argv)
 	printf("%-7s %-4s %-5s %4s | %7s | %7s %6s %6s | %7s %7s %6s %6s %11s | %11s %11s %4s | %11s %11s %4s\n",
 	       "site", "part", "noise", "Hz", "before", "learnt", "sigma", "d err", "valid", "on val", "rmsOn",
 	       "rmsOff", ">2 on/off", "edge hold", "edge drop", "bad", "mid hold", "mid drop", "bad");
-	for (size_t si = 0; si < sizeof(sites) / sizeof(sites[0]); si++) {
-		if (only_site && strncmp(sites[si].name, only_site, strlen(only_site)))
+	for (size_t si = 0; si < BENCH_FIELD_SITE_COUNT; si++) {
+		if (only_site && strncmp(bench_field_sites[si].name, only_site, strlen(only_site)))
 			continue;
 		for (int part = 0; part < 2; part++) {
 			if (only_part && strcmp(only_part, part ? "agr" : "dlhc"))
@@ -85,7 +76,7 @@ int main(int argc, char **argv)
 				if (only_noise > 0.0 && noise != only_noise)
 					continue;
 				for (size_t ri = 0; ri < sizeof(rates) / sizeof(rates[0]); ri++) {
-					struct disruptor_drive_cell c = { sites[si].field_ut, sites[si].inclination_deg,
+					struct disruptor_drive_cell c = { bench_field_sites[si].field_ut, bench_field_sites[si].inclination_deg,
 									  part ? SIM_PART_LSM303AGR : SIM_PART_LSM303DLHC,
 									  noise, rates[ri], iron };
 					struct disruptor_drive_plan plan = { false, 120.0, 60.0, -1.0, { 0, 0, 0 }, 5 };
@@ -113,7 +104,7 @@ int main(int argc, char **argv)
 					vec3_sub(after.learnt_field_ut, expected, derr);
 					printf("%-7s %-4s %4.1fx %4.0f | %6.1f%% | %6.1fs %6.3f %6.3f | %6.2f%% %6.2f%% %6.2f %6.2f "
 					       "%5.1f/%4.1f%% | %10.2fs %10.2fs %4ld | %10.2fs %10.2fs %4ld\n",
-					       sites[si].name, part ? "AGR" : "DLHC", noise, rates[ri],
+					       bench_field_sites[si].name, part ? "AGR" : "DLHC", noise, rates[ri],
 					       pct(before.valid, before.counted), after.learnt_at_s, after.learnt_sigma_ut,
 					       vec3_norm(derr), pct(after.valid, after.counted),
 					       pct(after.on_valid, after.on_counted), after.rms_on_deg, after.rms_off_deg,

@@ -38,6 +38,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "bench_sites.h"
 #include "headingd/engine/heading_engine.h"
 #include "headingd/engine/tilt.h"
 #include "headingd/sim/sim_world.h"
@@ -58,16 +59,6 @@ enum scenario { SC_STEP, SC_MAGNET, SC_VISIT, SC_WARMUP, SC_RESIDUAL, SC_EARLY, 
 static const char *const scenario_names[SC_COUNT] = { "step", "magnet", "visit", "warmup", "residual", "early" };
 static const double scenario_end_s[SC_COUNT] = { 300.0, 300.0, 300.0, 600.0, 600.0, 300.0 };
 
-struct site {
-	const char *name;
-	double field_ut, inclination_deg;
-};
-
-static const struct site sites[] = {
-	{ "51/66", 51.0, 66.0 },
-	{ "42/-13", 42.0, -13.0 },
-	{ "25/-65", 25.0, -65.0 },
-};
 
 struct result {
 	double engine_us;         /* CPU per sample in heading_engine_step */
@@ -114,7 +105,7 @@ static void world_at(enum scenario sc, bool clean, const struct sim_params *base
 	sim_world_at(&p, t_s, w);
 }
 
-static void run(enum scenario sc, const struct site *site, double noise, double rate_hz, bool tracking,
+static void run(enum scenario sc, const struct bench_field_site *site, double noise, double rate_hz, bool tracking,
 		struct result *r)
 {
 	struct heading_engine_config cfg;
@@ -292,8 +283,8 @@ int main(int argc, char **argv)
 	for (int sc = 0; sc < SC_COUNT; sc++) {
 		if (only_scenario && strcmp(only_scenario, scenario_names[sc]) != 0)
 			continue;
-		for (size_t si = 0; si < sizeof(sites) / sizeof(sites[0]); si++) {
-			if (only_site && strncmp(only_site, sites[si].name, strlen(only_site)) != 0)
+		for (size_t si = 0; si < BENCH_FIELD_SITE_COUNT; si++) {
+			if (only_site && strncmp(only_site, bench_field_sites[si].name, strlen(only_site)) != 0)
 				continue;
 			for (size_t ni = 0; ni < 2; ni++) {
 				if (only_noise > 0.0 && only_noise != noises[ni])
@@ -305,9 +296,9 @@ int main(int argc, char **argv)
 						struct result r;
 						char label[64];
 
-						run((enum scenario)sc, &sites[si], noises[ni], rates[ri], tr != 0, &r);
+						run((enum scenario)sc, &bench_field_sites[si], noises[ni], rates[ri], tr != 0, &r);
 						snprintf(label, sizeof(label), "%s %s x%.0f %.0fHz %s", scenario_names[sc],
-							 sites[si].name, noises[ni], rates[ri], tr ? "on" : "off");
+							 bench_field_sites[si].name, noises[ni], rates[ri], tr ? "on" : "off");
 						print_row(label, &r);
 					}
 				}
