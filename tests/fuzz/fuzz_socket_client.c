@@ -12,7 +12,7 @@
  * JSON, socket_protocol_serialize makes the line, and the client reads it back. Property: what
  * the daemon sends, its own client reads, with every finite value kept to the 12 digits the
  * line carries and every non-finite one as NaN; and the HEADING line the daemon actually
- * sends (socket_heading_line_format, fixed decimals) reads back to every value within half
+ * sends (socket_line_heading_format, fixed decimals) reads back to every value within half
  * its last decimal (6 for t and age, 9 for the rest) and to the same flags, mask and utime,
  * and the RAW line likewise. */
 #include <errno.h>
@@ -21,6 +21,7 @@
 #include <string.h>
 
 #include "fuzz_check.h"
+#include "headingd/publish/socket/socket_line.h"
 #include "headingd/publish/socket/socket_protocol.h"
 
 struct byte_reader {
@@ -112,7 +113,7 @@ static void check_heading_line(const struct heading_output *h, int64_t utime)
 	json_error_t jerr;
 	json_t *obj;
 
-	FUZZ_REQUIRE(socket_heading_line_format(&line, h, utime) == 0, "the HEADING line was not written");
+	FUZZ_REQUIRE(socket_line_heading_format(&line, h, utime) == 0, "the HEADING line was not written");
 	FUZZ_REQUIRE(line.len > 0 && line.text[line.len - 1] == '\n' && memchr(line.text, '\n', line.len - 1) == NULL &&
 			     line.len < line.cap,
 		     "the HEADING line is not one line inside its buffer");
@@ -146,7 +147,7 @@ static void check_raw_line(const struct sample *s, const struct raw_truth *truth
 	bool has_truth = false;
 	json_t *obj;
 
-	FUZZ_REQUIRE(socket_raw_line_format(&line, s, truth, NULL, 0, 0) == 0, "the RAW line was not written");
+	FUZZ_REQUIRE(socket_line_raw_format(&line, s, truth, NULL, 0, 0) == 0, "the RAW line was not written");
 	obj = json_loadb(line.text, line.len, JSON_REJECT_DUPLICATES, NULL);
 	FUZZ_REQUIRE(obj != NULL && line.len < line.cap, "the daemon's RAW line is not JSON: %s", line.text);
 	FUZZ_REQUIRE(socket_protocol_parse_raw(obj, &b, &tb, &has_truth, &err) == 0, "the RAW line does not read back: %s",

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "headingd/publish/socket/socket_line.h"
 #include "headingd/publish/socket/socket_protocol.h"
 
 static int parse(const char *line, struct socket_command *cmd, struct error_info *err)
@@ -459,7 +460,7 @@ static bool real_within(const json_t *v, double sent, int decimals)
 	return fabs(got - sent) <= tol;
 }
 
-/* The reused HEADING line (written fixed-point, socket_heading_line_format) against the
+/* The reused HEADING line (written fixed-point, socket_line_heading_format) against the
  * values it was given and the reference object (socket_protocol_build_heading): over 2000
  * samples whose angles, gate bits, NaN/number changes and utime presence vary, plus edge
  * values (negative zero, rounding to 360, 1e300, subnormals, infinities, utime beyond 2^53),
@@ -512,7 +513,7 @@ static void test_heading_line(void)
 			h.reject = (1u << HEADING_REJECT_COUNT) - 1;
 		h.valid = h.reject == 0;
 		h.declination_flagged = i % 3 == 0;
-		CHECK_INT_EQ(socket_heading_line_format(&line, &h, utime), 0);
+		CHECK_INT_EQ(socket_line_heading_format(&line, &h, utime), 0);
 		if (!line.text)
 			break;
 		if (line.len < 2 || strlen(line.text) != line.len || line.text[line.len - 1] != '\n' ||
@@ -584,7 +585,7 @@ static void test_heading_line(void)
 	CHECK(line.text == NULL);
 }
 
-/* The RAW line (socket_raw_line_format) against its values and the reference object
+/* The RAW line (socket_line_raw_format) against its values and the reference object
  * (socket_protocol_build_raw): over 1000 samples with and without accel, mag, temperature
  * and truth, NaN and edge values, one JSON object per line with the reference's members in
  * its order, t within 0.5e-6 and the rest within 0.5e-9, each real's text printf's, the
@@ -635,7 +636,7 @@ static void test_raw_line(void)
 		size_t line_count = i % 3 == 0 ? 2 + (i % 2) : 0;
 		unsigned lines = (unsigned)i & 7u;
 
-		CHECK_INT_EQ(socket_raw_line_format(&line, &s, with_truth ? &truth : NULL, line_names, line_count, lines), 0);
+		CHECK_INT_EQ(socket_line_raw_format(&line, &s, with_truth ? &truth : NULL, line_names, line_count, lines), 0);
 		obj = json_loadb(line.text, line.len, JSON_REJECT_DUPLICATES, NULL);
 		if (!json_is_object(obj) || line.text[line.len - 1] != '\n' || memchr(line.text, '\n', line.len - 1)) {
 			if (bad_json++ == 0)
@@ -689,7 +690,7 @@ static void test_raw_line(void)
 		/* the HEADING of the same sample: the same "t" text */
 		memset(&h, 0, sizeof(h));
 		h.t_s = s.t_s;
-		CHECK_INT_EQ(socket_heading_line_format(&heading, &h, 0), 0);
+		CHECK_INT_EQ(socket_line_heading_format(&heading, &h, 0), 0);
 		t_raw = strstr(line.text, "\"t\":");
 		t_head = strstr(heading.text, "\"t\":");
 		if (!t_raw || !t_head || strcspn(t_raw, ",") != strcspn(t_head, ",") ||

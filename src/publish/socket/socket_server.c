@@ -23,6 +23,7 @@
 #include "headingd/base/rate_limit.h"
 #include "headingd/publish/socket/peer_auth.h"
 #include "headingd/publish/socket/socket_listen.h"
+#include "headingd/publish/socket/socket_line.h"
 #include "headingd/publish/socket/socket_admission.h"
 #include "headingd/publish/socket/socket_requests.h"
 
@@ -89,7 +90,7 @@ static bool latest_line(struct socket_server *srv)
 {
 	if (!srv->latest_serialised)
 		srv->latest_serialised =
-			socket_heading_line_format(&srv->heading_line, &srv->latest, srv->latest_utime_us) == 0;
+			socket_line_heading_format(&srv->heading_line, &srv->latest, srv->latest_utime_us) == 0;
 	return srv->latest_serialised;
 }
 
@@ -681,7 +682,7 @@ void socket_server_broadcast_raw(struct socket_server *srv, const struct sample 
 {
 	if (srv->stats.raw_watchers == 0)
 		return;
-	if (socket_raw_line_format(&srv->raw_line, s, truth, line_names, line_count, lines) == 0)
+	if (socket_line_raw_format(&srv->raw_line, s, truth, line_names, line_count, lines) == 0)
 		broadcast(srv, srv->raw_line.text, srv->raw_line.len, true);
 }
 

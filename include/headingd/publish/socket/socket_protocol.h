@@ -11,7 +11,7 @@
  *            dip (deg), valid, reject (array of heading_reject_name strings), reject_mask,
  *            age (s since the last good heading), declination_flagged. Angles that need a
  *            location (true, grid, declination, convergence) are null without one.
- *            The daemon writes it with fixed decimals (struct socket_line below): t and
+ *            The daemon writes it with fixed decimals (socket_line.h): t and
  *            age to 6, angles and field to 9.
  *   RAW      one sample for `record` (raw_csv column names): t, ax, ay, az, mx, my, mz,
  *            saturated, optional temp, optional true_heading_mag/true_pitch/true_roll
@@ -84,6 +84,11 @@ bool socket_protocol_calibrate_action_known(const char *action);
 json_t *socket_protocol_build_version(void);
 /* utime_us: wall-clock time of the sample (LCM's utime); 0 leaves the field out. */
 json_t *socket_protocol_build_heading(const struct heading_output *h, int64_t utime_us);
+/* The HEADING reals between "utime" and "valid", in wire order (the LCM message's names):
+ * key i and its value in h, for i below SOCKET_HEADING_REAL_COUNT. */
+#define SOCKET_HEADING_REAL_COUNT 9
+const char *socket_protocol_heading_real_key(size_t i);
+double socket_protocol_heading_real(const struct heading_output *h, size_t i);
 /* truth may be NULL (a real sensor). */
 json_t *socket_protocol_build_raw(const struct sample *s, const struct raw_truth *truth);
 /* Add the [disruptors] lines to a RAW object: "disruptors": {NAME: 0|1, ...} in names' order
@@ -139,28 +144,6 @@ json_t *socket_protocol_build_status(const struct socket_status *st);
 /* Serialise obj compactly as one line with its '\n'. Returns a malloc'd buffer (free())
  * and its length in *len, or NULL when out of memory. */
 char *socket_protocol_serialize(const json_t *obj, size_t *len);
-
-/* The HEADING and RAW lines the daemon sends every sample, once per sample for all watchers
- * and polls: written straight into a buffer allocated on the first call and reused (no
- * jansson, no printf of doubles, no allocation per sample). The members, their order and
- * meaning are socket_protocol_build_heading's and _build_raw's; the reals are fixed-point,
- * times (t, age) to 6 decimals (1 us), the rest (angles, field, RAW's accel, mag, temp and
- * truth) to 9 (number_format_fixed, rounded as printf rounds), non-finite ones null; utime,
- * reject_mask and saturated integers. The HEADING and the RAW of one sample carry the same
- * "t" text, so a client can pair them by it. */
-struct socket_line {
-	char *text;              /* the line with its '\n', NUL-terminated */
-	size_t len, cap;
-};
-
-/* Zero-initialised is ready. Return 0 with line->text/len set, or -ENOMEM. */
-int socket_heading_line_format(struct socket_line *line, const struct heading_output *h,
-			       int64_t utime_us);
-/* line_names/line_count: the configured [disruptors] lines (plain identifiers), whose states
- * (bit i of lines) the RAW line carries as "disruptors" (none when line_count is 0). */
-int socket_raw_line_format(struct socket_line *line, const struct sample *s, const struct raw_truth *truth,
-			   const char *const *line_names, size_t line_count, unsigned lines);
-void socket_line_free(struct socket_line *line);
 
 /* --- the client side (`headingd watch`, `record`, tests) --- */
 /* "HEADING", "ERROR", ... or NULL when obj is not an object with a string "class". */

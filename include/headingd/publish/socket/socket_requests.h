@@ -13,6 +13,7 @@
 #include <stddef.h>
 
 #include "headingd/publish/socket/peer_auth.h"
+#include "headingd/publish/socket/socket_line.h"
 #include "headingd/publish/socket/socket_protocol.h"
 
 /* What the server does for a request; user is the context's. */
