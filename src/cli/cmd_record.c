@@ -11,7 +11,7 @@
 #include <string.h>
 
 #include "headingd/cli/commands.h"
-#include "headingd/recording/raw_csv.h"
+#include "headingd/recording/raw_csv_write.h"
 #include "headingd/publish/socket/socket_client.h"
 #include "headingd/publish/socket/socket_protocol.h"
 #include "headingd/base/clock.h"

@@ -9,6 +9,7 @@
 
 #include "headingd/config/config.h"
 #include "headingd/publish/lcm/lcm_publisher.h"
+#include "headingd/recording/raw_csv_reader.h"
 
 /* --channel, else [lcm] raw_channel of --config, else the daemon's default raw channel. */
 static int channel_choose(const char *channel, const char *config_path, char *out, size_t size,

@@ -16,7 +16,7 @@
 #include "check.h"
 #include "headingd/calib/calib_fit.h"
 #include "headingd/calib/calib_pipeline.h"
-#include "headingd/recording/raw_csv.h"
+#include "headingd/recording/raw_csv_file.h"
 #include "headingd/base/vec3.h"
 
 static double (*load_mag(const char *name, size_t *n))[3]

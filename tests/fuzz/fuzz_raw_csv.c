@@ -11,7 +11,8 @@
 #include <string.h>
 
 #include "fuzz_check.h"
-#include "headingd/recording/raw_csv.h"
+#include "headingd/recording/raw_csv_file.h"
+#include "headingd/recording/raw_csv_write.h"
 
 /* Bound for the round trip: the writer prints t with %.6f, so huge values make fields the
  * reader refuses as too long; no sensor or clock produces them. */

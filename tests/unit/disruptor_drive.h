@@ -21,7 +21,7 @@
 
 #include "headingd/base/vec3.h"
 #include "headingd/engine/heading_engine.h"
-#include "headingd/recording/raw_csv.h"
+#include "headingd/recording/raw_csv_write.h"
 #include "headingd/sensor/lsm303.h"
 #include "headingd/sim/sim_lsm303.h"
 

@@ -24,7 +24,7 @@
 #include "check.h"
 #include "headingd/calib/calib_fit.h"
 #include "headingd/calib/calib_pipeline.h"
-#include "headingd/recording/raw_csv.h"
+#include "headingd/recording/raw_csv_file.h"
 #include "headingd/base/vec3.h"
 
 static uint64_t rng_state = 0x9E3779B97F4A7C15ull;

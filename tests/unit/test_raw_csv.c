@@ -9,7 +9,9 @@
 #include <unistd.h>
 
 #include "check.h"
-#include "headingd/recording/raw_csv.h"
+#include "headingd/recording/raw_csv_file.h"
+#include "headingd/recording/raw_csv_reader.h"
+#include "headingd/recording/raw_csv_write.h"
 
 static unsigned long stream_compared, stream_differed;
 

@@ -25,7 +25,7 @@
 #include "replay_run.h"
 #include "headingd/base/vec3.h"
 #include "headingd/calib/calib_file.h"
-#include "headingd/recording/raw_csv.h"
+#include "headingd/recording/raw_csv_write.h"
 #include "headingd/sim/sim_world.h"
 
 #define RATE_HZ 100.0

@@ -32,7 +32,7 @@
 
 #include "headingd/base/vec3.h"
 #include "headingd/calib/calib_pipeline.h"
-#include "headingd/recording/raw_csv.h"
+#include "headingd/recording/raw_csv_write.h"
 #include "headingd/sim/sim_world.h"
 
 #include <lcm/eventlog.h>

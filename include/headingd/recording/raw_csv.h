@@ -17,41 +17,28 @@
  * in rows_without_mag (_accel); one or two empty cells of a group are an error. Every other
  * known field must be a finite number. A bad line is an error
  * "FILE:LINE: what is wrong" (e.g. "run.csv:7: column mx: 'abc' is not a number").
- * Pure parsing over a string is available for fuzzing; the file reader is a thin shell over it.
- * Memory grows geometrically and is bounded by the limits below. The streaming reader
- * (raw_csv_reader_*) gives the same rows one at a time from a fixed buffer, for files of any
- * length; both share the per-line parsing, so a line means the same to each. */
+ *
+ * This header is the format's types; the code is in files named for their part:
+ *   raw_csv_file.h    a whole text or file parsed into a struct raw_recording (pure parsing
+ *                     over a string, for fuzzing; the file reader is a thin shell over it)
+ *   raw_csv_reader.h  the same rows one at a time from a fixed buffer, for files of any length
+ *   raw_csv_write.h   the header line and the rows, as `record` writes them
+ * Both readers share the per-line parsing (src/recording/raw_csv_lines.c: the header,
+ * raw_csv_header.c, then the rows, raw_csv_row.c), so a line means the same to each. */
 #ifndef HEADINGD_RAW_CSV_H
 #define HEADINGD_RAW_CSV_H
 
 #include <stdbool.h>
 #include <stddef.h>
-#include <stdio.h>
 
-#include "headingd/base/error_info.h"
 #include "headingd/base/sample.h"
 
-/* Bounds: at 100 Hz, 10 million rows are ~28 hours of recording (~1 GB of samples). */
-#define RAW_CSV_MAX_ROWS 10000000
-#define RAW_CSV_MAX_FILE_BYTES (1024ul * 1024ul * 1024ul)
 #define RAW_CSV_DISRUPTORS_MAX 8
 #define RAW_CSV_DISRUPTOR_NAME_MAX 64
 #define RAW_CSV_DISRUPTOR_PREFIX "disruptor_"
 
 struct raw_motion {
 	double speed_mps, yaw_rate_dps;  /* NaN speed: no report on this row */
-};
-
-struct raw_recording {
-	struct sample *samples;     /* count entries; has_accel/has_mag per the columns present */
-	size_t count;
-	bool has_time, has_accel, has_mag;  /* the column groups in the header */
-	size_t rows_without_accel;  /* rows whose ax,ay,az cells are all empty (no reading) */
-	size_t rows_without_mag;    /* rows whose mx,my,mz cells are all empty */
-	bool has_truth;
-	struct raw_truth *truth;    /* count entries when has_truth, else NULL */
-	bool has_motion;            /* a speed_mps column */
-	struct raw_motion *motion;  /* count entries when has_motion, else NULL */
 };
 
 /* The column groups a header names. */
@@ -80,48 +67,5 @@ struct raw_row {
 	struct raw_motion motion;
 	unsigned disruptors;
 };
-
-/* Streaming: memory is RAW_CSV_STREAM_BUFFER whatever the file's length; a line longer than
- * that is an error. */
-#define RAW_CSV_STREAM_BUFFER (1 << 20)
-struct raw_csv_reader;
-
-/* Open path and read through its header (comments before it skipped). 0 with *out set, or a
- * negative errno with err naming the cause (as raw_csv_parse's messages). */
-int raw_csv_reader_open(const char *path, struct raw_csv_reader **out, struct error_info *err);
-const struct raw_csv_columns *raw_csv_reader_columns(const struct raw_csv_reader *r);
-/* The next data row: 1 with *row filled, 0 at the end of the file, or a negative errno with
- * err naming FILE:LINE. */
-int raw_csv_reader_next(struct raw_csv_reader *r, struct raw_row *row, struct error_info *err);
-/* Read the rest of the file checking every line as next() would, without building rows
- * (cheaper: numbers are checked, not converted): 0 when all are good, or next()'s error. */
-int raw_csv_reader_check(struct raw_csv_reader *r, struct error_info *err);
-const struct raw_csv_counts *raw_csv_reader_counts(const struct raw_csv_reader *r);
-void raw_csv_reader_close(struct raw_csv_reader *r);
-
-/* Parse a whole CSV text (len bytes, need not be NUL-terminated). name is used in messages.
- * Returns 0 or -EINVAL with err naming name:line and what was wrong. Rows without a t column
- * get t = row index / 100 (and has_time false). */
-int raw_csv_parse(const char *text, size_t len, const char *name, struct raw_recording *out,
-		  struct error_info *err);
-/* Read and parse a file of at most RAW_CSV_MAX_FILE_BYTES (exactly that is allowed): a
- * regular file larger than that is refused (-EFBIG) from its size, before it is read. */
-int raw_csv_read_file(const char *path, struct raw_recording *out, struct error_info *err);
-/* The same with another bound (tests: the boundary without a 1 GiB file). */
-int raw_csv_read_file_max(const char *path, size_t max_bytes, struct raw_recording *out, struct error_info *err);
-void raw_recording_free(struct raw_recording *rec);
-/* Rows lacking a reading of a sensor whose columns the file has (either or both). */
-size_t raw_recording_rows_incomplete(const struct raw_recording *rec);
-
-/* Writer: header line (t,ax,ay,az,mx,my,mz plus the truth columns when with_truth), then one
- * row per sample (all seven values; pass truth non-NULL exactly when the header had truth).
- * Return 0 or -EIO. */
-int raw_csv_write_header(FILE *out, bool with_truth);
-int raw_csv_write_row(FILE *out, const struct sample *s, const struct raw_truth *truth);
-/* The same with disruptor_NAME columns after them, one per name (count at most
- * RAW_CSV_DISRUPTORS_MAX), and on each row the lines (bit i = names[i] active) as 0/1. */
-int raw_csv_write_header_lines(FILE *out, bool with_truth, const char *const *names, size_t count);
-int raw_csv_write_row_lines(FILE *out, const struct sample *s, const struct raw_truth *truth, unsigned lines,
-			    size_t count);
 
 #endif
