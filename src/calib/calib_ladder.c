@@ -432,16 +432,21 @@ enum calib_method calib_fit_rung_next(const struct calib_identifiability *id, en
 	}
 }
 
+/* The rungs' errors are quoted whole: CALIB_FIT_REASON_SIZE counts them at this length. */
+_Static_assert(ERROR_INFO_TEXT_MAX <= CALIB_REASON_STEP_MAX, "a rung's error fits its entry of the reason");
+
 void calib_fit_reason_append(char *why, size_t size, const char *fmt, ...)
 {
-	size_t len = strnlen(why, size);
+	size_t len = strnlen(why, size), cut = strlen(CALIB_REASON_CUT);
 	va_list ap;
+	int n;
 
-	if (len + 1 >= size)
-		return;
 	va_start(ap, fmt);
-	vsnprintf(why + len, size - len, fmt, ap);
+	/* a full text (len + 1 == size, or no NUL at all) takes nothing more, but is still cut */
+	n = len + 1 < size ? vsnprintf(why + len, size - len, fmt, ap) : vsnprintf(NULL, 0, fmt, ap);
 	va_end(ap);
+	if (n > 0 && len + (size_t)n >= size && size > cut)
+		memcpy(why + size - 1 - cut, CALIB_REASON_CUT, cut + 1);
 }
 
 int calib_fit_auto(const double (*raw)[3], size_t n, const struct calib_fit_options *opt,
@@ -456,7 +461,7 @@ int calib_fit_auto(const double (*raw)[3], size_t n, const struct calib_fit_opti
 		return error_info_set(err, -EINVAL, "only %zu samples: record at least a few hundred while "
 				      "rotating the sensor through all orientations", n);
 	calib_fit_identifiability(raw, n, &id);
-	snprintf(why, sizeof(why), "%.250s", id.reason);
+	snprintf(why, sizeof(why), "%s", id.reason);
 	for (method = id.richest; method != CALIB_METHOD_AUTO; method = calib_fit_rung_next(&id, method)) {
 		struct error_info step_err;
 
@@ -464,12 +469,16 @@ int calib_fit_auto(const double (*raw)[3], size_t n, const struct calib_fit_opti
 		rc = calib_fit_rung(method, raw, n, opt, res, &step_err);
 		if (rc == 0)
 			break;
-		calib_fit_reason_append(why, sizeof(why), "; %s left: %.200s", calib_method_name(method),
-					step_err.text);
+		calib_fit_reason_append(why, sizeof(why), "; %s left: %s", calib_method_name(method), step_err.text);
 	}
-	if (rc != 0)
-		return error_info_set(err, rc, "no calibration model fits these %zu samples (%.700s): record again, "
-				      "rotating through every orientation the robot allows", n, why);
+	if (rc != 0) {
+		/* the fix first: the rungs' story may not fit the message, and is cut visibly */
+		error_info_set(err, rc, "no calibration model fits these %zu samples: record again, rotating "
+			       "through every orientation the robot allows", n);
+		if (err)
+			calib_fit_reason_append(err->text, sizeof(err->text), " (%s)", why);
+		return rc;
+	}
 	calib_fit_reason_append(why, sizeof(why), "; used %s", calib_method_name(method));
 	memcpy(res->reason, why, sizeof(why));
 	return 0;

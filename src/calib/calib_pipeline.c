@@ -84,6 +84,13 @@ static void judge(const double (*mag)[3], size_t n, const struct calib_fit_resul
 	calib_quality_evaluate(mag, n, fit, &lim, q);
 }
 
+/* The rungs' quality verdicts and the planar coupling's are quoted whole: CALIB_FIT_REASON_SIZE
+ * counts each at this length. */
+_Static_assert(sizeof(((struct calib_quality *)0)->reasons) <= CALIB_REASON_STEP_MAX,
+	       "a rung's verdict fits its entry of the reason");
+_Static_assert(sizeof(((struct calib_planar_coupling *)0)->verdict) <= CALIB_REASON_STEP_MAX,
+	       "the coupling's verdict fits the planar part of the reason");
+
 /* The ladder with the verdict in the loop: a rung whose fit fails, is implausible or is
  * rejected by the quality checks hands over to the next one, and the reason lists each rung
  * tried and why it was left. When no rung is accepted, the first fit made is kept (with its
@@ -109,13 +116,13 @@ static int fit_ladder(const double (*mag)[3], size_t n, const struct calib_fit_o
 				      "rotating the sensor through all orientations", n);
 	}
 	calib_fit_identifiability(mag, n, &id);
-	snprintf(why, sizeof(out->fit.reason), "%.250s", id.reason);
+	snprintf(why, sizeof(out->fit.reason), "%s", id.reason);
 	for (method = id.richest; method != CALIB_METHOD_AUTO; method = calib_fit_rung_next(&id, method)) {
 		struct error_info step_err;
 
 		error_info_clear(&step_err);
 		if (calib_fit_rung(method, mag, n, fopt, fit, &step_err) != 0) {
-			calib_fit_reason_append(why, sizeof(out->fit.reason), "; %s failed: %.200s",
+			calib_fit_reason_append(why, sizeof(out->fit.reason), "; %s failed: %s",
 						calib_method_name(method), step_err.text);
 			continue;
 		}
@@ -127,12 +134,15 @@ static int fit_ladder(const double (*mag)[3], size_t n, const struct calib_fit_o
 		}
 		if (q->accepted)
 			break;
-		calib_fit_reason_append(why, sizeof(out->fit.reason), "; %s rejected: %.200s",
+		calib_fit_reason_append(why, sizeof(out->fit.reason), "; %s rejected: %s",
 					calib_method_name(method), q->reasons);
 	}
 	if (!kept) {
-		error_info_set(err, -EDOM, "no calibration model fits these %zu samples (%.400s): record again, "
-			       "rotating through every orientation the robot allows", n, why);
+		/* the fix first: the rungs' story may not fit the message, and is cut visibly */
+		error_info_set(err, -EDOM, "no calibration model fits these %zu samples: record again, rotating "
+			       "through every orientation the robot allows", n);
+		if (err)
+			calib_fit_reason_append(err->text, sizeof(err->text), " (%s)", why);
 		free(fit), free(q), free(why);
 		return -EDOM;
 	}
@@ -218,7 +228,7 @@ static void planar_couple(const struct sample *samples, size_t n, const struct c
 	if (calib_fit_planar_couple(&out->fit, (const double (*)[3])mag, (const double (*)[3])acc, pairs,
 				    vertical_up_ut, &out->planar_coupling, &cerr) != 0)
 		calib_fit_reason_append(out->fit.reason, sizeof(out->fit.reason),
-					"; horizontal-to-vertical coupling not fitted: %.200s", cerr.text);
+					"; horizontal-to-vertical coupling not fitted: %s", cerr.text);
 	free(mag), free(acc);
 }
 

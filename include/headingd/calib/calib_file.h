@@ -28,7 +28,7 @@
 
 struct calib_file_meta {
 	char method[32];          /* calib_method_name() of the mag fit */
-	char method_reason[1024];
+	char method_reason[CALIB_FIT_REASON_SIZE];  /* the fit's reason (calib_fit.h) */
 	char sensor_part[32];     /* e.g. "lsm303dlhc", "" unknown */
 	char created[32];         /* ISO 8601 UTC; empty = now when writing */
 	size_t sample_count;

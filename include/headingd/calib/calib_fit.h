@@ -64,6 +64,24 @@ struct calib_fit_options {
 /* expected_field 0, Tukey, 30 iterations, max_samples 0. */
 void calib_fit_options_defaults(struct calib_fit_options *opt);
 
+/* How long a fit's reason can be, from its parts, each quoted whole: the identifiability
+ * verdict (struct calib_identifiability's reason); one entry per rung the ladder tries, at
+ * most CALIB_LADDER_RUNGS (calib_fit_rung_next's chain), each "; METHOD rejected: " and an
+ * error text or a quality verdict of at most CALIB_REASON_STEP_MAX bytes; the closing
+ * "; used METHOD" or "; no rung accepted, kept METHOD"; and what a planar fit adds after it
+ * (calib_pipeline.c: the offset along the plane normal, the horizontal-to-vertical coupling,
+ * the recording's references: a sentence each, quoting at most one step). A text beyond
+ * that (a number hundreds of digits long) is cut visibly by calib_fit_reason_append. */
+#define CALIB_LADDER_RUNGS 4                /* ellipsoid, diagonal, sphere, planar */
+#define CALIB_REASON_ID_MAX 256             /* the identifiability verdict */
+#define CALIB_REASON_STEP_MAX 512           /* an error_info text, a quality verdict */
+#define CALIB_REASON_RUNG_MAX (32 + CALIB_REASON_STEP_MAX)
+#define CALIB_REASON_PLANAR_MAX (3 * (192 + CALIB_REASON_STEP_MAX))
+#define CALIB_FIT_REASON_SIZE (CALIB_REASON_ID_MAX + CALIB_LADDER_RUNGS * CALIB_REASON_RUNG_MAX + 64 + \
+			       CALIB_REASON_PLANAR_MAX)
+/* The end of a reason that calib_fit_reason_append had to cut. */
+#define CALIB_REASON_CUT "..."
+
 struct calib_fit_result {
 	enum calib_method method;      /* the method actually used (never AUTO) */
 	struct calib_model model;      /* b in input units, W scaled to field_reference */
@@ -82,7 +100,8 @@ struct calib_fit_result {
 	                                  units); large = poorly identified. 0 for minmax */
 	bool has_plane;                /* planar: plane_normal holds the unscaled axis */
 	double plane_normal[3];
-	char reason[1024];             /* which method and why: each rung tried and why it was left */
+	char reason[CALIB_FIT_REASON_SIZE];  /* which method and why: each rung tried and why it
+	                                        was left */
 };
 
 /* The individual fits. Each returns 0 or a negative errno (-EINVAL too few rows or
@@ -147,7 +166,7 @@ struct calib_identifiability {
 	double coverage;            /* share of equal-area cells holding a direction, 0..1 */
 	double largest_gap_deg;
 	enum calib_method richest;  /* the richest model these numbers support */
-	char reason[256];
+	char reason[CALIB_REASON_ID_MAX];
 };
 void calib_fit_identifiability(const double (*raw)[3], size_t n, struct calib_identifiability *id);
 
@@ -168,7 +187,8 @@ int calib_fit_rung(enum calib_method method, const double (*raw)[3], size_t n,
 /* The rung below method (ellipsoid -> diagonal -> sphere -> planar, planar only when the
  * directions are near a ring), or CALIB_METHOD_AUTO when the ladder ends. */
 enum calib_method calib_fit_rung_next(const struct calib_identifiability *id, enum calib_method method);
-/* printf-append to a reason text of size bytes, truncating. */
+/* printf-append to a reason text of size bytes. What does not fit is cut, and the text then
+ * ends in CALIB_REASON_CUT, so that a cut reason says so (a full text takes no more). */
 void calib_fit_reason_append(char *why, size_t size, const char *fmt, ...)
 	__attribute__((format(printf, 3, 4)));
 
