@@ -4,14 +4,17 @@
 #include <errno.h>
 #include <string.h>
 
-#include "raw_csv_field.h"
 #include "raw_csv_row.h"
 
-/* A comment or blank line carries no data. */
+/* A comment or blank line carries no data: nothing but the blanks that may pad a field
+ * (raw_csv_field.c) before its end or a '#'. */
 static bool line_is_skippable(const char *s, size_t n)
 {
-	raw_csv_field_trim(&s, &n);
-	return n == 0 || s[0] == '#';
+	size_t i = 0;
+
+	while (i < n && (s[i] == ' ' || s[i] == '\t'))
+		i++;
+	return i == n || s[i] == '#';
 }
 
 int raw_csv_lines_consume(struct raw_csv_lines *st, const char *line, size_t n, unsigned long lineno,
