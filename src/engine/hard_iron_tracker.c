@@ -62,6 +62,7 @@ void hard_iron_tracker_init(struct hard_iron_tracker *t, const struct hard_iron_
 	t->state = t->config.enabled ? HARD_IRON_TRACKING : HARD_IRON_OFF;
 	t->last_t_s = NAN;
 	t->suspect_since_s = NAN;
+	t->unproven = true;
 	sectors_clear(t);
 }
 
@@ -320,6 +321,55 @@ static void baselines_clear(struct hard_iron_tracker *t)
 	t->detector_ready = false;
 }
 
+/* A fit has decided (the calibration's offset confirmed, or changed): from now on the
+ * detector judges against the sectors' baselines. */
+static void proven(struct hard_iron_tracker *t)
+{
+	if (t->unproven)
+		t->detector_ready = false;
+	t->unproven = false;
+}
+
+/* While unproven: the one level of the residuals for all headings. With the calibration
+ * right, |h| is the same at every heading and so is m . u (what it leaves of soft iron, a
+ * percent or two of |h|, is well inside detect_ut); an offset makes |h| swing by its
+ * horizontal part with the heading and moves m . u. A level, not the reference itself: the
+ * field where the robot starts may differ from the calibration's (a building's steel, a
+ * planar fit's WMM vertical) without any change of the robot's own iron. It stops learning
+ * while the detector's fast mean has left it, so that a step does not pull it along. */
+static void level_add(struct hard_iron_tracker *t, double dt_s, const double r[2])
+{
+	double a;
+
+	if (t->detector_ready && hypot(t->fast_ut[0], t->fast_ut[1]) > t->config.detect_ut)
+		return;
+	t->level_weight_s = t->level_weight_s * exp(-dt_s / t->config.time_constant_s) + dt_s;
+	a = dt_s / t->level_weight_s;
+	for (int i = 0; i < 2; i++)
+		t->level_ut[i] += a * (r[i] - t->level_ut[i]);
+}
+
+/* The residuals' departure from what the detector judges them against (while unproven the
+ * one level, else the sector's baseline); false when there is nothing to judge against yet. */
+static bool departure(const struct hard_iron_tracker *t, const struct hard_iron_sector *s, double t_s,
+		      const double r[2], double shift[2])
+{
+	const double *ref;
+
+	if (t->unproven) {
+		if (t->level_weight_s < SECTOR_MIN_WEIGHT_S)
+			return false;
+		ref = t->level_ut;
+	} else if (baseline_ready(t, s, t_s)) {
+		ref = s->baseline_ut;
+	} else {
+		return false;
+	}
+	for (int i = 0; i < 2; i++)
+		shift[i] = r[i] - ref[i];
+	return true;
+}
+
 /* A fast mean of the residuals' departure from their sector's baseline; true when it has
  * exceeded detect_ut for detect_persist_s (net, of trusted samples). */
 static bool detector_step(struct hard_iron_tracker *t, double dt_s, const double shift[2])
@@ -368,7 +418,7 @@ static bool suspicion_lifted(struct hard_iron_tracker *t, double dt_s, int secto
 void hard_iron_tracker_update(struct hard_iron_tracker *t, const struct hard_iron_input *in)
 {
 	const struct hard_iron_tracker_config *cfg = &t->config;
-	double dt_s, up[3], up_ut, horizontal_ut, r[2];
+	double dt_s, up[3], up_ut, horizontal_ut, r[2], shift[2];
 	struct hard_iron_sector *s;
 	bool differs;
 	int sector;
@@ -387,9 +437,7 @@ void hard_iron_tracker_update(struct hard_iron_tracker *t, const struct hard_iro
 	sector = (int)floor(angle_wrap_360_deg(in->heading_deg) / (360.0 / HARD_IRON_SECTORS)) % HARD_IRON_SECTORS;
 	s = &t->sector[sector];
 	dt_s = dt_s > 0.0 ? dt_s : 1e-3;
-	if (t->state == HARD_IRON_SUSPECT && !t->fast_slew && baseline_ready(t, s, in->t_s)) {
-		double shift[2] = { r[0] - s->baseline_ut[0], r[1] - s->baseline_ut[1] };
-
+	if (t->state == HARD_IRON_SUSPECT && !t->fast_slew && departure(t, s, in->t_s, r, shift)) {
 		if (suspicion_lifted(t, dt_s, sector, shift)) {
 			/* the field is back to what the correction in force says, over a quarter
 			 * turn: the iron has gone (the robot drove past it); what the fresh sectors
@@ -398,13 +446,12 @@ void hard_iron_tracker_update(struct hard_iron_tracker *t, const struct hard_iro
 			t->state = settled_state(t);
 			sectors_clear(t);
 			t->detector_ready = false;
+			proven(t);
 			return;
 		}
 	}
 	if (t->state != HARD_IRON_SUSPECT && !t->fast_slew) {
-		if (baseline_ready(t, s, in->t_s)) {
-			double shift[2] = { r[0] - s->baseline_ut[0], r[1] - s->baseline_ut[1] };
-
+		if (departure(t, s, in->t_s, r, shift)) {
 			if (detector_step(t, dt_s, shift)) {
 				t->state = HARD_IRON_SUSPECT;
 				t->suspect_since_s = in->t_s;
@@ -416,12 +463,15 @@ void hard_iron_tracker_update(struct hard_iron_tracker *t, const struct hard_iro
 				sectors_clear(t);
 				return;
 			}
-			/* robust weighting: a sample far from what this heading showed so far (a
-			 * disturbance the gates let through, or a step before it is seen) teaches
-			 * nothing */
-			if (hypot(shift[0], shift[1]) > cfg->reject_ut)
-				return;
 		}
+		/* robust weighting: a sample far from what this heading showed so far (a
+		 * disturbance the gates let through, or a step before it is seen) teaches
+		 * nothing */
+		if (baseline_ready(t, s, in->t_s) &&
+		    hypot(r[0] - s->baseline_ut[0], r[1] - s->baseline_ut[1]) > cfg->reject_ut)
+			return;
+		if (t->unproven)
+			level_add(t, dt_s, r);
 		baseline_add(s, cfg->time_constant_s, in->t_s, dt_s, r);
 	}
 	sector_add(s, cfg->time_constant_s, in->t_s, dt_s, in->mag_ut, up);
@@ -439,8 +489,10 @@ void hard_iron_tracker_update(struct hard_iron_tracker *t, const struct hard_iro
 			t->state = settled_state(t);
 			baselines_clear(t);
 		}
+		proven(t);
 		return;
 	}
+	proven(t);
 	if (differs) {
 		/* a drift: follow it slowly, published all the while (one acceptance per episode:
 		 * the target moves on with the estimate until the correction has caught up) */

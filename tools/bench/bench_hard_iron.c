@@ -54,15 +54,22 @@
 /* "early": the step 10 s after start, before the heading sectors have baselines (a payload
  * added while the robot was off looks the same) */
 #define EARLY_S 10.0
+/* "boot": the step there from the first sample (the calibration wrong by 5 uT at power-on);
+ * its "event" is 2 s in, the first moment the tracker could judge */
+#define BOOT_S 2.0
 
-enum scenario { SC_STEP, SC_MAGNET, SC_VISIT, SC_WARMUP, SC_RESIDUAL, SC_EARLY, SC_COUNT };
-static const char *const scenario_names[SC_COUNT] = { "step", "magnet", "visit", "warmup", "residual", "early" };
-static const double scenario_end_s[SC_COUNT] = { 300.0, 300.0, 300.0, 600.0, 600.0, 300.0 };
+enum scenario { SC_STEP, SC_MAGNET, SC_VISIT, SC_WARMUP, SC_RESIDUAL, SC_EARLY, SC_BOOT, SC_COUNT };
+static const char *const scenario_names[SC_COUNT] = { "step",	  "magnet", "visit", "warmup",
+						      "residual", "early",  "boot" };
+static const double scenario_end_s[SC_COUNT] = { 300.0, 300.0, 300.0, 600.0, 600.0, 300.0, 300.0 };
 
 
 struct result {
 	double engine_us;         /* CPU per sample in heading_engine_step */
 	double pre_deg, end_deg, worst_deg, over2, back_s, detect_s, valid, offset_error_ut;
+	double decide_s;          /* from the event to the first correction accepted */
+	double turn180_s;         /* from the event until the true heading has covered 180 deg */
+	double clean_valid;       /* the same engine on the clean twin: its share published */
 	unsigned long detections, accepted;
 	const char *state;
 };
@@ -76,7 +83,7 @@ static void offset_change_at(enum scenario sc, double t_s, double out_ut[3])
 
 	memset(out_ut, 0, 3 * sizeof(double));
 	if ((sc == SC_STEP && t_s >= EVENT_S) || (sc == SC_EARLY && t_s >= EARLY_S) ||
-	    (sc == SC_VISIT && t_s >= EVENT_S && t_s < EVENT_S + 10.0)) {
+	    sc == SC_BOOT || (sc == SC_VISIT && t_s >= EVENT_S && t_s < EVENT_S + 10.0)) {
 		k = 5.0 / vec3_norm(step_dir);
 		vec3_scale(step_dir, k, out_ut);
 	} else if (sc == SC_WARMUP && t_s >= WARMUP_START_S) {
@@ -109,12 +116,17 @@ static void run(enum scenario sc, const struct bench_field_site *site, double no
 		struct result *r)
 {
 	struct heading_engine_config cfg;
-	struct heading_engine engine;
+	struct heading_engine engine, clean_engine;
 	struct heading_reference ref;
 	struct calibration cal;
 	struct sim_params p;
 	double inc = site->inclination_deg * RAD_PER_DEG, end_s = scenario_end_s[sc];
-	double event_s = sc == SC_WARMUP || sc == SC_RESIDUAL ? WARMUP_START_S : sc == SC_EARLY ? EARLY_S : EVENT_S;
+	double event_s = sc == SC_WARMUP || sc == SC_RESIDUAL ? WARMUP_START_S
+			 : sc == SC_EARLY		     ? EARLY_S
+			 : sc == SC_BOOT		     ? BOOT_S
+							     : EVENT_S;
+	unsigned turned = 0;
+	long clean_valid = 0;
 	double pre_from_s = fmax(event_s - 30.0, 2.0);
 	double pre_sum = 0.0, end_sum = 0.0, win_sum = 0.0, win_end = event_s + WINDOW_S, last_bad_win = event_s;
 	struct heading_filter_lowpass twin_lowpass;
@@ -153,6 +165,8 @@ static void run(enum scenario sc, const struct bench_field_site *site, double no
 	heading_engine_config_defaults(&cfg);
 	cfg.hard_iron.enabled = tracking;
 	heading_engine_init(&engine, &cfg, &cal, &ref);
+	heading_engine_init(&clean_engine, &cfg, &cal, &ref);
+	r->decide_s = r->turn180_s = NAN;
 	heading_filter_lowpass_reset(&twin_lowpass);
 	r->worst_deg = 0.0;
 
@@ -176,6 +190,30 @@ static void run(enum scenario sc, const struct bench_field_site *site, double no
 		heading_engine_step(&engine, &s, false, &out);
 		clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c1);
 		engine_s += (double)(c1.tv_sec - c0.tv_sec) + 1e-9 * (double)(c1.tv_nsec - c0.tv_nsec);
+		memcpy(s.accel_mps2, twin.accel_mps2, sizeof(s.accel_mps2));
+		memcpy(s.mag_ut, twin.mag_ut, sizeof(s.mag_ut));
+		{
+			struct heading_output clean_out;
+
+			heading_engine_step(&clean_engine, &s, false, &clean_out);
+			clean_valid += t >= event_s && clean_out.valid;
+			/* no "before" when the change was there from the start: the clean twin's error */
+			if (sc == SC_BOOT && t >= event_s && clean_out.valid) {
+				pre_sum += fabs(angle_diff_deg(clean_out.heading_mag_deg, twin.heading_deg));
+				pre_n++;
+			}
+		}
+		if (t >= event_s && isnan(r->decide_s) && engine.hard_iron.accepted > 0)
+			r->decide_s = t - event_s;
+		if (t >= event_s && isnan(r->turn180_s)) {
+			int c = 0;
+
+			turned |= 1u << ((int)floor(angle_wrap_360_deg(w.heading_deg) / 30.0) % 12);
+			for (int k = 0; k < 12; k++)
+				c += (turned >> k) & 1u;
+			if (c >= 6)
+				r->turn180_s = t - event_s;
+		}
 		if (tracking && isnan(detected_s) && t >= event_s && engine.hard_iron.detections > 0)
 			detected_s = t;
 		err = out.valid ? fabs(angle_diff_deg(out.heading_mag_deg, w.heading_deg)) : NAN;
@@ -229,6 +267,7 @@ static void run(enum scenario sc, const struct bench_field_site *site, double no
 	r->detect_s = detected_s - event_s;
 	r->over2 = judged ? (double)judged_over / judged : 0.0;
 	r->valid = after_n ? (double)after_valid / after_n : NAN;
+	r->clean_valid = after_n ? (double)clean_valid / after_n : NAN;
 	offset_change_at(sc, end_s, change);
 	hard_iron_tracker_correct(&engine.hard_iron, (double[3]){ 0, 0, 0 }, applied);
 	vec3_scale(applied, -1.0, applied);
@@ -241,7 +280,7 @@ static void run(enum scenario sc, const struct bench_field_site *site, double no
 
 static void print_row(const char *label, const struct result *r)
 {
-	char back[16], det[16];
+	char back[16], det[16], dec[16], t180[16];
 
 	if (isnan(r->back_s))
 		snprintf(back, sizeof(back), "-");
@@ -251,9 +290,17 @@ static void print_row(const char *label, const struct result *r)
 		snprintf(det, sizeof(det), "-");
 	else
 		snprintf(det, sizeof(det), "%.1f", r->detect_s);
-	printf("%-34s %6.2f %6.2f %6.2f %5.1f%% %5s %5s %6.1f%% %5.2f %3lu %3lu %-8s %5.2f\n", label, r->pre_deg,
-	       r->end_deg, r->worst_deg, 100.0 * r->over2, back, det, 100.0 * r->valid, r->offset_error_ut,
-	       r->detections, r->accepted, r->state, r->engine_us);
+	if (isnan(r->decide_s))
+		snprintf(dec, sizeof(dec), "-");
+	else
+		snprintf(dec, sizeof(dec), "%.1f", r->decide_s);
+	if (isnan(r->turn180_s))
+		snprintf(t180, sizeof(t180), "-");
+	else
+		snprintf(t180, sizeof(t180), "%.1f", r->turn180_s);
+	printf("%-34s %6.2f %6.2f %6.2f %5.1f%% %5s %5s %5s %5s %6.1f%% %6.1f%% %5.2f %3lu %3lu %-8s %5.2f\n", label,
+	       r->pre_deg, r->end_deg, r->worst_deg, 100.0 * r->over2, back, det, dec, t180, 100.0 * r->valid,
+	       100.0 * r->clean_valid, r->offset_error_ut, r->detections, r->accepted, r->state, r->engine_us);
 }
 
 int main(int argc, char **argv)
@@ -274,12 +321,13 @@ int main(int argc, char **argv)
 			only_scenario = argv[i + 1];
 		else {
 			fprintf(stderr, "usage: bench_hard_iron [--rate HZ] [--site 51|42|25] [--noise 1|2] "
-					"[--scenario step|magnet|visit|warmup|residual|early]\n");
+					"[--scenario step|magnet|visit|warmup|residual|early|boot]\n");
 			return 2;
 		}
 	}
-	printf("%-34s %6s %6s %6s %6s %5s %5s %7s %5s %3s %3s %-8s %5s\n", "scenario site noise rate tracking", "pre",
-	       "err", "worst", ">2", "back", "det", "valid", "dUT", "det", "acc", "state", "us");
+	printf("%-34s %6s %6s %6s %6s %5s %5s %5s %5s %7s %7s %5s %3s %3s %-8s %5s\n",
+	       "scenario site noise rate tracking", "pre", "err", "worst", ">2", "back", "det", "dec", "t180", "valid",
+	       "clean", "dUT", "det", "acc", "state", "us");
 	for (int sc = 0; sc < SC_COUNT; sc++) {
 		if (only_scenario && strcmp(only_scenario, scenario_names[sc]) != 0)
 			continue;

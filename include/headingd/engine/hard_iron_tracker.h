@@ -116,6 +116,12 @@ struct hard_iron_tracker {
 	 * correction in force says (a visit, not a step) */
 	double back_s;
 	unsigned back_sectors;
+	/* until a fit has first decided (the calibration confirmed or corrected), the detector
+	 * judges against one level for all headings, not the sectors' baselines: those form
+	 * from the first visit to each heading, after a step in the first turn as well */
+	bool unproven;
+	double level_weight_s;
+	double level_ut[2];           /* its residuals (vertical, horizontal), frozen while departed */
 	double last_t_s;
 	double suspect_since_s;
 	unsigned long accepted;       /* corrections applied (a step resolved, a drift followed) */
