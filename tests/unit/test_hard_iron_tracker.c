@@ -17,7 +17,7 @@
 #include "headingd/sim/sim_world.h"
 #include "headingd/base/vec3.h"
 
-enum event { EV_NONE, EV_STEP, EV_MAGNET, EV_WARMUP, EV_VISIT };
+enum event { EV_NONE, EV_STEP, EV_MAGNET, EV_WARMUP, EV_VISIT, EV_BOOT };
 
 struct run {
 	enum event event;
@@ -29,6 +29,7 @@ struct run {
 	double worst_after_detect_deg; /* largest |published - twin| once the step was seen */
 	long over2, judged;        /* published samples > 2 deg from the twin (after the event) */
 	double detect_s;           /* event -> first detection (NaN: none) */
+	double accept_s;           /* event -> first correction accepted (NaN: none) */
 	double valid_late;         /* share published valid from event + 60 s */
 	double applied_error_ut;   /* |correction - true change| at the end */
 	unsigned long detections, accepted, dismissed;
@@ -37,7 +38,7 @@ struct run {
 static void change_at(const struct run *r, double t_s, double out_ut[3])
 {
 	memset(out_ut, 0, 3 * sizeof(double));
-	if ((r->event == EV_STEP && t_s >= r->event_s) ||
+	if ((r->event == EV_STEP && t_s >= r->event_s) || r->event == EV_BOOT ||
 	    (r->event == EV_VISIT && t_s >= r->event_s && t_s < r->event_s + 10.0)) {
 		/* 5 uT, mostly horizontal */
 		out_ut[0] = 5.0 * 0.6 / 0.9695;
@@ -84,7 +85,7 @@ static void run_drive(struct run *r)
 	heading_filter_lowpass_reset(&twin_lp);
 	r->worst_after_detect_deg = 0.0;
 	r->over2 = r->judged = 0;
-	r->detect_s = NAN;
+	r->detect_s = r->accept_s = NAN;
 
 	for (long i = 1; i <= n; i++) {
 		double t = i / r->rate_hz, a[3], err;
@@ -112,6 +113,8 @@ static void run_drive(struct run *r)
 		heading_filter_lowpass_step(&twin_lp, cfg.accel_lowpass_hz, 1.0, t, twin.accel_mps2, a);
 		if (isnan(r->detect_s) && engine.hard_iron.detections > 0)
 			r->detect_s = t - r->event_s;
+		if (isnan(r->accept_s) && engine.hard_iron.accepted > 0)
+			r->accept_s = t - r->event_s;
 		err = out.valid ? fabs(angle_diff_deg(out.heading_mag_deg, w.heading_deg)) : NAN;
 		if (out.valid && t >= r->event_s - 30.0 && t < r->event_s) {
 			pre_sum += err;
@@ -147,7 +150,8 @@ static void run_drive(struct run *r)
 	r->dismissed = engine.hard_iron.dismissed;
 }
 
-static struct run run_of(enum event ev, double field_ut, double inc_deg, double noise, bool tracking)
+static struct run run_timed(enum event ev, double field_ut, double inc_deg, double noise, bool tracking,
+			    double event_s, double end_s)
 {
 	struct run r;
 
@@ -157,11 +161,17 @@ static struct run run_of(enum event ev, double field_ut, double inc_deg, double 
 	r.inclination_deg = inc_deg;
 	r.noise = noise;
 	r.rate_hz = 100.0;
-	r.event_s = ev == EV_WARMUP ? 60.0 : 120.0;
-	r.end_s = ev == EV_WARMUP ? 600.0 : 240.0;
+	r.event_s = event_s;
+	r.end_s = end_s;
 	r.tracking = tracking;
 	run_drive(&r);
 	return r;
+}
+
+static struct run run_of(enum event ev, double field_ut, double inc_deg, double noise, bool tracking)
+{
+	return run_timed(ev, field_ut, inc_deg, noise, tracking, ev == EV_WARMUP ? 60.0 : 120.0,
+			 ev == EV_WARMUP ? 600.0 : 240.0);
 }
 
 /* (a) a 5 uT step while driving level: today the error grows by several degrees and stays;
@@ -184,6 +194,41 @@ static void test_step(double field_ut, double inc_deg, double noise)
 	CHECK_MSG(on.applied_error_ut < 0.3, "correction off the step by %.2f uT", on.applied_error_ut);
 	CHECK_MSG(on.valid_late > 0.97, "valid after recovery %.3f", on.valid_late);
 	CHECK_INT_EQ(on.detections, 1);
+}
+
+/* The same step 10 s after the start, before the heading sectors have baselines (a payload
+ * added while the robot was off looks the same), or there from the first sample (boot: its
+ * "event" at 2 s, when the tracker first judges). Before the start-up level, it was followed
+ * as a drift: applied after ~55 s with up to 12.7 deg published meanwhile at 51 uT, never
+ * decided at 25 uT. Now it is seen within seconds, held, decided once half a turn (the drive
+ * turns through 180 deg in ~10 s) has the coverage, and the correction is the step. */
+static void test_early(enum event ev, double field_ut, double inc_deg, double noise, double max_over2)
+{
+	double event_s = ev == EV_BOOT ? 2.0 : 10.0;
+	struct run off = run_timed(ev, field_ut, inc_deg, noise, false, event_s, 130.0);
+	struct run on = run_timed(ev, field_ut, inc_deg, noise, true, event_s, 130.0);
+	double share;
+
+	share = on.judged ? (double)on.over2 / (double)on.judged : 1.0;
+	printf("%s %.0f uT x%.0f: today late %.2f deg; tracked late %.2f, detect %.1f s, accept %.1f s, "
+	       "> 2 deg %.2f %%, worst after detection %.2f deg, valid late %.1f %%, correction error %.2f uT\n",
+	       ev == EV_BOOT ? "boot" : "early", field_ut, noise, off.late_deg, on.late_deg, on.detect_s, on.accept_s,
+	       100.0 * share, on.worst_after_detect_deg, 100.0 * on.valid_late, on.applied_error_ut);
+	CHECK_MSG(off.late_deg > 3.0, "today's error %.2f should be several deg", off.late_deg);
+	CHECK_MSG(on.detect_s >= 0.0 && on.detect_s < 10.0, "detected after %.1f s", on.detect_s);
+	CHECK_MSG(on.accept_s >= on.detect_s && on.accept_s < 25.0, "accepted after %.1f s", on.accept_s);
+	CHECK_MSG(share < max_over2, "%.2f %% published > 2 deg off", 100.0 * share);
+	CHECK_MSG(on.applied_error_ut < 0.3, "correction off the step by %.2f uT", on.applied_error_ut);
+	CHECK_MSG(on.valid_late > 0.97, "valid after recovery %.3f", on.valid_late);
+	/* the clean drive's error at datasheet noise: 0.7 deg at 51 uT, 1.3 at 25 (bench_hard_iron) */
+	CHECK_MSG(on.late_deg < 0.7 * noise * 51.0 * cos(66.0 * RAD_PER_DEG) /
+					(field_ut * cos(inc_deg * RAD_PER_DEG)) + 0.5,
+		  "tracked late %.2f deg", on.late_deg);
+	if (ev == EV_STEP) {
+		CHECK_MSG(on.worst_after_detect_deg <= 2.0, "worst after detection %.2f deg",
+			  on.worst_after_detect_deg);
+		CHECK_INT_EQ(on.detections, 1);
+	}
 }
 
 /* A 20 uT magnet passing for 2 s: nothing learnt, nothing detected, availability as today. */
@@ -294,6 +339,11 @@ int main(void)
 	test_step(51.0, 66.0, 1.0);
 	test_step(25.0, -65.0, 1.0);
 	test_step(25.0, -65.0, 2.0);
+	test_early(EV_STEP, 51.0, 66.0, 1.0, 0.01);
+	test_early(EV_STEP, 42.0, -13.0, 1.0, 0.01);
+	test_early(EV_STEP, 25.0, -65.0, 1.0, 0.01);
+	test_early(EV_STEP, 25.0, -65.0, 2.0, 0.01);
+	test_early(EV_BOOT, 51.0, 66.0, 1.0, 0.02);
 	test_magnet(51.0, 66.0);
 	test_magnet(25.0, -65.0);
 	test_warmup(51.0, 66.0, 0.01);

@@ -278,26 +278,23 @@ static void run(enum scenario sc, const struct bench_field_site *site, double no
 	r->state = hard_iron_state_name(engine.hard_iron.state);
 }
 
+/* seconds, "-" for never */
+static void format_s(char *buf, size_t size, double v_s, int decimals)
+{
+	if (isnan(v_s))
+		snprintf(buf, size, "-");
+	else
+		snprintf(buf, size, "%.*f", decimals, v_s);
+}
+
 static void print_row(const char *label, const struct result *r)
 {
 	char back[16], det[16], dec[16], t180[16];
 
-	if (isnan(r->back_s))
-		snprintf(back, sizeof(back), "-");
-	else
-		snprintf(back, sizeof(back), "%.0f", r->back_s);
-	if (isnan(r->detect_s))
-		snprintf(det, sizeof(det), "-");
-	else
-		snprintf(det, sizeof(det), "%.1f", r->detect_s);
-	if (isnan(r->decide_s))
-		snprintf(dec, sizeof(dec), "-");
-	else
-		snprintf(dec, sizeof(dec), "%.1f", r->decide_s);
-	if (isnan(r->turn180_s))
-		snprintf(t180, sizeof(t180), "-");
-	else
-		snprintf(t180, sizeof(t180), "%.1f", r->turn180_s);
+	format_s(back, sizeof(back), r->back_s, 0);
+	format_s(det, sizeof(det), r->detect_s, 1);
+	format_s(dec, sizeof(dec), r->decide_s, 1);
+	format_s(t180, sizeof(t180), r->turn180_s, 1);
 	printf("%-34s %6.2f %6.2f %6.2f %5.1f%% %5s %5s %5s %5s %6.1f%% %6.1f%% %5.2f %3lu %3lu %-8s %5.2f\n", label,
 	       r->pre_deg, r->end_deg, r->worst_deg, 100.0 * r->over2, back, det, dec, t180, 100.0 * r->valid,
 	       100.0 * r->clean_valid, r->offset_error_ut, r->detections, r->accepted, r->state, r->engine_us);
