@@ -122,6 +122,7 @@ void daemon_calibration_load(struct daemon_calibration *c, const char *path)
 		return;
 	}
 	memset(&c->info, 0, sizeof(c->info));
+	memset(c->hard_iron.saved_change_ut, 0, sizeof(c->hard_iron.saved_change_ut));
 	if (rc == -ENOENT) {
 		log_warning("no calibration at %s: headings are uncalibrated; run `headingd calibrate`", path);
 		calibration_identity(&cal);
@@ -416,7 +417,7 @@ static int hard_iron_save(struct daemon_calibration *c, const char *path, double
 	struct calibration cal;
 	struct calib_file_meta meta;
 	struct error_info err;
-	double mount[3][3], aw[3][3], aw_inv[3][3], sensor_ut[3], raw_ut[3];
+	double mount[3][3], aw[3][3], aw_inv[3][3], sensor_ut[3], raw_ut[3], saved_ut[3];
 	char *text = NULL, reason[160];
 	size_t len = 0;
 	FILE *out;
@@ -473,7 +474,12 @@ static int hard_iron_save(struct daemon_calibration *c, const char *path, double
 	log_info("hard iron: saved the offset change (%.2f, %.2f, %.2f uT in the sensor frame) to %s as a new "
 		 "calibration (previous kept as %s.bak: `headingd calibrate --rollback` undoes it)",
 		 raw_ut[0], raw_ut[1], raw_ut[2], path, path);
+	/* the load starts the tracker afresh from the new generation: what it held goes to the
+	 * changes saved since the fit */
+	vec3_add(c->hard_iron.saved_change_ut, t->applied_ut, saved_ut);
 	daemon_calibration_load(c, path);
+	if (t->accepted == 0 && vec3_norm(t->applied_ut) == 0.0)   /* loaded, not refused */
+		memcpy(c->hard_iron.saved_change_ut, saved_ut, sizeof(saved_ut));
 	return 0;
 }
 
@@ -522,9 +528,13 @@ void daemon_calibration_hard_iron_tick(struct daemon_calibration *c, const char 
 json_t *daemon_calibration_hard_iron_status(const struct daemon_calibration *c)
 {
 	const struct hard_iron_tracker *t = &c->engine->hard_iron;
+	double since_fit_ut[3];
 
-	return json_pack("{s:s,s:[f,f,f],s:[f,f,f],s:f,s:I,s:I,s:I,s:I}", "state", hard_iron_state_name(t->state),
-			 "offset_change_ut", t->applied_ut[0], t->applied_ut[1], t->applied_ut[2], "sigma_ut",
+	vec3_add(c->hard_iron.saved_change_ut, t->applied_ut, since_fit_ut);
+	return json_pack("{s:s,s:[f,f,f],s:[f,f,f],s:[f,f,f],s:f,s:I,s:I,s:I,s:I}", "state",
+			 hard_iron_state_name(t->state), "offset_change_ut", since_fit_ut[0], since_fit_ut[1],
+			 since_fit_ut[2], "unsaved_change_ut", t->applied_ut[0], t->applied_ut[1], t->applied_ut[2],
+			 "sigma_ut",
 			 t->has_estimate ? t->sigma_ut[0] : 0.0, t->has_estimate ? t->sigma_ut[1] : 0.0,
 			 t->has_estimate ? t->sigma_ut[2] : 0.0, "coverage_deg", t->coverage_deg, "detections",
 			 (json_int_t)t->detections, "accepted", (json_int_t)t->accepted, "dismissed",

@@ -115,10 +115,16 @@ print("status states polled:", " ".join(dict.fromkeys(states)), f"({len(polls)} 
 if "suspect" not in states and "the field stopped fitting" not in log:
     bad.append("the step was never seen (no suspect state, no log line)")
 after = json.load(open(f"{work}/status.after.json"))["hard_iron"]
-left = math.sqrt(sum(v * v for v in after["offset_change_ut"]))
+# after the save: the tracker starts afresh from the new generation (little unsaved), and
+# offset_change_ut still says the whole change since the fit (the step's 5 uT; body frame,
+# so its length is what is compared)
+left = math.sqrt(sum(v * v for v in after["unsaved_change_ut"]))
+since_fit = math.sqrt(sum(v * v for v in after["offset_change_ut"]))
 print("status after the save:", after)
 if after["saves"] != 1 or after["state"] not in ("tracking", "applied") or left > 0.5:
     bad.append(f"after the save status hard_iron is {after}")
+if abs(since_fit - math.sqrt(sum(v * v for v in STEP))) > 0.5:
+    bad.append(f"after the save status offset_change_ut is {after['offset_change_ut']}, not the step's 5 uT")
 
 # Headings joined to the recorded truth by t; the daemon's t is its monotonic time: the
 # simulator's clock starts with the daemon, so sim time = t - the first sample's t (+ its

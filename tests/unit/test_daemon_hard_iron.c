@@ -101,6 +101,21 @@ static void test_save_and_rollback(const char *dir)
 			CHECK_NEAR(after[i][k], before[i][k], 1e-9);
 	}
 	CHECK(strstr(c.info.method, "planar") != NULL);
+	/* status: the change since the fit is still the whole 4 uT (the save reset the tracker),
+	 * none of it unsaved */
+	{
+		json_t *st = daemon_calibration_hard_iron_status(&c);
+		static const double applied[3] = { 2.0, -3.0, 1.5 };
+
+		CHECK(st != NULL);
+		for (int k = 0; k < 3; k++) {
+			CHECK_NEAR(json_real_value(json_array_get(json_object_get(st, "offset_change_ut"), k)),
+				   applied[k], 1e-12);
+			CHECK_NEAR(json_real_value(json_array_get(json_object_get(st, "unsaved_change_ut"), k)), 0.0,
+				   0.0);
+		}
+		json_decref(st);
+	}
 
 	/* rate-limited: another change 5 min later is applied but not saved */
 	engine.hard_iron.applied_ut[0] = engine.hard_iron.target_ut[0] = 1.0;
@@ -125,6 +140,29 @@ static void test_save_and_rollback(const char *dir)
 	json_decref(reply);
 	for (int k = 0; k < 3; k++)
 		CHECK_NEAR(engine.calibration.mag.offset[k], offset_before[k], 1e-12);
+	/* ...and the calibration in force is the fitted one again: no change since the fit */
+	CHECK_NEAR(vec3_norm(c.hard_iron.saved_change_ut), 0.0, 0.0);
+
+	/* two saves in a row: the change since the fit is their sum, only the latest unsaved */
+	engine.hard_iron.applied_ut[0] = engine.hard_iron.target_ut[0] = 1.0;
+	engine.hard_iron.state = HARD_IRON_APPLIED;
+	daemon_calibration_hard_iron_tick(&c, path, 1000.0);
+	engine.hard_iron.applied_ut[0] = engine.hard_iron.target_ut[0] = 0.5;
+	engine.hard_iron.applied_ut[1] = engine.hard_iron.target_ut[1] = -1.0;
+	engine.hard_iron.state = HARD_IRON_APPLIED;
+	daemon_calibration_hard_iron_tick(&c, path, 1700.0);
+	CHECK_INT_EQ(c.hard_iron.saves, 3);
+	engine.hard_iron.applied_ut[2] = engine.hard_iron.target_ut[2] = 0.25;
+	{
+		json_t *st = daemon_calibration_hard_iron_status(&c);
+		static const double since_fit[3] = { 1.5, -1.0, 0.25 };
+
+		for (int k = 0; k < 3; k++)
+			CHECK_NEAR(json_real_value(json_array_get(json_object_get(st, "offset_change_ut"), k)),
+				   since_fit[k], 1e-12);
+		CHECK_NEAR(json_real_value(json_array_get(json_object_get(st, "unsaved_change_ut"), 2)), 0.25, 0.0);
+		json_decref(st);
+	}
 	daemon_calibration_free(&c);
 }
 

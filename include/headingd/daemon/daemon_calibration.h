@@ -63,6 +63,11 @@ struct daemon_hard_iron {
 	double save_interval_s;          /* [tracking] hard_iron_save_interval_s */
 	double saved_s;                  /* monotonic time of the last save, NaN = none yet */
 	unsigned long saves;
+	/* the changes saved since the calibration in force was fitted (body frame, uT): each save
+	 * starts the tracker afresh from the new generation, so its own correction is only what
+	 * came after the last one. Zero again when a calibration is loaded that is not a save of
+	 * this daemon's (a start, a reload, an apply, a rollback). */
+	double saved_change_ut[3];
 	/* the tracker's counters as last logged */
 	unsigned long detections_seen, accepted_seen, dismissed_seen;
 	bool undecided_logged;           /* the hold ran out on this suspicion and that was said */
@@ -112,8 +117,10 @@ void daemon_calibration_set_tracking(struct daemon_calibration *c, const struct 
  * it has applied as a new calibration generation at path (the atomic save of apply, the file
  * before it kept as .bak for `calibrate --rollback`), at most once per save interval. */
 void daemon_calibration_hard_iron_tick(struct daemon_calibration *c, const char *path, double now_s);
-/* The status object's "hard_iron": {"state","offset_change_ut":[3],"sigma_ut":[3],
- * "coverage_deg","detections","accepted","dismissed","saves"} (new reference). */
+/* The status object's "hard_iron": {"state","offset_change_ut":[3] (since the calibration
+ * was fitted: the saves included), "unsaved_change_ut":[3] (the tracker's correction in force,
+ * not in the file yet),"sigma_ut":[3],"coverage_deg","detections","accepted","dismissed",
+ * "saves"} (new reference). */
 json_t *daemon_calibration_hard_iron_status(const struct daemon_calibration *c);
 /* Cancels a fit running and waits for its thread (at most one fit step). */
 void daemon_calibration_free(struct daemon_calibration *c);
