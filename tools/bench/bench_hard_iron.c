@@ -18,6 +18,10 @@
  *   residual no event, but a calibration that is not exact: 2 % of soft iron and 0.5 deg of
  *            misalignment it does not know of (what a real fit leaves, bench_calibration),
  *            600 s: what tracking must not "correct"
+ *   residual5 the same with 5 % of soft iron (a poor fit): what the start-up detector (it judges
+ *            against one level for all headings until a fit has decided) mistakes for a step
+ *   early    the step 10 s after the start, before the heading sectors have baselines, to 300 s
+ *   boot     the step there from the first sample (the calibration 5 uT off at power-on)
  *
  * Columns: pre: mean |error| of the valid samples in the 30 s before the event (before the
  * step; for warmup the first 60 s); err: mean |error| in the last 30 s; worst: the largest
@@ -29,7 +33,10 @@
  * mean |error| is within 0.5 deg of pre ("-" never); valid: share of samples after the event
  * published valid; dUT: |applied correction - true offset change| at the end, uT; det, acc:
  * steps seen, corrections accepted; state: the tracker's at the end; us: CPU per sample in
- * heading_engine_step (off - on is the tracker's cost).
+ * heading_engine_step (off - on is the tracker's cost); dec: seconds from the event to the first
+ * correction accepted; t180: seconds from the event until the true heading has covered 180 deg
+ * (6 of 12 sectors of 30 deg); clean: the same engine (tracking as the row says) on the clean
+ * twin, its share published valid after the event (what tracking costs when nothing happened).
  *
  * usage: bench_hard_iron [--rate HZ] [--site 51|42|25] [--noise 1|2] [--scenario NAME] */
 #include <math.h>
@@ -58,10 +65,10 @@
  * its "event" is 2 s in, the first moment the tracker could judge */
 #define BOOT_S 2.0
 
-enum scenario { SC_STEP, SC_MAGNET, SC_VISIT, SC_WARMUP, SC_RESIDUAL, SC_EARLY, SC_BOOT, SC_COUNT };
-static const char *const scenario_names[SC_COUNT] = { "step",	  "magnet", "visit", "warmup",
-						      "residual", "early",  "boot" };
-static const double scenario_end_s[SC_COUNT] = { 300.0, 300.0, 300.0, 600.0, 600.0, 300.0, 300.0 };
+enum scenario { SC_STEP, SC_MAGNET, SC_VISIT, SC_WARMUP, SC_RESIDUAL, SC_EARLY, SC_BOOT, SC_RESIDUAL5, SC_COUNT };
+static const char *const scenario_names[SC_COUNT] = { "step",  "magnet", "visit", "warmup",
+						      "residual", "early", "boot",  "residual5" };
+static const double scenario_end_s[SC_COUNT] = { 300.0, 300.0, 300.0, 600.0, 600.0, 300.0, 300.0, 600.0 };
 
 
 struct result {
@@ -121,7 +128,7 @@ static void run(enum scenario sc, const struct bench_field_site *site, double no
 	struct calibration cal;
 	struct sim_params p;
 	double inc = site->inclination_deg * RAD_PER_DEG, end_s = scenario_end_s[sc];
-	double event_s = sc == SC_WARMUP || sc == SC_RESIDUAL ? WARMUP_START_S
+	double event_s = sc == SC_WARMUP || sc == SC_RESIDUAL || sc == SC_RESIDUAL5 ? WARMUP_START_S
 			 : sc == SC_EARLY		     ? EARLY_S
 			 : sc == SC_BOOT		     ? BOOT_S
 							     : EVENT_S;
@@ -145,11 +152,13 @@ static void run(enum scenario sc, const struct bench_field_site *site, double no
 	p.accel_noise_mps2 *= noise;
 	p.earth_field_ned_ut[0] = site->field_ut * cos(inc);
 	p.earth_field_ned_ut[2] = site->field_ut * sin(inc);
-	if (sc == SC_RESIDUAL) {
+	if (sc == SC_RESIDUAL || sc == SC_RESIDUAL5) {
 		static const double soft[3][3] = { { 1.02, -0.01, 0.005 }, { -0.01, 0.985, 0.01 },
 						   { 0.005, 0.01, 1.01 } };
+		static const double soft5[3][3] = { { 1.05, -0.02, 0.005 }, { -0.02, 0.95, 0.01 },
+						    { 0.005, 0.01, 1.01 } };
 
-		memcpy(p.soft_iron, soft, sizeof(soft));
+		memcpy(p.soft_iron, sc == SC_RESIDUAL ? soft : soft5, sizeof(soft));
 		p.misalignment_deg[0] = 0.3;
 		p.misalignment_deg[1] = -0.4;
 	}
@@ -318,7 +327,7 @@ int main(int argc, char **argv)
 			only_scenario = argv[i + 1];
 		else {
 			fprintf(stderr, "usage: bench_hard_iron [--rate HZ] [--site 51|42|25] [--noise 1|2] "
-					"[--scenario step|magnet|visit|warmup|residual|early|boot]\n");
+					"[--scenario step|magnet|visit|warmup|residual|early|boot|residual5]\n");
 			return 2;
 		}
 	}
