@@ -41,6 +41,13 @@
  *             over a quarter turn (iron the robot drove past and left).
  *   APPLIED   like TRACKING, with a correction in force that the calibration does not hold
  *             (the daemon persists it as a new calibration generation).
+ * Until a fit has first decided (a whole turn confirming the calibration, a step resolved or
+ * dismissed), the detector judges against one level of the residuals for all headings instead
+ * of the sectors' baselines, which form from the first visit to each heading and so would hold
+ * a change made before it (iron added while the robot was off, a step in the first turn): with
+ * the calibration right |h| and m . u are the same at every heading, an offset makes |h| swing
+ * with the heading by its horizontal part. A calibration that leaves more than detect_ut of
+ * |h|'s swing (5 % of soft iron at 42 uT) is taken for a step then, and dismissed.
  * Pure functions over a caller-owned struct; no I/O, no globals. */
 #ifndef HEADINGD_HARD_IRON_TRACKER_H
 #define HEADINGD_HARD_IRON_TRACKER_H
