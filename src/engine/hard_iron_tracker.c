@@ -241,8 +241,8 @@ static void fit(struct hard_iron_tracker *t, double t_s, double horizontal_ut, d
 }
 
 /* Whether the fit can decide (coverage, precision) and whether it differs from the applied
- * correction by more than its uncertainty explains. */
-static bool fit_decides(const struct hard_iron_tracker *t, bool *differs)
+ * correction by more than its uncertainty explains (and min_change_ut). */
+static bool fit_decides(const struct hard_iron_tracker *t, double min_change_ut, bool *differs)
 {
 	const struct hard_iron_tracker_config *cfg = &t->config;
 	double d[3], z = 0.0, sigma_max = 0.0;
@@ -251,7 +251,7 @@ static bool fit_decides(const struct hard_iron_tracker *t, bool *differs)
 	/* a step seen is decided on min_coverage_deg; a drift can wait for a whole turn (half a
 	 * turn of a tilted robot read a planar calibration's limits as 0.7 uT: bench_availability) */
 	if (!t->has_estimate ||
-	    t->coverage_deg + 1e-9 < (t->state == HARD_IRON_SUSPECT ? cfg->min_coverage_deg : 360.0))
+	    t->coverage_deg + 1e-9 < (t->state == HARD_IRON_SUSPECT || t->refining ? cfg->min_coverage_deg : 360.0))
 		return false;
 	vec3_sub(t->estimate_ut, t->applied_ut, d);
 	for (int i = 0; i < 3; i++) {
@@ -260,7 +260,7 @@ static bool fit_decides(const struct hard_iron_tracker *t, bool *differs)
 	}
 	if (sigma_max > cfg->max_sigma_ut)
 		return false;
-	*differs = z > cfg->decide_sigmas && vec3_norm(d) > cfg->min_change_ut;
+	*differs = z > cfg->decide_sigmas && vec3_norm(d) > min_change_ut;
 	return true;
 }
 
@@ -477,12 +477,17 @@ void hard_iron_tracker_update(struct hard_iron_tracker *t, const struct hard_iro
 	sector_add(s, cfg->time_constant_s, in->t_s, dt_s, in->mag_ut, up);
 	/* near a magnetic pole the horizontal field is lost anyway: keep the scale sane */
 	fit(t, in->t_s, fmax(horizontal_ut, 1.0), up_ut);
-	if (t->fast_slew || !fit_decides(t, &differs))
+	/* the whole turn after a step decided on half a turn: its fit is the step's, to the last
+	 * sigma (the half turn's can be off by a few tenths at 25 uT) */
+	if (t->fast_slew ||
+	    !fit_decides(t, t->refining && t->coverage_deg + 1e-9 >= 360.0 ? 0.0 : cfg->min_change_ut, &differs))
 		return;
 	if (t->state == HARD_IRON_SUSPECT) {
 		if (differs) {
 			memcpy(t->target_ut, t->estimate_ut, sizeof(t->target_ut));
 			t->fast_slew = true;
+			t->refining = true;
+			t->refine_since_s = in->t_s;
 			t->accepted++;
 		} else {
 			t->dismissed++;
@@ -493,6 +498,10 @@ void hard_iron_tracker_update(struct hard_iron_tracker *t, const struct hard_iro
 		return;
 	}
 	proven(t);
+	/* until every sector's data is from after the step (their age limit) */
+	if (t->coverage_deg + 1e-9 >= 360.0 &&
+	    in->t_s - t->refine_since_s > SECTOR_MAX_AGE_TC * cfg->time_constant_s)
+		t->refining = false;
 	if (differs) {
 		/* a drift: follow it slowly, published all the while (one acceptance per episode:
 		 * the target moves on with the estimate until the correction has caught up) */

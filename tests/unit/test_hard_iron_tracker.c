@@ -344,6 +344,9 @@ int main(void)
 	test_early(EV_STEP, 25.0, -65.0, 1.0, 0.01);
 	test_early(EV_STEP, 25.0, -65.0, 2.0, 0.01);
 	test_early(EV_BOOT, 51.0, 66.0, 1.0, 0.02);
+	/* the half turn's decision is a few tenths of a uT off at 25 uT and twice the noise; the
+	 * refinement that follows it leaves 3.5 % (bench_hard_iron: 1.2-1.7 %; 7-9.5 % without it) */
+	test_early(EV_BOOT, 25.0, -65.0, 2.0, 0.06);
 	test_magnet(51.0, 66.0);
 	test_magnet(25.0, -65.0);
 	test_warmup(51.0, 66.0, 0.01);

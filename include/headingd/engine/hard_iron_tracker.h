@@ -109,6 +109,11 @@ struct hard_iron_tracker {
 	double applied_ut[3];         /* the correction subtracted now */
 	double target_ut[3];          /* where it slews to */
 	bool fast_slew;               /* towards a detected step */
+	/* a step was decided on half a turn (at refine_since_s): the fits that follow refine it,
+	 * on half a turn, to the last sigma (followed as a drift, published), until the sectors
+	 * hold only data from after it and a whole turn has decided */
+	bool refining;
+	double refine_since_s;
 	/* the last fit */
 	bool has_estimate;
 	double estimate_ut[3];
