@@ -282,6 +282,7 @@ static void slew(struct hard_iron_tracker *t, double dt_s)
 		memcpy(t->applied_ut, t->target_ut, sizeof(t->applied_ut));
 		if (t->fast_slew) {
 			t->fast_slew = false;
+			t->hold_changed = true;
 			t->state = settled_state(t);
 			/* the residuals are judged afresh under the new correction */
 			baselines_clear(t);
@@ -455,6 +456,7 @@ void hard_iron_tracker_update(struct hard_iron_tracker *t, const struct hard_iro
 			if (detector_step(t, dt_s, shift)) {
 				t->state = HARD_IRON_SUSPECT;
 				t->suspect_since_s = in->t_s;
+				t->hold_changed = false;
 				t->detections++;
 				t->back_s = 0.0;
 				t->back_sectors = 0;

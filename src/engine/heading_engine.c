@@ -179,8 +179,8 @@ static bool hard_iron_track(struct heading_engine *engine, double t_s, const dou
 	hard_iron_tracker_update(&engine->hard_iron, &hi);
 	holding = hard_iron_tracker_holding(&engine->hard_iron, t_s);
 	/* the local averages learnt the field of the stale offset: a step resolved, they start
-	 * afresh from the corrected field */
-	if (engine->hard_iron_holding && !holding)
+	 * afresh from the corrected field (a suspicion dismissed changed nothing they learnt) */
+	if (engine->hard_iron_holding && !holding && engine->hard_iron.hold_changed)
 		gate_local_reset(&engine->local);
 	engine->hard_iron_holding = holding;
 	return holding;

@@ -109,6 +109,9 @@ struct hard_iron_tracker {
 	double applied_ut[3];         /* the correction subtracted now */
 	double target_ut[3];          /* where it slews to */
 	bool fast_slew;               /* towards a detected step */
+	/* the last hold ended with a step slewed in (not dismissed, not timed out): what the
+	 * engine learnt meanwhile of the field (its local averages) is of the old correction */
+	bool hold_changed;
 	/* a step was decided on half a turn (at refine_since_s): the fits that follow refine it,
 	 * on half a turn, to the last sigma (followed as a drift, published), until the sectors
 	 * hold only data from after it and a whole turn has decided */
