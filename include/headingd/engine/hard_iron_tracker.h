@@ -112,9 +112,9 @@ struct hard_iron_tracker {
 	/* the last hold ended with a step slewed in (not dismissed, not timed out): what the
 	 * engine learnt meanwhile of the field (its local averages) is of the old correction */
 	bool hold_changed;
-	/* a step was decided on half a turn (at refine_since_s): the fits that follow refine it,
-	 * on half a turn, to the last sigma (followed as a drift, published), until the sectors
-	 * hold only data from after it and a whole turn has decided */
+	/* a step was decided on half a turn (at refine_since_s): the fits that follow refine it
+	 * (followed as a drift, published) from half a turn on, and over a whole turn without
+	 * min_change_ut, until the sectors hold only data from after it and a whole turn decides */
 	bool refining;
 	double refine_since_s;
 	/* the last fit */
