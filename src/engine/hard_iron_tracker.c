@@ -62,6 +62,7 @@ void hard_iron_tracker_init(struct hard_iron_tracker *t, const struct hard_iron_
 	t->state = t->config.enabled ? HARD_IRON_TRACKING : HARD_IRON_OFF;
 	t->last_t_s = NAN;
 	t->suspect_since_s = NAN;
+	t->unproven = true;
 	sectors_clear(t);
 }
 
@@ -240,8 +241,8 @@ static void fit(struct hard_iron_tracker *t, double t_s, double horizontal_ut, d
 }
 
 /* Whether the fit can decide (coverage, precision) and whether it differs from the applied
- * correction by more than its uncertainty explains. */
-static bool fit_decides(const struct hard_iron_tracker *t, bool *differs)
+ * correction by more than its uncertainty explains (and min_change_ut). */
+static bool fit_decides(const struct hard_iron_tracker *t, double min_change_ut, bool *differs)
 {
 	const struct hard_iron_tracker_config *cfg = &t->config;
 	double d[3], z = 0.0, sigma_max = 0.0;
@@ -250,7 +251,7 @@ static bool fit_decides(const struct hard_iron_tracker *t, bool *differs)
 	/* a step seen is decided on min_coverage_deg; a drift can wait for a whole turn (half a
 	 * turn of a tilted robot read a planar calibration's limits as 0.7 uT: bench_availability) */
 	if (!t->has_estimate ||
-	    t->coverage_deg + 1e-9 < (t->state == HARD_IRON_SUSPECT ? cfg->min_coverage_deg : 360.0))
+	    t->coverage_deg + 1e-9 < (t->state == HARD_IRON_SUSPECT || t->refining ? cfg->min_coverage_deg : 360.0))
 		return false;
 	vec3_sub(t->estimate_ut, t->applied_ut, d);
 	for (int i = 0; i < 3; i++) {
@@ -259,7 +260,7 @@ static bool fit_decides(const struct hard_iron_tracker *t, bool *differs)
 	}
 	if (sigma_max > cfg->max_sigma_ut)
 		return false;
-	*differs = z > cfg->decide_sigmas && vec3_norm(d) > cfg->min_change_ut;
+	*differs = z > cfg->decide_sigmas && vec3_norm(d) > min_change_ut;
 	return true;
 }
 
@@ -281,6 +282,7 @@ static void slew(struct hard_iron_tracker *t, double dt_s)
 		memcpy(t->applied_ut, t->target_ut, sizeof(t->applied_ut));
 		if (t->fast_slew) {
 			t->fast_slew = false;
+			t->hold_changed = true;
 			t->state = settled_state(t);
 			/* the residuals are judged afresh under the new correction */
 			baselines_clear(t);
@@ -318,6 +320,55 @@ static void baselines_clear(struct hard_iron_tracker *t)
 	for (int i = 0; i < HARD_IRON_SECTORS; i++)
 		t->sector[i].baseline_weight_s = 0.0;
 	t->detector_ready = false;
+}
+
+/* A fit has decided (the calibration's offset confirmed, or changed): from now on the
+ * detector judges against the sectors' baselines. */
+static void proven(struct hard_iron_tracker *t)
+{
+	if (t->unproven)
+		t->detector_ready = false;
+	t->unproven = false;
+}
+
+/* While unproven: the one level of the residuals for all headings. With the calibration
+ * right, |h| is the same at every heading and so is m . u (what it leaves of soft iron, a
+ * percent or two of |h|, is well inside detect_ut); an offset makes |h| swing by its
+ * horizontal part with the heading and moves m . u. A level, not the reference itself: the
+ * field where the robot starts may differ from the calibration's (a building's steel, a
+ * planar fit's WMM vertical) without any change of the robot's own iron. It stops learning
+ * while the detector's fast mean has left it, so that a step does not pull it along. */
+static void level_add(struct hard_iron_tracker *t, double dt_s, const double r[2])
+{
+	double a;
+
+	if (t->detector_ready && hypot(t->fast_ut[0], t->fast_ut[1]) > t->config.detect_ut)
+		return;
+	t->level_weight_s = t->level_weight_s * exp(-dt_s / t->config.time_constant_s) + dt_s;
+	a = dt_s / t->level_weight_s;
+	for (int i = 0; i < 2; i++)
+		t->level_ut[i] += a * (r[i] - t->level_ut[i]);
+}
+
+/* The residuals' departure from what the detector judges them against (while unproven the
+ * one level, else the sector's baseline); false when there is nothing to judge against yet. */
+static bool departure(const struct hard_iron_tracker *t, const struct hard_iron_sector *s, double t_s,
+		      const double r[2], double shift[2])
+{
+	const double *ref;
+
+	if (t->unproven) {
+		if (t->level_weight_s < SECTOR_MIN_WEIGHT_S)
+			return false;
+		ref = t->level_ut;
+	} else if (baseline_ready(t, s, t_s)) {
+		ref = s->baseline_ut;
+	} else {
+		return false;
+	}
+	for (int i = 0; i < 2; i++)
+		shift[i] = r[i] - ref[i];
+	return true;
 }
 
 /* A fast mean of the residuals' departure from their sector's baseline; true when it has
@@ -368,7 +419,7 @@ static bool suspicion_lifted(struct hard_iron_tracker *t, double dt_s, int secto
 void hard_iron_tracker_update(struct hard_iron_tracker *t, const struct hard_iron_input *in)
 {
 	const struct hard_iron_tracker_config *cfg = &t->config;
-	double dt_s, up[3], up_ut, horizontal_ut, r[2];
+	double dt_s, up[3], up_ut, horizontal_ut, r[2], shift[2];
 	struct hard_iron_sector *s;
 	bool differs;
 	int sector;
@@ -387,9 +438,7 @@ void hard_iron_tracker_update(struct hard_iron_tracker *t, const struct hard_iro
 	sector = (int)floor(angle_wrap_360_deg(in->heading_deg) / (360.0 / HARD_IRON_SECTORS)) % HARD_IRON_SECTORS;
 	s = &t->sector[sector];
 	dt_s = dt_s > 0.0 ? dt_s : 1e-3;
-	if (t->state == HARD_IRON_SUSPECT && !t->fast_slew && baseline_ready(t, s, in->t_s)) {
-		double shift[2] = { r[0] - s->baseline_ut[0], r[1] - s->baseline_ut[1] };
-
+	if (t->state == HARD_IRON_SUSPECT && !t->fast_slew && departure(t, s, in->t_s, r, shift)) {
 		if (suspicion_lifted(t, dt_s, sector, shift)) {
 			/* the field is back to what the correction in force says, over a quarter
 			 * turn: the iron has gone (the robot drove past it); what the fresh sectors
@@ -398,16 +447,16 @@ void hard_iron_tracker_update(struct hard_iron_tracker *t, const struct hard_iro
 			t->state = settled_state(t);
 			sectors_clear(t);
 			t->detector_ready = false;
+			proven(t);
 			return;
 		}
 	}
 	if (t->state != HARD_IRON_SUSPECT && !t->fast_slew) {
-		if (baseline_ready(t, s, in->t_s)) {
-			double shift[2] = { r[0] - s->baseline_ut[0], r[1] - s->baseline_ut[1] };
-
+		if (departure(t, s, in->t_s, r, shift)) {
 			if (detector_step(t, dt_s, shift)) {
 				t->state = HARD_IRON_SUSPECT;
 				t->suspect_since_s = in->t_s;
+				t->hold_changed = false;
 				t->detections++;
 				t->back_s = 0.0;
 				t->back_sectors = 0;
@@ -416,31 +465,45 @@ void hard_iron_tracker_update(struct hard_iron_tracker *t, const struct hard_iro
 				sectors_clear(t);
 				return;
 			}
-			/* robust weighting: a sample far from what this heading showed so far (a
-			 * disturbance the gates let through, or a step before it is seen) teaches
-			 * nothing */
-			if (hypot(shift[0], shift[1]) > cfg->reject_ut)
-				return;
 		}
+		/* robust weighting: a sample far from what this heading showed so far (a
+		 * disturbance the gates let through, or a step before it is seen) teaches
+		 * nothing */
+		if (baseline_ready(t, s, in->t_s) &&
+		    hypot(r[0] - s->baseline_ut[0], r[1] - s->baseline_ut[1]) > cfg->reject_ut)
+			return;
+		if (t->unproven)
+			level_add(t, dt_s, r);
 		baseline_add(s, cfg->time_constant_s, in->t_s, dt_s, r);
 	}
 	sector_add(s, cfg->time_constant_s, in->t_s, dt_s, in->mag_ut, up);
 	/* near a magnetic pole the horizontal field is lost anyway: keep the scale sane */
 	fit(t, in->t_s, fmax(horizontal_ut, 1.0), up_ut);
-	if (t->fast_slew || !fit_decides(t, &differs))
+	/* the whole turn after a step decided on half a turn: its fit is the step's, to the last
+	 * sigma (the half turn's can be off by a few tenths at 25 uT) */
+	if (t->fast_slew ||
+	    !fit_decides(t, t->refining && t->coverage_deg + 1e-9 >= 360.0 ? 0.0 : cfg->min_change_ut, &differs))
 		return;
 	if (t->state == HARD_IRON_SUSPECT) {
 		if (differs) {
 			memcpy(t->target_ut, t->estimate_ut, sizeof(t->target_ut));
 			t->fast_slew = true;
+			t->refining = true;
+			t->refine_since_s = in->t_s;
 			t->accepted++;
 		} else {
 			t->dismissed++;
 			t->state = settled_state(t);
 			baselines_clear(t);
 		}
+		proven(t);
 		return;
 	}
+	proven(t);
+	/* until every sector's data is from after the step (their age limit) */
+	if (t->coverage_deg + 1e-9 >= 360.0 &&
+	    in->t_s - t->refine_since_s > SECTOR_MAX_AGE_TC * cfg->time_constant_s)
+		t->refining = false;
 	if (differs) {
 		/* a drift: follow it slowly, published all the while (one acceptance per episode:
 		 * the target moves on with the estimate until the correction has caught up) */

@@ -18,6 +18,10 @@
  *   residual no event, but a calibration that is not exact: 2 % of soft iron and 0.5 deg of
  *            misalignment it does not know of (what a real fit leaves, bench_calibration),
  *            600 s: what tracking must not "correct"
+ *   residual5 the same with 5 % of soft iron (a poor fit): what the start-up detector (it judges
+ *            against one level for all headings until a fit has decided) mistakes for a step
+ *   early    the step 10 s after the start, before the heading sectors have baselines, to 300 s
+ *   boot     the step there from the first sample (the calibration 5 uT off at power-on)
  *
  * Columns: pre: mean |error| of the valid samples in the 30 s before the event (before the
  * step; for warmup the first 60 s); err: mean |error| in the last 30 s; worst: the largest
@@ -29,7 +33,10 @@
  * mean |error| is within 0.5 deg of pre ("-" never); valid: share of samples after the event
  * published valid; dUT: |applied correction - true offset change| at the end, uT; det, acc:
  * steps seen, corrections accepted; state: the tracker's at the end; us: CPU per sample in
- * heading_engine_step (off - on is the tracker's cost).
+ * heading_engine_step (off - on is the tracker's cost); dec: seconds from the event to the first
+ * correction accepted; t180: seconds from the event until the true heading has covered 180 deg
+ * (6 of 12 sectors of 30 deg); clean: the same engine (tracking as the row says) on the clean
+ * twin, its share published valid after the event (what tracking costs when nothing happened).
  *
  * usage: bench_hard_iron [--rate HZ] [--site 51|42|25] [--noise 1|2] [--scenario NAME] */
 #include <math.h>
@@ -54,15 +61,22 @@
 /* "early": the step 10 s after start, before the heading sectors have baselines (a payload
  * added while the robot was off looks the same) */
 #define EARLY_S 10.0
+/* "boot": the step there from the first sample (the calibration wrong by 5 uT at power-on);
+ * its "event" is 2 s in, the first moment the tracker could judge */
+#define BOOT_S 2.0
 
-enum scenario { SC_STEP, SC_MAGNET, SC_VISIT, SC_WARMUP, SC_RESIDUAL, SC_EARLY, SC_COUNT };
-static const char *const scenario_names[SC_COUNT] = { "step", "magnet", "visit", "warmup", "residual", "early" };
-static const double scenario_end_s[SC_COUNT] = { 300.0, 300.0, 300.0, 600.0, 600.0, 300.0 };
+enum scenario { SC_STEP, SC_MAGNET, SC_VISIT, SC_WARMUP, SC_RESIDUAL, SC_EARLY, SC_BOOT, SC_RESIDUAL5, SC_COUNT };
+static const char *const scenario_names[SC_COUNT] = { "step",  "magnet", "visit", "warmup",
+						      "residual", "early", "boot",  "residual5" };
+static const double scenario_end_s[SC_COUNT] = { 300.0, 300.0, 300.0, 600.0, 600.0, 300.0, 300.0, 600.0 };
 
 
 struct result {
 	double engine_us;         /* CPU per sample in heading_engine_step */
 	double pre_deg, end_deg, worst_deg, over2, back_s, detect_s, valid, offset_error_ut;
+	double decide_s;          /* from the event to the first correction accepted */
+	double turn180_s;         /* from the event until the true heading has covered 180 deg */
+	double clean_valid;       /* the same engine on the clean twin: its share published */
 	unsigned long detections, accepted;
 	const char *state;
 };
@@ -76,7 +90,7 @@ static void offset_change_at(enum scenario sc, double t_s, double out_ut[3])
 
 	memset(out_ut, 0, 3 * sizeof(double));
 	if ((sc == SC_STEP && t_s >= EVENT_S) || (sc == SC_EARLY && t_s >= EARLY_S) ||
-	    (sc == SC_VISIT && t_s >= EVENT_S && t_s < EVENT_S + 10.0)) {
+	    sc == SC_BOOT || (sc == SC_VISIT && t_s >= EVENT_S && t_s < EVENT_S + 10.0)) {
 		k = 5.0 / vec3_norm(step_dir);
 		vec3_scale(step_dir, k, out_ut);
 	} else if (sc == SC_WARMUP && t_s >= WARMUP_START_S) {
@@ -109,12 +123,17 @@ static void run(enum scenario sc, const struct bench_field_site *site, double no
 		struct result *r)
 {
 	struct heading_engine_config cfg;
-	struct heading_engine engine;
+	struct heading_engine engine, clean_engine;
 	struct heading_reference ref;
 	struct calibration cal;
 	struct sim_params p;
 	double inc = site->inclination_deg * RAD_PER_DEG, end_s = scenario_end_s[sc];
-	double event_s = sc == SC_WARMUP || sc == SC_RESIDUAL ? WARMUP_START_S : sc == SC_EARLY ? EARLY_S : EVENT_S;
+	double event_s = sc == SC_WARMUP || sc == SC_RESIDUAL || sc == SC_RESIDUAL5 ? WARMUP_START_S
+			 : sc == SC_EARLY		     ? EARLY_S
+			 : sc == SC_BOOT		     ? BOOT_S
+							     : EVENT_S;
+	unsigned turned = 0;
+	long clean_valid = 0;
 	double pre_from_s = fmax(event_s - 30.0, 2.0);
 	double pre_sum = 0.0, end_sum = 0.0, win_sum = 0.0, win_end = event_s + WINDOW_S, last_bad_win = event_s;
 	struct heading_filter_lowpass twin_lowpass;
@@ -133,11 +152,13 @@ static void run(enum scenario sc, const struct bench_field_site *site, double no
 	p.accel_noise_mps2 *= noise;
 	p.earth_field_ned_ut[0] = site->field_ut * cos(inc);
 	p.earth_field_ned_ut[2] = site->field_ut * sin(inc);
-	if (sc == SC_RESIDUAL) {
+	if (sc == SC_RESIDUAL || sc == SC_RESIDUAL5) {
 		static const double soft[3][3] = { { 1.02, -0.01, 0.005 }, { -0.01, 0.985, 0.01 },
 						   { 0.005, 0.01, 1.01 } };
+		static const double soft5[3][3] = { { 1.05, -0.02, 0.005 }, { -0.02, 0.95, 0.01 },
+						    { 0.005, 0.01, 1.01 } };
 
-		memcpy(p.soft_iron, soft, sizeof(soft));
+		memcpy(p.soft_iron, sc == SC_RESIDUAL ? soft : soft5, sizeof(soft));
 		p.misalignment_deg[0] = 0.3;
 		p.misalignment_deg[1] = -0.4;
 	}
@@ -153,6 +174,8 @@ static void run(enum scenario sc, const struct bench_field_site *site, double no
 	heading_engine_config_defaults(&cfg);
 	cfg.hard_iron.enabled = tracking;
 	heading_engine_init(&engine, &cfg, &cal, &ref);
+	heading_engine_init(&clean_engine, &cfg, &cal, &ref);
+	r->decide_s = r->turn180_s = NAN;
 	heading_filter_lowpass_reset(&twin_lowpass);
 	r->worst_deg = 0.0;
 
@@ -176,6 +199,30 @@ static void run(enum scenario sc, const struct bench_field_site *site, double no
 		heading_engine_step(&engine, &s, false, &out);
 		clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c1);
 		engine_s += (double)(c1.tv_sec - c0.tv_sec) + 1e-9 * (double)(c1.tv_nsec - c0.tv_nsec);
+		memcpy(s.accel_mps2, twin.accel_mps2, sizeof(s.accel_mps2));
+		memcpy(s.mag_ut, twin.mag_ut, sizeof(s.mag_ut));
+		{
+			struct heading_output clean_out;
+
+			heading_engine_step(&clean_engine, &s, false, &clean_out);
+			clean_valid += t >= event_s && clean_out.valid;
+			/* no "before" when the change was there from the start: the clean twin's error */
+			if (sc == SC_BOOT && t >= event_s && clean_out.valid) {
+				pre_sum += fabs(angle_diff_deg(clean_out.heading_mag_deg, twin.heading_deg));
+				pre_n++;
+			}
+		}
+		if (t >= event_s && isnan(r->decide_s) && engine.hard_iron.accepted > 0)
+			r->decide_s = t - event_s;
+		if (t >= event_s && isnan(r->turn180_s)) {
+			int c = 0;
+
+			turned |= 1u << ((int)floor(angle_wrap_360_deg(w.heading_deg) / 30.0) % 12);
+			for (int k = 0; k < 12; k++)
+				c += (turned >> k) & 1u;
+			if (c >= 6)
+				r->turn180_s = t - event_s;
+		}
 		if (tracking && isnan(detected_s) && t >= event_s && engine.hard_iron.detections > 0)
 			detected_s = t;
 		err = out.valid ? fabs(angle_diff_deg(out.heading_mag_deg, w.heading_deg)) : NAN;
@@ -229,6 +276,7 @@ static void run(enum scenario sc, const struct bench_field_site *site, double no
 	r->detect_s = detected_s - event_s;
 	r->over2 = judged ? (double)judged_over / judged : 0.0;
 	r->valid = after_n ? (double)after_valid / after_n : NAN;
+	r->clean_valid = after_n ? (double)clean_valid / after_n : NAN;
 	offset_change_at(sc, end_s, change);
 	hard_iron_tracker_correct(&engine.hard_iron, (double[3]){ 0, 0, 0 }, applied);
 	vec3_scale(applied, -1.0, applied);
@@ -239,21 +287,26 @@ static void run(enum scenario sc, const struct bench_field_site *site, double no
 	r->state = hard_iron_state_name(engine.hard_iron.state);
 }
 
+/* seconds, "-" for never */
+static void format_s(char *buf, size_t size, double v_s, int decimals)
+{
+	if (isnan(v_s))
+		snprintf(buf, size, "-");
+	else
+		snprintf(buf, size, "%.*f", decimals, v_s);
+}
+
 static void print_row(const char *label, const struct result *r)
 {
-	char back[16], det[16];
+	char back[16], det[16], dec[16], t180[16];
 
-	if (isnan(r->back_s))
-		snprintf(back, sizeof(back), "-");
-	else
-		snprintf(back, sizeof(back), "%.0f", r->back_s);
-	if (isnan(r->detect_s))
-		snprintf(det, sizeof(det), "-");
-	else
-		snprintf(det, sizeof(det), "%.1f", r->detect_s);
-	printf("%-34s %6.2f %6.2f %6.2f %5.1f%% %5s %5s %6.1f%% %5.2f %3lu %3lu %-8s %5.2f\n", label, r->pre_deg,
-	       r->end_deg, r->worst_deg, 100.0 * r->over2, back, det, 100.0 * r->valid, r->offset_error_ut,
-	       r->detections, r->accepted, r->state, r->engine_us);
+	format_s(back, sizeof(back), r->back_s, 0);
+	format_s(det, sizeof(det), r->detect_s, 1);
+	format_s(dec, sizeof(dec), r->decide_s, 1);
+	format_s(t180, sizeof(t180), r->turn180_s, 1);
+	printf("%-34s %6.2f %6.2f %6.2f %5.1f%% %5s %5s %5s %5s %6.1f%% %6.1f%% %5.2f %3lu %3lu %-8s %5.2f\n", label,
+	       r->pre_deg, r->end_deg, r->worst_deg, 100.0 * r->over2, back, det, dec, t180, 100.0 * r->valid,
+	       100.0 * r->clean_valid, r->offset_error_ut, r->detections, r->accepted, r->state, r->engine_us);
 }
 
 int main(int argc, char **argv)
@@ -274,12 +327,13 @@ int main(int argc, char **argv)
 			only_scenario = argv[i + 1];
 		else {
 			fprintf(stderr, "usage: bench_hard_iron [--rate HZ] [--site 51|42|25] [--noise 1|2] "
-					"[--scenario step|magnet|visit|warmup|residual|early]\n");
+					"[--scenario step|magnet|visit|warmup|residual|early|boot|residual5]\n");
 			return 2;
 		}
 	}
-	printf("%-34s %6s %6s %6s %6s %5s %5s %7s %5s %3s %3s %-8s %5s\n", "scenario site noise rate tracking", "pre",
-	       "err", "worst", ">2", "back", "det", "valid", "dUT", "det", "acc", "state", "us");
+	printf("%-34s %6s %6s %6s %6s %5s %5s %5s %5s %7s %7s %5s %3s %3s %-8s %5s\n",
+	       "scenario site noise rate tracking", "pre", "err", "worst", ">2", "back", "det", "dec", "t180", "valid",
+	       "clean", "dUT", "det", "acc", "state", "us");
 	for (int sc = 0; sc < SC_COUNT; sc++) {
 		if (only_scenario && strcmp(only_scenario, scenario_names[sc]) != 0)
 			continue;

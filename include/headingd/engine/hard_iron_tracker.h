@@ -41,6 +41,13 @@
  *             over a quarter turn (iron the robot drove past and left).
  *   APPLIED   like TRACKING, with a correction in force that the calibration does not hold
  *             (the daemon persists it as a new calibration generation).
+ * Until a fit has first decided (a whole turn confirming the calibration, a step resolved or
+ * dismissed), the detector judges against one level of the residuals for all headings instead
+ * of the sectors' baselines, which form from the first visit to each heading and so would hold
+ * a change made before it (iron added while the robot was off, a step in the first turn): with
+ * the calibration right |h| and m . u are the same at every heading, an offset makes |h| swing
+ * with the heading by its horizontal part. A calibration that leaves more than detect_ut of
+ * |h|'s swing (5 % of soft iron at 42 uT) is taken for a step then, and dismissed.
  * Pure functions over a caller-owned struct; no I/O, no globals. */
 #ifndef HEADINGD_HARD_IRON_TRACKER_H
 #define HEADINGD_HARD_IRON_TRACKER_H
@@ -102,6 +109,14 @@ struct hard_iron_tracker {
 	double applied_ut[3];         /* the correction subtracted now */
 	double target_ut[3];          /* where it slews to */
 	bool fast_slew;               /* towards a detected step */
+	/* the last hold ended with a step slewed in (not dismissed, not timed out): what the
+	 * engine learnt meanwhile of the field (its local averages) is of the old correction */
+	bool hold_changed;
+	/* a step was decided on half a turn (at refine_since_s): the fits that follow refine it
+	 * (followed as a drift, published) from half a turn on, and over a whole turn without
+	 * min_change_ut, until the sectors hold only data from after it and a whole turn decides */
+	bool refining;
+	double refine_since_s;
 	/* the last fit */
 	bool has_estimate;
 	double estimate_ut[3];
@@ -116,6 +131,12 @@ struct hard_iron_tracker {
 	 * correction in force says (a visit, not a step) */
 	double back_s;
 	unsigned back_sectors;
+	/* until a fit has first decided (the calibration confirmed or corrected), the detector
+	 * judges against one level for all headings, not the sectors' baselines: those form
+	 * from the first visit to each heading, after a step in the first turn as well */
+	bool unproven;
+	double level_weight_s;
+	double level_ut[2];           /* its residuals (vertical, horizontal), frozen while departed */
 	double last_t_s;
 	double suspect_since_s;
 	unsigned long accepted;       /* corrections applied (a step resolved, a drift followed) */
