@@ -326,6 +326,7 @@ static const struct config_key keys[] = {
 	K_DOUBLE("gates", "local_field_tolerance_pct", engine.gates.local_field_tolerance_pct, 0.1, 100),
 	K_DOUBLE("gates", "local_dip_tolerance_deg", engine.gates.local_dip_tolerance_deg, 0.1, 90),
 	K_DOUBLE("gates", "local_time_constant_s", engine.gates.local_time_constant_s, 1, 3600),
+	K_DOUBLE("gates", "shift_sigmas", engine.gates.shift_sigmas, 0, 20),
 	K_DOUBLE("gates", "warmup_heading_tolerance_deg", engine.gates.warmup_heading_tolerance_deg, 0, 90),
 	K_BOOL("gates", "tilt_enabled", engine.gates.tilt_enabled),
 	K_DOUBLE("gates", "tilt_heading_tolerance_deg", engine.gates.tilt_heading_tolerance_deg, 0.1, 90),

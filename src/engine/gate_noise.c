@@ -12,6 +12,11 @@
 #define GATE_NOISE_TIME_EPS_S 1e-9
 #define GATE_NOISE_CLAMP_SIGMAS 4.0
 
+static bool gate_noise_ready(const struct gate_noise *n)
+{
+	return n->have && (n->weight_s + GATE_NOISE_TIME_EPS_S >= GATE_NOISE_WARMUP_S || n->pairs >= GATE_NOISE_WARMUP_PAIRS);
+}
+
 void gate_noise_reset(struct gate_noise *n)
 {
 	memset(n, 0, sizeof(*n));
@@ -28,13 +33,14 @@ void gate_noise_update(struct gate_noise *n, double time_constant_s, double t_s,
 		/* half the squared step: the variance of one reading */
 		df = (field_ut - n->previous_field_ut) / M_SQRT2;
 		dd = angle_diff_deg(dip_deg, n->previous_dip_deg) / M_SQRT2;
+		n->pairs++;
 		if (!n->have) {
 			n->have = true;
 			n->var_field_ut2 = df * df;
 			n->var_dip_deg2 = dd * dd;
 			n->weight_s = dt;
 		} else {
-			if (n->weight_s + GATE_NOISE_TIME_EPS_S >= GATE_NOISE_WARMUP_S) {
+			if (gate_noise_ready(n)) {
 				/* once it judges, one pair moves it by at most a 4-sigma step: a jump
 				 * just inside the tolerances must not talk the tolerances up */
 				double f_max = GATE_NOISE_CLAMP_SIGMAS * sqrt(n->var_field_ut2);
@@ -59,11 +65,16 @@ void gate_noise_update(struct gate_noise *n, double time_constant_s, double t_s,
 
 bool gate_noise_sigma(const struct gate_noise *n, double *field_sigma_ut, double *dip_sigma_deg)
 {
-	if (!n->have || n->weight_s + GATE_NOISE_TIME_EPS_S < GATE_NOISE_WARMUP_S)
+	if (!gate_noise_ready(n))
 		return false;
 	*field_sigma_ut = sqrt(n->var_field_ut2);
 	*dip_sigma_deg = sqrt(n->var_dip_deg2);
 	return true;
+}
+
+bool gate_noise_provisional(const struct gate_noise *n)
+{
+	return gate_noise_ready(n) && n->weight_s + GATE_NOISE_TIME_EPS_S < GATE_NOISE_WARMUP_S;
 }
 
 double gate_noise_heading_sigma_deg(double dip_sigma_deg, double inclination_deg)

@@ -69,6 +69,8 @@ void gate_config_defaults(struct gate_config *cfg)
 	cfg->local_field_tolerance_pct = 4.0;
 	cfg->local_dip_tolerance_deg = 2.0;
 	cfg->local_time_constant_s = 20.0;
+	/* gate_shift.h */
+	cfg->shift_sigmas = 4.0;
 	/* Before the local averages judge: 4 deg of heading effect is 1.45 uT at 51 uT / 66 deg
 	 * (2.8 % or 1.6 deg of dip; the local gates' 4 % and 2 deg weigh 5.5 and 4.8 deg there),
 	 * 2.9 uT at 42 uT / -13 deg, 0.74 uT at 25 uT / -65 deg, where the noise raises it.
@@ -211,8 +213,8 @@ bool gate_config_for_noise(const struct gate_config *cfg, const struct gate_inpu
 	out->dip_tolerance_deg = at_least(cfg->dip_tolerance_deg, k * in->dip_sigma_deg, f, &capped);
 	out->local_dip_tolerance_deg = at_least(cfg->local_dip_tolerance_deg, k * in->dip_sigma_deg, f, &capped);
 	out->rate_allowance_deg = at_least(cfg->rate_allowance_deg, k * M_SQRT2 * gate_heading_sigma_deg(in), f, &capped);
-	if (!in->has_local && cfg->warmup_heading_tolerance_deg > 0.0 && in->expected_field_ut > 0.0 &&
-	    in->has_expected_dip) {
+	if (!in->has_local && !in->noise_provisional && cfg->warmup_heading_tolerance_deg > 0.0 &&
+	    in->expected_field_ut > 0.0 && in->has_expected_dip) {
 		/* the deviation's noise: the larger of |m|'s and the dip's (as a field rotation) */
 		double sigma_ut = fmax(in->field_sigma_ut, in->expected_field_ut * in->dip_sigma_deg * RAD_PER_DEG);
 		double h_ut = in->expected_field_ut *

@@ -64,6 +64,7 @@ void heading_engine_init(struct heading_engine *engine, const struct heading_eng
 	gate_tilt_reset(&engine->tilt);
 	gate_local_reset(&engine->local);
 	gate_noise_reset(&engine->noise);
+	gate_shift_reset(&engine->shift);
 	motion_state_reset(&engine->motion);
 	gate_odometry_reset(&engine->yaw_gate);
 	disruptor_set_reset(&engine->disruptors);
@@ -91,6 +92,7 @@ void heading_engine_set_calibration(struct heading_engine *engine, const struct 
 	gate_tilt_reset(&engine->tilt);
 	gate_local_reset(&engine->local);
 	gate_noise_reset(&engine->noise);
+	gate_shift_reset(&engine->shift);
 	gate_odometry_reset(&engine->yaw_gate);
 	/* what it learnt was a change of the old calibration */
 	hard_iron_tracker_init(&engine->hard_iron, &engine->config.hard_iron);
@@ -273,6 +275,7 @@ void heading_engine_sensor_restarted(struct heading_engine *engine)
 	gate_tilt_reset(&engine->tilt);
 	gate_local_reset(&engine->local);
 	gate_noise_reset(&engine->noise);
+	gate_shift_reset(&engine->shift);
 	gate_odometry_reset(&engine->yaw_gate);
 	engine->disruptors.have_previous = false;
 }
@@ -325,7 +328,7 @@ static void engine_step(struct heading_engine *engine, const struct sample *s, b
 	struct tilt_solution tilt;
 	struct gate_inputs in;
 	struct gate_config effective;
-	unsigned fired, warmup;
+	unsigned fired, warmup, shifted;
 	enum disruptor_set_verdict verdict;
 	bool trusted, has_up, fresh, tracking;
 	int rc;
@@ -398,6 +401,7 @@ static void engine_step(struct heading_engine *engine, const struct sample *s, b
 	in.has_expected_dip = expected_dip_deg(engine, &in.expected_dip_deg);
 	in.has_local = gate_local_judging(&engine->local, &in.local_field_ut, &in.local_dip_deg);
 	in.has_noise = gate_noise_sigma(&engine->noise, &in.field_sigma_ut, &in.dip_sigma_deg);
+	in.noise_provisional = gate_noise_provisional(&engine->noise);
 	/* the filtered vector is the one the tilt used, so its norm is what matters */
 	in.gravity_mps2 = tilt.gravity_mps2;
 	in.heading_deg = tilt.heading_deg;
@@ -411,6 +415,8 @@ static void engine_step(struct heading_engine *engine, const struct sample *s, b
 	in.tilt_heading_shift_deg =
 		has_up ? gate_tilt_heading_shift_deg(&engine->tilt, s->t_s, mag_body, tilt.heading_deg) : NAN;
 	fired = gate_evaluate_all(&cfg->gates, &in);
+	shifted = gate_shift_update(&engine->shift, &cfg->gates, &in, s->t_s, fresh);
+	fired |= shifted;
 	gate_odometry_propagate(&engine->yaw_gate, &cfg->yaw_gate, s->t_s,
 				motion_state_yaw_rate_dps(&engine->motion, s->t_s, cfg->motion_max_age_s));
 	if (rc == 0 && gate_odometry_fires(&engine->yaw_gate, &cfg->yaw_gate, &cfg->gates, &in, s->t_s))
@@ -433,6 +439,8 @@ static void engine_step(struct heading_engine *engine, const struct sample *s, b
 		 * a sensor whose noise fires the configured tolerances before the estimate is
 		 * ready would hold itself off and never learn it (0.3 % valid at 400 Hz). */
 		if (fresh)
+			gate_shift_learn(&engine->shift, &cfg->gates, s->t_s, tilt.field_ut, tilt.dip_deg, !fired && rc == 0);
+		if (fresh)
 			gate_noise_update(&engine->noise, cfg->gates.local_time_constant_s, s->t_s, tilt.field_ut,
 					  tilt.dip_deg, !fired && rc == 0);
 		memcpy(engine->last_mag_raw_ut, s->mag_ut, sizeof(engine->last_mag_raw_ut));
@@ -441,7 +449,8 @@ static void engine_step(struct heading_engine *engine, const struct sample *s, b
 		 * ones for yaw_hold_s, and the local averages' warm-up must not wait for it) */
 		gate_local_update(&engine->local, &cfg->gates, s->t_s, tilt.field_ut, tilt.dip_deg,
 				  (trusted || fired == HEADING_REJECT_YAW) && rc == 0,
-				  gate_local_field_fires(&cfg->gates, in.field_ut, in.has_local, in.local_field_ut) ||
+				  shifted != 0 ||
+					  gate_local_field_fires(&cfg->gates, in.field_ut, in.has_local, in.local_field_ut) ||
 					  gate_local_dip_fires(&cfg->gates, in.dip_deg, in.has_local, in.local_dip_deg));
 		/* a repeated reading is no new evidence about the field (nor about a misfit) */
 		disruptor_observe(engine, &in, lines, s->t_s, mag_tracked, accel_filtered,

@@ -196,8 +196,10 @@ static void test_pulses_across_the_field(void)
 	       100.0 * without.caught / without.moved, 100.0 * with.caught / with.moved,
 	       100.0 * noisy.caught / noisy.moved, with.moved);
 	CHECK(with.moved > 1000);
-	/* measured 89.1 % (the rate gate at each onset and the hold-off after it) / 100 % / 100 % */
-	CHECK_MSG(without.caught < without.moved * 95 / 100, "without odometry %ld of %ld", without.caught,
+	/* measured 95.4 % (the rate gate at each onset and the hold-off after it, and the shift
+	 * detector, gate_shift.h, on the dip the pulse turns a little; 89.1 % before it) / 100 % /
+	 * 100 %: without odometry the rest passes as a turn */
+	CHECK_MSG(without.caught < without.moved * 98 / 100, "without odometry %ld of %ld", without.caught,
 		  without.moved);
 	CHECK_MSG(with.caught >= with.moved * 99 / 100, "with odometry %ld of %ld", with.caught, with.moved);
 	CHECK_MSG(noisy.caught >= noisy.moved * 99 / 100, "with noisy odometry %ld of %ld", noisy.caught,

@@ -26,12 +26,15 @@
 /* The estimate is used after this much data; before it the gates use their configured
  * tolerances alone. */
 #define GATE_NOISE_WARMUP_S 1.0
+/* ... or this many pairs of fresh readings, whichever comes first */
+#define GATE_NOISE_WARMUP_PAIRS 25
 
 struct gate_noise {
 	bool have;
 	double var_field_ut2;    /* half the mean square of |m|'s change between fresh readings */
 	double var_dip_deg2;     /* the same of the dip */
 	double weight_s;         /* data so far, capped at the time constant */
+	unsigned long pairs;     /* pairs of fresh readings so far */
 	double last_t_s;
 	bool have_previous;      /* the last fresh reading, when it was usable */
 	double previous_field_ut, previous_dip_deg;
@@ -48,6 +51,10 @@ void gate_noise_update(struct gate_noise *n, double time_constant_s, double t_s,
 
 /* Whether the estimate is ready (GATE_NOISE_WARMUP_S of data); the 1-sigma values. */
 bool gate_noise_sigma(const struct gate_noise *n, double *field_sigma_ut, double *dip_sigma_deg);
+
+/* Whether the estimate is ready from GATE_NOISE_WARMUP_PAIRS pairs but not yet from
+ * GATE_NOISE_WARMUP_S of data. */
+bool gate_noise_provisional(const struct gate_noise *n);
 
 /* sigma_dip / cos(inclination), the inclination taken no steeper than 80 deg (near the
  * poles the horizontal field, and with it the heading, is lost anyway). NaN in, NaN out. */

@@ -61,6 +61,8 @@ struct gate_config {
 	double local_field_tolerance_pct; /* |m| vs its local average, +- percent */
 	double local_dip_tolerance_deg;   /* dip vs its local average, +- degrees */
 	double local_time_constant_s;     /* of the local averages */
+	double shift_sigmas;              /* a sustained shift from them: CUSUM threshold, sigma of
+	                                   * one reading (gate_shift.h); 0 = off */
 	double warmup_heading_tolerance_deg; /* until the local averages judge: the deviation from
 	                                      * the site's field, weighed by the heading it could
 	                                      * move (gate_heading_effect_deg); 0 = off */
@@ -111,6 +113,8 @@ struct gate_inputs {
 	unsigned saturated_bits;
 	double tilt_heading_shift_deg; /* gate_tilt_heading_shift_deg; NaN: not judged */
 	bool has_noise;                /* gate_noise_sigma is ready */
+	bool noise_provisional;        /* gate_noise_provisional: from its first pairs only; the
+	                                * warm-up gate keeps its configured tolerance meanwhile */
 	double field_sigma_ut;         /* 1-sigma scatter of |m| about its local average */
 	double dip_sigma_deg;          /* and of the dip */
 };
