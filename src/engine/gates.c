@@ -46,6 +46,11 @@ void gate_config_defaults(struct gate_config *cfg)
 	cfg->max_turn_rate_dps = 180.0;
 	/* per-sample heading noise at datasheet noise is ~1 deg; 5 deg keeps clean data quiet */
 	cfg->rate_allowance_deg = 5.0;
+	/* gate_jump.h. bench_gates, 5 uT pulses across the field (1 s in 5) without odometry:
+	 * 82.9 -> 86.5 % caught at 51 uT / 0.6 uT, 79.3 -> 87.5 % at 42 uT / 0.3 uT, 87.7 -> 91.2 %
+	 * at 25 uT / 0.6 uT; 2 s and 4 s caught no more, and no clean cell of bench_availability
+	 * lost more than 0.14 % (25 uT, 0.6 uT, spins). */
+	cfg->jump_hold_s = 1.0;
 	/* A firing of a sample or two (a blip of noise, a spike) costs 0.1 s; a disturbance
 	 * costs twice its own length, up to 0.5 s: after a magnet passed, the field settles
 	 * (eddy currents, a motor spinning down) for about as long as it was there. */

@@ -65,6 +65,7 @@ void heading_engine_init(struct heading_engine *engine, const struct heading_eng
 	gate_local_reset(&engine->local);
 	gate_noise_reset(&engine->noise);
 	gate_shift_reset(&engine->shift);
+	gate_jump_reset(&engine->jump);
 	motion_state_reset(&engine->motion);
 	gate_odometry_reset(&engine->yaw_gate);
 	disruptor_set_reset(&engine->disruptors);
@@ -93,6 +94,7 @@ void heading_engine_set_calibration(struct heading_engine *engine, const struct 
 	gate_local_reset(&engine->local);
 	gate_noise_reset(&engine->noise);
 	gate_shift_reset(&engine->shift);
+	gate_jump_reset(&engine->jump);
 	gate_odometry_reset(&engine->yaw_gate);
 	/* what it learnt was a change of the old calibration */
 	hard_iron_tracker_init(&engine->hard_iron, &engine->config.hard_iron);
@@ -276,6 +278,7 @@ void heading_engine_sensor_restarted(struct heading_engine *engine)
 	gate_local_reset(&engine->local);
 	gate_noise_reset(&engine->noise);
 	gate_shift_reset(&engine->shift);
+	gate_jump_reset(&engine->jump);
 	gate_odometry_reset(&engine->yaw_gate);
 	engine->disruptors.have_previous = false;
 }
@@ -328,7 +331,7 @@ static void engine_step(struct heading_engine *engine, const struct sample *s, b
 	struct tilt_solution tilt;
 	struct gate_inputs in;
 	struct gate_config effective;
-	unsigned fired, warmup, shifted;
+	unsigned fired, per_sample, warmup, shifted;
 	enum disruptor_set_verdict verdict;
 	bool trusted, has_up, fresh, tracking;
 	int rc;
@@ -414,9 +417,12 @@ static void engine_step(struct heading_engine *engine, const struct sample *s, b
 	has_up = cfg->gates.tilt_enabled && gate_tilt_frame_up(accel_filtered, mag_body, up) == 0;
 	in.tilt_heading_shift_deg =
 		has_up ? gate_tilt_heading_shift_deg(&engine->tilt, s->t_s, mag_body, tilt.heading_deg) : NAN;
-	fired = gate_evaluate_all(&cfg->gates, &in);
+	per_sample = fired = gate_evaluate_all(&cfg->gates, &in);
 	shifted = gate_shift_update(&engine->shift, &cfg->gates, &in, s->t_s, fresh);
 	fired |= shifted;
+	if (rc == 0)
+		fired |= gate_jump_update(&engine->jump, &cfg->gates, &in, (fired & HEADING_REJECT_RATE) != 0, fresh,
+					  s->t_s);
 	gate_odometry_propagate(&engine->yaw_gate, &cfg->yaw_gate, s->t_s,
 				motion_state_yaw_rate_dps(&engine->motion, s->t_s, cfg->motion_max_age_s));
 	if (rc == 0 && gate_odometry_fires(&engine->yaw_gate, &cfg->yaw_gate, &cfg->gates, &in, s->t_s))
@@ -425,7 +431,10 @@ static void engine_step(struct heading_engine *engine, const struct sample *s, b
 	warmup = gate_warmup_evaluate(&cfg->gates, &in);
 	if (gate_config_for_noise(&cfg->gates, &in, &effective))
 		engine->counters.noise_ceiling++;
-	gate_tilt_update(&engine->tilt, &cfg->gates, s->t_s, has_up, up, fired != 0,
+	/* a shift only the CUSUMs see does not keep the vertical from the tilt average: under a
+	 * manoeuvre they see the dip the acceleration turns (bench_gates' centripetal rows with
+	 * the tilt gate caught 56.5 -> 53.3 % when it did) */
+	gate_tilt_update(&engine->tilt, &cfg->gates, s->t_s, has_up, up, ((fired & ~shifted) | per_sample) != 0,
 			 (fired & HEADING_REJECT_TILT) != 0);
 
 	if (rc != 0 && !fired) {

@@ -196,10 +196,11 @@ static void test_pulses_across_the_field(void)
 	       100.0 * without.caught / without.moved, 100.0 * with.caught / with.moved,
 	       100.0 * noisy.caught / noisy.moved, with.moved);
 	CHECK(with.moved > 1000);
-	/* measured 95.4 % (the rate gate at each onset and the hold-off after it, and the shift
-	 * detector, gate_shift.h, on the dip the pulse turns a little; 89.1 % before it) / 100 % /
-	 * 100 %: without odometry the rest passes as a turn */
-	CHECK_MSG(without.caught < without.moved * 98 / 100, "without odometry %ld of %ld", without.caught,
+	/* measured 100 % / 100 % / 100 %. Without odometry 89.1 % before the jump hold (gate_jump.h:
+	 * the rate gate fires at each onset, and the heading is held until it jumps back, here within
+	 * the second each pulse lasts); it needs the onset to be a jump beyond the rate allowance,
+	 * which the yaw gate does not (bench_gates' rows at 0.6 uT) */
+	CHECK_MSG(without.caught >= without.moved * 99 / 100, "without odometry %ld of %ld", without.caught,
 		  without.moved);
 	CHECK_MSG(with.caught >= with.moved * 99 / 100, "with odometry %ld of %ld", with.caught, with.moved);
 	CHECK_MSG(noisy.caught >= noisy.moved * 99 / 100, "with noisy odometry %ld of %ld", noisy.caught,
@@ -251,9 +252,10 @@ static void test_clean_turns_not_held(void)
 
 /* A disturbance that comes to stay: a static robot facing north, 5 uT along body y from 10 s
  * on (14 deg of heading, |m| and the dip unchanged to 0.5 % and 0.3 deg). Without odometry the
- * rate gate lets it through after its first samples; with it the yaw gate holds it for yaw_hold_s
- * and then stops judging, and after the hold-off (0.5 s: the firing was long) the disturbed
- * heading is published: a permanent change ends in a published heading, not a hold forever. */
+ * jump hold (gate_jump.h) holds it for jump_hold_s (before it the rate gate let it through after
+ * its first samples); with it the yaw gate holds it for yaw_hold_s and then stops judging; after
+ * either the hold-off (0.5 s: the firing was long) ends and the disturbed heading is published:
+ * a permanent change ends in a published heading, not a hold forever. */
 static void test_disturbance_that_stays(void)
 {
 	struct heading_engine_config defaults;
@@ -270,7 +272,8 @@ static void test_disturbance_that_stays(void)
 	printf("5 uT across the field that stays: held %.2f s without odometry, %.2f s with (hold %.1f s + "
 	       "hold-off %.1f s)\n", without.held_after_onset_s, with.held_after_onset_s, defaults.yaw_gate.hold_s,
 	       defaults.gates.holdoff_s);
-	CHECK_MSG(without.held_after_onset_s < 0.2, "%.2f s", without.held_after_onset_s);
+	CHECK_MSG(fabs(without.held_after_onset_s - (defaults.gates.jump_hold_s + defaults.gates.holdoff_s)) < 0.05,
+		  "%.2f s", without.held_after_onset_s);
 	CHECK_MSG(fabs(with.held_after_onset_s - expected_s) < 0.05, "%.2f s, expected %.2f s",
 		  with.held_after_onset_s, expected_s);
 }

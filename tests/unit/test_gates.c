@@ -312,8 +312,10 @@ static void test_rate_jump(void)
 	}
 	CHECK_INT_EQ(rate_first, 100);
 	CHECK(only_rate);
-	/* released once 180 deg/s * elapsed + 5 deg covers 90 deg: elapsed ~0.47 s (+- noise) */
-	CHECK_MSG(rate_last >= 99 + 44 && rate_last <= 99 + 50, "rate last fired at %d", rate_last);
+	/* no robot turns 90 deg in 0.01 s, and the heading does not jump back: held jump_hold_s
+	 * (1 s, gate_jump.h; the rate gate alone released it after ~0.47 s, once 180 deg/s *
+	 * elapsed + 5 deg covered the 90 deg) */
+	CHECK_MSG(rate_last == 100 + lround(cfg.gates.jump_hold_s / DT_S) - 1, "rate last fired at %d", rate_last);
 	CHECK_INT_EQ(first_valid, rate_last + 51);
 	CHECK_NEAR(angle_diff_deg(o.heading_mag_deg, 90.0), 0.0, 3.0);
 }
@@ -840,14 +842,15 @@ static void test_local_small_disturbance(void)
 	CHECK_MSG(caught >= moved * 99 / 100, "local gates caught %ld of %ld", caught, moved);
 	CHECK_MSG(caught_site < moved_site * 90 / 100, "site gates alone caught %ld of %ld", caught_site, moved_site);
 
-	/* Across the field the change is inside the noise of one sample: the local gates add
-	 * what they can see (measured 82 % against 38 %; 91 % with the old fixed 0.5 s hold-off,
-	 * whose tail after an unrelated firing caught the rest), the rest is for a flagged line. */
+	/* Across the field the change is inside the noise of one sample: the local gates and the
+	 * shift detector add what they can see, and the jump hold (gate_jump.h) holds from each
+	 * onset the rate gate sees to the jump back (measured 100 % against 93 % by the site gates
+	 * with it; 82 % against 38 % before it). */
 	local_pulse_run(across_ut, true, true, &moved, &caught, &rejected);
 	local_pulse_run(across_ut, false, true, &moved_site, &caught_site, &rejected);
 	printf("5 uT across the field: %ld samples moved > 2 deg; caught %.1f %% with the local gates, %.1f %% "
 	       "by the site gates alone\n", moved, 100.0 * caught / moved, 100.0 * caught_site / moved_site);
-	CHECK_MSG(caught >= moved * 80 / 100 && caught >= caught_site + moved / 10,
+	CHECK_MSG(caught >= moved * 99 / 100 && caught > caught_site,
 		  "across the field: local %ld, site alone %ld of %ld", caught, caught_site, moved);
 
 	local_pulse_run(motor_ut, true, false, &moved, &caught, &rejected);

@@ -51,6 +51,8 @@ struct gate_config {
 	bool rate_enabled;
 	double max_turn_rate_dps;         /* faster heading change than this is not the robot */
 	double rate_allowance_deg;        /* heading noise allowed on top of max rate * elapsed */
+	double jump_hold_s;               /* after the rate gate fired: hold until the heading comes
+	                                   * back, at most this long (gate_jump.h); 0 = off */
 	double holdoff_s;                 /* the longest hold-off: clean time needed after a gate */
 	double holdoff_floor_s;           /* the shortest, after a one-sample firing */
 	double holdoff_ratio;             /* hold-off = ratio x the firing's duration, within the two */

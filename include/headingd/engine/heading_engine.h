@@ -20,6 +20,7 @@
 #include "headingd/engine/gates.h"
 #include "headingd/engine/gate_noise.h"
 #include "headingd/engine/gate_odometry.h"
+#include "headingd/engine/gate_jump.h"
 #include "headingd/engine/gate_shift.h"
 #include "headingd/engine/hard_iron_tracker.h"
 #include "headingd/engine/motion.h"
@@ -54,7 +55,8 @@ struct heading_engine {
 	struct gate_tilt tilt;         /* the tilt gate's slow average (gates.h) */
 	struct gate_local local;       /* the local field and dip averages (gates.h) */
 	struct gate_noise noise;       /* the sensor's noise here (gate_noise.h) */
-	struct gate_shift shift;       /* sustained shifts from the local averages (gate_shift.h) */
+	struct gate_shift shift;       /* sustained shifts from the recent field (gate_shift.h) */
+	struct gate_jump jump;         /* the hold after a jump of the heading (gate_jump.h) */
 	double last_mag_raw_ut[3];     /* the last reading, to tell a fresh one from a repeat */
 	struct motion_state motion;    /* the robot's odometry, when it sends any (motion.h) */
 	struct gate_odometry yaw_gate; /* its yaw rate's reference heading (gate_odometry.h) */
