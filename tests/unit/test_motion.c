@@ -8,6 +8,7 @@
 #include "check.h"
 #include "headingd/engine/heading_engine.h"
 #include "headingd/engine/motion.h"
+#include "headingd/engine/tilt.h"
 #include "headingd/base/vec3.h"
 
 #define RATE_HZ 100.0
@@ -140,6 +141,7 @@ static double drive_sample(double t_s, struct sample *s)
 
 struct drive_result {
 	double rms_deg, max_deg;
+	double raw_rms_deg, raw_max_deg; /* every sample's own heading, ungated, uncorrected */
 	long valid, total;
 	unsigned long corrected;
 };
@@ -163,9 +165,11 @@ static void drive_run_noisy(double report_hz, double window_s, double noise_mps,
 	struct heading_engine e;
 	struct heading_output o;
 	struct sample s;
-	double sum2 = 0.0, next_report_s = 0.0;
+	double sum2 = 0.0, raw2 = 0.0, next_report_s = 0.0;
+	struct heading_filter_lowpass raw_lowpass;
 
 	memset(r, 0, sizeof(*r));
+	heading_filter_lowpass_reset(&raw_lowpass);
 	heading_engine_config_defaults(&cfg);
 	cfg.motion_accel_window_s = window_s;
 	/* the correction's error, not what the yaw gate holds of it (it gates the worst of a
@@ -181,6 +185,19 @@ static void drive_run_noisy(double report_hz, double window_s, double noise_mps,
 			next_report_s += 1.0 / report_hz;
 		}
 		heading_engine_step(&e, &s, false, &o);
+		{
+			/* what the acceleration does to the heading: the engine's low-pass of the raw
+			 * accel, tilt-compensated, no odometry, no gate */
+			double a[3];
+			struct tilt_solution raw;
+
+			heading_filter_lowpass_step(&raw_lowpass, cfg.accel_lowpass_hz, 1.0, t, s.accel_mps2, a);
+			if (t >= 2.0 && tilt_compensate(s.mag_ut, a, &raw) == 0) {
+				err = fabs(angle_diff_deg(raw.heading_deg, truth));
+				raw2 += err * err;
+				r->raw_max_deg = fmax(r->raw_max_deg, err);
+			}
+		}
 		if (t < 2.0)
 			continue;
 		r->total++;
@@ -192,6 +209,7 @@ static void drive_run_noisy(double report_hz, double window_s, double noise_mps,
 		r->max_deg = fmax(r->max_deg, err);
 	}
 	r->rms_deg = r->valid ? sqrt(sum2 / (double)r->valid) : NAN;
+	r->raw_rms_deg = r->total ? sqrt(raw2 / (double)r->total) : NAN;
 	r->corrected = e.counters.motion_corrected;
 }
 
@@ -211,9 +229,12 @@ static void test_engine_drive(void)
 	       "RMS %.2f max %.2f deg (%ld/%ld valid); odometry at 20 Hz RMS %.3f max %.3f; at 50 Hz RMS %.3f max %.3f\n",
 	       none.rms_deg, none.max_deg, none.valid, none.total, r20.rms_deg, r20.max_deg, r50.rms_deg,
 	       r50.max_deg);
-	/* without it the local dip gate holds most samples (the centripetal part tilts the
-	 * vertical toward the north now and then), and what it passes is off by up to 7 deg */
-	CHECK(none.max_deg > 5.0);
+	/* without it the acceleration moves the heading by up to 7 deg, and the gates hold most
+	 * samples (the centripetal part tilts the vertical toward the north now and then; the
+	 * shift detector sees the dip it turns, gate_shift.h); what they pass is off by up to 5 deg */
+	printf("without odometry, every sample's own heading: RMS %.2f max %.2f deg\n", none.raw_rms_deg,
+	       none.raw_max_deg);
+	CHECK(none.raw_max_deg > 5.0);
 	CHECK(none.valid < none.total / 2);
 	/* with it every sample is valid, and the error left is the lag of dv/dt: a difference
 	 * of two reports, held until the next, is one report interval late; 0.05 s of a
@@ -268,9 +289,11 @@ static void test_window_noise(void)
 				CHECK(r.valid == r.total);
 			if (windows[w] == 0.0 && noises[k] == 0.01)
 				CHECK(r.max_deg > none.max_deg);
+			/* against what the acceleration does without odometry (the gates' verdicts
+			 * aside: without it they publish 7 % of these samples) */
 			if (windows[w] == 0.05) {
-				CHECK(r.rms_deg < none.rms_deg / 3.0);
-				CHECK(r.max_deg < 0.7 * none.max_deg);
+				CHECK(r.rms_deg < none.raw_rms_deg / 3.0);
+				CHECK(r.max_deg < 0.7 * none.raw_max_deg);
 			}
 			if (windows[w] == 0.05 && noises[k] == 0.003)
 				CHECK(r.rms_deg < 0.5 && r.max_deg < 2.0);

@@ -57,6 +57,7 @@ struct scenario {
 struct result {
 	long samples, need, caught, clean_rejected, clean_total, over_rejected, undisturbed;
 	long published_bad;       /* disturbed run: valid, yet > 2 deg from the clean twin */
+	long samples_mid, published_bad_mid; /* the same from BENCH_MID_RUN_S on */
 	double worst_missed_deg;
 	long need_mid, caught_mid; /* from BENCH_MID_RUN_S on: past the first pulse (on from t = 0,
 	                            * before anything was trusted) and the warm-up */
@@ -282,6 +283,7 @@ static void run_at(const struct scenario *sc, const struct bench_site *site, con
 		struct heading_output od, oc;
 		struct tilt_solution td, tc;
 		double effect;
+		bool bad;
 
 		world_at(&dist, sc, true, t, &wd);
 		world_at(&clean, sc, false, t, &wc);
@@ -308,7 +310,10 @@ static void run_at(const struct scenario *sc, const struct bench_site *site, con
 		effect = fabs(angle_diff_deg(td.heading_deg, tc.heading_deg));
 
 		r->samples++;
-		r->published_bad += od.valid && fabs(angle_diff_deg(od.heading_mag_deg, tc.heading_deg)) > BENCH_THRESHOLD_DEG;
+		bad = od.valid && fabs(angle_diff_deg(od.heading_mag_deg, tc.heading_deg)) > BENCH_THRESHOLD_DEG;
+		r->published_bad += bad;
+		r->samples_mid += t >= BENCH_MID_RUN_S;
+		r->published_bad_mid += bad && t >= BENCH_MID_RUN_S;
 		r->clean_total++;
 		r->clean_rejected += !oc.valid;
 		if (effect > BENCH_THRESHOLD_DEG) {
@@ -348,10 +353,11 @@ static void print_row(const char *config, const struct scenario *sc, const struc
 
 	format_share(caught, sizeof(caught), r->caught, r->need);
 	format_share(mid, sizeof(mid), r->caught_mid, r->need_mid);
-	printf("%-12s %-40s %7ld %s %s %10.1f %8.2f %% %9.2f %% %8.2f %%\n", config, sc->name, r->need, caught, mid,
-	       r->worst_missed_deg, 100.0 * (double)r->clean_rejected / (double)r->clean_total,
+	printf("%-12s %-40s %7ld %s %s %10.1f %8.2f %% %9.2f %% %8.2f %% %8.2f %%\n", config, sc->name, r->need, caught,
+	       mid, r->worst_missed_deg, 100.0 * (double)r->clean_rejected / (double)r->clean_total,
 	       r->undisturbed ? 100.0 * (double)r->over_rejected / (double)r->undisturbed : 0.0,
-	       100.0 * (double)r->published_bad / (double)r->samples);
+	       100.0 * (double)r->published_bad / (double)r->samples,
+	       r->samples_mid ? 100.0 * (double)r->published_bad_mid / (double)r->samples_mid : 0.0);
 }
 
 static int compare_double(const void *a, const void *b)
@@ -450,6 +456,8 @@ int main(void)
 	cfgs[7].gates.holdoff_floor_s = cfgs[7].gates.holdoff_s;
 	cfgs[7].gates.noise_max_factor = 0.0;
 	cfgs[7].gates.warmup_heading_tolerance_deg = 0.0;
+	cfgs[7].gates.shift_sigmas = 0.0;
+	cfgs[7].gates.jump_hold_s = 0.0;
 	/* default without the ceiling on the noise-aware tolerances, and without the warm-up gate */
 	cfgs[8] = cfgs[0];
 	cfgs[8].gates.noise_max_factor = 0.0;
@@ -463,12 +471,13 @@ int main(void)
 	printf("+tilt = tilt gate on (%.1f deg of heading, %.0f s); 1Hz = accel low-pass 1 Hz instead of 5 Hz\n",
 	       cfgs[1].gates.tilt_heading_tolerance_deg, cfgs[1].gates.tilt_time_constant_s);
 	printf("+odo = the robot's odometry (speed, yaw rate) at 50 Hz taken out of the accelerometer ([motion])\n");
-	printf("fixed (old) = default without the noise-aware tolerances and with a full hold-off after any firing\n");
+	printf("fixed (old) = default without the noise-aware tolerances, the shift detector and the jump hold, and with a "
+	       "full hold-off after any firing\n");
 	printf("no ceiling = default with noise_max_factor 0; no warm-up = default with warmup_heading_tolerance_deg 0\n");
 	printf("tilt N = the drive's own pitch/roll amplitude, degrees (0.5 unless named)\n");
 	printf("targets: caught >= 99 %% of samples moved > 2 deg, false rejections (clean twin run) <= 1 %%\n\n");
-	printf("%-12s %-40s %7s %8s %8s %10s %10s %11s %10s\n", "config", "scenario", ">2deg", "caught", "mid-run", "worst miss",
-	       "false rej", "over-rej", "bad out");
+	printf("%-12s %-40s %7s %8s %8s %10s %10s %11s %10s %10s\n", "config", "scenario", ">2deg", "caught", "mid-run",
+	       "worst miss", "false rej", "over-rej", "bad out", "bad mid");
 	for (int c = 0; c < 10; c++) {
 		for (size_t i = 0; i < n_sc; i++) {
 			struct result r;
@@ -481,7 +490,8 @@ int main(void)
 	printf("over-rej: disturbed-run samples rejected although the disturbance moved them <= 2 deg "
 	       "(includes the hold-off after each event).\n");
 	printf("bad out: disturbed-run samples published valid yet > 2 deg from the clean twin: what a user "
-	       "would get wrong (with odometry the moved samples are corrected, not caught).\n\n");
+	       "would get wrong (with odometry the moved samples are corrected, not caught); bad mid: the same "
+	       "from %.0f s on (the pulses are on from t = 0, before any heading was trusted).\n\n", BENCH_MID_RUN_S);
 
 	/* The magnetic disturbances across sites and noise: the same scenarios, default gates. */
 	{
@@ -506,8 +516,8 @@ int main(void)
 		for (size_t o = 0; o < sizeof(odos) / sizeof(odos[0]); o++) {
 			printf("magnetic disturbances across sites (field uT / inclination deg, mag noise uT per axis), "
 			       "default gates, %s\n", odo_names[o]);
-			printf("%-12s %-40s %7s %8s %8s %10s %10s %11s %10s\n", "site noise", "scenario", ">2deg", "caught", "mid-run",
-			       "worst miss", "false rej", "over-rej", "bad out");
+			printf("%-12s %-40s %7s %8s %8s %10s %10s %11s %10s %10s\n", "site noise", "scenario", ">2deg", "caught",
+			       "mid-run", "worst miss", "false rej", "over-rej", "bad out", "bad mid");
 			for (size_t k = 0; k < sizeof(sites) / sizeof(sites[0]); k++) {
 				for (size_t i = 0; i < sizeof(across) / sizeof(across[0]); i++) {
 					struct result r;
