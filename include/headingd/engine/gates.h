@@ -35,6 +35,10 @@
  *            at most noise_max_factor times the configured values: the ceiling.
  * warm-up    (field and dip bits) until the local averages judge, the deviation from the
  *            site's field weighed by the heading it could move (gate_heading_effect_deg).
+ * shift      (field and dip bits) a shift of |m| or the dip that lasts, too small for one
+ *            sample: CUSUMs against the last second of clean readings (gate_shift.h).
+ * jump hold  (rate bit) after the rate gate fired, held until the heading jumps back, at
+ *            most jump_hold_s (gate_jump.h).
  * No I/O, no globals. */
 #ifndef HEADINGD_GATES_H
 #define HEADINGD_GATES_H
