@@ -40,12 +40,11 @@ static bool shift_step(double *up, double *down, double r, double drift, double 
 }
 
 unsigned gate_shift_update(struct gate_shift *g, const struct gate_config *cfg, const struct gate_inputs *in,
-			   double t_s, bool fresh)
+			   bool fresh)
 {
 	double h = cfg->shift_sigmas, drift, r;
 	unsigned fired = 0;
 
-	(void)t_s;
 	if (!(h > 0.0) || !cfg->local_enabled || !in->has_local || !in->has_noise || !g->recent.have ||
 	    g->recent.weight_s + 1e-9 < GATE_SHIFT_REFERENCE_S) {
 		/* the sums start afresh; the recent field keeps learning (gate_shift_learn) */

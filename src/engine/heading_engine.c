@@ -418,7 +418,7 @@ static void engine_step(struct heading_engine *engine, const struct sample *s, b
 	in.tilt_heading_shift_deg =
 		has_up ? gate_tilt_heading_shift_deg(&engine->tilt, s->t_s, mag_body, tilt.heading_deg) : NAN;
 	per_sample = fired = gate_evaluate_all(&cfg->gates, &in);
-	shifted = gate_shift_update(&engine->shift, &cfg->gates, &in, s->t_s, fresh);
+	shifted = gate_shift_update(&engine->shift, &cfg->gates, &in, fresh);
 	fired |= shifted;
 	if (rc == 0)
 		fired |= gate_jump_update(&engine->jump, &cfg->gates, &in, (fired & HEADING_REJECT_RATE) != 0, fresh,

@@ -75,7 +75,7 @@ static void shift_run(struct shift_run *r)
 			in.dip_deg = DIP_DEG + swing + SIGMA_D_DEG * sim_noise_gaussian(31, k++, 0) +
 				     (step ? r->step_d_sigmas * SIGMA_D_DEG : 0.0);
 		}
-		fired = gate_shift_update(&g, &cfg, &in, t, fresh);
+		fired = gate_shift_update(&g, &cfg, &in, fresh);
 		if (fresh)
 			gate_shift_learn(&g, &cfg, t, in.field_ut, in.dip_deg, fired == 0);
 		if (!fresh || t < 2.0)
@@ -168,16 +168,16 @@ static void test_quiet_until_judging(void)
 		in.field_ut = FIELD_UT + (i >= 150 ? 10.0 * SIGMA_F_UT : 0.0);
 		in.dip_deg = DIP_DEG;
 		in.has_local = i >= 100 && i < 170;
-		fired |= gate_shift_update(&g, &cfg, &in, t, true) << (i >= 150 && i < 170 ? 0 : 16);
+		fired |= gate_shift_update(&g, &cfg, &in, true) << (i >= 150 && i < 170 ? 0 : 16);
 		gate_shift_learn(&g, &cfg, t, in.field_ut, in.dip_deg, i < 150);
 	}
 	/* it fired only while the local averages judged, and then at once */
 	CHECK_INT_EQ(fired, HEADING_REJECT_FIELD);
 	cfg.shift_sigmas = 0.0;
-	CHECK_INT_EQ(gate_shift_update(&g, &cfg, &in, 2.0, true), 0);
+	CHECK_INT_EQ(gate_shift_update(&g, &cfg, &in, true), 0);
 	cfg.shift_sigmas = 4.0;
 	in.has_noise = false;
-	CHECK_INT_EQ(gate_shift_update(&g, &cfg, &in, 2.01, true), 0);
+	CHECK_INT_EQ(gate_shift_update(&g, &cfg, &in, true), 0);
 }
 
 /* The engine on the simulator's drive (turns up to ~30 deg/s, 0.5 deg tilts), twice datasheet

@@ -44,13 +44,13 @@ struct gate_shift {
 
 void gate_shift_reset(struct gate_shift *g);
 
-/* One sample (in: its |m| and dip, the noise) at t_s; fresh = a new magnetometer reading.
+/* One sample (in: its |m| and dip, the noise); fresh = a new magnetometer reading.
  * Returns HEADING_REJECT_FIELD and/or _DIP while a sum is over its threshold, else 0. Until
  * the local averages judge (in->has_local), the noise is known and the recent field has a
  * second of data, or with cfg->shift_sigmas <= 0, local_enabled or the named gate off: 0,
  * and the sums start afresh. */
 unsigned gate_shift_update(struct gate_shift *g, const struct gate_config *cfg, const struct gate_inputs *in,
-			   double t_s, bool fresh);
+			   bool fresh);
 /* After the gates: a fresh reading no gate fired on (clean) teaches the recent field, from the
  * start (withheld samples too, as the local averages learn: a motor running at start-up is
  * forgotten a second after it stops, not frozen in). */
