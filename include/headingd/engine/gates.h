@@ -35,6 +35,10 @@
  *            at most noise_max_factor times the configured values: the ceiling.
  * warm-up    (field and dip bits) until the local averages judge, the deviation from the
  *            site's field weighed by the heading it could move (gate_heading_effect_deg).
+ * shift      (field and dip bits) a shift of |m| or the dip that lasts, too small for one
+ *            sample: CUSUMs against the last second of clean readings (gate_shift.h).
+ * jump hold  (rate bit) after the rate gate fired, held until the heading jumps back, at
+ *            most jump_hold_s (gate_jump.h).
  * No I/O, no globals. */
 #ifndef HEADINGD_GATES_H
 #define HEADINGD_GATES_H
@@ -51,6 +55,8 @@ struct gate_config {
 	bool rate_enabled;
 	double max_turn_rate_dps;         /* faster heading change than this is not the robot */
 	double rate_allowance_deg;        /* heading noise allowed on top of max rate * elapsed */
+	double jump_hold_s;               /* after the rate gate fired: hold until the heading comes
+	                                   * back, at most this long (gate_jump.h); 0 = off */
 	double holdoff_s;                 /* the longest hold-off: clean time needed after a gate */
 	double holdoff_floor_s;           /* the shortest, after a one-sample firing */
 	double holdoff_ratio;             /* hold-off = ratio x the firing's duration, within the two */
@@ -61,6 +67,8 @@ struct gate_config {
 	double local_field_tolerance_pct; /* |m| vs its local average, +- percent */
 	double local_dip_tolerance_deg;   /* dip vs its local average, +- degrees */
 	double local_time_constant_s;     /* of the local averages */
+	double shift_sigmas;              /* a sustained shift from them: CUSUM threshold, sigma of
+	                                   * one reading (gate_shift.h); 0 = off */
 	double warmup_heading_tolerance_deg; /* until the local averages judge: the deviation from
 	                                      * the site's field, weighed by the heading it could
 	                                      * move (gate_heading_effect_deg); 0 = off */
@@ -111,6 +119,8 @@ struct gate_inputs {
 	unsigned saturated_bits;
 	double tilt_heading_shift_deg; /* gate_tilt_heading_shift_deg; NaN: not judged */
 	bool has_noise;                /* gate_noise_sigma is ready */
+	bool noise_provisional;        /* gate_noise_provisional: from its first pairs only; the
+	                                * warm-up gate keeps its configured tolerance meanwhile */
 	double field_sigma_ut;         /* 1-sigma scatter of |m| about its local average */
 	double dip_sigma_deg;          /* and of the dip */
 };
