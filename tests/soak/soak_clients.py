@@ -8,6 +8,9 @@ machine. Roles (counts for --clients 50; other totals scale the churners):
                  2 s: between two STATUS replies in its stream the number of HEADING objects must
                  equal the growth of gates.samples (the daemon publishes one HEADING per sample
                  while the sensor is healthy), so the reference itself provably misses nothing.
+                 Its first and last STATUS also give the daemon's own tick accounting over the
+                 run (uptime_s, gates.samples, sample_ticks_missed) and, with --pid, the time
+                 its loop thread waited runnable for a CPU (/proc/PID/schedstat) at each reply.
   churner   20   connect, watch for 0.5-4 s, leave (politely: watch off first; or abruptly), pause,
                  reconnect. Verified.
   malformed  8   churners that also send bad lines between their reads (not JSON, arrays, unknown
@@ -69,7 +72,8 @@ class Client:
         self.replies_expected = 0
         self.replies_got = 0
         self.dropped = 0         # EOFs we did not ask for
-        self.status_marks = []   # ref0: (heading count so far, gates.samples)
+        self.status_marks = []   # ref0: (headings so far, gates.samples, sample_ticks_missed,
+        #                                uptime_s, daemon's CPU wait s or None)
         self.headings = 0
         self.connected_at = None
 
@@ -168,13 +172,15 @@ class Client:
             self.errors_got += 1
         elif cls == "STATUS":
             if self.name == "ref0":
-                self.status_marks.append((self.headings, obj["gates"]["samples"]))
+                self.status_marks.append((self.headings, obj["gates"]["samples"], obj["sample_ticks_missed"],
+                                          obj["uptime_s"], self.soak.daemon_wait_s()))
             self.soak.last_status = obj
 
 
 class Soak:
-    def __init__(self, path, seconds, nclients, seed, max_line_bytes):
+    def __init__(self, path, seconds, nclients, seed, max_line_bytes, pid=None):
         self.path = path
+        self.pid = pid
         self.seconds = seconds
         self.rng = random.Random(seed)
         self.sel = selectors.DefaultSelector()
@@ -196,6 +202,14 @@ class Soak:
             for i in range(n):
                 name = "ref%d" % i if role == "reference" else "%s%d" % (role, i)
                 self.clients.append(Client(self, name, role))
+
+    def daemon_wait_s(self):
+        """Seconds the daemon's main thread (its event loop) has spent runnable but not
+        running: /proc/PID/schedstat's second field (ns)."""
+        if not self.pid:
+            return None
+        with open("/proc/%d/schedstat" % self.pid) as f:
+            return int(f.read().split()[1]) * 1e-9
 
     def note(self, text):
         self.notes.append(text)
@@ -412,7 +426,7 @@ class Soak:
         index = {t: i for i, t in enumerate(ref)}
         # ref0's completeness against the daemon's own sample counter.
         marks = self.clients[0].status_marks
-        for (h0, s0), (h1, s1) in zip(marks, marks[1:]):
+        for (h0, s0, *_), (h1, s1, *_) in zip(marks, marks[1:]):
             if h1 - h0 != s1 - s0:
                 self.fail("ref0: %d HEADINGs between two STATUS replies, but gates.samples grew by %d"
                           % (h1 - h0, s1 - s0))
@@ -457,6 +471,11 @@ class Soak:
             "reference_rate_hz": (len(ref) - 1) / (ref[-1] - ref[0]) if len(ref) > 1 else 0.0,
             "reference_max_gap_s": max_gap,
             "status_marks": len(marks),
+            # the daemon's own accounting between ref0's first and last STATUS
+            "status_span_s": marks[-1][3] - marks[0][3] if len(marks) > 1 else 0.0,
+            "status_samples": marks[-1][1] - marks[0][1] if len(marks) > 1 else 0,
+            "status_ticks_missed": marks[-1][2] - marks[0][2] if len(marks) > 1 else 0,
+            "daemon_wait_s": marks[-1][4] - marks[0][4] if len(marks) > 1 and self.pid else None,
             "verified_sessions": verified_sessions,
             "verified_messages": verified_messages,
             "connects": self.connects,
@@ -479,8 +498,9 @@ def main():
     ap.add_argument("--clients", type=int, default=50)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--max-line-bytes", type=int, default=4096)
+    ap.add_argument("--pid", type=int, help="the daemon's pid: report its wait for a CPU")
     args = ap.parse_args()
-    soak = Soak(args.socket, args.seconds, args.clients, args.seed, args.max_line_bytes)
+    soak = Soak(args.socket, args.seconds, args.clients, args.seed, args.max_line_bytes, args.pid)
     soak.run()
     summary = soak.verify()
     json.dump(summary, sys.stdout, indent=1)
