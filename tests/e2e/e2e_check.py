@@ -171,7 +171,11 @@ def cmd_stream(a):
     (nobody missed one the others got). Steps above 2.5 periods are reported: on a shared
     2-core machine the daemon is sometimes not scheduled for 20-60 ms and the poll skips a
     tick, which the 2 % count bound absorbs; a step above --max-step-s (0.25 s) fails: that
-    is the loop blocking (e.g. on a client that does not read)."""
+    is the loop blocking (e.g. on a client that does not read). --ticks-missed N: the growth
+    of the daemon's status sample_ticks_missed over a window that contains the capture (two
+    status requests around it): up to N fewer messages are the machine's, not the rate's
+    (a 50-message capture at 20 Hz failed 2 % with one missed tick on a loaded machine); a
+    surplus is never excused."""
     period = 1.0 / a.rate_hz
     streams = []
     for path in a.files:
@@ -187,9 +191,11 @@ def cmd_stream(a):
         streams.append(ts)
         span = ts[-1] - ts[0]
         expected = span * a.rate_hz + 1
-        dev = (len(msgs) - expected) / expected
+        # ticks the daemon counted as missed are excused from a shortfall, never a surplus
+        dev = (min(len(msgs) + a.ticks_missed, expected) - expected) if len(msgs) < expected else len(msgs) - expected
+        dev /= expected
         print(f"{path}: {len(msgs)} messages over {span:.2f} s, expected {expected:.0f} "
-              f"({100 * dev:+.2f} %, bound 2 %), {len(gaps)} gaps > 2.5 periods, "
+              f"({100 * dev:+.2f} % with {a.ticks_missed} ticks the daemon counted missed, bound 2 %), {len(gaps)} gaps > 2.5 periods, "
               f"largest step {1000 * max(y - x for x, y in zip(ts, ts[1:])):.1f} ms"
               + (f" (over 2.5 periods: {', '.join(f'{1000 * g:.0f}' for g in gaps[:8])} ms)" if gaps else ""))
         if back_t or back_u:
@@ -293,6 +299,7 @@ def main():
     st = sub.add_parser("stream")
     st.add_argument("--rate-hz", type=float, required=True)
     st.add_argument("--max-step-s", type=float, default=0.25)
+    st.add_argument("--ticks-missed", type=int, default=0)
     st.add_argument("files", nargs="+")
     st.set_defaults(fn=cmd_stream)
     fa = sub.add_parser("fault")

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # test_daemon_reload: SIGHUP and SIGTERM on the running daemon.
 #  1. SIGHUP with a good new config (rate_hz 50 -> 20): status rate_configured_hz shows 20 and
-#     the stream's rate becomes 20 Hz (+-2 %, over >= 2 s of headings after the reload).
+#     the stream's rate becomes 20 Hz (+-2 %, over >= 2 s of headings after the reload; a
+#     shortfall of up to the ticks the daemon counted as missed meanwhile, status
+#     sample_ticks_missed before and after the capture, is the loaded machine's).
 #  2. SIGHUP with a bad config (an unknown key on line 4): refused; the log names FILE:4;
 #     status keeps rate 20; the daemon keeps publishing at 20 Hz.
 #  3. SIGTERM: exit status 0 within 2 s and the socket file removed.
@@ -24,9 +26,12 @@ for _ in $(seq 30); do # a loaded machine may take a moment to serve the signal
 done
 [ "$rate" = 20.0 ] || fail "after a good SIGHUP status shows rate $rate, want 20"
 grep -q "reloaded" "$E2E_WORK/daemon.log" || fail "the log does not say the config was reloaded"
+missed0=$(e2e_status_field sample_ticks_missed)
 timeout 10 "$HEADINGD_BIN" watch --json --count 50 --socket "$E2E_SOCK" >"$E2E_WORK/w20.jsonl" ||
 	fail "no headings after the reload"
-python3 "$E2E_CHECK" stream --rate-hz 20 "$E2E_WORK/w20.jsonl" || fail "the stream did not follow the new rate"
+missed=$(($(e2e_status_field sample_ticks_missed) - missed0))
+python3 "$E2E_CHECK" stream --rate-hz 20 --ticks-missed $missed "$E2E_WORK/w20.jsonl" ||
+	fail "the stream did not follow the new rate"
 
 echo "== SIGHUP, bad config: unknown key on line 4"
 printf '[sensor]\nbus = sim\nrate_hz = 10\nno_such_key = 1\n' >"$conf"
@@ -39,9 +44,12 @@ grep "reload refused" "$E2E_WORK/daemon.log"
 rate=$(e2e_status_field rate_configured_hz)
 [ "$rate" = 20.0 ] || fail "after a refused reload status shows rate $rate, want the old 20"
 grep -q "$conf:4" <<<"$(e2e_status_field last_error)" || fail "status last_error does not name $conf:4"
+missed0=$(e2e_status_field sample_ticks_missed)
 timeout 10 "$HEADINGD_BIN" watch --json --count 50 --socket "$E2E_SOCK" >"$E2E_WORK/wbad.jsonl" ||
 	fail "no headings after the refused reload"
-python3 "$E2E_CHECK" stream --rate-hz 20 "$E2E_WORK/wbad.jsonl" || fail "the stream changed after a refused reload"
+missed=$(($(e2e_status_field sample_ticks_missed) - missed0))
+python3 "$E2E_CHECK" stream --rate-hz 20 --ticks-missed $missed "$E2E_WORK/wbad.jsonl" ||
+	fail "the stream changed after a refused reload"
 python3 "$E2E_CHECK" static --truth 200 --min-n 50 "$E2E_WORK/wbad.jsonl" || fail "headings wrong after the refused reload"
 
 echo "== SIGTERM"
