@@ -16,6 +16,13 @@ recording every HEADING's "t" (the sensor read time, CLOCK_MONOTONIC), a status 
           next "progress" says no calibration is in progress.
   exit    the same up to "fitting", then print FITTING and return: the shell stops the
           daemon during the fit.
+With --pid (the daemon's), the time its event-loop thread (the main thread; the fit runs
+on another) spent runnable but waiting for a CPU over the phase's window, W, from
+/proc/PID/schedstat: a step between headings may exceed --max-gap-s by W and the count may
+fall short of rate x (duration - W), never more; status and cancel answers keep their fixed
+bound (0.5 s). A loaded 2-core machine showed steps of 36
+and 48 ms and 96 of 146 headings; a fit run on the loop thread is on the CPU (or waiting
+for it only part of the time), so its step of about the fit's duration still fails.
 Prints one JSON line of measurements per phase; exits 1 with the reason on stderr."""
 
 import argparse
@@ -24,6 +31,14 @@ import selectors
 import socket
 import sys
 import time
+
+
+def loop_wait_s(pid):
+    """Seconds the daemon's main thread has been runnable, not running (0 without a pid)."""
+    if not pid:
+        return 0.0
+    with open("/proc/%d/schedstat" % pid) as f:
+        return int(f.read().split()[1]) * 1e-9
 
 
 class Conn:
@@ -144,9 +159,11 @@ def fail(msg):
 
 def phase_fit(s, a):
     s.collect_until_ready(a.collect_timeout_s)
+    w0 = loop_wait_s(a.pid)
     t0 = s.start_fit()
     reply = s.pump(a.fit_timeout_s, lambda o: o.get("class") == "ERROR" or o.get("action") == "fit")
     t1 = time.monotonic()
+    wait = loop_wait_s(a.pid) - w0
     if not reply or reply.get("state") != "fitted" or "report" not in reply:
         fail("no fit report within %.0f s: %r" % (a.fit_timeout_s, reply))
     s.pump(0.2)  # the headings read just before the reply
@@ -156,16 +173,22 @@ def phase_fit(s, a):
     out = {"phase": "fit", "fit_s": round(fit_s, 3), "headings": len(ts), "expected": round(a.rate_hz * fit_s),
            "max_gap_ms": round(gap * 1e3, 1), "max_arrival_gap_ms": round(arrival_gap * 1e3, 1),
            "status_replies": len(status), "max_status_ms": round(max(status, default=float("inf")) * 1e3, 1),
-           "accepted": reply["report"].get("accepted")}
+           "accepted": reply["report"].get("accepted"), "loop_wait_ms": round(wait * 1e3, 1)}
     print(json.dumps(out))
     if fit_s < a.min_fit_s:
         fail("the fit took %.3f s, under %.3f s: the slowdown did not act, the test proves nothing" %
              (fit_s, a.min_fit_s))
-    if gap > a.max_gap_s:
-        fail("sampling stalled during the fit: a step of %.1f ms between headings (limit %.0f ms)" %
-             (gap * 1e3, a.max_gap_s * 1e3))
-    if len(ts) < 0.9 * a.rate_hz * fit_s:
-        fail("%d headings during a %.2f s fit, fewer than 90 %% of %.0f Hz" % (len(ts), fit_s, a.rate_hz))
+    # W that long could excuse a loop blocked for the whole fit: the run cannot tell (the
+    # loaded machine's worst seen was W = 39 % of the fit)
+    if wait > fit_s - a.max_gap_s:
+        fail("the daemon's loop waited for a CPU %.0f ms of a %.0f ms fit: too loaded a machine to judge" %
+             (wait * 1e3, fit_s * 1e3))
+    if gap > a.max_gap_s + wait:
+        fail("sampling stalled during the fit: a step of %.1f ms between headings (limit %.0f ms + %.1f ms "
+             "the loop waited for a CPU)" % (gap * 1e3, a.max_gap_s * 1e3, wait * 1e3))
+    if len(ts) < 0.9 * a.rate_hz * (fit_s - wait):
+        fail("%d headings during a %.2f s fit, fewer than 90 %% of %.0f Hz x (the fit - %.0f ms the loop "
+             "waited for a CPU)" % (len(ts), fit_s, a.rate_hz, wait * 1e3))
     if len(status) < 2 or max(status) > a.max_status_s:
         fail("status was not answered during the fit: %d replies, slowest %.0f ms (limit %.0f ms)" %
              (len(status), max(status, default=float("inf")) * 1e3, a.max_status_s * 1e3))
@@ -173,6 +196,7 @@ def phase_fit(s, a):
 
 def phase_cancel(s, a):
     s.collect_until_ready(a.collect_timeout_s)
+    w0 = loop_wait_s(a.pid)
     t0 = s.start_fit()
     s.pump(0.1)
     sent = time.monotonic()
@@ -186,6 +210,7 @@ def phase_cancel(s, a):
                                                                                     a.max_status_s * 1e3))
     late = s.pump(2.0 * a.fit_s + 1.0, lambda o: o.get("action") == "fit")
     t1 = time.monotonic()
+    wait = loop_wait_s(a.pid) - w0
     if late:
         fail("a cancelled fit still replied: %r" % late)
     s.calib("progress")
@@ -193,12 +218,14 @@ def phase_cancel(s, a):
     ts, gap, arrival_gap = s.window(t0, t1)
     print(json.dumps({"phase": "cancel", "cancel_ms": round(cancel_s * 1e3, 1), "waited_s": round(t1 - t0, 2),
                       "headings": len(ts), "max_gap_ms": round(gap * 1e3, 1),
-                      "max_arrival_gap_ms": round(arrival_gap * 1e3, 1)}))
+                      "max_arrival_gap_ms": round(arrival_gap * 1e3, 1), "loop_wait_ms": round(wait * 1e3, 1)}))
     if not after or after.get("class") != "ERROR" or "no calibration in progress" not in after.get("message", ""):
         fail("after the cancel, progress should say no calibration is in progress: %r" % after)
-    if gap > a.max_gap_s:
-        fail("sampling stalled around the cancelled fit: a step of %.1f ms (limit %.0f ms)" %
-             (gap * 1e3, a.max_gap_s * 1e3))
+    # W here is over a window of twice the fit and more, so it may cover a whole-fit stall:
+    # the cancel's own 0.5 s answer bound (not excused) is what fails a fit on the loop.
+    if gap > a.max_gap_s + wait:
+        fail("sampling stalled around the cancelled fit: a step of %.1f ms (limit %.0f ms + %.1f ms the "
+             "loop waited for a CPU)" % (gap * 1e3, a.max_gap_s * 1e3, wait * 1e3))
 
 
 def phase_exit(s, a):
@@ -217,6 +244,7 @@ def main():
     p.add_argument("--min-fit-s", type=float, default=0.2)
     p.add_argument("--fit-s", type=float, default=1.0, help="the first phase's fit duration")
     p.add_argument("--collect-timeout-s", type=float, default=60.0)
+    p.add_argument("--pid", type=int, help="the daemon's pid: excuse its loop's wait for a CPU")
     p.add_argument("--fit-timeout-s", type=float, default=120.0)
     a = p.parse_args()
     s = Session(a.socket)
