@@ -216,6 +216,42 @@ def cmd_stream(a):
             fail("the readers did not all receive the same samples")
 
 
+class TickBook:
+    """The STATUS lines a capture of tests/e2e/watch_status.py carries between its HEADINGs:
+    for each, the number of HEADINGs before it, its uptime_s and sample_ticks_missed. Between
+    two of them the daemon's timer ticked rate x (uptime difference) times (+-1), of which it
+    counted some as missed (the loop was not run in time: the machine's load); every other
+    tick it served, and a served tick publishes one HEADING while the sensor is healthy or
+    failing alike (the only exception: a poll that finds no new data, e.g. the first after a
+    re-initialisation)."""
+
+    def __init__(self, path):
+        self.marks = []
+        n = 0
+        for m in read_jsonl(path):
+            if m.get("class") == "HEADING":
+                n += 1
+            elif m.get("class") == "STATUS":
+                self.marks.append((n, m["uptime_s"], m["sample_ticks_missed"]))
+
+    def around(self, first, last):
+        """The marks just before HEADING index first and just after HEADING index last."""
+        before = [k for k in self.marks if k[0] <= first]
+        after = [k for k in self.marks if k[0] > last]
+        return (before[-1], after[0]) if before and after else (None, None)
+
+    def missed(self, first, last):
+        a, b = self.around(first, last)
+        return None if a is None else b[2] - a[2]
+
+    def served(self, first, last, rate_hz):
+        """(HEADINGs published, ticks served) between the marks around [first, last]."""
+        a, b = self.around(first, last)
+        if a is None:
+            return None, None
+        return b[0] - a[0], rate_hz * (b[1] - a[1]) - (b[2] - a[2])
+
+
 def cmd_fault(a):
     """A bus fault of --duration-s seconds injected mid-run. The first heading flagged
     "sensor" marks the fault's start (the next poll after it; the stream runs at --rate-hz).
@@ -242,7 +278,23 @@ def cmd_fault(a):
     if wrong:
         fail(f"{a.file}: {len(wrong)} headings during the fault are valid or lack 'sensor' "
              f"(first at {wrong[0]['t'] - t_fail:.3f} s into it: {wrong[0]['reject']})")
-    if len(during) < 0.5 * a.duration_s * a.rate_hz:
+    book = TickBook(a.file)
+    if book.marks:
+        # Keep publishing: a HEADING for every tick the loop served around the fault, +-1 tick
+        # at each status mark and one poll without new data (a loaded machine's missed ticks
+        # are counted by the daemon and excused; a silent daemon serves ticks and publishes
+        # nothing). The ASan build once got 21 of 60 on a machine running two other builds.
+        published, served = book.served(first_bad, first_bad + max(len(during), 1) - 1, a.rate_hz)
+        if published is None:
+            fail(f"{a.file}: no STATUS marks around the fault (capture with tests/e2e/watch_status.py)")
+        else:
+            missed = book.missed(first_bad, first_bad + max(len(during), 1) - 1)
+            print(f"{a.file}: around the fault the daemon served {served:.0f} ticks ({missed} more it "
+                  f"counted as missed) and published {published} headings (at least {served - 3:.0f})")
+            if published < served - 3:
+                fail(f"{a.file}: {published} headings for {served:.0f} ticks served around the fault: the "
+                     "daemon must keep publishing (invalid) headings while the sensor is gone")
+    elif len(during) < 0.5 * a.duration_s * a.rate_hz:
         fail(f"{a.file}: only {len(during)} headings during the fault: the daemon must keep "
              "publishing (invalid) headings while the sensor is gone")
     if after is None:
@@ -257,6 +309,34 @@ def cmd_fault(a):
         sigma = heading_sigma_deg(a.noise_ut, a.horizontal_ut)
         errs = [wrap180(m["heading_mag"] - a.truth) for m in msgs if m["t"] >= after["t"] and m["valid"]]
         check_noise_stats(a.file + " after recovery", errs, sigma, 0.1, 20)
+
+
+def cmd_steps(a):
+    """A recovery that is not silent: at least --min-flagged HEADINGs invalid with "sensor",
+    and no step between HEADINGs over --max-step-s once the ticks the daemon counted as
+    missed across it (status marks around it, TickBook) are taken off: a loaded machine's
+    lost ticks are excused, ticks served without a HEADING are not."""
+    msgs = read_jsonl(a.file, "HEADING")
+    book = TickBook(a.file)
+    if len(msgs) < 2 or not book.marks:
+        fail(f"{a.file}: {len(msgs)} headings, {len(book.marks)} status marks")
+        return
+    worst = (0.0, 0.0, 0)
+    for j in range(len(msgs) - 1):
+        step = msgs[j + 1]["t"] - msgs[j]["t"]
+        missed = book.missed(j, j + 1)
+        excused = step - (missed or 0) / a.rate_hz
+        if excused > worst[0]:
+            worst = (excused, step, missed or 0)
+    flagged = sum(1 for m in msgs if "sensor" in m["reject"] and not m["valid"])
+    print(f"{a.file}: {len(msgs)} headings, {flagged} flagged 'sensor'; largest step {1000 * worst[1]:.0f} ms "
+          f"with {worst[2]} ticks counted missed across it: {1000 * worst[0]:.0f} ms (bound "
+          f"{1000 * a.max_step_s:.0f} ms)")
+    if worst[0] > a.max_step_s:
+        fail(f"{a.file}: a step of {1000 * worst[1]:.0f} ms between headings ({1000 * worst[0]:.0f} ms not "
+             "explained by missed ticks): the outputs went silent")
+    if flagged < a.min_flagged:
+        fail(f"{a.file}: only {flagged} headings flagged 'sensor'")
 
 
 def cmd_gap(a):
@@ -311,6 +391,12 @@ def main():
     fa.add_argument("--horizontal-ut", type=float, default=20.0)
     fa.add_argument("file")
     fa.set_defaults(fn=cmd_fault)
+    sp = sub.add_parser("steps")
+    sp.add_argument("--rate-hz", type=float, required=True)
+    sp.add_argument("--max-step-s", type=float, required=True)
+    sp.add_argument("--min-flagged", type=int, default=5)
+    sp.add_argument("file")
+    sp.set_defaults(fn=cmd_steps)
     g = sub.add_parser("gap")
     g.add_argument("--min-s", type=float, required=True)
     g.add_argument("--max-s", type=float, required=True)
