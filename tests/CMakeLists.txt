@@ -41,6 +41,13 @@ foreach(test_script ${HEADINGD_SHELL_TESTS})
   set_tests_properties(${test_name} PROPERTIES TIMEOUT 600
     ENVIRONMENT "HEADINGD_BIN=$<TARGET_FILE:headingd>;HEADINGD_SOURCE_DIR=${CMAKE_SOURCE_DIR};HEADINGD_BINARY_DIR=${CMAKE_BINARY_DIR};HEADINGD_SHARED_DIR=${HEADINGD_SHARED_DIR}")
 endforeach()
+# The ctest timeouts catch a hang, not slowness: every test bounds its own waits. 600 s is
+# over 4 x the longest shell test but test_recalibration's 229 s (quiet 2-core machine): it is
+# CPU-bound, and with CI's ctest -j2 beside other sessions' work the machine runs 2-3 x slower,
+# which would bring it near 600 s.
+if(TEST test_recalibration)
+  set_tests_properties(test_recalibration PROPERTIES TIMEOUT 1200)
+endif()
 
 # The layer rules (src/CMakeLists.txt): every #include and every call between the layers'
 # libraries, with a self-test on planted violations.
