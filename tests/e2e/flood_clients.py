@@ -15,7 +15,8 @@ daemon_wait_s, the time its loop thread was runnable but waiting for a CPU
 (/proc/PID/schedstat, second field, ns), and from a status request on a connection of its
 the watcher's connection, sent just before and just after the flood: samples (gates.samples growth) and ticks_missed
 (sample_ticks_missed growth: timer expirations the loop read late, counted by the daemon)
-and between_status, the HEADINGs the watcher got between those two STATUS replies.
+and between_status, the HEADINGs the watcher got between those two STATUS replies;
+max_gap_less_wait_ms, the largest utime step less the daemon's wait for a CPU around it.
 Bounded: gives up after 60 s."""
 import json
 import selectors
@@ -40,7 +41,7 @@ watcher = connect()
 watcher.sendall(b'{"cmd":"watch"}\n')
 sel.register(watcher, selectors.EVENT_READ, "w")
 wbuf = b""
-headings = []  # (receive time, utime)
+headings = []  # (receive time, utime, the daemon's CPU wait so far when it was read)
 flood = []
 counts = []  # (gates.samples, sample_ticks_missed, HEADINGs before it) per STATUS on the watcher
 burst = b'{"cmd":"status"}\n' * n_req
@@ -87,10 +88,11 @@ while time.monotonic() < deadline:
                 sys.exit(1)
             lines, wbuf = take_lines(wbuf, chunk)
             t = time.monotonic()
+            w = runqueue_wait_s() if daemon_pid else 0.0
             for line in lines:
                 obj = json.loads(line)
                 if obj.get("class") == "HEADING":
-                    headings.append((t, obj["utime"]))
+                    headings.append((t, obj["utime"], w))
                 elif obj.get("class") == "STATUS":
                     counts.append((obj["gates"]["samples"], obj["sample_ticks_missed"], len(headings)))
             continue
@@ -134,11 +136,17 @@ while daemon_pid and len(counts) < 2 and time.monotonic() < deadline:
         for line in lines:
             obj = json.loads(line)
             if obj.get("class") == "HEADING":
-                headings.append((time.monotonic(), obj["utime"]))
+                headings.append((time.monotonic(), obj["utime"], 0.0))
             elif obj.get("class") == "STATUS":
                 counts.append((obj["gates"]["samples"], obj["sample_ticks_missed"], len(headings)))
-during = [u for t, u in headings if flood_start <= t <= flood_end]
+inside = [h for h in headings if flood_start <= h[0] <= flood_end]
+during = [u for _, u, _ in inside]
 gaps = [b - a for a, b in zip(during, during[1:])]
+# Each step less the daemon's wait for a CPU around it: read when the headings two before
+# to two after arrived (the watcher reads in batches, so one read time may stand for
+# several headings).
+excused = [gaps[j] / 1e6 - (inside[min(j + 3, len(inside) - 1)][2] - inside[max(j - 2, 0)][2])
+           for j in range(len(gaps))]
 span = flood_end - flood_start
 expected = rate * span
 extra = {}
@@ -146,7 +154,8 @@ if daemon_pid:
     if len(counts) < 2:
         print(json.dumps({"error": "no STATUS reply on the watcher"}))
         sys.exit(1)
-    extra = {"daemon_wait_s": round(wait_end - wait_start, 4), "samples": counts[1][0] - counts[0][0],
+    extra = {"daemon_wait_s": round(wait_end - wait_start, 4),
+             "max_gap_less_wait_ms": round(max(excused) * 1000.0, 1) if excused else None, "samples": counts[1][0] - counts[0][0],
              "ticks_missed": counts[1][1] - counts[0][1],
              "between_status": counts[1][2] - counts[0][2]}
 print(json.dumps(dict({

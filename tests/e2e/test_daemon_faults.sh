@@ -29,13 +29,28 @@ for fault in absent nack eio reset; do
 	echo "== fault = $fault from ${START} s for ${DUR} s"
 	e2e_write_config "$E2E_WORK/$fault.conf" $RATE sim.motion=static sim.heading_deg=77 sim.fault=$fault \
 		sim.fault_start_s=$START sim.fault_duration_s=$DUR
-	e2e_start "$E2E_WORK/$fault.conf" 3.6 --lcm-url memq://
-	# headings with STATUS marks every 0.1 s: the daemon's own tick accounting in the stream
-	timeout 10 python3 "$E2E_SRC/tests/e2e/watch_status.py" "$E2E_SOCK" 10 >"$E2E_WORK/$fault.jsonl" 2>/dev/null &
+	# headings with STATUS marks every 0.1 s: the daemon's own tick accounting in the stream.
+	# Started first and connecting when the socket appears: the fault begins 1 s after it.
+	rm -f "$E2E_SOCK"
+	timeout 15 python3 "$E2E_SRC/tests/e2e/watch_status.py" "$E2E_SOCK" 14 >"$E2E_WORK/$fault.jsonl" 2>/dev/null &
 	wpid=$!
-	sleep 1.6 # inside the fault (1.0 .. 2.2 s of the simulator's time, which starts with the socket)
-	e2e_status >"$E2E_WORK/$fault.during.json"
+	e2e_start "$E2E_WORK/$fault.conf" 3.6 --lcm-url memq://
 	wait $wpid || true # ends when the daemon stops
+	# The status "during the fault": of the capture's STATUS marks, the middle one between the
+	# first heading flagged "sensor" and the next valid heading (a fixed sleep into the fault
+	# lands outside it when the machine is loaded); for the reset, whose cause is found at
+	# the end of the outage and kept, the last one.
+	python3 - "$E2E_WORK/$fault.jsonl" "$fault" >"$E2E_WORK/$fault.during.json" <<'PY' ||
+import json, sys
+lines = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
+first = next(i for i, m in enumerate(lines) if m.get("class") == "HEADING" and "sensor" in m["reject"])
+back = next((i for i, m in enumerate(lines) if i > first and m.get("class") == "HEADING" and m["valid"]), len(lines))
+marks = [m for m in lines[first:back] if m.get("class") == "STATUS"]
+if sys.argv[2] == "reset":
+    marks = [m for m in lines[first:] if m.get("class") == "STATUS"][-1:]
+print(json.dumps(marks[len(marks) // 2]))
+PY
+		fail "$fault: no STATUS in the capture during the fault"
 	e2e_wait_exit 5 || fail "the daemon did not stop after --seconds"
 	[ "$daemon_status" = 0 ] || fail "daemon exit status $daemon_status"
 	e2e_status_of() { python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])' "$E2E_WORK/$fault.during.json" "$1"; }

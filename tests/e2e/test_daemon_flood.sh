@@ -4,16 +4,19 @@
 # {"cmd":"status"} in one write, read the 100 replies and do it again (for 3 s) share one
 # loopback Unix socket (tests/e2e/flood_clients.py). During the flood the watcher must get
 # every sample the daemon took (the HEADINGs between two STATUS replies on its connection,
-# one before and one after the flood = the growth of gates.samples between them), with no step over 100 ms in the headings'
-# utime, and every request must be answered (throttled, not dropped). Starvation: at most 5 %
-# of 50 Hz x the flood's span may be missing, plus the ticks the daemon could not serve
-# because the scheduler did not run it: 50 Hz x the time its loop thread waited runnable
-# for a CPU (/proc/PID/schedstat, measured over the flood by flood_clients.py). On a quiet
+# one before and one after the flood = the growth of gates.samples between them), with no
+# step over 100 ms in the headings' utime less the daemon's wait for a CPU read around it
+# (an ASan run on a loaded machine showed 126 ms with the daemon runnable 54 % of the
+# flood), and every request must be answered (throttled, not dropped). Starvation: at most
+# 5 % of 50 Hz x the flood's span may be missing, plus the ticks the daemon could not serve
+# because the scheduler did not run it: 50 Hz x the time its loop thread waited runnable for
+# a CPU (/proc/PID/schedstat, measured over the flood by flood_clients.py). On a quiet
 # machine that wait is ~0 and the bound is the old 95 %; a loop busy serving requests is on
-# the CPU, not waiting, so its lost ticks are not excused (the mutation of
-# SERVER_REQUESTS_PER_TURN 4 -> 100000 fails the check). A loaded 2-core machine (CI's two
-# ctest -j2 plus other stages) showed 157 of 173 (0.905) with the daemon waiting ~0.8 s of
-# 3 s. Bounded: 3 s of flood (about 10^5 requests on this machine), 60 s at most.
+# the CPU, not waiting, so its lost ticks are not excused (mutation: 0.1 ms per status
+# reply with SERVER_REQUESTS_PER_TURN 4 -> 100000 gets 12 of 165 headings and fails; the
+# same cost with the bound of 4 passes). A loaded 2-core machine (CI's ctest -j2 beside
+# other work) showed 157 of 173 (0.905) with the daemon waiting ~0.8 s of 3 s. Bounded: 3 s
+# of flood (about 10^5 requests on this machine), 60 s at most.
 # shellcheck source=e2e/lib.sh
 . "$(dirname "$0")/lib.sh"
 
@@ -34,7 +37,9 @@ missing = r["expected"] - r["received"]
 print(f"flood: {r['received']} headings of {r['expected']} ({missing:.1f} missing, allowed {allowed:.1f} = "
       f"5 % + {excused:.1f} for {r['daemon_wait_s']:.3f} s waiting for a CPU); the daemon took "
       f"{r['samples']} samples ({r['between_status']} HEADINGs to the watcher meanwhile) and counted {r['ticks_missed']} ticks missed")
-ok = missing <= allowed and r["max_gap_ms"] is not None and r["max_gap_ms"] <= 100.0
+print(f"flood: largest step {r['max_gap_ms']} ms, {r['max_gap_less_wait_ms']} ms less the daemon's wait "
+      "for a CPU around it (bound 100 ms)")
+ok = missing <= allowed and r["max_gap_less_wait_ms"] is not None and r["max_gap_less_wait_ms"] <= 100.0
 # the watcher got every sample the daemon took between its two STATUS replies, exactly
 ok = ok and r["between_status"] == r["samples"]
 ok = ok and r["replies"] == r["replies_expected"]

@@ -7,9 +7,10 @@
 #     match against a reference client whose own completeness is checked against the
 #     daemon's sample counter), t strictly increasing, no step over 0.25 s;
 #   - the rate, from the daemon's own accounting between ref0's first and last STATUS:
-#     samples + the timer ticks it counted as missed = 200 Hz x its uptime within 2 % (the
-#     timer runs at the configured rate; the rest are the two replies' place within a tick
-#     and ticks that found no new data, -0.18 % on a loaded machine), and the samples at least 200 Hz x (span - W) - 5 % (the old
+#     samples + the timer ticks it counted as missed at most 200 Hz x its uptime + 1 % (no
+#     timer faster than configured; fewer are ticks that found no new data, which late
+#     ticks bunched on a loaded machine make: -0.18 % in release, -4.1 % under ASan), and
+#     the samples at least 200 Hz x (span - W) - 5 % (the old
 #     5 % bound), where W is the time its loop thread waited runnable for a CPU
 #     (/proc/PID/schedstat, measured by soak_clients.py): a tick that passes while the
 #     scheduler does not run the daemon is the machine's, not the daemon's. A loop blocked
@@ -146,12 +147,12 @@ rate = float(sys.argv[2])
 span, samples, missed, wait = s["status_span_s"], s["status_samples"], s["status_ticks_missed"], s["daemon_wait_s"]
 ticks = rate * span
 floor = rate * (span - wait) * 0.95
-print("samples + ticks missed %d of %.0f (%+.2f %%, bound 2 %%); samples %d, at least %.0f "
+print("samples + ticks missed %d of %.0f (%+.2f %%, at most +1 %%); samples %d, at least %.0f "
       "(200 Hz x (%.1f s - %.2f s waiting for a CPU) - 5 %%)" % (
           samples + missed, ticks, 100 * (samples + missed - ticks) / ticks, samples, floor, span, wait))
 if wait > 0.5 * span:
     print("FAIL: the daemon waited for a CPU %.1f s of %.1f s: too loaded a machine to judge its rate" % (wait, span))
-ok = wait <= 0.5 * span and span > 0.5 * float(sys.argv[3]) and abs(samples + missed - ticks) <= 0.02 * ticks
+ok = wait <= 0.5 * span and span > 0.5 * float(sys.argv[3]) and samples + missed <= 1.01 * ticks
 ok = ok and floor <= samples <= 1.01 * ticks and s["reference_max_gap_s"] < 0.25
 st = s.get("last_status") or {}
 ok = ok and st.get("clients_refused") == 0 and st.get("sensor_errors") == 0
