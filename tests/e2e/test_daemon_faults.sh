@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # test_daemon_faults: bus faults injected mid-run by the simulator ([sim] fault,
-# fault_start_s = 1, fault_duration_s = 1.2) and recovered by the daemon by itself:
+# fault_start_s = 2, fault_duration_s = 1.2; 2 s, not 1: under heavy load the watcher's
+# Python start-up took over 1 s, and the stream must begin before the fault) and recovered by the daemon by itself:
 #  absent (-ENXIO), nack (-EREMOTEIO), eio (-EIO): every heading during the fault is invalid
 #   with reject "sensor" and the daemon keeps publishing them (a heading for every tick it
 #   served: STATUS marks in the capture, tests/e2e/watch_status.py, give its own count of
@@ -18,7 +19,7 @@
 . "$(dirname "$0")/lib.sh"
 
 RATE=50
-START=1
+START=2
 DUR=1.2
 declare -A cause=(
 	[absent]="no device acknowledged"
@@ -30,11 +31,11 @@ for fault in absent nack eio reset; do
 	e2e_write_config "$E2E_WORK/$fault.conf" $RATE sim.motion=static sim.heading_deg=77 sim.fault=$fault \
 		sim.fault_start_s=$START sim.fault_duration_s=$DUR
 	# headings with STATUS marks every 0.1 s: the daemon's own tick accounting in the stream.
-	# Started first and connecting when the socket appears: the fault begins 1 s after it.
+	# Started first and connecting when the socket appears: the fault begins 2 s after it.
 	rm -f "$E2E_SOCK"
 	timeout 15 python3 "$E2E_SRC/tests/e2e/watch_status.py" "$E2E_SOCK" 14 >"$E2E_WORK/$fault.jsonl" 2>/dev/null &
 	wpid=$!
-	e2e_start "$E2E_WORK/$fault.conf" 3.6 --lcm-url memq://
+	e2e_start "$E2E_WORK/$fault.conf" 4.6 --lcm-url memq://
 	wait $wpid || true # ends when the daemon stops
 	# The status "during the fault": of the capture's STATUS marks, the middle one between the
 	# first heading flagged "sensor" and the next valid heading (a fixed sleep into the fault

@@ -76,6 +76,8 @@ class Client:
         #                                uptime_s, daemon's CPU wait s or None)
         self.headings = 0
         self.connected_at = None
+        self.read_wait = None
+        self.waits = []          # ref0's first session: the daemon's CPU wait when each HEADING was read
 
     # --- connection ---
     def connect(self):
@@ -140,6 +142,8 @@ class Client:
         self.buf += data
         lines = self.buf.split(b"\n")
         self.buf = lines.pop()
+        # ref0: the daemon's wait for a CPU so far, once per read, for each HEADING in it
+        self.read_wait = self.soak.daemon_wait_s() if self.name == "ref0" else None
         for line in lines:
             self.on_line(line)
 
@@ -167,6 +171,8 @@ class Client:
                 return
             if self.cur is not None:
                 self.cur.append(t)
+                if self.read_wait is not None and len(self.sessions) == 1:
+                    self.waits.append(self.read_wait)
             self.headings += 1
         elif cls == "ERROR":
             self.errors_got += 1
@@ -423,6 +429,13 @@ class Soak:
                 self.fail("ref0: t not increasing at %d: %r then %r" % (i, ref[i - 1], ref[i]))
                 break
         max_gap = max((ref[i] - ref[i - 1] for i in range(1, len(ref))), default=0.0)
+        # Each step less the daemon's wait for a CPU around it (read when the HEADINGs two
+        # before to two after arrived: one read may carry several).
+        waits = self.clients[0].waits
+        gap_less_wait = None
+        if self.pid and len(waits) == len(ref):
+            gap_less_wait = max((ref[i] - ref[i - 1] - (waits[min(i + 2, len(ref) - 1)] - waits[max(i - 3, 0)])
+                                 for i in range(1, len(ref))), default=0.0)
         index = {t: i for i, t in enumerate(ref)}
         # ref0's completeness against the daemon's own sample counter.
         marks = self.clients[0].status_marks
@@ -470,6 +483,7 @@ class Soak:
             "reference_span_s": (ref[-1] - ref[0]) if ref else 0.0,
             "reference_rate_hz": (len(ref) - 1) / (ref[-1] - ref[0]) if len(ref) > 1 else 0.0,
             "reference_max_gap_s": max_gap,
+            "reference_max_gap_less_wait_s": gap_less_wait,
             "status_marks": len(marks),
             # the daemon's own accounting between ref0's first and last STATUS
             "status_span_s": marks[-1][3] - marks[0][3] if len(marks) > 1 else 0.0,
