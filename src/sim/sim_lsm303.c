@@ -254,7 +254,9 @@ static void dev_note_output_read(struct sim_lsm303 *sim, struct sim_dev *d, int 
 {
 	uint8_t status_reg;
 
-	if (d->have_sample) {
+	/* The truth changes only at a latch, which clears read_mask: the first output read
+	 * since then takes it, the others would copy the same bytes again. */
+	if (d->have_sample && d->read_mask == 0) {
 		d->truth_read = d->truth;
 		d->have_read = true;
 	}
