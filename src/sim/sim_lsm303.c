@@ -40,6 +40,7 @@ struct sim_dev {
 
 struct sim_lsm303 {
 	struct sim_params p;
+	struct sim_world_model world; /* of p */
 	enum sim_clock clock;
 	struct timespec start;
 	double t_virtual_s;
@@ -170,7 +171,7 @@ static bool dev_data_ready(const struct sim_lsm303 *sim, const struct sim_dev *d
 static void dev_latch(struct sim_lsm303 *sim, struct sim_dev *d, double t_sample_s, bool overrun)
 {
 	/* Only this chip's quantities: the other chip samples at its own instants. */
-	sim_world_parts_at(&sim->p, t_sample_s, d->is_mag ? SIM_WORLD_MAG : SIM_WORLD_ACCEL, &d->truth);
+	sim_world_model_parts_at(&sim->world, t_sample_s, d->is_mag ? SIM_WORLD_MAG : SIM_WORLD_ACCEL, &d->truth);
 	d->have_sample = true;
 	d->read_mask = 0;
 	if (!d->is_mag)
@@ -411,6 +412,7 @@ struct sim_lsm303 *sim_lsm303_create(const struct sim_params *params, enum sim_c
 	if (!sim)
 		return NULL;
 	sim->p = *params;
+	sim_world_model_init(&sim->world, &sim->p);
 	sim->clock = clock;
 	sim_fault_schedule_init(&sim->faults, params);
 	clock_gettime(CLOCK_MONOTONIC, &sim->start);
@@ -455,7 +457,7 @@ void sim_lsm303_truth_of(const struct sim_lsm303 *sim, uint8_t addr, struct sim_
 	if (d && d->have_sample)
 		*out = d->truth;
 	else
-		sim_world_at(&sim->p, now_s(sim), out);
+		sim_world_model_parts_at(&sim->world, now_s(sim), SIM_WORLD_ALL, out);
 }
 
 void sim_lsm303_truth_read(const struct sim_lsm303 *sim, uint8_t addr, struct sim_world_state *out)
@@ -513,6 +515,7 @@ void sim_lsm303_set_params(struct sim_lsm303 *sim, const struct sim_params *para
 	sim->p = *params;
 	/* The register maps belong to the part that was created. */
 	sim->p.part = part;
+	sim_world_model_init(&sim->world, &sim->p);
 	/* A brown-out scheduled in the past is not replayed (the transfer count and the
 	 * schedule's origin carry over). */
 	sim_fault_schedule_set_params(&sim->faults, &sim->p, t);

@@ -18,7 +18,7 @@ struct harmonic {
 };
 
 /* DRIVE: heading rate in deg/s as a sum of slow turns (amplitudes sum to 31 deg/s). */
-static const struct harmonic drive_turn_dps[] = {
+static const struct harmonic drive_turn_dps[SIM_MOTION_DRIVE_TURNS] = {
 	{ 18.0, 0.013, 0.3 },
 	{ 9.0, 0.041, 1.7 },
 	{ 4.0, 0.113, 4.1 },
@@ -48,17 +48,23 @@ static double harmonic_sum(const struct harmonic *h, double t_s)
 }
 
 /* Integral from 0 to t of harmonic_sum (closed form, so the heading is exact at any t
- * without integrating step by step). */
-static double harmonic_integral(const struct harmonic *h, double t_s)
+ * without integrating step by step); cos_phase[i] = cos(h[i].phase_rad). */
+static double harmonic_integral(const struct harmonic *h, const double *cos_phase, double t_s)
 {
 	double s = 0.0;
 
 	for (int i = 0; i < N_HARMONICS; i++) {
 		double w = 2.0 * M_PI * h[i].freq_hz;
 
-		s += h[i].amplitude / w * (cos(h[i].phase_rad) - cos(w * t_s + h[i].phase_rad));
+		s += h[i].amplitude / w * (cos_phase[i] - cos(w * t_s + h[i].phase_rad));
 	}
 	return s;
+}
+
+void sim_motion_prepare(struct sim_trajectory *p)
+{
+	for (int i = 0; i < SIM_MOTION_DRIVE_TURNS; i++)
+		p->drive_turn_cos_phase[i] = cos(drive_turn_dps[i].phase_rad);
 }
 
 static void rot_z(double a_rad, double m[3][3])
@@ -126,7 +132,7 @@ void sim_motion_pose_at(const struct sim_trajectory *p, double t_s, struct sim_p
 	case SIM_MOTION_DRIVE: {
 		double tilt = p->drive_tilt_deg * RAD_PER_DEG;
 		double t = p->drive_time_scale * t_s;
-		double heading = h0 + harmonic_integral(drive_turn_dps, t) * RAD_PER_DEG;
+		double heading = h0 + harmonic_integral(drive_turn_dps, p->drive_turn_cos_phase, t) * RAD_PER_DEG;
 
 		pose_from_euler(heading, tilt * harmonic_sum(drive_pitch, t), tilt * harmonic_sum(drive_roll, t),
 				out);

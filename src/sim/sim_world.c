@@ -78,22 +78,43 @@ void sim_world_trajectory(const struct sim_params *p, struct sim_trajectory *out
 	out->tumble_rate_dps = p->tumble_rate_dps;
 	out->drive_tilt_deg = p->drive_tilt_deg;
 	out->drive_time_scale = p->drive_time_scale;
+	sim_motion_prepare(out);
 }
 
-void sim_world_parts_at(const struct sim_params *p, double t_s, unsigned parts, struct sim_world_state *out)
+void sim_world_model_init(struct sim_world_model *m, const struct sim_params *p)
+{
+	m->p = p;
+	sim_world_trajectory(p, &m->trajectory);
+	m->declination_deg = atan2(p->earth_field_ned_ut[1], p->earth_field_ned_ut[0]) * DEG_PER_RAD;
+	mat3_from_euler_zyx(p->misalignment_deg[0] * RAD_PER_DEG, p->misalignment_deg[1] * RAD_PER_DEG,
+			    p->misalignment_deg[2] * RAD_PER_DEG, m->misalignment);
+}
+
+/* clean + a manoeuvre term + a vibration term, as the world adds them. Without either
+ * (both amplitudes 0, the default) the terms are zeros and the sum is clean itself, except
+ * for a clean value of zero, where the zeros' signs decide the sign of the result. */
+static double accel_axis(double clean, double linear_amp, double linear_sin_arg, double vib_amp,
+			 double vib_sin_arg)
+{
+	if (linear_amp == 0.0 && vib_amp == 0.0 && clean != 0.0)
+		return clean;
+	return clean + linear_amp * sin(linear_sin_arg) + vib_amp * sin(vib_sin_arg);
+}
+
+void sim_world_model_parts_at(const struct sim_world_model *m, double t_s, unsigned parts,
+			      struct sim_world_state *out)
 {
 	static const double gravity_ned[3] = { 0.0, 0.0, -STANDARD_GRAVITY_MPS2 };
-	struct sim_trajectory trajectory;
+	const struct sim_params *p = m->p;
 	struct sim_pose pose;
-	double v[3], mis[3][3], m_mis[3];
+	double v[3], m_mis[3];
 	uint64_t tick = noise_tick(t_s);
 
 	memset(out, 0, sizeof(*out));
 	out->t_s = t_s;
-	sim_world_trajectory(p, &trajectory);
-	sim_motion_pose_at(&trajectory, t_s, &pose);
+	sim_motion_pose_at(&m->trajectory, t_s, &pose);
 
-	out->declination_deg = atan2(p->earth_field_ned_ut[1], p->earth_field_ned_ut[0]) * DEG_PER_RAD;
+	out->declination_deg = m->declination_deg;
 	out->geo_heading_deg = angle_wrap_360_deg(pose.heading_rad * DEG_PER_RAD);
 	out->heading_deg = angle_wrap_360_deg(out->geo_heading_deg - out->declination_deg);
 	out->pitch_deg = pose.pitch_rad * DEG_PER_RAD;
@@ -107,11 +128,13 @@ void sim_world_parts_at(const struct sim_params *p, double t_s, unsigned parts, 
 
 		mat3_mul_vec_transposed(pose.r_ned_from_frd, gravity_ned, v);
 		frd_to_flu(v, out->accel_clean_mps2);
-		out->accel_mps2[0] = out->accel_clean_mps2[0] + p->linear_accel_mps2 * sin(w_lin) +
-				     0.3 * p->vibration_mps2 * sin(w_vib);
-		out->accel_mps2[1] = out->accel_clean_mps2[1] + 0.4 * p->linear_accel_mps2 * sin(0.7 * w_lin + 1.0) +
-				     0.3 * p->vibration_mps2 * sin(w_vib + 1.3);
-		out->accel_mps2[2] = out->accel_clean_mps2[2] + p->vibration_mps2 * sin(w_vib + 2.1);
+		out->accel_mps2[0] = accel_axis(out->accel_clean_mps2[0], p->linear_accel_mps2, w_lin,
+						0.3 * p->vibration_mps2, w_vib);
+		out->accel_mps2[1] = accel_axis(out->accel_clean_mps2[1], 0.4 * p->linear_accel_mps2,
+						0.7 * w_lin + 1.0, 0.3 * p->vibration_mps2, w_vib + 1.3);
+		out->accel_mps2[2] = out->accel_clean_mps2[2];
+		if (p->vibration_mps2 != 0.0 || out->accel_mps2[2] == 0.0)
+			out->accel_mps2[2] += p->vibration_mps2 * sin(w_vib + 2.1);
 		for (int i = 0; i < 3; i++)
 			out->accel_mps2[i] += p->accel_noise_mps2 *
 					      sim_noise_gaussian(p->seed, tick, (uint32_t)(NOISE_ACCEL_X + i));
@@ -122,9 +145,7 @@ void sim_world_parts_at(const struct sim_params *p, double t_s, unsigned parts, 
 	if (parts & SIM_WORLD_MAG) {
 		mat3_mul_vec_transposed(pose.r_ned_from_frd, p->earth_field_ned_ut, v);
 		frd_to_flu(v, out->mag_clean_ut);
-		mat3_from_euler_zyx(p->misalignment_deg[0] * RAD_PER_DEG, p->misalignment_deg[1] * RAD_PER_DEG,
-				    p->misalignment_deg[2] * RAD_PER_DEG, mis);
-		mat3_mul_vec(mis, out->mag_clean_ut, m_mis);
+		mat3_mul_vec(m->misalignment, out->mag_clean_ut, m_mis);
 		mat3_mul_vec(p->soft_iron, m_mis, out->mag_ut);
 		vec3_add(out->mag_ut, p->hard_iron_ut, out->mag_ut);
 		if (t_s >= p->hard_iron_step_at_s)
@@ -139,6 +160,14 @@ void sim_world_parts_at(const struct sim_params *p, double t_s, unsigned parts, 
 
 	/* Temperature: ambient plus a little sensor noise (0.05 C). */
 	out->temperature_c = p->temperature_c + 0.05 * sim_noise_gaussian(p->seed, tick, NOISE_TEMPERATURE);
+}
+
+void sim_world_parts_at(const struct sim_params *p, double t_s, unsigned parts, struct sim_world_state *out)
+{
+	struct sim_world_model m;
+
+	sim_world_model_init(&m, p);
+	sim_world_model_parts_at(&m, t_s, parts, out);
 }
 
 void sim_world_at(const struct sim_params *p, double t_s, struct sim_world_state *out)

@@ -24,6 +24,9 @@ enum sim_motion {
 	SIM_MOTION_DRIVE,   /* ground robot: wandering heading, small tilts (<= drive_tilt_deg) */
 };
 
+/* DRIVE's heading rate is a sum of this many slow turns. */
+#define SIM_MOTION_DRIVE_TURNS 3
+
 /* What a trajectory needs of the world's parameters (sim_world_trajectory fills it). */
 struct sim_trajectory {
 	enum sim_motion motion;
@@ -32,6 +35,9 @@ struct sim_trajectory {
 	double tumble_rate_dps;                  /* TUMBLE: rate of the fast roll */
 	double drive_tilt_deg;                   /* DRIVE: max tilt */
 	double drive_time_scale;                 /* DRIVE: how much faster than the default path */
+	/* Worked out by sim_motion_prepare (sim_world_trajectory calls it), not set by hand:
+	 * the cosines of the DRIVE heading harmonics' phases, the same at every t. */
+	double drive_turn_cos_phase[SIM_MOTION_DRIVE_TURNS];
 };
 
 struct sim_pose {
@@ -40,6 +46,9 @@ struct sim_pose {
 	 * world's (geographic) north in (-pi, pi], pitch in [-pi/2, pi/2], roll in (-pi, pi]. */
 	double heading_rad, pitch_rad, roll_rad;
 };
+
+/* Fill in what p's motion computes once (drive_turn_cos_phase) from its other members. */
+void sim_motion_prepare(struct sim_trajectory *p);
 
 void sim_motion_pose_at(const struct sim_trajectory *p, double t_s, struct sim_pose *out);
 

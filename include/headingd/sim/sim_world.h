@@ -151,6 +151,22 @@ enum sim_world_part {
  * noise draws and leaves out the other chip's trigonometry. */
 void sim_world_parts_at(const struct sim_params *p, double t_s, unsigned parts, struct sim_world_state *out);
 
+/* The params with what does not change over time worked out once: the trajectory, the
+ * declination of the Earth field and the mag-to-accel misalignment rotation. A simulator
+ * that evaluates the world at every conversion keeps one (sim_lsm303 does) instead of
+ * repeating that trigonometry per sample; the states are bit for bit those of
+ * sim_world_parts_at. p must outlive the model; after p changes, init it again. */
+struct sim_world_model {
+	const struct sim_params *p;
+	struct sim_trajectory trajectory;
+	double declination_deg;
+	double misalignment[3][3];
+};
+
+void sim_world_model_init(struct sim_world_model *m, const struct sim_params *p);
+void sim_world_model_parts_at(const struct sim_world_model *m, double t_s, unsigned parts,
+			      struct sim_world_state *out);
+
 /* Active bus fault at t (SIM_FAULT_NONE when outside the scheduled window). Times are
  * those of the schedule: fault_after_transfers is sim_lsm303's business and ignored here. */
 enum sim_fault sim_world_fault_at(const struct sim_params *p, double t_s);
