@@ -156,6 +156,16 @@ void lcm_publisher_raw_fill(struct _headingd_raw_sample_t *msg, const struct sam
 	msg->saturated = (int32_t)s->saturated;
 }
 
+/* Both messages are fixed-size, about 100 bytes: encoded on the stack and handed to
+ * lcm_publish, where the generated *_publish allocates and frees a buffer per message. */
+#define MESSAGE_BYTES_MAX 256
+
+/* lcm_publish of what encode returned (its size, or < 0 when it failed). */
+static int publish_encoded(void *lcm, const char *channel, const uint8_t *buf, int encoded)
+{
+	return encoded < 0 ? encoded : lcm_publish((lcm_t *)lcm, channel, buf, (unsigned)encoded);
+}
+
 static int publish_result(struct lcm_publisher *pub, int rc, unsigned long *ok_counter)
 {
 	if (rc == 0) {
@@ -175,8 +185,13 @@ int lcm_publisher_publish_heading(struct lcm_publisher *pub, const struct headin
 		return -ENOTCONN;
 	}
 	headingd_heading_t msg;
+	uint8_t buf[MESSAGE_BYTES_MAX];
 	lcm_publisher_heading_fill(&msg, out, utime_us);
-	int rc = headingd_heading_t_publish((lcm_t *)pub->lcm, pub->config.channel, &msg);
+	int size = headingd_heading_t_encoded_size(&msg);
+	int rc = size <= (int)sizeof(buf)
+			 ? publish_encoded(pub->lcm, pub->config.channel, buf,
+					   headingd_heading_t_encode(buf, 0, size, &msg))
+			 : headingd_heading_t_publish((lcm_t *)pub->lcm, pub->config.channel, &msg);
 	return publish_result(pub, rc, &pub->counters.published);
 }
 
@@ -189,7 +204,12 @@ int lcm_publisher_publish_raw(struct lcm_publisher *pub, const struct sample *s,
 		return -ENOTCONN;
 	}
 	headingd_raw_sample_t msg;
+	uint8_t buf[MESSAGE_BYTES_MAX];
 	lcm_publisher_raw_fill(&msg, s, utime_us);
-	int rc = headingd_raw_sample_t_publish((lcm_t *)pub->lcm, pub->config.raw_channel, &msg);
+	int size = headingd_raw_sample_t_encoded_size(&msg);
+	int rc = size <= (int)sizeof(buf)
+			 ? publish_encoded(pub->lcm, pub->config.raw_channel, buf,
+					   headingd_raw_sample_t_encode(buf, 0, size, &msg))
+			 : headingd_raw_sample_t_publish((lcm_t *)pub->lcm, pub->config.raw_channel, &msg);
 	return publish_result(pub, rc, &pub->counters.raw_published);
 }
