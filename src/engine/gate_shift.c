@@ -23,6 +23,8 @@
  * motor's step is not (the average does not learn while a gate fires). 0.3, 1, 3 and 10 s
  * caught bench_gates' 5 uT pulses alike. */
 #define GATE_SHIFT_REFERENCE_S 1.0
+/* the heading effect's inclination no steeper than this (as gates.c's) */
+#define GATE_SHIFT_MAX_DIP_DEG 80.0
 
 void gate_shift_reset(struct gate_shift *g)
 {
@@ -68,6 +70,41 @@ unsigned gate_shift_update(struct gate_shift *g, const struct gate_config *cfg, 
 			fired |= HEADING_REJECT_DIP;
 	}
 	g->last_fired = fired;
+	return fired;
+}
+
+unsigned gate_shift_warmup_update(struct gate_shift *g, const struct gate_config *cfg, const struct gate_inputs *in,
+				  bool fresh)
+{
+	double h = cfg->shift_sigmas, field_ut = in->expected_field_ut, tol_ut, drift, sigma, r;
+	unsigned fired = 0;
+
+	if (!(h > 0.0) || !(cfg->warmup_heading_tolerance_deg > 0.0) || !cfg->local_enabled || in->has_local ||
+	    !in->has_noise || !(field_ut > 0.0) || !isfinite(field_ut) || !in->has_expected_dip ||
+	    !isfinite(in->expected_dip_deg)) {
+		g->warm_field_up_ut = g->warm_field_down_ut = g->warm_dip_up_ut = g->warm_dip_down_ut = 0.0;
+		g->warm_last_fired = 0;
+		return 0;
+	}
+	if (!fresh)
+		return g->warm_last_fired;
+	/* the warm-up tolerance as a field deviation: what turns the heading by that much */
+	tol_ut = field_ut * cos(fmin(fabs(in->expected_dip_deg), GATE_SHIFT_MAX_DIP_DEG) * RAD_PER_DEG) *
+		 tan(cfg->warmup_heading_tolerance_deg * RAD_PER_DEG);
+	if (cfg->field_enabled && in->field_sigma_ut > 0.0) {
+		r = isfinite(in->field_ut) ? in->field_ut - field_ut : 0.0;
+		drift = fmax(GATE_SHIFT_DRIFT_SIGMAS * in->field_sigma_ut, GATE_SHIFT_DRIFT_SHARE * tol_ut);
+		if (shift_step(&g->warm_field_up_ut, &g->warm_field_down_ut, r, drift, h * in->field_sigma_ut))
+			fired |= HEADING_REJECT_FIELD;
+	}
+	if (cfg->dip_enabled && in->dip_sigma_deg > 0.0) {
+		r = isfinite(in->dip_deg) ? field_ut * angle_diff_deg(in->dip_deg, in->expected_dip_deg) * RAD_PER_DEG : 0.0;
+		sigma = field_ut * in->dip_sigma_deg * RAD_PER_DEG;
+		drift = fmax(GATE_SHIFT_DRIFT_SIGMAS * sigma, GATE_SHIFT_DRIFT_SHARE * tol_ut);
+		if (shift_step(&g->warm_dip_up_ut, &g->warm_dip_down_ut, r, drift, h * sigma))
+			fired |= HEADING_REJECT_DIP;
+	}
+	g->warm_last_fired = fired;
 	return fired;
 }
 

@@ -427,8 +427,10 @@ static void engine_step(struct heading_engine *engine, const struct sample *s, b
 				motion_state_yaw_rate_dps(&engine->motion, s->t_s, cfg->motion_max_age_s));
 	if (rc == 0 && gate_odometry_fires(&engine->yaw_gate, &cfg->yaw_gate, &cfg->gates, &in, s->t_s))
 		fired |= HEADING_REJECT_YAW;
-	/* withheld from publication only: it still teaches the local averages (gates.h) */
-	warmup = gate_warmup_evaluate(&cfg->gates, &in);
+	/* withheld from publication only: it still teaches the local averages (gates.h); the warm-up
+	 * sums (gate_shift.h) catch what lasts under the warm-up tolerance */
+	warmup = gate_warmup_evaluate(&cfg->gates, &in) |
+		 gate_shift_warmup_update(&engine->shift, &cfg->gates, &in, fresh);
 	if (gate_config_for_noise(&cfg->gates, &in, &effective))
 		engine->counters.noise_ceiling++;
 	/* a shift only the CUSUMs see does not keep the vertical from the tilt average: under a

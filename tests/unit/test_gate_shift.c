@@ -146,6 +146,17 @@ static void test_detector_alone(void)
 }
 
 /* Quiet until it may judge: no local averages, no noise, or shift_sigmas 0. */
+/* default gates, the sums at 0, inputs with the noise known (SIGMA_F_UT, SIGMA_D_DEG) */
+static void detector_start(struct gate_config *cfg, struct gate_shift *g, struct gate_inputs *in)
+{
+	gate_config_defaults(cfg);
+	gate_shift_reset(g);
+	memset(in, 0, sizeof(*in));
+	in->has_noise = true;
+	in->field_sigma_ut = SIGMA_F_UT;
+	in->dip_sigma_deg = SIGMA_D_DEG;
+}
+
 static void test_quiet_until_judging(void)
 {
 	struct gate_config cfg;
@@ -153,12 +164,7 @@ static void test_quiet_until_judging(void)
 	struct gate_inputs in;
 	unsigned fired = 0;
 
-	gate_config_defaults(&cfg);
-	gate_shift_reset(&g);
-	memset(&in, 0, sizeof(in));
-	in.has_noise = true;
-	in.field_sigma_ut = SIGMA_F_UT;
-	in.dip_sigma_deg = SIGMA_D_DEG;
+	detector_start(&cfg, &g, &in);
 	in.local_field_ut = FIELD_UT;
 	in.local_dip_deg = DIP_DEG;
 	for (int i = 0; i < 200; i++) {
@@ -180,6 +186,61 @@ static void test_quiet_until_judging(void)
 	CHECK_INT_EQ(gate_shift_update(&g, &cfg, &in, true), 0);
 }
 
+/* The warm-up sums alone, against the site's 25 uT / -65 deg (H = 10.6 uT: the warm-up tolerance
+ * of 4 deg is 0.74 uT, under the drift of 1.5 sigma = 0.9 uT): clean readings add nothing up; a
+ * residual of 4 sigma of |m| fires on its 2nd or 3rd reading (4 - 1.5 = 2.5 sigma a reading
+ * against 4), one of 4 sigma of the dip (as a field turn) likewise, with its own bit; quiet once
+ * the local averages judge, without the noise, and with the warm-up or shift_sigmas off. */
+static void test_warmup_sums(void)
+{
+	struct gate_config cfg;
+	struct gate_shift g;
+	struct gate_inputs in;
+	uint64_t k = 0;
+	long clean_fired = 0;
+	int first_f = -1, first_d = -1;
+
+	detector_start(&cfg, &g, &in);
+	in.expected_field_ut = FIELD_UT;
+	in.has_expected_dip = true;
+	in.expected_dip_deg = DIP_DEG;
+	for (int i = 0; i < 100000; i++) {
+		in.field_ut = FIELD_UT + SIGMA_F_UT * sim_noise_gaussian(41, k++, 0);
+		in.dip_deg = DIP_DEG + SIGMA_D_DEG * sim_noise_gaussian(41, k++, 0);
+		clean_fired += gate_shift_warmup_update(&g, &cfg, &in, true) != 0;
+	}
+	printf("warm-up sums: %ld of 100000 clean readings fired\n", clean_fired);
+	CHECK_MSG(clean_fired <= 10, "%ld", clean_fired);
+	for (int i = 1; i <= 5; i++) {
+		in.field_ut = FIELD_UT + 4.0 * SIGMA_F_UT;
+		in.dip_deg = DIP_DEG;
+		if (gate_shift_warmup_update(&g, &cfg, &in, true) == HEADING_REJECT_FIELD && first_f < 0)
+			first_f = i;
+	}
+	CHECK_MSG(first_f >= 2 && first_f <= 3, "first fired on %d", first_f);
+	/* a repeated reading gets the last verdict */
+	CHECK_INT_EQ(gate_shift_warmup_update(&g, &cfg, &in, false), HEADING_REJECT_FIELD);
+	gate_shift_reset(&g);
+	for (int i = 1; i <= 5; i++) {
+		in.field_ut = FIELD_UT;
+		in.dip_deg = DIP_DEG - 4.0 * SIGMA_D_DEG;
+		if (gate_shift_warmup_update(&g, &cfg, &in, true) == HEADING_REJECT_DIP && first_d < 0)
+			first_d = i;
+	}
+	CHECK_MSG(first_d >= 2 && first_d <= 3, "first fired on %d", first_d);
+	in.has_local = true;
+	CHECK_INT_EQ(gate_shift_warmup_update(&g, &cfg, &in, true), 0);
+	in.has_local = false;
+	in.has_noise = false;
+	CHECK_INT_EQ(gate_shift_warmup_update(&g, &cfg, &in, true), 0);
+	in.has_noise = true;
+	cfg.warmup_heading_tolerance_deg = 0.0;
+	CHECK_INT_EQ(gate_shift_warmup_update(&g, &cfg, &in, true), 0);
+	gate_config_defaults(&cfg);
+	cfg.shift_sigmas = 0.0;
+	CHECK_INT_EQ(gate_shift_warmup_update(&g, &cfg, &in, true), 0);
+}
+
 /* The engine on the simulator's drive (turns up to ~30 deg/s, 0.5 deg tilts), twice datasheet
  * noise, bench_gates' unflagged motor: (3, -3.5, 2) uT in the body, 1 s in every 5. */
 struct drive_run {
@@ -187,6 +248,8 @@ struct drive_run {
 	bool motor;
 	long moved, caught;    /* from 2 s on, from the second fresh reading of each run of the motor */
 	long counted, valid;   /* motor off: from 2 s on, outside the motor and 0.6 s after it */
+	long early_moved, early_caught;   /* the motor on from t = 0: moved > 2 deg in 0.6-1 s */
+	long early_counted, early_valid;  /* motor off: the first 3 s (the warm-up) */
 };
 
 static void drive_run(struct drive_run *r)
@@ -216,12 +279,14 @@ static void drive_run(struct drive_run *r)
 	cfg.gates.shift_sigmas = r->shift_sigmas;
 	heading_engine_init(&e, &cfg, NULL, &ref);
 	r->moved = r->caught = r->counted = r->valid = 0;
+	r->early_moved = r->early_caught = r->early_counted = r->early_valid = 0;
 	for (long i = 0; i < lround(60.0 * r->rate_hz); i++) {
 		double t = (double)i / r->rate_hz, without[3];
 		struct sim_world_state w;
 		struct tilt_solution with_motor, without_motor;
 		struct heading_output o;
 		struct sample s;
+		bool moved;
 
 		sim_world_at(&p, t, &w);
 		if (i % repeat == 0) {
@@ -234,15 +299,26 @@ static void drive_run(struct drive_run *r)
 		memcpy(s.accel_mps2, w.accel_mps2, sizeof(s.accel_mps2));
 		memcpy(s.mag_ut, mag, sizeof(mag));
 		heading_engine_step(&e, &s, false, &o);
-		if (t < 2.0)
-			continue;
+		moved = false;
 		if (fresh_on > 0) {
 			for (int k = 0; k < 3; k++)
 				without[k] = mag[k] - motor_ut[k];
-			if (tilt_compensate(mag, w.accel_mps2, &with_motor) == 0 &&
-			    tilt_compensate(without, w.accel_mps2, &without_motor) == 0 &&
-			    fabs(angle_diff_deg(with_motor.heading_deg, without_motor.heading_deg)) > 2.0 &&
-			    fresh_on >= 2) {
+			moved = tilt_compensate(mag, w.accel_mps2, &with_motor) == 0 &&
+				tilt_compensate(without, w.accel_mps2, &without_motor) == 0 &&
+				fabs(angle_diff_deg(with_motor.heading_deg, without_motor.heading_deg)) > 2.0;
+		}
+		if (t < 3.0 && !r->motor) {
+			r->early_counted++;
+			r->early_valid += o.valid;
+		}
+		if (t >= 0.6 && t < 1.0 && moved) {
+			r->early_moved++;
+			r->early_caught += !o.valid;
+		}
+		if (t < 2.0)
+			continue;
+		if (fresh_on > 0) {
+			if (moved && fresh_on >= 2) {
 				r->moved++;
 				r->caught += !o.valid;
 			}
@@ -254,20 +330,34 @@ static void drive_run(struct drive_run *r)
 	}
 }
 
+/* the motor with the detector (on), without it (off: shift_sigmas 0), and no motor (clean) */
+static void drive_three(double field_ut, double inclination_deg, double rate_hz, struct drive_run *on,
+			struct drive_run *off, struct drive_run *clean)
+{
+	memset(on, 0, sizeof(*on));
+	on->field_ut = field_ut;
+	on->inclination_deg = inclination_deg;
+	on->rate_hz = rate_hz;
+	on->shift_sigmas = 4.0;
+	on->motor = true;
+	*off = *on;
+	*clean = *on;
+	off->shift_sigmas = 0.0;
+	clean->motor = false;
+	drive_run(on);
+	drive_run(off);
+	drive_run(clean);
+}
+
 static void test_engine_motor(void)
 {
 	static const double sites[][2] = { { 51.0, 66.0 }, { 42.0, -13.0 }, { 25.0, -65.0 } };
 
 	for (size_t k = 0; k < sizeof(sites) / sizeof(sites[0]); k++) {
 		for (size_t i = 0; i < sizeof(rates_hz) / sizeof(rates_hz[0]); i++) {
-			struct drive_run on = { sites[k][0], sites[k][1], rates_hz[i], 4.0, true, 0, 0, 0, 0 };
-			struct drive_run off = on, clean = on;
+			struct drive_run on, off, clean;
 
-			off.shift_sigmas = 0.0;
-			clean.motor = false;
-			drive_run(&on);
-			drive_run(&off);
-			drive_run(&clean);
+			drive_three(sites[k][0], sites[k][1], rates_hz[i], &on, &off, &clean);
 			printf("%2.0f uT %3.0f deg, 0.6 uT, %3.0f Hz: 5 uT motor, %ld samples moved > 2 deg: caught "
 			       "%.2f %% (%.2f %% without the detector); clean drive %.2f %% valid\n", sites[k][0],
 			       sites[k][1], rates_hz[i], on.moved, 100.0 * (double)on.caught / (double)on.moved,
@@ -280,10 +370,41 @@ static void test_engine_motor(void)
 	}
 }
 
+/* The first second: the motor runs from t = 0, before the local averages (3 s) and the recent
+ * field know the site, so only the site's field (the WMM) says it is there. 42 uT / -13 deg at
+ * 0.6 uT: the motor moves |m| by ~2.6 uT, under the warm-up gate's 4 deg of heading effect
+ * (2.9 uT), and the heading by ~5 deg (bench_gates: 16 of the cell's 27 misses were there).
+ * From 0.6 s on (the noise is known after 25 fresh pairs: 0.5 s at 50 Hz) the warm-up sums
+ * (gate_shift.h) must hold >= 99 % of the samples it moved > 2 deg (truth: the same reading
+ * without the motor's field); with them off (shift_sigmas 0) the warm-up gate held 80-85 %. A
+ * clean drive's warm-up still publishes >= 99 % of its first 3 s less what the noise estimate
+ * needs (the first 0.5 s at most). */
+static void test_engine_first_second(void)
+{
+	for (size_t i = 0; i < sizeof(rates_hz) / sizeof(rates_hz[0]); i++) {
+		struct drive_run on, off, clean;
+
+		drive_three(42.0, -13.0, rates_hz[i], &on, &off, &clean);
+		printf("42 uT -13 deg, 0.6 uT, %3.0f Hz, motor on from t = 0: %ld samples in 0.6-1 s moved > 2 deg: "
+		       "held %.2f %% (%.2f %% without the sums); clean drive's first 3 s %.2f %% valid\n", rates_hz[i],
+		       on.early_moved, 100.0 * (double)on.early_caught / (double)on.early_moved,
+		       100.0 * (double)off.early_caught / (double)off.early_moved,
+		       100.0 * (double)clean.early_valid / (double)clean.early_counted);
+		CHECK(on.early_moved * 2 >= lround(0.4 * rates_hz[i]));
+		CHECK_MSG(on.early_caught * 100 >= on.early_moved * 99, "held %ld of %ld", on.early_caught, on.early_moved);
+		CHECK_MSG(off.early_caught * 100 < off.early_moved * 99, "without the sums held %ld of %ld", off.early_caught,
+			  off.early_moved);
+		CHECK_MSG(clean.early_valid * 100 >= lround(2.5 * rates_hz[i]) * 99, "valid %ld of %ld", clean.early_valid,
+			  clean.early_counted);
+	}
+}
+
 int main(void)
 {
 	test_detector_alone();
 	test_quiet_until_judging();
+	test_warmup_sums();
 	test_engine_motor();
+	test_engine_first_second();
 	return check_exit();
 }

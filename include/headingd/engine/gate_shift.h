@@ -26,6 +26,16 @@
  * CUSUM would count its residual twice); a repeat gets the last verdict. Quiet until the local
  * averages judge and the noise is known, and with shift_sigmas 0.
  *
+ * The warm-up sums: before the local averages judge (their first 3 s), the recent field has
+ * only what it saw, and a motor running from the start is what it saw. The same two CUSUMs
+ * then run against the site's field and dip (WMM, or the calibration's; as the warm-up gate,
+ * gates.h), both residuals in uT (the dip's as the field's turn, |B| x the dip's change), with
+ * the drift at least half the warm-up tolerance as a field (H tan 4 deg: 2.9 uT at 42 uT /
+ * -13 deg, so a site field off the WMM by under 1.4 uT there adds nothing up). A per-sample
+ * check at 4 deg of heading effect passes a 5 uT motor that moves |m| by 2.6 uT and the
+ * heading by 5 deg, at 4.3 sigma of 0.6 uT; the sums fire on its third reading. Like the
+ * warm-up gate they withhold from publication only (gate_warmup_evaluate says why).
+ *
  * Pure functions over a caller-owned struct; no I/O, no globals. */
 #ifndef HEADINGD_GATE_SHIFT_H
 #define HEADINGD_GATE_SHIFT_H
@@ -38,6 +48,9 @@ struct gate_shift {
 	double field_up_ut, field_down_ut; /* the two sums of |m|'s residual */
 	double dip_up_deg, dip_down_deg;   /* and of the dip's */
 	unsigned last_fired;               /* the verdict of the last fresh reading */
+	double warm_field_up_ut, warm_field_down_ut; /* the warm-up sums: |m| against the site's */
+	double warm_dip_up_ut, warm_dip_down_ut;     /* and the dip's turn, in uT */
+	unsigned warm_last_fired;
 	struct gate_local recent;          /* the recent field: |m| and the dip over the last second
 	                                    * of clean readings (gate_local's averages, 1 s) */
 };
@@ -51,6 +64,13 @@ void gate_shift_reset(struct gate_shift *g);
  * and the sums start afresh. */
 unsigned gate_shift_update(struct gate_shift *g, const struct gate_config *cfg, const struct gate_inputs *in,
 			   bool fresh);
+/* The warm-up sums (above) for one sample: HEADING_REJECT_FIELD and/or _DIP while one is over
+ * its threshold, else 0. Until the noise is known (its provisional estimate counts), once the
+ * local averages judge, without the site's field and dip, or with shift_sigmas or
+ * warmup_heading_tolerance_deg 0, local_enabled or the named gate off: 0, and the sums start
+ * afresh. For publication only, as gate_warmup_evaluate. */
+unsigned gate_shift_warmup_update(struct gate_shift *g, const struct gate_config *cfg, const struct gate_inputs *in,
+				  bool fresh);
 /* After the gates: a fresh reading no gate fired on (clean) teaches the recent field, from the
  * start (withheld samples too, as the local averages learn: a motor running at start-up is
  * forgotten a second after it stops, not frozen in). */
