@@ -29,8 +29,11 @@
 #define ELLIPSOID_MIN_COVERAGE 0.15
 #define DIAGONAL_MIN_DIR_EIG 0.015
 #define SPHERE_MIN_DIR_EIG 0.005
-/* Soft iron beyond a 3:1 axis ratio is not a host's iron, it is an unidentified axis. */
-#define MAX_AXIS_RATIO 3.0
+/* Soft iron beyond a 4:1 axis ratio is not a host's iron, it is an unidentified axis. A
+ * steel chassis close to the board reaches 3.3:1 (a tumble through it gives W S within
+ * 0.0014 of a multiple of I, test_calib_identifiability); this check is the one that catches
+ * an ellipsoid run off on a cap, well beyond 4. */
+#define MAX_AXIS_RATIO 4.0
 #define MAX_CONDITION 1e9
 
 size_t calib_fit_rows_mag(const struct sample *samples, size_t n, double (*rows)[3])
@@ -88,13 +91,79 @@ static int covariance_eigen(const double (*v)[3], size_t n, const double centre[
 	return LAPACKE_dsyev(LAPACK_ROW_MAJOR, 'V', 'U', 3, vec, 3, eig) == 0 ? 0 : -EDOM;
 }
 
+/* Directions of the points about centre: their covariance eigenvalues and the share of the
+ * sphere's cells they reach. */
+static int direction_spread(const double (*v)[3], size_t n, const double centre[3], double eig[3],
+			    double *coverage, double *largest_gap_deg)
+{
+	struct sphere_coverage cov;
+	double mean[3], vec[9];
+
+	if (covariance_eigen(v, n, centre, true, mean, eig, vec) != 0)
+		return -EDOM;
+	sphere_coverage_init(&cov, SPHERE_COVERAGE_DEFAULT_CELLS);
+	sphere_coverage_add_all(&cov, v, n, centre);
+	*coverage = sphere_coverage_fraction(&cov, 1);
+	*largest_gap_deg = sphere_coverage_largest_gap_deg(&cov);
+	return 0;
+}
+
+/* The richest model directions with these numbers support (planar only from a thin raw
+ * extent, which the caller has already ruled out). */
+static enum calib_method direction_richest(const double eig[3], double coverage)
+{
+	if (eig[0] >= ELLIPSOID_MIN_DIR_EIG && coverage >= ELLIPSOID_MIN_COVERAGE)
+		return CALIB_METHOD_ELLIPSOID;
+	if (eig[0] >= DIAGONAL_MIN_DIR_EIG)
+		return CALIB_METHOD_DIAGONAL;
+	if (eig[0] >= SPHERE_MIN_DIR_EIG)
+		return CALIB_METHOD_SPHERE;
+	return CALIB_METHOD_PLANAR;
+}
+
+/* Directions about the sphere's centre undercount a long ellipsoid: a tumble through 3.3:1
+ * soft iron bunches them along the long axis (smallest eigenvalue 0.0000 to 0.0006 at the
+ * three sites, "one plane"), and the sphere's own centre runs off along it. Whitening by
+ * the raw covariance would not do: it makes a cap look like a sphere too. What tells them
+ * apart is the ellipsoid's correction: it maps a tumble's points onto the unit sphere and
+ * their directions then span it, while on a cap a right correction leaves a cap (and a wrong
+ * one is the ellipsoid rung's to reject: the plausibility check here, the quality checks in
+ * the pipeline's ladder, after which the ladder steps down). Tried only when the raw cloud
+ * is not flat and the sphere's centre does not already see a full sphere. On success the
+ * corrected directions replace the sphere-centred ones where they support a richer model. */
+static void corrected_directions(const double (*raw)[3], size_t n, const struct calib_fit_options *opt,
+				 struct calib_identifiability *id)
+{
+	static const double origin[3] = {0, 0, 0};
+	struct calib_fit_result *fit = malloc(sizeof(*fit));
+	double (*c)[3] = malloc(n * sizeof(*c)), eig[3], coverage, gap;
+	struct error_info err;
+
+	if (fit && c && calib_fit_rung(CALIB_METHOD_ELLIPSOID, raw, n, opt, fit, &err) == 0) {
+		for (size_t i = 0; i < n; i++)
+			calib_model_apply(&fit->model, raw[i], c[i]);
+		/* richer is earlier in enum calib_method (ellipsoid, diagonal, sphere, planar) */
+		if (direction_spread((const double (*)[3])c, n, origin, eig, &coverage, &gap) == 0 &&
+		    direction_richest(eig, coverage) < id->richest) {
+			memcpy(id->direction_eig, eig, sizeof(eig));
+			id->coverage = coverage;
+			id->largest_gap_deg = gap;
+			id->richest = direction_richest(eig, coverage);
+			id->corrected = true;
+		}
+	}
+	free(fit);
+	free(c);
+}
+
 void calib_fit_identifiability(const double (*raw)[3], size_t n, struct calib_identifiability *id)
 {
 	static const double origin[3] = {0, 0, 0};
+	static const char *const seen[] = {"", " after the ellipsoid's correction"};
 	struct calib_fit_options opt;
 	struct calib_fit_result sphere;
-	struct sphere_coverage cov;
-	double mean[3], eig[3], vec[9];
+	double mean[3], eig[3], vec[9], sphere_eig0;
+	const char *how;
 
 	memset(id, 0, sizeof(*id));
 	id->richest = CALIB_METHOD_PLANAR;
@@ -114,39 +183,45 @@ void calib_fit_identifiability(const double (*raw)[3], size_t n, struct calib_id
 		snprintf(id->reason, sizeof(id->reason), "not even a sphere fits the samples");
 		return;
 	}
-	if (covariance_eigen(raw, n, sphere.model.offset, true, mean, id->direction_eig, vec) != 0)
+	if (direction_spread(raw, n, sphere.model.offset, id->direction_eig, &id->coverage, &id->largest_gap_deg) != 0)
 		return;
-	sphere_coverage_init(&cov, SPHERE_COVERAGE_DEFAULT_CELLS);
-	sphere_coverage_add_all(&cov, raw, n, sphere.model.offset);
-	id->coverage = sphere_coverage_fraction(&cov, 1);
-	id->largest_gap_deg = sphere_coverage_largest_gap_deg(&cov);
-
+	sphere_eig0 = id->direction_eig[0];
 	if (id->spread_ratio < PLANAR_SPREAD_RATIO) {
 		id->richest = CALIB_METHOD_PLANAR;
 		snprintf(id->reason, sizeof(id->reason),
 			 "samples lie near a plane (thinnest/widest extent %.3f < %.2f): only in-plane "
 			 "offset and scale are identifiable", id->spread_ratio, PLANAR_SPREAD_RATIO);
-	} else if (id->direction_eig[0] >= ELLIPSOID_MIN_DIR_EIG && id->coverage >= ELLIPSOID_MIN_COVERAGE) {
-		id->richest = CALIB_METHOD_ELLIPSOID;
+		return;
+	}
+	id->richest = direction_richest(id->direction_eig, id->coverage);
+	if (id->richest != CALIB_METHOD_ELLIPSOID)
+		corrected_directions(raw, n, &opt, id);
+	how = seen[id->corrected];
+	switch (id->richest) {
+	case CALIB_METHOD_ELLIPSOID:
 		snprintf(id->reason, sizeof(id->reason),
-			 "directions span the sphere (smallest direction eigenvalue %.3f >= %.3f, coverage %.0f %%)",
-			 id->direction_eig[0], ELLIPSOID_MIN_DIR_EIG, 100.0 * id->coverage);
-	} else if (id->direction_eig[0] >= DIAGONAL_MIN_DIR_EIG) {
-		id->richest = CALIB_METHOD_DIAGONAL;
+			 "directions span the sphere%s (smallest direction eigenvalue %.3f >= %.3f, coverage %.0f %%)",
+			 how, id->direction_eig[0], ELLIPSOID_MIN_DIR_EIG, 100.0 * id->coverage);
+		break;
+	case CALIB_METHOD_DIAGONAL:
 		snprintf(id->reason, sizeof(id->reason),
-			 "partial sphere (smallest direction eigenvalue %.3f, coverage %.0f %%): "
-			 "off-diagonal soft iron not identifiable", id->direction_eig[0], 100.0 * id->coverage);
-	} else if (id->direction_eig[0] >= SPHERE_MIN_DIR_EIG) {
-		id->richest = CALIB_METHOD_SPHERE;
+			 "partial sphere%s (smallest direction eigenvalue %.3f, coverage %.0f %%): "
+			 "off-diagonal soft iron not identifiable", how, id->direction_eig[0], 100.0 * id->coverage);
+		break;
+	case CALIB_METHOD_SPHERE:
 		snprintf(id->reason, sizeof(id->reason),
-			 "small cap of directions (smallest direction eigenvalue %.3f): offset and radius only",
-			 id->direction_eig[0]);
-	} else {
-		id->richest = CALIB_METHOD_PLANAR;
+			 "small cap of directions%s (smallest direction eigenvalue %.3f): offset and radius only",
+			 how, id->direction_eig[0]);
+		break;
+	default:
 		snprintf(id->reason, sizeof(id->reason),
 			 "directions nearly in one plane (smallest direction eigenvalue %.4f < %.3f)",
 			 id->direction_eig[0], SPHERE_MIN_DIR_EIG);
+		break;
 	}
+	if (id->corrected)
+		calib_fit_reason_append(id->reason, sizeof(id->reason), "; about the sphere's centre %.4f",
+					sphere_eig0);
 }
 
 /* Ratio of the largest to smallest eigenvalue of a symmetric 3x3 (INFINITY if not PD). */

@@ -161,10 +161,14 @@ struct calib_identifiability {
 	                               ~0 when the samples lie in a plane */
 	double plane_normal[3];     /* eigenvector of the smallest raw-covariance eigenvalue */
 	double direction_eig[3];    /* eigenvalues (ascending) of the covariance of the unit
-	                               directions from the sphere-fit centre: 1/3 each for a full
-	                               sphere, ~0 for the smallest when planar */
+	                               directions from the sphere-fit centre (or after the
+	                               ellipsoid's correction: corrected): 1/3 each for a
+	                               full sphere, ~0 for the smallest when planar */
 	double coverage;            /* share of equal-area cells holding a direction, 0..1 */
 	double largest_gap_deg;
+	bool corrected;             /* direction_eig, coverage and the gap are of the directions
+	                               after the ellipsoid fit's correction (which saw a richer
+	                               model than the sphere's centre: strong soft iron) */
 	enum calib_method richest;  /* the richest model these numbers support */
 	char reason[CALIB_REASON_ID_MAX];
 };
@@ -180,7 +184,7 @@ int calib_fit_auto(const double (*raw)[3], size_t n, const struct calib_fit_opti
 		   struct calib_fit_result *res, struct error_info *err);
 
 /* One rung of the ladder: that method's fit, then (ellipsoid, diagonal, sphere) the
- * plausibility check (soft-iron axis ratio at most 3, condition below 1e9); -EDOM with err
+ * plausibility check (soft-iron axis ratio at most 4, condition below 1e9); -EDOM with err
  * saying which number failed. */
 int calib_fit_rung(enum calib_method method, const double (*raw)[3], size_t n,
 		   const struct calib_fit_options *opt, struct calib_fit_result *res, struct error_info *err);
