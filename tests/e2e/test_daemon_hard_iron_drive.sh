@@ -20,12 +20,14 @@
 #    from 2 s after the save to the rollback, >= 90 % valid and the mean |error| within
 #    0.5 deg of the mean before the step (from 5 s to the step);
 #  - `headingd calibrate --rollback` brings back the file's previous offset (within 1e-9).
-# LCM on memq://. About 50 s of wall time.
+# LCM on memq://. About 60 s of wall time: on a quiet machine the save comes about 36 s in (the
+# step at 22 s, decided on half a turn, slewed in at 2 uT/s); RUN_S leaves 12 s more for a loaded one
+# (a full -j2 ctest beside other builds once saw the slew still running at 40 s).
 # shellcheck source=e2e/lib.sh
 . "$(dirname "$0")/lib.sh"
 
 STEP_AT_S=22
-RUN_S=48
+RUN_S=58
 RATE=50
 
 # The planar calibration: a level turn (10 s a turn, 40 s) of the clean board in the
