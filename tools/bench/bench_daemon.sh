@@ -20,7 +20,12 @@
 #   BENCH_CLIENTS=N (socket watchers, default 4), BENCH_LCM_URL=URL (default LCM's udpm with
 #   ttl=0; memq:// keeps LCM in-process), BENCH_LCM_SUBSCRIBER=0 (no LCM subscriber process),
 #   BENCH_MOTION_URL=URL (listen for odometry, [motion] channel MOTION, on URL; "lcm" = the
-#   same URL as the publisher, so the daemon also receives its own HEADING messages).
+#   same URL as the publisher, so the daemon also receives its own HEADING messages),
+#   BENCH_PAIRS=K (default 5; 0 = none): after the window, K alternating pairs of 3 s: the
+#   floor with the same watchers measured while the daemon is stopped (SIGSTOP: its watchers
+#   and LCM subscriber then sleep too), then the daemon over 3 s after it resumes. The host's
+#   load drifts by up to 2x between the before and after floors of one run; a pair's two
+#   halves are seconds apart, so the median of the pairs' ratios is the steadier number.
 set -euo pipefail
 clients=${BENCH_CLIENTS:-4}
 rate=${BENCH_RATE_HZ:-100}
@@ -34,6 +39,9 @@ if [ -n "$motion_url" ]; then
 fi
 build=$(cd "${1:-build}" && pwd)
 secs=${2:-20}
+pairs=${BENCH_PAIRS:-5}
+pair_s=3
+pairs_s=$((pairs * (2 * pair_s + 2)))
 src=$(cd "$(dirname "$0")/../.." && pwd)
 if [ -z "${BENCH_IN_NETNS:-}" ]; then
 	for ns in "unshare -n" "unshare -r -n"; do
@@ -78,7 +86,7 @@ with_mcast=0
 case "$lcm_url" in udpm://*) [ "$lcm_subscriber" = 1 ] && with_mcast=1 ;; esac
 floor_mcast_before="floor_pct nan"
 [ "$with_mcast" = 1 ] && floor_mcast_before=$("$build/tools/bench_timer_floor" 5 "$clients" "$rate" 1)
-"$build/headingd" run --config "$work/bench.conf" --socket "$sock" --state-dir "$work" --seconds $((secs + 5)) \
+"$build/headingd" run --config "$work/bench.conf" --socket "$sock" --state-dir "$work" --seconds $((secs + 5 + pairs_s)) \
 	2>"$work/daemon.log" &
 dpid=$!
 pids+=($dpid)
@@ -86,7 +94,7 @@ for _ in $(seq 50); do [ -S "$sock" ] && break; sleep 0.1; done
 [ -S "$sock" ] || { cat "$work/daemon.log"; exit 1; }
 hz=$(getconf CLK_TCK)
 for i in $(seq "$clients"); do
-	"$build/tools/bench_daemon_client" "$sock" $((secs + 3)) >"$work/client$i.out" &
+	"$build/tools/bench_daemon_client" "$sock" $((secs + 3 + pairs_s)) >"$work/client$i.out" &
 	pids+=($!)
 done
 if [ "$lcm_subscriber" = 1 ]; then
@@ -113,6 +121,18 @@ read -r v1 nv1 < <(ctxt)
 status=$("$build/headingd" status --json --socket "$sock")
 rss=$(awk '/VmRSS/ {print $2}' "/proc/$dpid/status")
 hwm=$(awk '/VmHWM/ {print $2}' "/proc/$dpid/status")
+pair_ratios=()
+for _ in $(seq "$pairs"); do
+	kill -STOP "$dpid"
+	pf=$("$build/tools/bench_timer_floor" "$pair_s" "$clients" "$rate" | awk '{print $2}')
+	kill -CONT "$dpid"
+	sleep 1 # the late tick handled, the watchers drained
+	pt0=$(date +%s.%N); pn0=$(cpu_ns)
+	sleep "$pair_s"
+	pt1=$(date +%s.%N); pn1=$(cpu_ns)
+	pair_ratios+=("$(awk -v n0="$pn0" -v n1="$pn1" -v t0="$pt0" -v t1="$pt1" -v f="$pf" \
+		'BEGIN { d = 100 * (n1 - n0) / 1e9 / (t1 - t0); printf "%.3f/%.3f", d, f }')")
+done
 for p in "${pids[@]:1:$clients}"; do wait "$p" || true; done
 wait "$dpid" || true
 floor_after=$("$build/tools/bench_timer_floor" 5 0 "$rate")
@@ -122,7 +142,7 @@ floor_mcast_after="floor_pct nan"
 echo "load: $rate Hz, $clients socket watchers, LCM $lcm_url, LCM subscriber $([ "$lcm_subscriber" = 1 ] && echo yes || echo no), odometry listener ${BENCH_MOTION_URL:-none}"
 python3 - "$t0" "$t1" "$c0" "$c1" "$s0" "$s1" "$hz" "$rss" "$hwm" "$u0" "$u1" "$n0" "$n1" \
 	"$floor_before" "$floor_after" "$floor_send_before" "$floor_send_after" "$floor_mcast_before" "$floor_mcast_after" \
-	$(ls "$work"/client*.out 2>/dev/null) <<PY
+	"${pair_ratios[*]:-}" $(ls "$work"/client*.out 2>/dev/null) <<PY
 import json, sys
 t0, t1, c0, c1, s0, s1, hz, rss, hwm, u0, u1, n0, n1 = map(float, sys.argv[1:14])
 floors = [float(f.split()[1]) for f in sys.argv[14:16]]
@@ -164,6 +184,13 @@ try:
           f"{1e3 * perf_ms / n:.1f} us per sample")
 except (OSError, StopIteration, ValueError):
     print("CPU (perf task-clock): perf not available")
-for p in sys.argv[20:]:
+pairs = [tuple(map(float, p.split("/"))) for p in sys.argv[20].split()]
+if pairs:
+    ratios = sorted(d / f for d, f in pairs)
+    median = ratios[len(ratios) // 2] if len(ratios) % 2 else (ratios[len(ratios) // 2 - 1] + ratios[len(ratios) // 2]) / 2
+    print(f"ratio to the floor in {len(pairs)} alternating pairs ({$pair_s} s of the floor with {$clients} readers while the "
+          f"daemon is stopped, then {$pair_s} s of the daemon): median {median:.2f}x, range {ratios[0]:.2f}x-{ratios[-1]:.2f}x "
+          f"(daemon/floor %: {', '.join(f'{d:.2f}/{f:.2f}' for d, f in pairs)}; target <= 1.5x)")
+for p in sys.argv[21:]:
     print(f"latency sensor read -> socket client ({p.rsplit('/', 1)[1]}): {open(p).read().strip()} (target p99 <= 2000)")
 PY
