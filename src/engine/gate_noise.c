@@ -8,7 +8,6 @@
 
 /* one sample adds at most this much time (as gate_local's averages) */
 #define GATE_NOISE_MAX_STEP_S 0.1
-#define GATE_NOISE_MAX_INCLINATION_DEG 80.0
 #define GATE_NOISE_TIME_EPS_S 1e-9
 #define GATE_NOISE_CLAMP_SIGMAS 4.0
 

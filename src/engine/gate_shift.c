@@ -4,6 +4,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "headingd/engine/gate_noise.h"
 #include "headingd/engine/heading.h"
 #include "headingd/base/vec3.h"
 
@@ -23,8 +24,6 @@
  * motor's step is not (the average does not learn while a gate fires). 0.3, 1, 3 and 10 s
  * caught bench_gates' 5 uT pulses alike. */
 #define GATE_SHIFT_REFERENCE_S 1.0
-/* the heading effect's inclination no steeper than this (as gates.c's) */
-#define GATE_SHIFT_MAX_DIP_DEG 80.0
 
 void gate_shift_reset(struct gate_shift *g)
 {
@@ -89,7 +88,7 @@ unsigned gate_shift_warmup_update(struct gate_shift *g, const struct gate_config
 	if (!fresh)
 		return g->warm_last_fired;
 	/* the warm-up tolerance as a field deviation: what turns the heading by that much */
-	tol_ut = field_ut * cos(fmin(fabs(in->expected_dip_deg), GATE_SHIFT_MAX_DIP_DEG) * RAD_PER_DEG) *
+	tol_ut = field_ut * cos(fmin(fabs(in->expected_dip_deg), GATE_NOISE_MAX_INCLINATION_DEG) * RAD_PER_DEG) *
 		 tan(cfg->warmup_heading_tolerance_deg * RAD_PER_DEG);
 	if (cfg->field_enabled && in->field_sigma_ut > 0.0) {
 		r = isfinite(in->field_ut) ? in->field_ut - field_ut : 0.0;

@@ -29,9 +29,6 @@
 #define GATE_LOCAL_WARMUP_S 3.0
 #define GATE_LOCAL_RELEARN_S 10.0
 #define GATE_LOCAL_MAX_STEP_S 0.1
-/* Near the poles the horizontal field, and with it the heading, is lost anyway (as
- * gate_noise_heading_sigma_deg): the heading effect takes the inclination no steeper. */
-#define GATE_HEADING_EFFECT_MAX_DIP_DEG 80.0
 
 void gate_config_defaults(struct gate_config *cfg)
 {
@@ -223,7 +220,7 @@ bool gate_config_for_noise(const struct gate_config *cfg, const struct gate_inpu
 		/* the deviation's noise: the larger of |m|'s and the dip's (as a field rotation) */
 		double sigma_ut = fmax(in->field_sigma_ut, in->expected_field_ut * in->dip_sigma_deg * RAD_PER_DEG);
 		double h_ut = in->expected_field_ut *
-			      cos(fmin(fabs(in->expected_dip_deg), GATE_HEADING_EFFECT_MAX_DIP_DEG) * RAD_PER_DEG);
+			      cos(fmin(fabs(in->expected_dip_deg), GATE_NOISE_MAX_INCLINATION_DEG) * RAD_PER_DEG);
 		double effect_deg = atan(k * sigma_ut / h_ut) * DEG_PER_RAD;
 
 		out->warmup_heading_tolerance_deg =
@@ -234,7 +231,7 @@ bool gate_config_for_noise(const struct gate_config *cfg, const struct gate_inpu
 
 double gate_heading_effect_deg(double field_ut, double dip_deg, double ref_field_ut, double ref_dip_deg)
 {
-	double ref_dip = fmin(fabs(ref_dip_deg), GATE_HEADING_EFFECT_MAX_DIP_DEG) * RAD_PER_DEG, h_ref, dx, dz;
+	double ref_dip = fmin(fabs(ref_dip_deg), GATE_NOISE_MAX_INCLINATION_DEG) * RAD_PER_DEG, h_ref, dx, dz;
 
 	if (!isfinite(field_ut) || !isfinite(dip_deg) || !isfinite(ref_field_ut) || !isfinite(ref_dip_deg) ||
 	    !(ref_field_ut > 0.0))

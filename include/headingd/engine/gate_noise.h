@@ -56,6 +56,10 @@ bool gate_noise_sigma(const struct gate_noise *n, double *field_sigma_ut, double
  * GATE_NOISE_WARMUP_S of data. */
 bool gate_noise_provisional(const struct gate_noise *n);
 
+/* Near the poles the horizontal field, and with it the heading, is lost anyway: wherever a
+ * heading effect divides by cos(inclination), the gates take the inclination no steeper. */
+#define GATE_NOISE_MAX_INCLINATION_DEG 80.0
+
 /* sigma_dip / cos(inclination), the inclination taken no steeper than 80 deg (near the
  * poles the horizontal field, and with it the heading, is lost anyway). NaN in, NaN out. */
 double gate_noise_heading_sigma_deg(double dip_sigma_deg, double inclination_deg);
