@@ -46,7 +46,6 @@ unsigned gate_jump_update(struct gate_jump *g, const struct gate_config *cfg, co
 		   isfinite(in->previous_heading_deg)) {
 		g->holding = hold = true;
 		g->since_s = t_s;
-		g->anchor_deg = in->previous_heading_deg;
 		g->jump_deg = angle_diff_deg(in->heading_deg, in->previous_heading_deg);
 	}
 	if (fresh) {

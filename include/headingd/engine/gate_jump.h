@@ -32,8 +32,7 @@
 struct gate_jump {
 	bool holding;
 	double since_s;          /* the jump's first sample */
-	double anchor_deg;       /* the last trusted heading before it */
-	double jump_deg;         /* the jump, signed: heading at its first sample - anchor */
+	double jump_deg;         /* the jump, signed: heading at its first sample - the one before */
 	bool have_last;
 	double last_heading_deg; /* the heading of the last fresh reading */
 };
