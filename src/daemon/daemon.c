@@ -3,9 +3,9 @@
  * The life cycle runs one way, in this file only: daemon_open starts the services in one
  * ordered list, daemon_close stops them in exactly the reverse order, and daemon_reload
  * reads a new config and either applies it or refuses it, keeping the old one. The parts
- * (sensor_link, daemon_calibration, daemon_motion, daemon_status, notify) are handed what
- * they need and never call back here. Everything else is wiring: the heading comes from
- * heading_engine, the outputs from socket_server and lcm_publisher. */
+ * (sensor_link, daemon_calibration, daemon_motion, daemon_reference, daemon_status, notify)
+ * are handed what they need and never call back here. Everything else is wiring: the heading
+ * comes from heading_engine, the outputs from socket_server and lcm_publisher. */
 #include "headingd/daemon/daemon.h"
 
 #include <errno.h>
@@ -23,17 +23,16 @@
 #include "headingd/base/log.h"
 #include "headingd/base/rate_limit.h"
 #include "headingd/config/config.h"
-#include "headingd/config/site_reference.h"
 #include "headingd/daemon/daemon_calibration.h"
 #include "headingd/daemon/daemon_config.h"
 #include "headingd/daemon/daemon_disruptors.h"
 #include "headingd/daemon/daemon_motion.h"
 #include "headingd/daemon/daemon_note.h"
+#include "headingd/daemon/daemon_reference.h"
 #include "headingd/daemon/daemon_status.h"
 #include "headingd/daemon/notify.h"
 #include "headingd/daemon/sensor_link.h"
 #include "headingd/engine/heading_engine.h"
-#include "headingd/geo/geomag.h"
 #include "headingd/publish/lcm/lcm_publisher.h"
 #include "headingd/publish/socket/socket_server.h"
 #include "headingd/sensor/gpio_lines.h"
@@ -42,8 +41,6 @@
  * house (retries, LCM, "no data" detection) at DRDY_HOUSEKEEPING_HZ, polling too, so that a
  * line that stops toggling degrades to slow polling instead of silence. */
 #define DRDY_HOUSEKEEPING_HZ 5.0
-/* The geomagnetic reference is recomputed daily (declination drifts ~0.1 deg/year). */
-#define REFERENCE_MAX_AGE_S 86400.0
 
 /* Everything `headingd run` holds. */
 struct daemon {
@@ -73,8 +70,7 @@ struct daemon {
 	int timer_fd;
 	struct gpio_line_set *drdy;           /* data-ready line, NULL = timer polling */
 	int watchdog_fd;
-	struct geomag *geomag;
-	double reference_updated_s;
+	struct daemon_reference reference;    /* the geomagnetic reference */
 };
 
 static int daemon_reload(struct daemon *d);
@@ -114,55 +110,6 @@ static void status_line_update(struct daemon *d)
 	struct daemon_status_sources src = status_sources(d);
 
 	daemon_status_line_update(&d->status, &src, &d->notify);
-}
-
-/* --- the geomagnetic reference --- */
-
-/* The geomagnetic reference at the site for today: declination, inclination, total field
- * and grid convergence. */
-static void reference_update(struct daemon *d, double now_s)
-{
-	struct heading_reference ref;
-	struct error_info err;
-	const struct config_location *loc = &d->cfg.location;
-	double year = geomag_decimal_year((double)clock_realtime_us() / 1e6);
-	double lo, hi;
-
-	d->reference_updated_s = now_s;
-	if (loc->has_location && !d->geomag) {
-		d->geomag = site_reference_open_model(loc, &err);
-		if (!d->geomag) {
-			log_error("magnetic model: %s; true and grid headings are unavailable", err.text);
-			daemon_status_note_error(&d->status, err.text);
-		}
-	}
-	if (site_reference_compute(d->geomag, loc, year, &ref, &err) < 0) {
-		if (d->geomag) {
-			log_error("magnetic model: %s", err.text);
-			daemon_status_note_error(&d->status, err.text);
-		}
-		heading_engine_set_reference(&d->engine, &ref);
-		return;
-	}
-	heading_engine_set_reference(&d->engine, &ref);
-	if (!ref.has_location)
-		return;
-	if (ref.outside_model_validity) {
-		geomag_validity_years(d->geomag, &lo, &hi);
-		log_warning("magnetic model %s is valid for %.1f-%.1f, not %.1f: declination is flagged; "
-			    "install a newer model (GEOGRAPHICLIB_MAGNETIC_PATH)",
-			    geomag_model_name(d->geomag), lo, hi, year);
-	}
-	log_info("site %.5f, %.5f: declination %.2f deg, inclination %.2f deg, field %.1f uT, convergence %.2f deg",
-		 loc->latitude_deg, loc->longitude_deg, ref.declination_deg, ref.inclination_deg,
-		 ref.total_field_ut, ref.convergence_deg);
-}
-
-static void reference_close(struct daemon *d)
-{
-	if (d->geomag)
-		geomag_close(d->geomag);
-	d->geomag = NULL;
 }
 
 /* --- one sample --- */
@@ -212,8 +159,8 @@ static void process_sample(struct daemon *d)
 	int rc;
 
 	d->last_tick_s = now;
-	if (now - d->reference_updated_s > REFERENCE_MAX_AGE_S)
-		reference_update(d, now);
+	if (daemon_reference_due(&d->reference, now))
+		daemon_reference_update(&d->reference, &d->cfg.location, now);
 	lcm_publisher_tick(&d->lcm, now);
 	daemon_motion_tick(&d->motion, now);
 	rc = sensor_link_poll(&d->sensor, now, &s, &truth, &has_truth);
@@ -651,6 +598,7 @@ static int daemon_open(struct daemon *d, struct error_info *err)
 		return error_info_set(err, rc, "cannot set up the sensor: %s", strerror(-rc));
 	d->sensor_ready = true;
 	heading_engine_init(&d->engine, &d->cfg.engine, NULL, NULL);
+	daemon_reference_init(&d->reference, &d->engine, note_of(d));
 	rc = daemon_calibration_init(&d->calibration, &d->engine, note_of(d), err);
 	d->calibration_ready = true;
 	if (rc < 0)
@@ -677,14 +625,14 @@ static int daemon_open(struct daemon *d, struct error_info *err)
 	rc = watchdog_open(d, err);
 	if (rc < 0)
 		return rc;
-	reference_update(d, d->start_s);
+	daemon_reference_update(&d->reference, &d->cfg.location, d->start_s);
 	return 0;
 }
 
 /* daemon_open's list backwards. Each step is a no-op for a service that never started. */
 static void daemon_close(struct daemon *d)
 {
-	reference_close(d);
+	daemon_reference_close(&d->reference);
 	fd_close(&d->loop, &d->watchdog_fd);
 	sampling_close(d);
 	fd_close(&d->loop, &d->signal_fd);
@@ -770,8 +718,8 @@ static int daemon_reload(struct daemon *d)
 	daemon_calibration_set_tracking(&d->calibration, &d->cfg.tracking);
 	daemon_calibration_load(&d->calibration, d->cfg.calibration.file);
 	daemon_disruptors_load(&d->disruptor_models, &d->cfg, &d->engine, note_of(d));
-	reference_close(d);
-	reference_update(d, clock_monotonic_s());
+	daemon_reference_close(&d->reference);
+	daemon_reference_update(&d->reference, &d->cfg.location, clock_monotonic_s());
 	disruptors_open(d);
 	log_info("reloaded %s", d->cfg.source);
 	notify_ready(&d->notify, "running (reloaded)");
