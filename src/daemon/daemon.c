@@ -25,6 +25,7 @@
 #include "headingd/config/config.h"
 #include "headingd/daemon/daemon_calibration.h"
 #include "headingd/daemon/daemon_config.h"
+#include "headingd/daemon/daemon_disruptor_lines.h"
 #include "headingd/daemon/daemon_disruptors.h"
 #include "headingd/daemon/daemon_motion.h"
 #include "headingd/daemon/daemon_note.h"
@@ -64,7 +65,7 @@ struct daemon {
 	struct socket_server *server;
 	struct lcm_publisher lcm;
 	struct daemon_motion motion;          /* odometry in */
-	struct gpio_line_set *disruptors;
+	struct daemon_disruptor_lines disruptor_lines; /* [disruptors] GPIO lines */
 	struct daemon_disruptors disruptor_models; /* their learnt fields, saved */
 	int signal_fd;
 	int timer_fd;
@@ -99,7 +100,7 @@ static struct daemon_status_sources status_sources(const struct daemon *d)
 		.engine = &d->engine,
 		.lcm = &d->lcm,
 		.motion = &d->motion,
-		.disruptors = d->disruptors,
+		.disruptors = d->disruptor_lines.set,
 		.sampling_on_drdy = d->drdy != NULL,
 		.start_s = d->start_s,
 	};
@@ -133,17 +134,6 @@ static void publish(struct daemon *d, const struct heading_output *out, const st
 		}
 		lcm_publisher_publish_raw(&d->lcm, s, utime);
 	}
-}
-
-/* The [disruptors] lines active now, bit i = line i (as configured and opened). */
-static unsigned disruptor_lines_active(const struct daemon *d)
-{
-	unsigned lines = 0;
-
-	for (size_t i = 0; d->disruptors && i < gpio_line_set_count(d->disruptors) && i < DISRUPTOR_MODEL_LINES_MAX; i++)
-		if (gpio_line_set_active(d->disruptors, i))
-			lines |= 1u << i;
-	return lines;
 }
 
 /* One poll of the sensor and, when it has new data, one heading out. Called by the sample
@@ -185,7 +175,7 @@ static void process_sample(struct daemon *d)
 		heading_engine_sensor_restarted(&d->engine);
 	}
 	daemon_status_rate_add(&d->status, now);
-	lines = disruptor_lines_active(d);
+	lines = daemon_disruptor_lines_active(&d->disruptor_lines);
 	heading_engine_step_lines(&d->engine, &s, lines, &out);
 	if (d->engine.counters.noise_ceiling != d->noise_ceiling_seen) {
 		unsigned long held;
@@ -359,52 +349,6 @@ static void lcm_open(struct daemon *d, const struct config_lcm *cfg)
 		log_warning("LCM: %s (will retry)", err.text);
 		daemon_status_note_error(&d->status, err.text);
 	}
-}
-
-/* --- disruptor lines --- */
-
-static void on_disruptor_edge(void *ctx, int fd, uint32_t events)
-{
-	struct daemon *d = ctx;
-	struct error_info err;
-	int index = gpio_line_set_index_of_fd(d->disruptors, fd);
-
-	(void)events;
-	if (index >= 0 && gpio_line_set_service(d->disruptors, (size_t)index, &err) < 0)
-		log_warning("disruptor line: %s", err.text);
-}
-
-/* Disruptor lines are optional hardware: a line that cannot be had is logged and the gate
- * simply never fires for it; it does not stop the daemon. */
-static void disruptors_open(struct daemon *d)
-{
-	struct gpio_line_spec specs[GPIO_LINES_MAX];
-	struct error_info err;
-	size_t n = d->cfg.disruptor_count < GPIO_LINES_MAX ? d->cfg.disruptor_count : GPIO_LINES_MAX;
-
-	if (n == 0)
-		return;
-	for (size_t i = 0; i < n; i++)
-		specs[i] = d->cfg.disruptors[i].line.spec;
-	if (gpio_line_set_open(&d->disruptors, specs, n, GPIO_LINE_EDGE_BOTH, "headingd-disruptor", &err) < 0) {
-		log_error("disruptor lines: %s; the disruptor gate is off", err.text);
-		daemon_status_note_error(&d->status, err.text);
-		d->disruptors = NULL;
-		return;
-	}
-	for (size_t i = 0; i < n; i++)
-		event_loop_add(&d->loop, gpio_line_set_fd(d->disruptors, i), EPOLLIN, on_disruptor_edge, d);
-	gpio_line_set_refresh(d->disruptors, NULL);
-}
-
-static void disruptors_close(struct daemon *d)
-{
-	if (!d->disruptors)
-		return;
-	for (size_t i = 0; i < gpio_line_set_count(d->disruptors); i++)
-		event_loop_remove(&d->loop, gpio_line_set_fd(d->disruptors, i));
-	gpio_line_set_close(d->disruptors);
-	d->disruptors = NULL;
 }
 
 /* --- signals --- */
@@ -615,7 +559,8 @@ static int daemon_open(struct daemon *d, struct error_info *err)
 	lcm_open(d, &d->cfg.lcm);
 	daemon_motion_init(&d->motion, &d->loop, &d->engine, note_of(d));
 	daemon_motion_open(&d->motion, &d->cfg.motion, d->cfg.lcm.url, clock_monotonic_s());
-	disruptors_open(d);
+	daemon_disruptor_lines_init(&d->disruptor_lines, &d->loop, note_of(d));
+	daemon_disruptor_lines_open(&d->disruptor_lines, &d->cfg);
 	rc = signals_open(d, err);
 	if (rc < 0)
 		return rc;
@@ -636,7 +581,7 @@ static void daemon_close(struct daemon *d)
 	fd_close(&d->loop, &d->watchdog_fd);
 	sampling_close(d);
 	fd_close(&d->loop, &d->signal_fd);
-	disruptors_close(d);
+	daemon_disruptor_lines_close(&d->disruptor_lines);
 	if (d->sensor_ready)
 		daemon_disruptors_tick(&d->disruptor_models, &d->cfg, &d->engine, clock_monotonic_s(), true);
 	daemon_motion_close(&d->motion);
@@ -708,7 +653,7 @@ static int daemon_reload(struct daemon *d)
 		daemon_motion_close(&d->motion);
 		daemon_motion_open(&d->motion, &fresh.motion, fresh.lcm.url, clock_monotonic_s());
 	}
-	disruptors_close(d);
+	daemon_disruptor_lines_close(&d->disruptor_lines);
 	/* saved under the old names, loaded under the new: lines may be renamed or reordered */
 	daemon_disruptors_tick(&d->disruptor_models, &d->cfg, &d->engine, clock_monotonic_s(), true);
 	d->cfg = fresh;
@@ -720,7 +665,7 @@ static int daemon_reload(struct daemon *d)
 	daemon_disruptors_load(&d->disruptor_models, &d->cfg, &d->engine, note_of(d));
 	daemon_reference_close(&d->reference);
 	daemon_reference_update(&d->reference, &d->cfg.location, clock_monotonic_s());
-	disruptors_open(d);
+	daemon_disruptor_lines_open(&d->disruptor_lines, &d->cfg);
 	log_info("reloaded %s", d->cfg.source);
 	notify_ready(&d->notify, "running (reloaded)");
 	return 0;
