@@ -4,8 +4,10 @@
  * ordered list, daemon_close stops them in exactly the reverse order, and daemon_reload
  * reads a new config and either applies it or refuses it, keeping the old one. The parts
  * (sensor_link, daemon_calibration, daemon_motion, daemon_reference, daemon_status, notify)
- * are handed what they need and never call back here. Everything else is wiring: the heading
- * comes from heading_engine, the outputs from socket_server and lcm_publisher. */
+ * are handed what they need and never call back here. What each sample does between (the
+ * sensor polled, the engine stepped, the heading out) is daemon_sample.c's, on the same
+ * struct daemon (daemon_state.h). Everything else is wiring: the heading comes from
+ * heading_engine, the outputs from socket_server and lcm_publisher. */
 #include "headingd/daemon/daemon.h"
 
 #include <errno.h>
@@ -38,41 +40,13 @@
 #include "headingd/publish/socket/socket_server.h"
 #include "headingd/sensor/gpio_lines.h"
 
+#include "daemon_sample.h"
+#include "daemon_state.h"
+
 /* With a data-ready line the sensor is read on its rising edges, and the timer only keeps
  * house (retries, LCM, "no data" detection) at DRDY_HOUSEKEEPING_HZ, polling too, so that a
  * line that stops toggling degrades to slow polling instead of silence. */
 #define DRDY_HOUSEKEEPING_HZ 5.0
-
-/* Everything `headingd run` holds. */
-struct daemon {
-	struct daemon_options opts;
-	struct headingd_config cfg;
-	struct notify notify;
-	struct daemon_status status;
-	double start_s;
-	double last_tick_s;                   /* the last sample tick served (watchdog health) */
-
-	/* the services, in the order daemon_open starts them */
-	struct event_loop loop;
-	struct sensor_link sensor;
-	bool sensor_ready;
-	unsigned long sensor_recoveries_seen; /* sensor.recoveries the engine was told of */
-	struct heading_engine engine;
-	unsigned long noise_ceiling_seen;     /* engine.counters.noise_ceiling last looked at */
-	struct rate_limit noise_ceiling_log;  /* its warning, once a minute at most */
-	struct daemon_calibration calibration;
-	bool calibration_ready;
-	struct socket_server *server;
-	struct lcm_publisher lcm;
-	struct daemon_motion motion;          /* odometry in */
-	struct daemon_disruptor_lines disruptor_lines; /* [disruptors] GPIO lines */
-	struct daemon_disruptors disruptor_models; /* their learnt fields, saved */
-	int signal_fd;
-	int timer_fd;
-	struct gpio_line_set *drdy;           /* data-ready line, NULL = timer polling */
-	int watchdog_fd;
-	struct daemon_reference reference;    /* the geomagnetic reference */
-};
 
 static int daemon_reload(struct daemon *d);
 
@@ -89,110 +63,6 @@ static void on_note_error(void *user, const char *text)
 static struct daemon_note note_of(struct daemon *d)
 {
 	return (struct daemon_note){ .error = on_note_error, .user = d };
-}
-
-static struct daemon_status_sources status_sources(const struct daemon *d)
-{
-	return (struct daemon_status_sources){
-		.cfg = &d->cfg,
-		.sensor = &d->sensor,
-		.calibration = &d->calibration,
-		.engine = &d->engine,
-		.lcm = &d->lcm,
-		.motion = &d->motion,
-		.disruptors = d->disruptor_lines.set,
-		.sampling_on_drdy = d->drdy != NULL,
-		.start_s = d->start_s,
-	};
-}
-
-static void status_line_update(struct daemon *d)
-{
-	struct daemon_status_sources src = status_sources(d);
-
-	daemon_status_line_update(&d->status, &src, &d->notify);
-}
-
-/* --- one sample --- */
-
-static void publish(struct daemon *d, const struct heading_output *out, const struct sample *s,
-		    const struct raw_truth *truth, bool has_truth, unsigned lines)
-{
-	int64_t utime = clock_realtime_us();
-
-	socket_server_broadcast_heading(d->server, out, utime);
-	lcm_publisher_publish_heading(&d->lcm, out, utime);
-	if (s) {
-		if (socket_server_wants_raw(d->server)) {
-			/* the lines by name, for `headingd record`'s disruptor columns */
-			const char *names[CONFIG_DISRUPTORS_MAX];
-
-			for (size_t i = 0; i < d->cfg.disruptor_count; i++)
-				names[i] = d->cfg.disruptors[i].name;
-			socket_server_broadcast_raw(d->server, s, has_truth ? truth : NULL, names,
-						    d->cfg.disruptor_count, lines);
-		}
-		lcm_publisher_publish_raw(&d->lcm, s, utime);
-	}
-}
-
-/* One poll of the sensor and, when it has new data, one heading out. Called by the sample
- * timer, and by data-ready edges when a DRDY line is configured. */
-static void process_sample(struct daemon *d)
-{
-	struct heading_output out;
-	struct raw_truth truth;
-	struct sample s;
-	bool has_truth;
-	double now = clock_monotonic_s();
-	unsigned lines;
-	int rc;
-
-	d->last_tick_s = now;
-	if (daemon_reference_due(&d->reference, now))
-		daemon_reference_update(&d->reference, &d->cfg.location, now);
-	lcm_publisher_tick(&d->lcm, now);
-	daemon_motion_tick(&d->motion, now);
-	rc = sensor_link_poll(&d->sensor, now, &s, &truth, &has_truth);
-	if (rc == -EAGAIN) {
-		/* No new data yet; once it is overdue (a brown-out reset the part and the link has
-		 * not yet noticed), say so on the outputs rather than go silent. */
-		if (sensor_link_data_overdue(&d->sensor, now)) {
-			heading_engine_step_missing(&d->engine, now, &out);
-			publish(d, &out, NULL, NULL, false, 0);
-		}
-		return;
-	}
-	if (rc < 0) {
-		heading_engine_step_missing(&d->engine, now, &out);
-		publish(d, &out, NULL, NULL, false, 0);
-		status_line_update(d);
-		return;
-	}
-	if (d->sensor.recoveries != d->sensor_recoveries_seen) {
-		/* re-initialised: its earlier readings teach the engine nothing about these */
-		d->sensor_recoveries_seen = d->sensor.recoveries;
-		heading_engine_sensor_restarted(&d->engine);
-	}
-	daemon_status_rate_add(&d->status, now);
-	lines = daemon_disruptor_lines_active(&d->disruptor_lines);
-	heading_engine_step_lines(&d->engine, &s, lines, &out);
-	if (d->engine.counters.noise_ceiling != d->noise_ceiling_seen) {
-		unsigned long held;
-
-		d->noise_ceiling_seen = d->engine.counters.noise_ceiling;
-		if (rate_limit_allow(&d->noise_ceiling_log, now, &held))
-			log_warning("gates: the noise learnt from the sensor asks for tolerances beyond [gates] "
-				    "noise_max_factor (%g x the configured ones); they are held there (%lu samples so "
-				    "far): a vibrating mount or a failing sensor, whose headings are noisy too",
-				    d->cfg.engine.gates.noise_max_factor, d->noise_ceiling_seen);
-	}
-	daemon_disruptors_tick(&d->disruptor_models, &d->cfg, &d->engine, now, false);
-	publish(d, &out, &s, &truth, has_truth, lines);
-	daemon_calibration_offer(&d->calibration, &s, d->server, now);
-	daemon_calibration_hard_iron_tick(&d->calibration, d->cfg.calibration.file, now);
-	/* The STATUS line of a working sensor is refreshed by the watchdog tick (4 Hz), not
-	 * formatted 100 times a second; failures above update it at once. */
 }
 
 /* --- descriptors --- */
@@ -238,7 +108,7 @@ static void fd_close(struct event_loop *loop, int *fd)
 static void on_status(void *user, struct socket_status *st)
 {
 	struct daemon *d = user;
-	struct daemon_status_sources src = status_sources(d);
+	struct daemon_status_sources src = daemon_state_status_sources(d);
 
 	daemon_status_report(&d->status, &src, clock_monotonic_s(), st);
 }
@@ -269,8 +139,6 @@ static void on_disconnected(void *user, uint64_t client_id)
 	daemon_calibration_client_gone(&d->calibration, client_id);
 }
 
-static void on_sample_timer(void *ctx, int fd, uint32_t events);
-
 /* A recalibration fit ended on its thread: its reply goes to the client that asked. */
 static void on_fit_finished(void *ctx, int fd, uint32_t events)
 {
@@ -290,7 +158,7 @@ static void on_socket(void *ctx, int fd, uint32_t events)
 	(void)fd;
 	(void)events;
 	if (d->timer_fd >= 0)
-		on_sample_timer(d, d->timer_fd, 0);
+		daemon_sample_on_timer(d, d->timer_fd, 0);
 	socket_server_dispatch(d->server);
 }
 
@@ -391,34 +259,6 @@ static int signals_open(struct daemon *d, struct error_info *err)
 
 /* --- sampling: the sample timer and the data-ready line --- */
 
-/* More than one expiration means ticks passed while the loop was busy or the process was
- * stopped: they are counted, not caught up (the sensor's registers hold only the newest
- * reading; reading it again would publish the same sample twice). */
-static void on_sample_timer(void *ctx, int fd, uint32_t events)
-{
-	struct daemon *d = ctx;
-	uint64_t expirations;
-
-	(void)events;
-	if (read(fd, &expirations, sizeof(expirations)) != sizeof(expirations))
-		return;
-	if (expirations > 1)
-		d->status.sample_ticks_missed += expirations - 1;
-	process_sample(d);
-}
-
-static void on_drdy_edge(void *ctx, int fd, uint32_t events)
-{
-	struct daemon *d = ctx;
-	struct error_info err;
-
-	(void)fd;
-	(void)events;
-	if (gpio_line_set_service(d->drdy, 0, &err) < 0)
-		log_warning("data-ready line: %s", err.text);
-	process_sample(d);
-}
-
 static void drdy_open(struct daemon *d)
 {
 	struct error_info err;
@@ -435,7 +275,7 @@ static void drdy_open(struct daemon *d)
 		d->drdy = NULL;
 		return;
 	}
-	if (event_loop_add(&d->loop, gpio_line_set_fd(d->drdy, 0), EPOLLIN, on_drdy_edge, d) < 0) {
+	if (event_loop_add(&d->loop, gpio_line_set_fd(d->drdy, 0), EPOLLIN, daemon_sample_on_drdy_edge, d) < 0) {
 		log_error("data-ready line %s: cannot watch its events; polling on the timer instead", name);
 		gpio_line_set_close(d->drdy);
 		d->drdy = NULL;
@@ -444,7 +284,7 @@ static void drdy_open(struct daemon *d)
 	log_info("reading the sensor on rising edges of %s", name);
 	/* Read once now that edges are armed: if the line was already high (a sample nobody
 	 * read), reading clears it, and the next conversion makes the edge we wait for. */
-	process_sample(d);
+	daemon_sample_process(d);
 }
 
 static void drdy_close(struct daemon *d)
@@ -470,7 +310,7 @@ static int sampling_open(struct daemon *d, struct error_info *err)
 	int rc;
 
 	d->timer_fd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
-	rc = fd_watch(d, d->timer_fd, on_sample_timer, err);
+	rc = fd_watch(d, d->timer_fd, daemon_sample_on_timer, err);
 	if (rc < 0)
 		return rc;
 	rc = sampling_reset(d);
@@ -499,7 +339,7 @@ static void on_watchdog(void *ctx, int fd, uint32_t events)
 	(void)events;
 	if (read(fd, &expirations, sizeof(expirations)) < 0)
 		return;
-	status_line_update(d);
+	daemon_state_status_line_update(d);
 	notify_watchdog(&d->notify, healthy, (uint64_t)(now * 1e6));
 	if (d->opts.run_seconds > 0.0 && now - d->start_s >= d->opts.run_seconds)
 		event_loop_request_stop(&d->loop);
