@@ -27,6 +27,7 @@
 #include "headingd/publish/socket/socket_admission.h"
 #include "headingd/publish/socket/socket_requests.h"
 
+#include "socket_connection.h"
 #include "socket_server_state.h"
 
 /* Work done per dispatch is bounded so that a flood of requests cannot starve the loop (the
@@ -67,113 +68,6 @@ void socket_server_config_defaults(struct socket_server_config *cfg)
 	cfg->reserved_fds = 32;
 }
 
-static uint64_t event_tag(const struct socket_server *srv, const struct socket_server_client *c)
-{
-	return ((uint64_t)c->generation << 32) | (uint64_t)(c - srv->clients + 1);
-}
-
-static int client_update_events(struct socket_server *srv, struct socket_server_client *c)
-{
-	struct epoll_event ev = { 0 };
-
-	ev.events = (c->read_closed || c->throttled ? 0u : (uint32_t)EPOLLIN) |
-		    (c->out_armed ? (uint32_t)EPOLLOUT : 0u);
-	ev.data.u64 = event_tag(srv, c);
-	return epoll_ctl(srv->epoll_fd, EPOLL_CTL_MOD, c->fd, &ev);
-}
-
-static void client_close(struct socket_server *srv, struct socket_server_client *c, bool notify)
-{
-	uint64_t id = c->peer.client_id;
-
-	if (c->fd < 0)
-		return;
-	epoll_ctl(srv->epoll_fd, EPOLL_CTL_DEL, c->fd, NULL);
-	close(c->fd);
-	c->fd = -1;
-	c->generation++;
-	line_buffer_free(&c->in);
-	byte_queue_free(&c->out);
-	if (c->peer.watching)
-		srv->stats.watchers--;
-	if (c->peer.watching && c->peer.raw)
-		srv->stats.raw_watchers--;
-	memset(&c->peer, 0, sizeof(c->peer));
-	srv->stats.clients--;
-	srv->stats.closed++;
-	if (notify && srv->cb.disconnected)
-		srv->cb.disconnected(srv->cb.user, id);
-}
-
-static bool client_alive(const struct socket_server_client *c, uint32_t generation)
-{
-	return c->fd >= 0 && c->generation == generation;
-}
-
-/* Queue (or write straight away when nothing is pending, which keeps latency at one
- * syscall). Returns false when the client was dropped. */
-static bool client_send(struct socket_server *srv, struct socket_server_client *c, const char *data, size_t len)
-{
-	if (byte_queue_size(&c->out) == 0) {
-		ssize_t n = send(c->fd, data, len, MSG_NOSIGNAL | MSG_DONTWAIT);
-
-		if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
-			client_close(srv, c, true);
-			return false;
-		}
-		if (n > 0) {
-			data += n;
-			len -= (size_t)n;
-		}
-		if (len == 0)
-			return true;
-	}
-	if (!byte_queue_push(&c->out, data, len)) {
-		/* A reader this far behind is stuck or too slow: dropping it is the only way to
-		 * keep its backlog from costing memory and time to everyone else. */
-		srv->stats.dropped_slow++;
-		log_warning("socket: dropped client %llu (pid %ld, uid %ld): it did not read its messages "
-			    "(%zu bytes queued)", (unsigned long long)c->peer.client_id, (long)c->peer.pid,
-			    (long)c->peer.uid, byte_queue_size(&c->out));
-		client_close(srv, c, true);
-		return false;
-	}
-	if (!c->out_armed) {
-		c->out_armed = true;
-		if (client_update_events(srv, c) < 0) {
-			client_close(srv, c, true);
-			return false;
-		}
-	}
-	return true;
-}
-
-static void client_flush(struct socket_server *srv, struct socket_server_client *c)
-{
-	while (byte_queue_size(&c->out) > 0) {
-		size_t pending;
-		const char *data = byte_queue_peek(&c->out, &pending);
-		ssize_t n = send(c->fd, data, pending, MSG_NOSIGNAL | MSG_DONTWAIT);
-
-		if (n < 0) {
-			if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)
-				return;
-			client_close(srv, c, true);
-			return;
-		}
-		byte_queue_consume(&c->out, (size_t)n);
-	}
-	c->out_armed = false;
-	c->throttled = false;   /* all it asked for is out: read its next requests */
-	if (c->read_closed && !c->peer.watching) {
-		/* Said everything it asked for and hung up its side: done. */
-		client_close(srv, c, true);
-		return;
-	}
-	if (client_update_events(srv, c) < 0)
-		client_close(srv, c, true);
-}
-
 /* The connection a request line came on, as socket_requests' ops see it: the slot and its
  * generation then, so that nothing reaches a connection closed (and maybe reused) while a
  * callback ran. */
@@ -187,7 +81,7 @@ static bool origin_send(void *user, const char *data, size_t len)
 {
 	struct request_origin *o = user;
 
-	return client_alive(o->c, o->generation) && client_send(o->srv, o->c, data, len);
+	return socket_connection_alive(o->c, o->generation) && socket_connection_send(o->srv, o->c, data, len);
 }
 
 /* The watcher counts follow each change at once: a client dropped while its reply is sent
@@ -316,7 +210,7 @@ static bool client_on_line(void *user, const char *line, size_t len)
 	request_context_init(&ctx, &origin);
 	outcome = socket_requests_handle_line(&ctx, line, len);
 	request_count(c->srv, &peer, outcome);
-	if (!client_alive(c, origin.generation))
+	if (!socket_connection_alive(c, origin.generation))
 		return false;
 	if (outcome == SOCKET_REQUEST_CONTROLLED)
 		c->in_control = true;
@@ -332,7 +226,7 @@ static bool client_on_overflow(void *user)
 
 	request_context_init(&ctx, &origin);
 	request_count(c->srv, &c->peer, socket_requests_handle_overflow(&ctx, c->srv->cfg.max_line_bytes));
-	return client_alive(c, origin.generation);
+	return socket_connection_alive(c, origin.generation);
 }
 
 /* Bytes of buf up to and including its first newline, or all of them. */
@@ -353,9 +247,9 @@ static void client_read_eof(struct socket_server *srv, struct socket_server_clie
 		return;
 	c->read_closed = true;
 	if (byte_queue_size(&c->out) == 0 && !c->peer.watching)
-		client_close(srv, c, true);
-	else if (client_update_events(srv, c) < 0)
-		client_close(srv, c, true);
+		socket_connection_close(srv, c, true);
+	else if (socket_connection_update_events(srv, c) < 0)
+		socket_connection_close(srv, c, true);
 }
 
 /* One turn of a client: peek at what it sent and take it off the socket one line at a time,
@@ -373,7 +267,7 @@ static void client_read(struct socket_server *srv, struct socket_server_client *
 
 	if (n < 0) {
 		if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)
-			client_close(srv, c, true);
+			socket_connection_close(srv, c, true);
 		return;
 	}
 	if (n == 0) {
@@ -387,13 +281,13 @@ static void client_read(struct socket_server *srv, struct socket_server_client *
 
 		if (byte_queue_size(&c->out) >= srv->cfg.max_output_bytes / 2) {
 			c->throttled = true;
-			if (client_update_events(srv, c) < 0)
-				client_close(srv, c, true);
+			if (socket_connection_update_events(srv, c) < 0)
+				socket_connection_close(srv, c, true);
 			return;
 		}
 		/* The bytes just peeked, taken for real into the same place. */
 		if (recv(c->fd, buf + off, len, MSG_DONTWAIT) != (ssize_t)len) {
-			client_close(srv, c, true);
+			socket_connection_close(srv, c, true);
 			return;
 		}
 		if (!line_buffer_feed(&c->in, buf + off, len, &sink))
@@ -527,7 +421,7 @@ static void accept_clients(struct socket_server *srv)
 		c->peer.uid = cred.uid;
 		c->peer.gid = cred.gid;
 		ev.events = EPOLLIN;
-		ev.data.u64 = event_tag(srv, c);
+		ev.data.u64 = socket_connection_event_tag(srv, c);
 		if (epoll_ctl(srv->epoll_fd, EPOLL_CTL_ADD, fd, &ev) < 0) {
 			close(fd);
 			c->fd = -1;
@@ -536,7 +430,7 @@ static void accept_clients(struct socket_server *srv)
 		}
 		srv->stats.clients++;
 		srv->stats.accepted++;
-		client_send(srv, c, srv->version_line, srv->version_len);
+		socket_connection_send(srv, c, srv->version_line, srv->version_len);
 	}
 }
 
@@ -566,7 +460,7 @@ static void close_idle(struct socket_server *srv)
 			/* closing it either way */
 		}
 		srv->stats.idle_closed++;
-		client_close(srv, c, true);
+		socket_connection_close(srv, c, true);
 	}
 }
 
@@ -597,16 +491,16 @@ int socket_server_dispatch(struct socket_server *srv)
 			continue;
 		c = &srv->clients[slot - 1];
 		/* Closed earlier in this batch (maybe reused): the event belongs to the old one. */
-		if (!client_alive(c, generation))
+		if (!socket_connection_alive(c, generation))
 			continue;
 		if (events[i].events & (EPOLLERR | EPOLLHUP)) {
-			client_close(srv, c, true);
+			socket_connection_close(srv, c, true);
 			continue;
 		}
 		if (events[i].events & EPOLLIN)
 			client_read(srv, c);
-		if (client_alive(c, generation) && (events[i].events & EPOLLOUT))
-			client_flush(srv, c);
+		if (socket_connection_alive(c, generation) && (events[i].events & EPOLLOUT))
+			socket_connection_flush(srv, c);
 	}
 	return n;
 }
@@ -619,7 +513,7 @@ static void broadcast(struct socket_server *srv, const char *line, size_t len, b
 		struct socket_server_client *c = &srv->clients[i];
 
 		if (c->fd >= 0 && c->peer.watching && (!raw_only || c->peer.raw))
-			client_send(srv, c, line, len);
+			socket_connection_send(srv, c, line, len);
 	}
 }
 
@@ -665,7 +559,7 @@ int socket_server_send(struct socket_server *srv, uint64_t client_id, const json
 			if (!line)
 				return -ENOMEM;
 			c->last_active_s = clock_monotonic_s();
-			ok = client_send(srv, c, line, len);
+			ok = socket_connection_send(srv, c, line, len);
 			free(line);
 			return ok ? 0 : -ENOENT;
 		}
@@ -838,7 +732,7 @@ void socket_server_close(struct socket_server *srv)
 	if (!srv)
 		return;
 	for (i = 0; srv->clients && i < srv->cfg.max_clients; i++)
-		client_close(srv, &srv->clients[i], false);
+		socket_connection_close(srv, &srv->clients[i], false);
 	if (srv->listen_fd >= 0) {
 		close(srv->listen_fd);
 		socket_listen_remove(srv->path, &srv->file);
