@@ -43,15 +43,6 @@
 #define SERVER_TIMER_TAG UINT64_MAX  /* never a client's: slots stop at 4096 */
 #define SERVER_LOG_INTERVAL_S 10.0  /* refusals and denials a client can provoke at will */
 
-/* Serialise the latest heading once per sample, whoever asks first (watchers or a poll). */
-static bool latest_line(struct socket_server *srv)
-{
-	if (!srv->latest_serialised)
-		srv->latest_serialised =
-			socket_line_heading_format(&srv->heading_line, &srv->latest, srv->latest_utime_us) == 0;
-	return srv->latest_serialised;
-}
-
 void socket_server_config_defaults(struct socket_server_config *cfg)
 {
 	memset(cfg, 0, sizeof(*cfg));
@@ -110,14 +101,7 @@ static const struct socket_line *origin_latest(void *user)
 {
 	struct request_origin *o = user;
 
-	return o->srv->have_latest && latest_line(o->srv) ? &o->srv->heading_line : NULL;
-}
-
-/* Forget the STATUS line: a new dispatch, a new sample or a command that changed state. */
-static void status_line_forget(struct socket_server *srv)
-{
-	free(srv->status_text);
-	srv->status_text = NULL;
+	return o->srv->have_latest && socket_server_state_latest_line(o->srv) ? &o->srv->heading_line : NULL;
 }
 
 static const char *origin_status_line(void *user, size_t *len)
@@ -151,7 +135,7 @@ static json_t *origin_control(void *user, const struct socket_command *cmd)
 	struct socket_peer peer = o->c->peer;
 	json_t *reply = o->srv->cb.control(o->srv->cb.user, cmd, &peer);
 
-	status_line_forget(o->srv);
+	socket_server_state_status_line_forget(o->srv);
 	return reply;
 }
 
@@ -329,7 +313,7 @@ int socket_server_dispatch(struct socket_server *srv)
 	struct epoll_event events[SERVER_EVENTS_PER_DISPATCH];
 	int n, i;
 
-	status_line_forget(srv);
+	socket_server_state_status_line_forget(srv);
 	n = epoll_wait(srv->epoll_fd, events, SERVER_EVENTS_PER_DISPATCH, 0);
 	if (n < 0)
 		return errno == EINTR ? 0 : -errno;
@@ -363,45 +347,6 @@ int socket_server_dispatch(struct socket_server *srv)
 			socket_connection_flush(srv, c);
 	}
 	return n;
-}
-
-static void broadcast(struct socket_server *srv, const char *line, size_t len, bool raw_only)
-{
-	unsigned i;
-
-	for (i = 0; i < srv->cfg.max_clients; i++) {
-		struct socket_server_client *c = &srv->clients[i];
-
-		if (c->fd >= 0 && c->peer.watching && (!raw_only || c->peer.raw))
-			socket_connection_send(srv, c, line, len);
-	}
-}
-
-void socket_server_broadcast_heading(struct socket_server *srv, const struct heading_output *h, int64_t utime_us)
-{
-	srv->latest = *h;
-	srv->latest_utime_us = utime_us;
-	srv->have_latest = true;
-	srv->latest_serialised = false;
-	status_line_forget(srv);
-	if (srv->stats.watchers == 0)
-		return; /* serialised on demand if someone polls */
-	if (latest_line(srv))
-		broadcast(srv, srv->heading_line.text, srv->heading_line.len, false);
-}
-
-void socket_server_broadcast_raw(struct socket_server *srv, const struct sample *s, const struct raw_truth *truth,
-				 const char *const *line_names, size_t line_count, unsigned lines)
-{
-	if (srv->stats.raw_watchers == 0)
-		return;
-	if (socket_line_raw_format(&srv->raw_line, s, truth, line_names, line_count, lines) == 0)
-		broadcast(srv, srv->raw_line.text, srv->raw_line.len, true);
-}
-
-bool socket_server_wants_raw(const struct socket_server *srv)
-{
-	return srv->stats.raw_watchers > 0;
 }
 
 int socket_server_send(struct socket_server *srv, uint64_t client_id, const json_t *obj)

@@ -3,12 +3,15 @@
  *
  * Private to src/publish/socket/: the server (socket_server.c) and the files it is split into
  * (socket_connection.c, socket_accept.c, socket_broadcast.c) share them; socket_requests.c
- * never sees them, and the rest of the tree has only socket_server.h. */
+ * never sees them, and the rest of the tree has only socket_server.h. The two memoised
+ * lines (the latest heading's, the STATUS reply's) are inline here: the sample path
+ * (socket_broadcast.c) and the requests (socket_server.c) both use them, once per sample. */
 #ifndef HEADINGD_SRC_PUBLISH_SOCKET_SERVER_STATE_H
 #define HEADINGD_SRC_PUBLISH_SOCKET_SERVER_STATE_H
 
 #include <stdbool.h>
 #include <stdint.h>
+#include <stdlib.h>
 
 #include "headingd/base/byte_queue.h"
 #include "headingd/base/line_buffer.h"
@@ -61,5 +64,21 @@ struct socket_server {
 	size_t status_len;
 	struct socket_server_stats stats;
 };
+
+/* Serialise the latest heading once per sample, whoever asks first (watchers or a poll). */
+static inline bool socket_server_state_latest_line(struct socket_server *srv)
+{
+	if (!srv->latest_serialised)
+		srv->latest_serialised =
+			socket_line_heading_format(&srv->heading_line, &srv->latest, srv->latest_utime_us) == 0;
+	return srv->latest_serialised;
+}
+
+/* Forget the STATUS line: a new dispatch, a new sample or a command that changed state. */
+static inline void socket_server_state_status_line_forget(struct socket_server *srv)
+{
+	free(srv->status_text);
+	srv->status_text = NULL;
+}
 
 #endif
