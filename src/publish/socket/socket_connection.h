@@ -1,7 +1,7 @@
 /* socket_connection: one client connection of the socket server: the epoll events it is
  * watched for, its output (written straight away when nothing is pending, else queued and
  * flushed on EPOLLOUT; a reader too far behind is dropped), and its close. What it reads is
- * socket_server.c's.
+ * socket_connection_read.c's.
  *
  * Private to src/publish/socket/ (the server's parts, on socket_server_state.h). */
 #ifndef HEADINGD_SRC_PUBLISH_SOCKET_CONNECTION_H
