@@ -408,6 +408,9 @@ void daemon_calibration_set_tracking(struct daemon_calibration *c, const struct 
 	c->hard_iron.save_interval_s = cfg->hard_iron_save_interval_s;
 }
 
+/* How a save says itself in the file's method_reason, after the fit's own reason. */
+#define HARD_IRON_NOTE "; hard iron tracked while driving"
+
 /* The file at path with the tracker's correction folded into its offset: the engine takes
  * body = M * A * W * (raw - b) - delta (M the mount's rotation), which is
  * M * A * W * (raw - b') with b' = b + (A W)^-1 M^T delta. */
@@ -418,7 +421,7 @@ static int hard_iron_save(struct daemon_calibration *c, const char *path, double
 	struct calib_file_meta meta;
 	struct error_info err;
 	double mount[3][3], aw[3][3], aw_inv[3][3], sensor_ut[3], raw_ut[3], saved_ut[3];
-	char *text = NULL, reason[160];
+	char *text = NULL, *older, reason[160];
 	size_t len = 0;
 	FILE *out;
 	int rc;
@@ -447,8 +450,13 @@ static int hard_iron_save(struct daemon_calibration *c, const char *path, double
 	}
 	mat3_mul_vec(aw_inv, sensor_ut, raw_ut);
 	vec3_add(cal.mag.offset, raw_ut, cal.mag.offset);
-	snprintf(reason, sizeof(reason), "; hard iron tracked while driving: offset changed by %.2f, %.2f, %.2f uT",
+	snprintf(reason, sizeof(reason), HARD_IRON_NOTE ": offset changed by %.2f, %.2f, %.2f uT",
 		 raw_ut[0], raw_ut[1], raw_ut[2]);
+	/* Full of earlier saves' notes: they give way to this one, the newest change (the offset
+	 * itself holds all of theirs), rather than it being left out unsaid. */
+	if (strlen(meta.method_reason) + strlen(reason) >= sizeof(meta.method_reason) &&
+	    (older = strstr(meta.method_reason, HARD_IRON_NOTE)) != NULL)
+		*older = '\0';
 	if (strlen(meta.method_reason) + strlen(reason) < sizeof(meta.method_reason))
 		strcat(meta.method_reason, reason);
 	meta.created[0] = '\0';

@@ -18,7 +18,7 @@
 
 static const double raw_readings[3][3] = { { 31.0, -4.0, -40.0 }, { -12.0, 22.0, -47.0 }, { 5.0, 5.0, 30.0 } };
 
-static void write_calibration(const char *path, const char *method)
+static void write_calibration_reason(const char *path, const char *method, const char *reason)
 {
 	struct calibration cal;
 	struct calib_file_meta meta;
@@ -38,9 +38,15 @@ static void write_calibration(const char *path, const char *method)
 	cal.dip_reference_deg = 66.0;
 	memset(&meta, 0, sizeof(meta));
 	snprintf(meta.method, sizeof(meta.method), "%s", method);
+	snprintf(meta.method_reason, sizeof(meta.method_reason), "%s", reason);
 	snprintf(meta.sensor_part, sizeof(meta.sensor_part), "lsm303dlhc");
 	meta.sample_count = 100;
 	CHECK_INT_EQ(calib_file_write_path(path, &cal, &meta, &err), 0);
+}
+
+static void write_calibration(const char *path, const char *method)
+{
+	write_calibration_reason(path, method, "");
 }
 
 /* The engine's corrected body field for raw: M A W (raw - b) - the tracker's correction. */
@@ -205,6 +211,49 @@ static void test_policy(const char *dir)
 	daemon_calibration_free(&c);
 }
 
+/* A save's note in method_reason ("; hard iron tracked while driving: offset changed by X, Y,
+ * Z uT") when the reason is all but full of earlier saves' notes: the earlier notes give way
+ * and the newest is there, with the numbers of the offset change the file itself shows (ground
+ * truth: the saved offset minus the one before); the fit's own reason stays. */
+static void test_note_when_reason_full(const char *dir)
+{
+	static char reason[CALIB_FIT_REASON_SIZE];
+	struct heading_engine engine;
+	struct daemon_calibration c;
+	struct config_tracking tracking = { CONFIG_HARD_IRON_ON, 600.0 };
+	struct calibration before, after;
+	struct calib_file_meta meta;
+	struct error_info err;
+	char path[512], note[160];
+	const char *fit = "planar: the fit's own reason";
+	const char *old = "; hard iron tracked while driving: offset changed by 0.10, 0.10, 0.10 uT";
+	size_t len;
+
+	snprintf(path, sizeof(path), "%s/full_reason.json", dir);
+	snprintf(reason, sizeof(reason), "%s", fit);
+	while (strlen(reason) + strlen(old) + 10 < sizeof(reason))
+		strcat(reason, old);
+	write_calibration_reason(path, "planar", reason);
+	CHECK_INT_EQ(calib_file_read_path(path, &before, &meta, &err), 0);
+	heading_engine_init(&engine, NULL, NULL, NULL);
+	CHECK_INT_EQ(daemon_calibration_init(&c, &engine, (struct daemon_note){ 0 }, &err), 0);
+	daemon_calibration_set_tracking(&c, &tracking);
+	daemon_calibration_load(&c, path);
+	engine.hard_iron.applied_ut[0] = engine.hard_iron.target_ut[0] = 2.0;
+	engine.hard_iron.applied_ut[1] = engine.hard_iron.target_ut[1] = -1.0;
+	engine.hard_iron.state = HARD_IRON_APPLIED;
+	daemon_calibration_hard_iron_tick(&c, path, 100.0);
+	CHECK_INT_EQ(c.hard_iron.saves, 1);
+	CHECK_INT_EQ(calib_file_read_path(path, &after, &meta, &err), 0);
+	snprintf(note, sizeof(note), "; hard iron tracked while driving: offset changed by %.2f, %.2f, %.2f uT",
+		 after.mag.offset[0] - before.mag.offset[0], after.mag.offset[1] - before.mag.offset[1],
+		 after.mag.offset[2] - before.mag.offset[2]);
+	len = strlen(meta.method_reason);
+	CHECK(len >= strlen(note) && !strcmp(meta.method_reason + len - strlen(note), note));
+	CHECK(!strncmp(meta.method_reason, fit, strlen(fit)));
+	daemon_calibration_free(&c);
+}
+
 int main(void)
 {
 	char dir[] = "/tmp/test_daemon_hard_iron.XXXXXX";
@@ -216,6 +265,7 @@ int main(void)
 	}
 	test_save_and_rollback(dir);
 	test_policy(dir);
+	test_note_when_reason_full(dir);
 	snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
 	if (system(cmd) != 0)
 		fprintf(stderr, "could not remove %s\n", dir);
