@@ -1,6 +1,7 @@
 /* socket_requests: what each request line of a socket client does
- * (include/headingd/publish/socket/socket_requests.h). The connections themselves are
- * socket_server.c's; this file reaches them only through the context it is given. */
+ * (include/headingd/publish/socket/socket_requests.h). The connections themselves are the
+ * socket server's (socket_server.c and its parts); this file reaches them only through the
+ * context it is given. */
 #include "headingd/publish/socket/socket_requests.h"
 
 #include <stdio.h>

@@ -2,10 +2,11 @@
  * holds them (struct socket_server, opaque in socket_server.h).
  *
  * Private to src/publish/socket/: the server (socket_server.c) and the files it is split into
- * (socket_connection.c, socket_accept.c, socket_broadcast.c) share them; socket_requests.c
- * never sees them, and the rest of the tree has only socket_server.h. The two memoised
- * lines (the latest heading's, the STATUS reply's) are inline here: the sample path
- * (socket_broadcast.c) and the requests (socket_server.c) both use them, once per sample. */
+ * (socket_accept.c, socket_connection.c, socket_connection_read.c, socket_broadcast.c) share
+ * them; socket_requests.c never sees them, and the rest of the tree has only socket_server.h.
+ * The two memoised lines (the latest heading's, the STATUS reply's) are inline here: the
+ * broadcasts (socket_broadcast.c, once per sample) and the requests (socket_connection_read.c)
+ * and the dispatch (socket_server.c) all use them. */
 #ifndef HEADINGD_SRC_PUBLISH_SOCKET_SERVER_STATE_H
 #define HEADINGD_SRC_PUBLISH_SOCKET_SERVER_STATE_H
 

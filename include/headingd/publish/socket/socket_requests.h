@@ -1,7 +1,7 @@
 /* socket_requests: what each request line of a socket client does (watch, poll, status,
  * version, and the control commands reload and calibrate, which need an authorised peer).
  *
- * It knows nothing of the server around it: the server (socket_server.c) lends it a
+ * It knows nothing of the server around it: the server (socket_connection_read.c) lends it a
  * struct socket_request_context for each line, with the peer's credentials, who may change
  * state, and the few things a request may do to its client or ask of the server. The
  * connections, their queues and the server's counters stay the server's. */
