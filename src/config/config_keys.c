@@ -318,6 +318,7 @@ static const struct config_key keys[] = {
 	K_DOUBLE("gates", "max_turn_rate_dps", engine.gates.max_turn_rate_dps, 1, 3600),
 	K_DOUBLE("gates", "rate_allowance_deg", engine.gates.rate_allowance_deg, 0, 90),
 	K_DOUBLE("gates", "jump_hold_s", engine.gates.jump_hold_s, 0, 60),
+	K_DOUBLE("gates", "step_hold_s", engine.gates.step_hold_s, 0, 600),
 	K_DOUBLE("gates", "holdoff_s", engine.gates.holdoff_s, 0, 60),
 	K_DOUBLE("gates", "holdoff_floor_s", engine.gates.holdoff_floor_s, 0, 60),
 	K_DOUBLE("gates", "holdoff_ratio", engine.gates.holdoff_ratio, 0, 100),

@@ -48,6 +48,8 @@ void gate_config_defaults(struct gate_config *cfg)
 	 * at 25 uT / 0.6 uT; 2 s and 4 s caught no more, and no clean cell of bench_availability
 	 * lost more than 0.14 % (25 uT, 0.6 uT, spins). */
 	cfg->jump_hold_s = 1.0;
+	/* gate_step.h: long enough for bench_gates' 3-s pulses to step back inside it */
+	cfg->step_hold_s = 4.0;
 	/* A firing of a sample or two (a blip of noise, a spike) costs 0.1 s; a disturbance
 	 * costs twice its own length, up to 0.5 s: after a magnet passed, the field settles
 	 * (eddy currents, a motor spinning down) for about as long as it was there. */

@@ -66,6 +66,7 @@ void heading_engine_init(struct heading_engine *engine, const struct heading_eng
 	gate_noise_reset(&engine->noise);
 	gate_shift_reset(&engine->shift);
 	gate_jump_reset(&engine->jump);
+	gate_step_reset(&engine->step);
 	motion_state_reset(&engine->motion);
 	gate_odometry_reset(&engine->yaw_gate);
 	disruptor_set_reset(&engine->disruptors);
@@ -95,6 +96,7 @@ void heading_engine_set_calibration(struct heading_engine *engine, const struct 
 	gate_noise_reset(&engine->noise);
 	gate_shift_reset(&engine->shift);
 	gate_jump_reset(&engine->jump);
+	gate_step_reset(&engine->step);
 	gate_odometry_reset(&engine->yaw_gate);
 	/* what it learnt was a change of the old calibration */
 	hard_iron_tracker_init(&engine->hard_iron, &engine->config.hard_iron);
@@ -279,6 +281,7 @@ void heading_engine_sensor_restarted(struct heading_engine *engine)
 	gate_noise_reset(&engine->noise);
 	gate_shift_reset(&engine->shift);
 	gate_jump_reset(&engine->jump);
+	gate_step_reset(&engine->step);
 	gate_odometry_reset(&engine->yaw_gate);
 	engine->disruptors.have_previous = false;
 }
@@ -420,6 +423,11 @@ static void engine_step(struct heading_engine *engine, const struct sample *s, b
 	per_sample = fired = gate_evaluate_all(&cfg->gates, &in);
 	shifted = gate_shift_update(&engine->shift, &cfg->gates, &in, fresh);
 	fired |= shifted;
+	/* the body field the tilt used (a learnt disruptor's out) and its vertical */
+	fired |= gate_step_update(&engine->step, &cfg->gates, s->t_s, mag_body, accel_filtered,
+				  in.has_local ? in.local_field_ut : in.expected_field_ut,
+				  in.has_local ? in.local_dip_deg : in.has_expected_dip ? in.expected_dip_deg : NAN,
+				  disruptor_active || lines != 0, fresh);
 	if (rc == 0)
 		fired |= gate_jump_update(&engine->jump, &cfg->gates, &in, (fired & HEADING_REJECT_RATE) != 0, fresh,
 					  s->t_s);

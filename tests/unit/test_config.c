@@ -89,6 +89,7 @@ static const struct {
 	{ "gates", "local_time_constant_s", "60" },
 	{ "gates", "shift_sigmas", "6" },
 	{ "gates", "jump_hold_s", "2" },
+	{ "gates", "step_hold_s", "3" },
 	{ "gates", "warmup_heading_tolerance_deg", "8" },
 	{ "gates", "tilt_enabled", "true" },
 	{ "gates", "tilt_heading_tolerance_deg", "1.5" },

@@ -39,6 +39,9 @@ static void jump_run(struct jump_run *r)
 
 	heading_engine_config_defaults(&cfg);
 	cfg.gates.jump_hold_s = r->jump_hold_s;
+	/* the jump hold alone: the step gate (gate_step.h) sees these onsets as steps of the body
+	 * field too (test_gate_step) */
+	cfg.gates.step_hold_s = 0.0;
 	heading_engine_init(&e, &cfg, NULL, &ref);
 	r->disturbed = r->held = r->clean = r->clean_invalid = r->rate_bits = 0;
 	r->first_valid_after_s = NAN;

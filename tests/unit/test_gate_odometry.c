@@ -253,7 +253,7 @@ static void test_clean_turns_not_held(void)
 /* A disturbance that comes to stay: a static robot facing north, 5 uT along body y from 10 s
  * on (14 deg of heading, |m| and the dip unchanged to 0.5 % and 0.3 deg). Without odometry the
  * jump hold (gate_jump.h) holds it for jump_hold_s (before it the rate gate let it through after
- * its first samples); with it the yaw gate holds it for yaw_hold_s and then stops judging; after
+ * its first samples), and the step gate (gate_step.h) for step_hold_s, the longer; with it the yaw gate holds it for yaw_hold_s and then stops judging; after
  * either the hold-off (0.5 s: the firing was long) ends and the disturbed heading is published:
  * a permanent change ends in a published heading, not a hold forever. */
 static void test_disturbance_that_stays(void)
@@ -272,7 +272,8 @@ static void test_disturbance_that_stays(void)
 	printf("5 uT across the field that stays: held %.2f s without odometry, %.2f s with (hold %.1f s + "
 	       "hold-off %.1f s)\n", without.held_after_onset_s, with.held_after_onset_s, defaults.yaw_gate.hold_s,
 	       defaults.gates.holdoff_s);
-	CHECK_MSG(fabs(without.held_after_onset_s - (defaults.gates.jump_hold_s + defaults.gates.holdoff_s)) < 0.05,
+	CHECK_MSG(fabs(without.held_after_onset_s -
+		       (fmax(defaults.gates.jump_hold_s, defaults.gates.step_hold_s) + defaults.gates.holdoff_s)) < 0.05,
 		  "%.2f s", without.held_after_onset_s);
 	CHECK_MSG(fabs(with.held_after_onset_s - expected_s) < 0.05, "%.2f s, expected %.2f s",
 		  with.held_after_onset_s, expected_s);

@@ -293,6 +293,9 @@ static void test_rate_jump(void)
 	int rate_first = -1, rate_last = -1, first_valid = -1, only_rate = 1;
 
 	heading_engine_config_defaults(&cfg);
+	/* the jump hold alone: the step gate (gate_step.h) sees the 90 deg turn as a step of the body
+	 * field too and holds it step_hold_s (test_gate_step) */
+	cfg.gates.step_hold_s = 0.0;
 	site_reference(&ref);
 	heading_engine_init(&e, &cfg, NULL, &ref);
 	for (int i = 0; i < 300; i++) {
@@ -783,6 +786,9 @@ static void pulse_run(struct pulse_run *r)
 
 	heading_engine_config_defaults(&cfg);
 	cfg.gates.local_enabled = r->local_enabled;
+	/* the local and site gates, what each catches: the step gate (gate_step.h) catches these
+	 * pulses by itself (test_gate_step) */
+	cfg.gates.step_hold_s = 0.0;
 	if (!isnan(r->warmup_deg))
 		cfg.gates.warmup_heading_tolerance_deg = r->warmup_deg;
 	site_reference(&ref);

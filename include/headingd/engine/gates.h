@@ -39,6 +39,8 @@
  *            sample: CUSUMs against the last second of clean readings (gate_shift.h).
  * jump hold  (rate bit) after the rate gate fired, held until the heading jumps back, at
  *            most jump_hold_s (gate_jump.h).
+ * step       (field bit) after a step of the body-frame field (a motor, a magnet on the
+ *            robot), held until it steps back, at most step_hold_s (gate_step.h).
  * No I/O, no globals. */
 #ifndef HEADINGD_GATES_H
 #define HEADINGD_GATES_H
@@ -57,6 +59,8 @@ struct gate_config {
 	double rate_allowance_deg;        /* heading noise allowed on top of max rate * elapsed */
 	double jump_hold_s;               /* after the rate gate fired: hold until the heading comes
 	                                   * back, at most this long (gate_jump.h); 0 = off */
+	double step_hold_s;               /* after a step of the body-frame field: hold until it steps
+	                                   * back, at most this long (gate_step.h); 0 = off */
 	double holdoff_s;                 /* the longest hold-off: clean time needed after a gate */
 	double holdoff_floor_s;           /* the shortest, after a one-sample firing */
 	double holdoff_ratio;             /* hold-off = ratio x the firing's duration, within the two */

@@ -22,6 +22,7 @@
 #include "headingd/engine/gate_odometry.h"
 #include "headingd/engine/gate_jump.h"
 #include "headingd/engine/gate_shift.h"
+#include "headingd/engine/gate_step.h"
 #include "headingd/engine/hard_iron_tracker.h"
 #include "headingd/engine/motion.h"
 #include "headingd/engine/heading_filter.h"
@@ -57,6 +58,7 @@ struct heading_engine {
 	struct gate_noise noise;       /* the sensor's noise here (gate_noise.h) */
 	struct gate_shift shift;       /* sustained shifts from the recent field (gate_shift.h) */
 	struct gate_jump jump;         /* the hold after a jump of the heading (gate_jump.h) */
+	struct gate_step step;         /* the episode after a step of the body field (gate_step.h) */
 	double last_mag_raw_ut[3];     /* the last reading, to tell a fresh one from a repeat */
 	struct motion_state motion;    /* the robot's odometry, when it sends any (motion.h) */
 	struct gate_odometry yaw_gate; /* its yaw rate's reference heading (gate_odometry.h) */
