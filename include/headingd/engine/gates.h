@@ -39,8 +39,8 @@
  *            sample: CUSUMs against the last second of clean readings (gate_shift.h).
  * jump hold  (rate bit) after the rate gate fired, held until the heading jumps back, at
  *            most jump_hold_s (gate_jump.h).
- * step       (field bit) after a step of the body-frame field (a motor, a magnet on the
- *            robot), held until it steps back, at most step_hold_s (gate_step.h).
+ * step       (field or dip bit) after a step of the body-frame field (a motor, a magnet on
+ *            the robot), held until it steps back, at most step_hold_s (gate_step.h).
  * No I/O, no globals. */
 #ifndef HEADINGD_GATES_H
 #define HEADINGD_GATES_H
