@@ -9,6 +9,8 @@
 #include <string.h>
 
 #include "headingd/base/vec3.h"
+#include "headingd/calib/calib_fit.h"
+#include "headingd/engine/calib_model.h"
 
 void calib_session_config_defaults(struct calib_session_config *cfg)
 {
@@ -167,25 +169,80 @@ static bool ring_found(struct calib_session *session)
 	return session->ring_radius_ut >= PLANAR_RING_MIN_SIGMA * session->noise_ut;
 }
 
+/* Directions about a sphere's centre undercount a long ellipsoid: through 3.3:1 soft iron
+ * they bunch along its long axis, and a whole 60-s tumble read 0.81-0.85 (goal 0.9) while
+ * the robot had turned through every orientation. The ellipsoid's correction maps the raw
+ * points back onto a sphere, so their directions are the field's in the body frame (W S =
+ * k I for a right W, a symmetric one: no rotation), and those are what the progress means.
+ * The correction is the ladder's own ellipsoid rung with its plausibility check (axis ratio,
+ * condition), so a cap whose shape the samples do not determine is left to the sphere's
+ * directions; a right correction leaves a cap a cap. Few iterations and a strided subset
+ * keep a refresh cheap: it runs in the daemon's loop every 0.5 s (about 1 ms here). */
+#define SHAPE_MIN_SAMPLES 200
+#define SHAPE_MAX_SAMPLES 1000
+#define SHAPE_ITERATIONS 5
+
+static bool shape_correction(const struct calib_session *session, struct calib_model *model)
+{
+	struct calib_fit_options opt;
+	struct calib_fit_result *fit;
+	struct error_info err;
+	double (*raw)[3];
+	size_t stride, rows;
+	bool ok = false;
+
+	if (session->count < SHAPE_MIN_SAMPLES)
+		return false;
+	stride = (session->count + SHAPE_MAX_SAMPLES - 1) / SHAPE_MAX_SAMPLES;
+	rows = session->count / stride;
+	fit = malloc(sizeof(*fit));
+	raw = malloc(rows * sizeof(*raw));
+	if (fit && raw) {
+		for (size_t n = 0; n < rows; n++)
+			memcpy(raw[n], session->samples[n * stride].mag_ut, sizeof(raw[n]));
+		calib_fit_options_defaults(&opt);
+		opt.robust = CALIB_ROBUST_NONE;
+		opt.max_iterations = SHAPE_ITERATIONS;
+		if (calib_fit_rung(CALIB_METHOD_ELLIPSOID, (const double (*)[3])raw, rows, &opt, fit, &err) == 0) {
+			*model = fit->model;
+			ok = true;
+		}
+	}
+	free(fit);
+	free(raw);
+	return ok;
+}
+
+static void count_directions(struct calib_session *session, const struct calib_model *shape)
+{
+	sphere_coverage_reset(&session->coverage);
+	for (size_t n = 0; n < session->count; n++) {
+		double dir[3];
+
+		if (shape)
+			calib_model_apply(shape, session->samples[n].mag_ut, dir);
+		else
+			vec3_sub(session->samples[n].mag_ut, session->centre_ut, dir);
+		sphere_coverage_add(&session->coverage, dir);
+	}
+}
+
 void calib_session_refresh(struct calib_session *session)
 {
+	struct calib_model shape;
 	bool ring = false;
 
 	estimate_centre(session);
 	if (session->config.planar)
 		ring = ring_found(session);
 	session->ring_found = ring;
-	sphere_coverage_reset(&session->coverage);
+	session->shape_corrected = !session->config.planar && shape_correction(session, &shape);
+	count_directions(session, session->shape_corrected ? &shape : NULL);
 	memset(session->azimuth_hits, 0, sizeof(session->azimuth_hits));
-	for (size_t n = 0; n < session->count; n++) {
+	for (size_t n = 0; ring && n < session->count; n++) {
 		const double *m = session->samples[n].mag_ut;
-		double dir[3], az;
+		double az = atan2(m[1] - session->ring_centre_ut[1], m[0] - session->ring_centre_ut[0]) * DEG_PER_RAD;
 
-		vec3_sub(m, session->centre_ut, dir);
-		sphere_coverage_add(&session->coverage, dir);
-		if (!ring)
-			continue;
-		az = atan2(m[1] - session->ring_centre_ut[1], m[0] - session->ring_centre_ut[0]) * DEG_PER_RAD;
 		session->azimuth_hits[(unsigned)(angle_wrap_360_deg(az) / 10.0) % 36u]++;
 	}
 }
@@ -203,7 +260,7 @@ double calib_session_coverage(const struct calib_session *session)
 {
 	if (session->config.planar)
 		return planar_coverage(session);
-	return sphere_coverage_fraction(&session->coverage, 1);
+	return sphere_coverage_fraction(&session->coverage, 3);
 }
 
 bool calib_session_goal_reached(const struct calib_session *session)

@@ -25,6 +25,7 @@
 #include "headingd/calib/calib_pipeline.h"
 #include "headingd/sim/sim_noise.h"
 #include "headingd/sim/sim_world.h"
+#include "soft_iron_turned.h"
 
 #define RATE_HZ 50.0
 #define TUMBLE_S 60.0
@@ -38,17 +39,6 @@ static struct sample samples[N];
 static double raw[N][3];
 static const double hard_ut[3] = { 20.0, -15.0, 8.0 };
 static const double sites[3][2] = { { 51.0, 66.0 }, { 42.0, -13.0 }, { 25.0, -65.0 } };
-
-/* S = R diag(scale) R', R turned 30/-20/40 deg: no axis of the iron is a sensor axis. */
-static void soft_iron(const double scale[3], double s[3][3])
-{
-	double r[3][3], rt[3][3], d[3][3] = { { scale[0], 0, 0 }, { 0, scale[1], 0 }, { 0, 0, scale[2] } }, t[3][3];
-
-	mat3_from_euler_zyx(30.0 * RAD_PER_DEG, -20.0 * RAD_PER_DEG, 40.0 * RAD_PER_DEG, r);
-	mat3_mul(r, d, t);
-	mat3_transpose(r, rt);
-	mat3_mul(t, rt, s);
-}
 
 /* samples and raw from the simulator: motion at the site, through soft iron s. */
 static void record(enum sim_motion motion, double drive_tilt_deg, const double site[2], const double s[3][3])
@@ -99,7 +89,7 @@ static void check_tumbles(void)
 	for (int k = 0; k < 2; k++) {
 		double s[3][3];
 
-		soft_iron(scales[k], s);
+		soft_iron_turned(scales[k], s);
 		for (int site = 0; site < 3; site++) {
 			struct calib_pipeline_options popt;
 			struct calib_identifiability id;
@@ -143,7 +133,7 @@ static void check_rings(void)
 	static const double scale[3] = { 1.65, 1.0, 0.5 };
 	double s[3][3];
 
-	soft_iron(scale, s);
+	soft_iron_turned(scale, s);
 	for (int site = 0; site < 3; site++)
 		for (int drive = 0; drive < 2; drive++) {
 			struct calib_identifiability id;
@@ -200,7 +190,7 @@ static void check_caps(void)
 
 	cap_fill(80.0, ident);
 	calib_fit_identifiability((const double (*)[3])raw, N, &clean);
-	soft_iron(two_to_one, s);
+	soft_iron_turned(two_to_one, s);
 	cap_fill(80.0, s);
 	calib_fit_identifiability((const double (*)[3])raw, N, &id);
 	printf("80 deg cap: clean %.4f, through 2:1 %.4f: %s\n", clean.direction_eig[0], id.direction_eig[0], id.reason);

@@ -5,8 +5,11 @@
  * adds nothing once its noise cloud is filled and the fit sees the sphere evenly. Distances between raw vectors do not depend
  * on the unknown hard-iron offset; directions for coverage do, so they are taken about a
  * least-squares sphere centre of the kept samples (robust even for a hemisphere), refreshed on
- * each progress query. Progress is the share of the equal-area cells of sphere_coverage that
- * hold samples, with the worst missing direction as guidance. Planar mode (a ground robot
+ * each progress query, or, once 200 samples are in and a quick ellipsoid fit of them passes the
+ * ladder's plausibility check, taken through that fit's correction (strong soft iron bunches
+ * directions about a centre along its long axis). Progress is the share of the equal-area
+ * cells of sphere_coverage that hold at least 3 samples, with the worst missing direction as
+ * guidance. Planar mode (a ground robot
  * that can only yaw) counts 10-degree sectors of azimuth about the x/y centre of a fitted
  * circle instead, once that circle is a ring and not the noise cloud of a sensor standing
  * still (whose azimuths about its own middle fill every sector): its radius at least 8x the
@@ -40,6 +43,7 @@ struct calib_session {
 	struct sphere_coverage coverage;   /* recomputed by calib_session_refresh */
 	unsigned azimuth_hits[36];         /* planar: 10-degree sectors, recomputed likewise */
 	double centre_ut[3];               /* current centre estimate */
+	bool shape_corrected;              /* the last refresh counted ellipsoid-corrected directions */
 	bool ring_found;                   /* planar: the last refresh found a ring: a fitted */
 	double ring_centre_ut[2];          /* circle (x/y centre, mean radius) at least 8x */
 	double ring_radius_ut;             /* wider than the noise */
