@@ -11,8 +11,10 @@
 #   stuck       outputs frozen with data-ready set for 1.5 s every 4 s
 #   cycles      the device gone for 0.4 s every second, for CYCLES_S (30) seconds
 # In every scenario: status keeps being served (<= 0.6 s between replies), no valid HEADING
-# during a fault, every valid HEADING within 3 deg of the truth, valid again at most 2.0 s
-# after the device answers again, the daemon exits 0 on SIGTERM. In the cycles scenario also:
+# during a fault, every valid HEADING from data as new as its stamp (its sample's truth within
+# 0.5 deg of the spin at its t) and within the magnetometer noise of that truth (6 sigma, 5.2
+# deg; mean and scatter by the noise model), valid again at most 2.0 s after the device
+# answers again, the daemon exits 0 on SIGTERM. In the cycles scenario also:
 # descriptors (/proc/PID/fd) exactly equal after warm-up (5 s) and at the end; VmRSS at the
 # end at most 256 kB above its peak between 3 and 8 s (under ASan, whose quarantine grows RSS
 # by design, LeakSanitizer at the daemon's exit takes the place of the RSS check).

@@ -1,16 +1,20 @@
 #!/usr/bin/env python3
 """fault_watch: watch headingd on a faulted simulator and judge it against the fault schedule.
 
-Standard library only. Connects to the socket, watches HEADING and RAW (raw:true carries the
-simulator's ground truth) and asks for STATUS every 0.2 s, for --seconds. Then checks:
+Standard library and tests/e2e/e2e_check.py only. Connects to the socket, watches HEADING and
+RAW (raw:true carries the simulator's ground truth) and asks for STATUS every 0.2 s, for
+--seconds. Then checks:
 
   * the daemon kept serving: every status request answered, never more than 0.6 s between
     two STATUS replies, never more than 1.5 s between two HEADINGs;
   * ground truth: the body spins at --spin-dps about the vertical, so the true heading is
-    h0 + rate * t (h0 fitted to the RAW truths outside the faults); every HEADING marked
-    valid is within --tolerance-deg (4: the simulator's 0.3 uT magnetometer noise on a 20 uT
-    horizontal field is 0.9 deg rms, so 4 deg is a 4.6-sigma tail) of it: stale or frozen
-    data flagged valid fails;
+    h0 + rate * t (h0 fitted to the RAW truths outside the faults, each within 0.5 deg of
+    it). Every HEADING marked valid is paired with its own sample's truth (the RAW with the
+    same t) and judged twice: that truth within 0.5 deg of h0 + rate * t (the data is as new
+    as its stamp: stale or frozen data flagged valid fails), and the heading against that
+    truth by the noise model of tests/e2e/e2e_check.py (--noise-ut on --horizontal-ut: 0.87
+    deg per sample; each within 6 sigma, the mean within 4 sigma/sqrt(N) + 0.1 deg, the
+    scatter 0.6..1.5 sigma);
   * the schedule, placed on the daemon's clock with the STATUS uptime (the simulator's
     clock starts when the daemon opens the sensor, a few ms after its start: the estimate is
     early, which only makes the recovery measured below longer than the real one): for
@@ -30,11 +34,24 @@ simulator's ground truth) and asks for STATUS every 0.2 s, for --seconds. Then c
 Prints a JSON summary; exit 0 when every check passed, else 1 with the reasons on stderr."""
 
 import argparse
+import contextlib
+import io
 import json
 import math
+import os
 import socket
 import sys
 import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "e2e"))
+import e2e_check  # noqa: E402  (the heading noise model, shared with the e2e tests)
+
+# The simulator latches the magnetometer up to one period (13 ms at 75 Hz) before the read
+# the sample is stamped with: the truths scatter +-0.2 deg about the spin (10 runs, 28000
+# valid headings: -0.24..+0.29 deg). 0.5 deg is 17 ms of extra age at 30 deg/s.
+TRUTH_MODEL_DEG = 0.5
+# The fewest valid headings a scenario judges (cycles under ASan has ~240).
+MIN_VALID_JUDGED = 50
 
 
 def wrap180(a):
@@ -110,7 +127,8 @@ def main():
     ap.add_argument("--expect-not-ok", action="store_true")
     ap.add_argument("--reset", action="store_true")
     ap.add_argument("--spin-dps", type=float, default=30.0)
-    ap.add_argument("--tolerance-deg", type=float, default=4.0)
+    ap.add_argument("--noise-ut", type=float, default=0.3)
+    ap.add_argument("--horizontal-ut", type=float, default=20.0)
     a = ap.parse_args()
 
     headings, raws, statuses, requests = record(a.socket, a.seconds)
@@ -169,21 +187,54 @@ def main():
         def h_at(t):
             return h0 + a.spin_dps * (t - t0)
         resid = max(abs(wrap180(h - h_at(t))) for t, h in early)
-        if resid > 0.5:
+        if resid > TRUTH_MODEL_DEG:
             fail("the truth model does not fit the RAW truths: %.2f deg" % resid)
-    worst = 0.0
-    bad_valid = 0
+    # Every valid HEADING against the truth of its own sample (the RAW object with the same t,
+    # sent right after it), split in two so that neither hides in the other:
+    #   the data's age: that truth against the model at the HEADING's t, within
+    #     TRUTH_MODEL_DEG as for every RAW above (stale or frozen data published as new fails:
+    #     a reading 17 ms older than the others is 0.5 deg off the spin);
+    #   the value: the heading against that truth, which is the magnetometer noise alone:
+    #     the noise model of tests/e2e/e2e_check.py (one bound for all the e2e tests; 0.3 uT on
+    #     20 uT horizontal, 0.87 deg per sample), every heading within 6 sigma, the mean
+    #     within 4 sigma/sqrt(N) + 0.1 deg and the scatter 0.6..1.5 sigma. (Against the model
+    #     alone, 4 deg was a 4.6-sigma tail of one sample, crossed by one of the ~3000 valid
+    #     headings of a run in ~1.5 % of the runs, loaded or not.)
+    truth_of = dict(raws)
+    value_errors = []
+    worst = worst_age = 0.0
+    bad_valid = unpaired = 0
     if h_at:
-        for t, valid, reject, hm in headings:
+        for i, (t, valid, reject, hm) in enumerate(headings):
             # Detection may take --detect-s (the stuck detector's N readings): what is
             # published meanwhile is judged by the detection time, not by the truth.
-            if valid and not any(wa <= t < wa + a.detect_s for wa, _ in windows):
-                e = abs(wrap180(hm - h_at(t)))
-                worst = max(worst, e)
-                if e > a.tolerance_deg:
-                    bad_valid += 1
-                    if bad_valid <= 5:
-                        fail("valid HEADING at %.2f s is %.1f deg off the truth" % (t - origin, e))
+            if not valid or any(wa <= t < wa + a.detect_s for wa, _ in windows):
+                continue
+            truth = truth_of.get(t)
+            if truth is None:
+                # only the last HEADING may lose its RAW, to the end of the record
+                if i < len(headings) - 1:
+                    unpaired += 1
+                continue
+            age = abs(wrap180(truth - h_at(t)))
+            e = wrap180(hm - truth)
+            worst_age = max(worst_age, age)
+            worst = max(worst, abs(e))
+            value_errors.append(e)
+            if age > TRUTH_MODEL_DEG:
+                bad_valid += 1
+                if bad_valid <= 5:
+                    fail("valid HEADING at %.2f s from stale data: its sample's truth is %.2f deg "
+                         "off the spin at its t (%.0f ms)" % (t - origin, age, 1000.0 * age / a.spin_dps))
+        if unpaired:
+            fail("%d valid HEADINGs without their sample's RAW truth" % unpaired)
+        e2e_check.failures.clear()
+        with contextlib.redirect_stdout(io.StringIO()) as noise_line:
+            e2e_check.check_noise_stats("valid headings against their samples' truth", value_errors,
+                                        e2e_check.heading_sigma_deg(a.noise_ut, a.horizontal_ut),
+                                        0.1, MIN_VALID_JUDGED)
+        for f in e2e_check.failures:
+            fail(f)
 
     seen, recoveries = 0, []
     end_t = headings[-1][0]
@@ -245,6 +296,8 @@ def main():
         "windows": seen,
         "recoveries_s": [round(r, 3) for r in recoveries],
         "worst_valid_error_deg": round(worst, 2),
+        "worst_valid_age_deg": round(worst_age, 2),
+        "noise": noise_line.getvalue().strip() if h_at else None,
         "sensor_errors": last.get("sensor_errors"),
         "sensor_recoveries": last.get("sensor_recoveries"),
         "sensor_state": last.get("sensor_state"),
