@@ -10,7 +10,8 @@ Error statistics are of the systematic error: the per-sample error averaged over
 WINDOW consecutive samples (100 = 1 s at the tests' 100 Hz: the heading engine's "1-s mean"
 target; counted in samples, not wall time, so a scheduling stall on a loaded machine cannot
 leave a window with a handful of noisy samples), printed as one JSON object:
-{"samples": n, "valid_share": x, "rms_deg": .., "p95_deg": .., "max_deg": ..}.
+{"samples": n, "valid_share": x, "rms_deg": .., "p95_deg": .., "max_deg": ..} (live adds
+"pose_spread_deg": the range of the scored samples' true pitch and roll).
 """
 import json
 import math
@@ -87,6 +88,7 @@ def live(path, seconds, max_tilt_deg=60.0):
     headings = {}
     errors = []
     samples = valid = 0
+    poses = []
     end = time.monotonic() + seconds
     while time.monotonic() < end:
         msg = c.receive()
@@ -103,7 +105,14 @@ def live(path, seconds, max_tilt_deg=60.0):
         if heading.get("valid") and heading.get("heading_mag") is not None and not tilted:
             valid += 1
             errors.append(angle_diff(heading["heading_mag"], msg["true_heading_mag"]))
-    return stats(errors, samples, valid)
+            poses.append((msg["true_pitch"], msg["true_roll"]))
+    out = stats(errors, samples, valid)
+    # How far the true tilt of the scored samples wandered (0 for a spin at a fixed tilt):
+    # the motion scored is the one meant.
+    out["pose_spread_deg"] = None
+    if poses:
+        out["pose_spread_deg"] = max(max(p[i] for p in poses) - min(p[i] for p in poses) for i in (0, 1))
+    return out
 
 
 def replay(path, max_tilt_deg=60.0):

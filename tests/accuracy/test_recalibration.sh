@@ -67,6 +67,23 @@ level = info
 CONF
 }
 
+ticks_missed() {
+	"$bin" status --socket "$sock" --json | python3 -c "import json,sys; print(json.load(sys.stdin)['sample_ticks_missed'])"
+}
+
+# SIGHUP with the config just written; returns once the daemon logged the reload (a loaded
+# machine may serve the signal late: a live check begun before it would score the old motion).
+reload_daemon() {
+	local before
+	before=$(grep -c "^headingd: info: reloaded " "$dir/daemon.log" || true)
+	kill -HUP "$daemon"
+	for _ in $(seq 200); do
+		[ "$(grep -c "^headingd: info: reloaded " "$dir/daemon.log" || true)" -gt "$before" ] && return 0
+		sleep 0.1
+	done
+	echo "the daemon did not reload within 20 s:"; tail -n 5 "$dir/daemon.log"; exit 1
+}
+
 start_daemon() {
 	"$bin" run --config "$dir/headingd.conf" >>"$dir/daemon.log" 2>&1 &
 	daemon=$!
@@ -127,11 +144,13 @@ before=$($check replay "$dir/before.jsonl")
 expect 'd["rms_deg"] > 5.0' "$before" "uncalibrated error is large (before)"
 
 # 5. Calibrate: coverage goal reached, accepted, saved and applied live, SVG report written.
+missed_before=$(ticks_missed)
 set +e
 out=$(timeout 150 "$bin" calibrate --socket "$sock" --yes --timeout 120 --report "$dir/report.svg" </dev/null 2>&1)
 rc=$?
 set -e
 echo "$out" | tail -n 12
+echo "sample ticks missed while calibrating: $(($(ticks_missed) - missed_before))"
 if [ $rc -eq 0 ] && [ -s "$cal" ] && grep -q "ACCEPTED" <<<"$out"; then
 	pass "calibrate accepted and applied"
 else
@@ -155,18 +174,31 @@ expect 'd["rms_deg"] < 0.5 and d["max_deg"] < 1.5' "$after" "calibrated error on
 #    0.19-0.30 over 6 seeds). Live, with the daemon's real timing on a loaded machine, three
 #    runs measured RMS 0.08-0.14, p95 0.17-0.28, max 0.19-0.33 deg from ~5300 samples; the
 #    bounds here leave room for that spread (against > 5 deg RMS before): a broken fit,
-#    alignment or apply path fails them by far.
+#    alignment or apply path fails them by far. Each sample is scored against the truth of
+#    the magnetometer outputs it was computed from, so the live timing does not enter the
+#    score; the fit is what varies. On the virtual clock (bench_recalibration's driver with
+#    timing faults put in, 100 seeds each, 2026-12-18) the fit shrugs off lost ticks (40 %
+#    lost in bursts: p95 at most 0.39, 0.30 without) and poll jitter (0-8 ms: no change).
+#    What moves it is an accelerometer and a magnetometer read at different instants while
+#    tumbling at 60 deg/s (the loop preempted between the two reads): with 20 % of the
+#    samples 0-20 ms apart the alignment comes out 0.60 instead of 0.49 deg, and p95 exceeds
+#    0.4 in 22 of 100 seeds. Live runs fitted 0.48-0.57 deg (4 runs, 300 virtual seeds
+#    0.45-0.54). The ticks missed while calibrating (printed above) and the fitted alignment
+#    tell those cases apart. Every scored sample must be of the spin (true pitch and roll
+#    constant): the live check begins after the daemon logged the reload.
 write_config spin
-kill -HUP "$daemon"
+reload_daemon
 sleep 1.5
+missed_before=$(ticks_missed)
 live=$($check live "$sock" 36)
+echo "sample ticks missed during the live check: $(($(ticks_missed) - missed_before))"
+expect 'd["pose_spread_deg"] < 0.01' "$live" "every live sample is of the spin at 12/-8 deg"
 expect 'd["valid_share"] > 0.95 and d["rms_deg"] <= 0.25 and d["p95_deg"] <= 0.4 and d["max_deg"] <= 0.5' "$live" "live error after calibration"
 
 # 8. Rollback: calibrate again (the first file becomes the backup), then roll back to it.
 cp "$cal" "$dir/first.json"
 write_config tumble
-kill -HUP "$daemon"
-sleep 1
+reload_daemon
 timeout 150 "$bin" calibrate --socket "$sock" --yes --timeout 120 </dev/null >/dev/null 2>&1 || true
 if cmp -s "$cal" "$dir/first.json"; then
 	fail "second calibration did not replace the first"
