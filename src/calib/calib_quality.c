@@ -31,18 +31,25 @@ static void reject(struct calib_quality *q, unsigned bit, const char *fmt, ...)
 
 static void reject(struct calib_quality *q, unsigned bit, const char *fmt, ...)
 {
-	size_t len = strlen(q->reasons);
+	char sentence[sizeof(q->reasons)];
+	size_t len = strlen(q->reasons), mark = strlen(CALIB_QUALITY_REASONS_CUT);
+	const char *sep = len ? "; " : "";
 	va_list args;
 
 	q->reject |= bit;
 	q->accepted = false;
-	if (len && len + 2 < sizeof(q->reasons)) {
-		memcpy(q->reasons + len, "; ", 3);
-		len += 2;
-	}
+	/* cut already: the bits hold the rest */
+	if (len >= mark && strcmp(q->reasons + len - mark, CALIB_QUALITY_REASONS_CUT) == 0)
+		return;
 	va_start(args, fmt);
-	vsnprintf(q->reasons + len, sizeof(q->reasons) - len, fmt, args);
+	vsnprintf(sentence, sizeof(sentence), fmt, args);
 	va_end(args);
+	/* whole sentences only, with room left for the mark: a reason cut mid-word, or left out
+	 * unsaid, reads as all there is */
+	if (len + strlen(sep) + strlen(sentence) + mark < sizeof(q->reasons))
+		snprintf(q->reasons + len, sizeof(q->reasons) - len, "%s%s", sep, sentence);
+	else
+		snprintf(q->reasons + len, sizeof(q->reasons) - len, "%s", CALIB_QUALITY_REASONS_CUT);
 }
 
 /* Planar: how much of a full turn the corrected samples span, as the share of 36 sectors of

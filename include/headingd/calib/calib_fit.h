@@ -252,8 +252,11 @@ struct calib_quality {
 	double dip_std_before_deg, dip_std_after_deg;
 	bool accepted;
 	unsigned reject;               /* enum calib_reject bits */
-	char reasons[512];             /* "accepted" or each failed check with its numbers */
+	char reasons[512];             /* "accepted" or each failed check with its numbers, whole
+	                                  sentences joined by "; "; CALIB_QUALITY_REASONS_CUT at
+	                                  the end when not all fitted (the reject bits hold all) */
 };
+#define CALIB_QUALITY_REASONS_CUT " [...]"
 
 /* Evaluate a fit on its samples against the limits. Pure. */
 void calib_quality_evaluate(const double (*raw)[3], size_t n, const struct calib_fit_result *fit,
