@@ -177,22 +177,30 @@ static bool ring_found(struct calib_session *session)
  * The correction is the ladder's own ellipsoid rung with its plausibility check (axis ratio,
  * condition), so a cap whose shape the samples do not determine is left to the sphere's
  * directions; a right correction leaves a cap a cap. Few iterations and a strided subset
- * keep a refresh cheap: it runs in the daemon's loop every 0.5 s (about 1 ms here). */
+ * keep a fit cheap: the refresh runs in the daemon's loop every 0.5 s (1.1-1.7 ms with a fit
+ * here, 0.3 ms without). */
 #define SHAPE_MIN_SAMPLES 200
 #define SHAPE_MAX_SAMPLES 1000
 #define SHAPE_ITERATIONS 5
+/* ... and it runs again only once the kept samples grew by a tenth (at least 50 of them): a
+ * client asking "progress" again and again runs none, a 60-s tumble about 40 in its 120
+ * refreshes; a new sample is counted at once, through the correction fitted before it, which
+ * a tenth more of the same tumble hardly moves. */
+#define SHAPE_REFIT_SHARE 0.1
+#define SHAPE_REFIT_MIN 50u
 
-static bool shape_correction(const struct calib_session *session, struct calib_model *model)
+/* a fit of the kept samples (a strided SHAPE_MAX_SAMPLES of them) into session->shape */
+static void shape_fit(struct calib_session *session)
 {
 	struct calib_fit_options opt;
 	struct calib_fit_result *fit;
 	struct error_info err;
 	double (*raw)[3];
 	size_t stride, rows;
-	bool ok = false;
 
-	if (session->count < SHAPE_MIN_SAMPLES)
-		return false;
+	session->shape_ok = false;
+	session->shape_count = session->count;
+	session->shape_fits++;
 	stride = (session->count + SHAPE_MAX_SAMPLES - 1) / SHAPE_MAX_SAMPLES;
 	rows = session->count / stride;
 	fit = malloc(sizeof(*fit));
@@ -204,13 +212,28 @@ static bool shape_correction(const struct calib_session *session, struct calib_m
 		opt.robust = CALIB_ROBUST_NONE;
 		opt.max_iterations = SHAPE_ITERATIONS;
 		if (calib_fit_rung(CALIB_METHOD_ELLIPSOID, (const double (*)[3])raw, rows, &opt, fit, &err) == 0) {
-			*model = fit->model;
-			ok = true;
+			session->shape = fit->model;
+			session->shape_ok = true;
 		}
 	}
 	free(fit);
 	free(raw);
-	return ok;
+}
+
+/* whether the directions are counted through the ellipsoid's correction (session->shape),
+ * refitted first when the samples grew enough since */
+static bool shape_correction(struct calib_session *session)
+{
+	size_t grown;
+
+	if (session->count < SHAPE_MIN_SAMPLES)
+		return false;
+	grown = (size_t)((double)session->shape_count * SHAPE_REFIT_SHARE);
+	if (grown < SHAPE_REFIT_MIN)
+		grown = SHAPE_REFIT_MIN;
+	if (session->shape_count == 0 || session->count >= session->shape_count + grown)
+		shape_fit(session);
+	return session->shape_ok;
 }
 
 static void count_directions(struct calib_session *session, const struct calib_model *shape)
@@ -229,15 +252,22 @@ static void count_directions(struct calib_session *session, const struct calib_m
 
 void calib_session_refresh(struct calib_session *session)
 {
-	struct calib_model shape;
 	bool ring = false;
 
+	/* what it counts changes only with a kept sample (or, planar, the noise): a progress
+	 * asked again meanwhile costs nothing (the recount is ~0.5 ms of 8000 samples here) */
+	if (session->refreshed && session->refreshed_count == session->count &&
+	    session->refreshed_pairs == session->noise_pairs)
+		return;
+	session->refreshed = true;
+	session->refreshed_count = session->count;
+	session->refreshed_pairs = session->noise_pairs;
 	estimate_centre(session);
 	if (session->config.planar)
 		ring = ring_found(session);
 	session->ring_found = ring;
-	session->shape_corrected = !session->config.planar && shape_correction(session, &shape);
-	count_directions(session, session->shape_corrected ? &shape : NULL);
+	session->shape_corrected = !session->config.planar && shape_correction(session);
+	count_directions(session, session->shape_corrected ? &session->shape : NULL);
 	memset(session->azimuth_hits, 0, sizeof(session->azimuth_hits));
 	for (size_t n = 0; ring && n < session->count; n++) {
 		const double *m = session->samples[n].mag_ut;

@@ -15,6 +15,10 @@
  *     by at most AHEAD_TOL, and when it reaches the goal the truth is at TRUTH_AT_GOAL_MIN;
  *   - caps (60 and 80 deg half-angle about the field, 0.25 and 0.41 of the sphere) through the
  *     same iron never reach the goal, and end within CAP_AHEAD_TOL of their true coverage.
+ *   - the refreshes' cost: the ellipsoid fit (about 1 ms here, 10 ms on a Pi, in the daemon's
+ *     loop) runs again only once the kept samples grew by SHAPE_REFIT_SHARE (at least
+ *     SHAPE_REFIT_MIN of them): a client asking "progress" again and again (4 requests a turn)
+ *     runs none, and a 60 s tumble's 120 refreshes run at most FITS_MAX.
  * Ground truth: the simulator's clean body-frame field (mag_clean_ut) and its own cells. */
 #include <math.h>
 #include <stdio.h>
@@ -122,8 +126,70 @@ static void run(const double site[2], const double s[3][3], double noise_ut, dou
 	calib_session_free(&session);
 }
 
+/* A 3.3:1 tumble at 42 uT / -13, 0.6 uT, 60 s, refreshed every 0.5 s, and after each refresh
+ * 20 more with no new sample. Expected fits: the first at 200 samples, then one each time the
+ * count has grown by a tenth: log(count / 200) / log(1.1) + 1, 38 for 6000 samples; FITS_MAX 45. */
+#define FITS_MAX 45u
+static void test_refit_cost(void)
+{
+	static const double scale[3] = { 1.65, 1.0, 0.5 };
+	struct calib_session_config cfg;
+	struct calib_session session;
+	struct sim_params p;
+	double s[3][3], inc = -13.0 * RAD_PER_DEG, next_refresh_s = REFRESH_S;
+	unsigned long repeat_fits = 0;
+
+	soft_iron_turned(scale, s);
+	sim_params_defaults(&p);
+	p.motion = SIM_MOTION_TUMBLE;
+	p.earth_field_ned_ut[0] = 42.0 * cos(inc);
+	p.earth_field_ned_ut[1] = 0.0;
+	p.earth_field_ned_ut[2] = 42.0 * sin(inc);
+	p.mag_noise_ut = 0.6;
+	memcpy(p.soft_iron, s, sizeof(p.soft_iron));
+	memcpy(p.hard_iron_ut, hard_ut, sizeof(hard_ut));
+	calib_session_config_defaults(&cfg);
+	cfg.field_radius_ut = 42.0;
+	CHECK_INT_EQ(calib_session_init(&session, &cfg), 0);
+	for (long i = 0; i < (long)(60.0 * RATE_HZ); i++) {
+		double t = (double)i / RATE_HZ;
+		struct sim_world_state w;
+		struct sample smp;
+
+		sim_world_at(&p, t, &w);
+		memset(&smp, 0, sizeof(smp));
+		smp.t_s = t;
+		smp.has_mag = smp.has_accel = true;
+		memcpy(smp.mag_ut, w.mag_ut, sizeof(w.mag_ut));
+		memcpy(smp.accel_mps2, w.accel_mps2, sizeof(w.accel_mps2));
+		calib_session_offer(&session, &smp);
+		if (t + 1e-9 >= next_refresh_s) {
+			unsigned long before;
+			double progress;
+
+			next_refresh_s += REFRESH_S;
+			calib_session_refresh(&session);
+			progress = calib_session_coverage(&session);
+			before = session.shape_fits;
+			for (int q = 0; q < 20; q++) {
+				calib_session_refresh(&session);
+				CHECK(calib_session_coverage(&session) == progress);
+			}
+			repeat_fits += session.shape_fits - before;
+		}
+	}
+	printf("refit cost: %zu samples kept, %lu ellipsoid fits in 120 refreshes, %lu in 2400 repeated ones; "
+	       "progress %.3f\n", session.count, session.shape_fits, repeat_fits, calib_session_coverage(&session));
+	CHECK_MSG(repeat_fits == 0, "%lu fits for progress asked again with no new sample", repeat_fits);
+	CHECK_MSG(session.shape_fits >= 1 && session.shape_fits <= FITS_MAX, "%lu ellipsoid fits", session.shape_fits);
+	CHECK(session.shape_corrected);
+	CHECK(calib_session_goal_reached(&session));
+	calib_session_free(&session);
+}
+
 int main(void)
 {
+	test_refit_cost();
 	static const double scales[2][3] = { { 1.65, 1.0, 0.5 }, { 1.4, 1.0, 0.7 } };
 	static const char *const names[2] = { "3.3:1", "2:1" };
 	static const double noises_ut[2] = { 0.3, 0.6 };

@@ -7,7 +7,8 @@
  * least-squares sphere centre of the kept samples (robust even for a hemisphere), refreshed on
  * each progress query, or, once 200 samples are in and a quick ellipsoid fit of them passes the
  * ladder's plausibility check, taken through that fit's correction (strong soft iron bunches
- * directions about a centre along its long axis). Progress is the share of the equal-area
+ * directions about a centre along its long axis), refitted once the samples grew by a tenth;
+ * a refresh with no new sample since the last changes nothing and costs nothing. Progress is the share of the equal-area
  * cells of sphere_coverage that hold at least 3 samples, with the worst missing direction as
  * guidance. Planar mode (a ground robot
  * that can only yaw) counts 10-degree sectors of azimuth about the x/y centre of a fitted
@@ -24,6 +25,7 @@
 
 #include "headingd/base/sample.h"
 #include "headingd/calib/sphere_coverage.h"
+#include "headingd/engine/calib_model.h"
 
 struct calib_session_config {
 	double min_spacing_deg;    /* default 0.7 */
@@ -44,6 +46,12 @@ struct calib_session {
 	unsigned azimuth_hits[36];         /* planar: 10-degree sectors, recomputed likewise */
 	double centre_ut[3];               /* current centre estimate */
 	bool shape_corrected;              /* the last refresh counted ellipsoid-corrected directions */
+	bool shape_ok;                     /* shape holds a plausible fit of the first shape_count */
+	struct calib_model shape;          /* samples (calib_session.c: refitted as they grow) */
+	size_t shape_count;                /* 0 = not fitted yet */
+	unsigned long shape_fits;          /* ellipsoid fits run (what the refreshes cost) */
+	bool refreshed;                    /* the last refresh saw count samples and */
+	size_t refreshed_count, refreshed_pairs; /* noise_pairs pairs: nothing new since */
 	bool ring_found;                   /* planar: the last refresh found a ring: a fitted */
 	double ring_centre_ut[2];          /* circle (x/y centre, mean radius) at least 8x */
 	double ring_radius_ut;             /* wider than the noise */
