@@ -254,10 +254,11 @@ void calib_session_refresh(struct calib_session *session)
 {
 	bool ring = false;
 
-	/* what it counts changes only with a kept sample (or, planar, the noise): a progress
-	 * asked again meanwhile costs nothing (the recount is ~0.5 ms of 8000 samples here) */
+	/* what it counts changes only with a kept sample (or, planar, the noise the ring is
+	 * judged against, from every reading offered): a progress asked again meanwhile costs
+	 * nothing (the recount is ~0.3 ms of 7000 samples here) */
 	if (session->refreshed && session->refreshed_count == session->count &&
-	    session->refreshed_pairs == session->noise_pairs)
+	    (!session->config.planar || session->refreshed_pairs == session->noise_pairs))
 		return;
 	session->refreshed = true;
 	session->refreshed_count = session->count;
