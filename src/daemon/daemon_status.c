@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "headingd/base/vec3.h"
 #include "headingd/daemon/daemon_disruptors.h"
 
 #define RATE_WINDOW_S 2.0
@@ -89,6 +90,16 @@ static json_t *gpio_status(const struct daemon_status_sources *src)
 			 "disruptor_active", gpio_line_set_any_active(lines_open));
 }
 
+json_t *daemon_status_step_hold(const struct heading_engine *engine)
+{
+	const struct gate_step *g = &engine->step;
+
+	if (g->state != GATE_STEP_EPISODE)
+		return json_pack("{s:b,s:n,s:n}", "holding", false, "for_s", "step_ut");
+	return json_pack("{s:b,s:f,s:f}", "holding", true, "for_s", g->last_t_s - g->since_s, "step_ut",
+			 vec3_norm(g->step_ut));
+}
+
 void daemon_status_report(struct daemon_status *st, const struct daemon_status_sources *src, double now_s,
 			  struct socket_status *out)
 {
@@ -122,11 +133,12 @@ void daemon_status_report(struct daemon_status *st, const struct daemon_status_s
 	out->lcm_errors = src->lcm->counters.publish_errors + src->lcm->counters.connect_failures;
 	out->last_error = st->last_error[0] ? st->last_error : (sensor->last_error.text[0] ? sensor->last_error.text : NULL);
 	json_decref(st->extra);
-	st->extra = json_pack("{s:o,s:o,s:I,s:I,s:o}", "gpio", gpio_status(src), "motion",
+	st->extra = json_pack("{s:o,s:o,s:I,s:I,s:o,s:o}", "gpio", gpio_status(src), "motion",
 			      daemon_motion_status(src->motion, engine->counters.motion_corrected, now_s),
 			      "calibration_files_refused", (json_int_t)src->calibration->files_refused,
 			      "sample_ticks_missed", (json_int_t)st->sample_ticks_missed, "hard_iron",
-			      daemon_calibration_hard_iron_status(src->calibration));
+			      daemon_calibration_hard_iron_status(src->calibration), "step_hold",
+			      daemon_status_step_hold(engine));
 	out->extra = st->extra;
 }
 

@@ -64,6 +64,11 @@ void daemon_status_line_update(struct daemon_status *st, const struct daemon_sta
  * st and src until the next report. */
 void daemon_status_report(struct daemon_status *st, const struct daemon_status_sources *src, double now_s,
 			  struct socket_status *out);
+/* {"holding", "for_s", "step_ut"} (status "step_hold"): whether the step hold (gate_step.h)
+ * holds the heading now, for how long since the step (seconds of sample time) and its size
+ * (uT, body frame); for_s and step_ut null when it does not. Its reject bit is field or dip,
+ * which |m| and the dip alone may not explain. */
+json_t *daemon_status_step_hold(const struct heading_engine *engine);
 void daemon_status_free(struct daemon_status *st);
 
 #endif
