@@ -447,6 +447,7 @@ static int daemon_reload(struct daemon *d)
 {
 	static struct headingd_config fresh; /* large; reload is not re-entrant */
 	struct error_info err;
+	bool frame_changed;
 	int rc;
 
 	notify_reloading(&d->notify, "reloading configuration");
@@ -496,9 +497,17 @@ static int daemon_reload(struct daemon *d)
 	daemon_disruptor_lines_close(&d->disruptor_lines);
 	/* saved under the old names, loaded under the new: lines may be renamed or reordered */
 	daemon_disruptors_tick(&d->disruptor_models, &d->cfg, &d->engine, clock_monotonic_s(), true);
+	frame_changed = memcmp(&fresh.engine.mount, &d->cfg.engine.mount, sizeof(fresh.engine.mount)) != 0;
 	d->cfg = fresh;
 	log_set_level(d->cfg.log_level);
 	heading_engine_set_config(&d->engine, &d->cfg.engine);
+	if (frame_changed) {
+		/* what the engine learnt (gates, the hard-iron tracker) is in the old body frame; an
+		 * unchanged calibration file below keeps it, so start it afresh here */
+		struct calibration cal = d->engine.calibration;
+
+		heading_engine_set_calibration(&d->engine, &cal);
+	}
 	sampling_reset(d);
 	daemon_calibration_set_tracking(&d->calibration, &d->cfg.tracking);
 	daemon_calibration_load(&d->calibration, d->cfg.calibration.file);

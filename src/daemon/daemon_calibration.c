@@ -69,13 +69,19 @@ int daemon_calibration_fd(const struct daemon_calibration *c)
 }
 
 /* Tracking on or off for the calibration just loaded (config_hard_iron_apply, which
- * `headingd replay` applies too). */
-static void hard_iron_policy(struct daemon_calibration *c)
+ * `headingd replay` applies too): into the engine's config, and (hard_iron_policy) the
+ * tracker's counters as logged start from the new tracker's. */
+static void hard_iron_policy_apply(struct daemon_calibration *c)
 {
 	struct heading_engine_config cfg = c->engine->config;
 
 	config_hard_iron_apply(c->hard_iron.mode, c->info.loaded ? c->info.method : NULL, &cfg);
 	heading_engine_set_config(c->engine, &cfg);
+}
+
+static void hard_iron_policy(struct daemon_calibration *c)
+{
+	hard_iron_policy_apply(c);
 	c->hard_iron.detections_seen = c->hard_iron.accepted_seen = c->hard_iron.dismissed_seen = 0;
 	c->hard_iron.undecided_logged = false;
 }
@@ -105,6 +111,21 @@ static void refuse_file(struct daemon_calibration *c, const struct error_info *e
 	hard_iron_policy(c);
 }
 
+static bool model_same(const struct calib_model *a, const struct calib_model *b)
+{
+	return memcmp(a->offset, b->offset, sizeof(a->offset)) == 0 && memcmp(a->matrix, b->matrix, sizeof(a->matrix)) == 0;
+}
+
+/* field by field: the struct's padding says nothing */
+static bool calibration_same(const struct calibration *a, const struct calibration *b)
+{
+	return a->has_mag == b->has_mag && model_same(&a->mag, &b->mag) &&
+	       memcmp(a->mag_alignment, b->mag_alignment, sizeof(a->mag_alignment)) == 0 &&
+	       a->field_reference_ut == b->field_reference_ut && a->has_dip_reference == b->has_dip_reference &&
+	       a->dip_reference_deg == b->dip_reference_deg && a->has_accel == b->has_accel &&
+	       model_same(&a->accel, &b->accel);
+}
+
 void daemon_calibration_load(struct daemon_calibration *c, const char *path)
 {
 	struct calibration cal;
@@ -119,6 +140,21 @@ void daemon_calibration_load(struct daemon_calibration *c, const char *path)
 	rc = calib_file_read_path(path, &cal, &meta, &err);
 	if (rc < 0 && rc != -ENOENT) {
 		refuse_file(c, &err);
+		return;
+	}
+	if (rc == 0 && c->info.loaded && !c->engine->calibration_refused &&
+	    calibration_same(&cal, &c->engine->calibration)) {
+		/* the calibration in force (a reload of an unchanged file): what the engine learnt on
+		 * it holds (a step hold's episode, the hard-iron tracker's unsaved change); started
+		 * afresh, the one would publish a disturbed field's headings and the other forget */
+		info_from_meta(&c->info, &cal, &meta, site_inclination_deg(c->engine));
+		log_info("calibration %s: unchanged (%s, residual %.2f %%)", path, meta.method, c->info.residual_pct);
+		hard_iron_policy_apply(c);
+		/* [tracking] turned off restarts the tracker: its counters as logged restart too */
+		if (c->engine->hard_iron.detections < c->hard_iron.detections_seen ||
+		    c->engine->hard_iron.accepted < c->hard_iron.accepted_seen ||
+		    c->engine->hard_iron.dismissed < c->hard_iron.dismissed_seen)
+			c->hard_iron.detections_seen = c->hard_iron.accepted_seen = c->hard_iron.dismissed_seen = 0;
 		return;
 	}
 	memset(&c->info, 0, sizeof(c->info));

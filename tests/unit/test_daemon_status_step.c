@@ -17,7 +17,7 @@
 #include "headingd/base/vec3.h"
 #include "headingd/daemon/daemon_status.h"
 #include "headingd/engine/heading_engine.h"
-#include "headingd/sim/sim_noise.h"
+#include "level_turn_sample.h"
 
 #define RATE_HZ 100.0
 #define STEP_AT_S 5.0
@@ -25,22 +25,12 @@
 /* the engine stepped on the turn (sensor frame = body frame: identity mount) up to t_end_s */
 static void drive(struct heading_engine *e, bool step, double t_from_s, double t_end_s)
 {
-	double inc = 66.0 * RAD_PER_DEG;
-
 	for (long i = lround(t_from_s * RATE_HZ); i <= lround(t_end_s * RATE_HZ); i++) {
-		double t = (double)i / RATE_HZ, h = 30.0 * t * RAD_PER_DEG;
+		double t = (double)i / RATE_HZ;
 		struct heading_output out;
 		struct sample s;
 
-		memset(&s, 0, sizeof(s));
-		s.t_s = t;
-		s.has_mag = s.has_accel = true;
-		s.mag_ut[0] = 51.0 * cos(inc) * cos(h);
-		s.mag_ut[1] = 51.0 * cos(inc) * sin(h) + (step && t >= STEP_AT_S ? 5.0 : 0.0);
-		s.mag_ut[2] = -51.0 * sin(inc);
-		for (int j = 0; j < 3; j++)
-			s.mag_ut[j] += 0.3 * sim_noise_gaussian(47, (uint64_t)(3 * i + j), 0);
-		s.accel_mps2[2] = STANDARD_GRAVITY_MPS2;
+		level_turn_sample(t, 51.0, 66.0, step && t >= STEP_AT_S ? 5.0 : 0.0, 47, i, &s);
 		heading_engine_step(e, &s, false, &out);
 	}
 }
