@@ -241,13 +241,29 @@ unsigned gate_step_update(struct gate_step *g, const struct gate_config *cfg, do
 {
 	double c[3], pred[3], r[3], seen[3], dt;
 
-	if (!(cfg->step_hold_s > 0.0) || !cfg->field_enabled || !isfinite(vec3_norm(mag_ut))) {
+	if (!(cfg->step_hold_s > 0.0) || !cfg->field_enabled) {
 		gate_step_reset(g);
 		return 0;
 	}
+	/* a reading that is not a number says nothing about the step: an open episode holds */
+	if (!isfinite(vec3_norm(mag_ut)))
+		return g->state == GATE_STEP_EPISODE ? g->bit : 0;
 	if (!fresh)
 		return g->last_fired;
 	dt = t_s - g->last_t_s;
+	if (g->have && g->state == GATE_STEP_EPISODE &&
+	    (!(dt > 0.0) || dt > GATE_STEP_MAX_GAP_S || known_active != g->known_active)) {
+		/* The predictor's field is stale (a gap) or of the other state (a known disruptor
+		 * came or went), but the unknown step d is still what it was: starting afresh
+		 * would learn m, d included, as the clean field and publish it (7 deg off at
+		 * 42 uT / -13 deg). Keep the episode; restart the prediction on m - d. */
+		g->confirming = false;
+		g->known_active = known_active;
+		vec3_sub(mag_ut, g->step_ut, g->level_ut);
+		memset(g->trend_ut_per_s, 0, sizeof(g->trend_ut_per_s));
+		g->last_t_s = t_s;
+		return g->last_fired = g->bit;
+	}
 	if (!g->have || !(dt > 0.0) || dt > GATE_STEP_MAX_GAP_S || known_active != g->known_active) {
 		/* a known disruptor switching is its own gate's, and its field (or the learnt model's
 		 * correction) came or went: what the predictor knew is of the other state */

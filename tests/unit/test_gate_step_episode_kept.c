@@ -1,16 +1,13 @@
-/* test_gate_step_episode_kept: PENDING (not built: tests/CMakeLists.txt globs unit/test_*.c
- * only). Move it to tests/unit/ with the fix in src/engine/gate_step.c; it fails until then.
- * Built by hand: cc -std=c11 -D_GNU_SOURCE -Itests/unit -Iinclude THIS -o /tmp/t
- *   build/src/libheadingd_engine.a build/src/libheadingd_sim.a build/src/libheadingd_base.a -lm
+/* test_gate_step_episode_kept: an open episode survives what restarts the predictor.
  *
  * An episode of the step gate (gate_step.h) open, the step still on, then
  *   - a gap of 0.6 s in the readings (over GATE_STEP_MAX_GAP_S: a bus failing for a while,
  *     heading_engine_step_missing meanwhile), or
  *   - a known disruptor (a [disruptors] line) active for 0.2 s, the unknown step still on:
- * gate_step_update starts afresh (gate_step.c, the reset on a gap or known_active changing),
- * learns the disturbed field as the clean one, and the readings after it are published with
- * the heading up to 7 deg off (measured: 0 of 140 and 0 of 180 held); when the step then goes,
- * a new "episode" holds the right heading up to step_hold_s. Ground truth: the harness knows
+ * before the fix gate_step_update started afresh (the reset on a gap or known_active
+ * changing), learnt the disturbed field as the clean one, and the readings after it were
+ * published with the heading up to 7 deg off (measured: 0 of 140 and 0 of 180 held); when the
+ * step then went, a new "episode" held the right heading up to step_hold_s. Ground truth: the harness knows
  * when the step is on (gate_step_edge_run.h). Expected: the episode (d, its onset, its bit)
  * kept across both, the predictor restarted on m - d. */
 #include <stdio.h>
