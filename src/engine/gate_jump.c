@@ -31,16 +31,14 @@ static bool jump_released(const struct gate_jump *g, const struct gate_config *c
 unsigned gate_jump_update(struct gate_jump *g, const struct gate_config *cfg, const struct gate_inputs *in,
 			  bool rate_fired, bool fresh, double t_s)
 {
-	struct gate_config eff;
 	bool hold = false;
 
 	if (!(cfg->jump_hold_s > 0.0) || !cfg->rate_enabled) {
 		gate_jump_reset(g);
 		return 0;
 	}
-	gate_config_for_noise(cfg, in, &eff);
 	if (g->holding) {
-		hold = !jump_released(g, cfg, in, fresh, t_s, eff.rate_allowance_deg);
+		hold = !jump_released(g, cfg, in, fresh, t_s, cfg->rate_allowance_deg);
 		g->holding = hold;
 	} else if (rate_fired && in->has_noise && in->has_previous_heading && isfinite(in->heading_deg) &&
 		   isfinite(in->previous_heading_deg)) {

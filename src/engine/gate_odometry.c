@@ -75,8 +75,12 @@ double gate_odometry_allowance_deg(const struct gate_odometry *g, const struct g
 bool gate_odometry_fires(const struct gate_odometry *g, const struct gate_odometry_config *cfg,
 			 const struct gate_config *gates, const struct gate_inputs *in, double t_s)
 {
-	double allowance_deg = gate_odometry_allowance_deg(g, cfg, t_s, gate_heading_sigma_deg(in), gates->noise_sigmas);
+	double allowance_deg;
 
+	/* the heading noise (a cos) only when the gate judges: without odometry it never does */
+	if (!judging(g, cfg, t_s))
+		return false;
+	allowance_deg = gate_odometry_allowance_deg(g, cfg, t_s, gate_heading_sigma_deg(in), gates->noise_sigmas);
 	if (isnan(allowance_deg))
 		return false;
 	if (!isfinite(in->heading_deg))

@@ -245,17 +245,16 @@ double gate_heading_effect_deg(double field_ut, double dip_deg, double ref_field
 	return atan(hypot(dx, dz) / h_ref) * DEG_PER_RAD;
 }
 
-unsigned gate_warmup_evaluate(const struct gate_config *configured, const struct gate_inputs *in)
+unsigned gate_warmup_evaluate(const struct gate_config *configured, const struct gate_config *effective,
+			      const struct gate_inputs *in)
 {
-	struct gate_config eff;
 	double effect_deg, along_ut, across_ut;
 
 	if (!(configured->warmup_heading_tolerance_deg > 0.0) || !configured->local_enabled || in->has_local ||
 	    !(in->expected_field_ut > 0.0) || !in->has_expected_dip || !isfinite(in->expected_dip_deg))
 		return 0;
-	gate_config_for_noise(configured, in, &eff);
 	effect_deg = gate_heading_effect_deg(in->field_ut, in->dip_deg, in->expected_field_ut, in->expected_dip_deg);
-	if (isnan(effect_deg) || effect_deg <= eff.warmup_heading_tolerance_deg)
+	if (isnan(effect_deg) || effect_deg <= effective->warmup_heading_tolerance_deg)
 		return 0;
 	/* name the gate that sees the larger part: |m| (along the field) or the dip (across it) */
 	along_ut = fabs(in->field_ut - in->expected_field_ut);
@@ -268,10 +267,14 @@ unsigned gate_warmup_evaluate(const struct gate_config *configured, const struct
 unsigned gate_evaluate_all(const struct gate_config *configured, const struct gate_inputs *in)
 {
 	struct gate_config eff;
-	const struct gate_config *cfg = &eff;
-	unsigned fired = 0;
 
 	gate_config_for_noise(configured, in, &eff);
+	return gate_evaluate_effective(&eff, in);
+}
+
+unsigned gate_evaluate_effective(const struct gate_config *cfg, const struct gate_inputs *in)
+{
+	unsigned fired = 0;
 
 	if (gate_field_fires(cfg, in->field_ut, in->expected_field_ut) ||
 	    gate_local_field_fires(cfg, in->field_ut, in->has_local, in->local_field_ut))

@@ -420,7 +420,10 @@ static void engine_step(struct heading_engine *engine, const struct sample *s, b
 	has_up = cfg->gates.tilt_enabled && gate_tilt_frame_up(accel_filtered, mag_body, up) == 0;
 	in.tilt_heading_shift_deg =
 		has_up ? gate_tilt_heading_shift_deg(&engine->tilt, s->t_s, mag_body, tilt.heading_deg) : NAN;
-	per_sample = fired = gate_evaluate_all(&cfg->gates, &in);
+	/* the tolerances the noise raised, once for every gate that uses them */
+	if (gate_config_for_noise(&cfg->gates, &in, &effective))
+		engine->counters.noise_ceiling++;
+	per_sample = fired = gate_evaluate_effective(&effective, &in);
 	shifted = gate_shift_update(&engine->shift, &cfg->gates, &in, fresh);
 	fired |= shifted;
 	/* the body field the tilt used (a learnt disruptor's out) and its vertical */
@@ -429,7 +432,7 @@ static void engine_step(struct heading_engine *engine, const struct sample *s, b
 				  in.has_local ? in.local_dip_deg : in.has_expected_dip ? in.expected_dip_deg : NAN,
 				  disruptor_active || lines != 0, fresh);
 	if (rc == 0)
-		fired |= gate_jump_update(&engine->jump, &cfg->gates, &in, (fired & HEADING_REJECT_RATE) != 0, fresh,
+		fired |= gate_jump_update(&engine->jump, &effective, &in, (fired & HEADING_REJECT_RATE) != 0, fresh,
 					  s->t_s);
 	gate_odometry_propagate(&engine->yaw_gate, &cfg->yaw_gate, s->t_s,
 				motion_state_yaw_rate_dps(&engine->motion, s->t_s, cfg->motion_max_age_s));
@@ -437,10 +440,8 @@ static void engine_step(struct heading_engine *engine, const struct sample *s, b
 		fired |= HEADING_REJECT_YAW;
 	/* withheld from publication only: it still teaches the local averages (gates.h); the warm-up
 	 * sums (gate_shift.h) catch what lasts under the warm-up tolerance */
-	warmup = gate_warmup_evaluate(&cfg->gates, &in) |
+	warmup = gate_warmup_evaluate(&cfg->gates, &effective, &in) |
 		 gate_shift_warmup_update(&engine->shift, &cfg->gates, &in, fresh);
-	if (gate_config_for_noise(&cfg->gates, &in, &effective))
-		engine->counters.noise_ceiling++;
 	/* a shift only the CUSUMs see does not keep the vertical from the tilt average: under a
 	 * manoeuvre they see the dip the acceleration turns (bench_gates' centripetal rows with
 	 * the tilt gate caught 56.5 -> 53.3 % when it did) */

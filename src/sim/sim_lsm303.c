@@ -31,10 +31,12 @@ struct sim_dev {
 
 	bool have_sample;
 	struct sim_world_state truth; /* world at the latched sample */
+	unsigned truth_parts;         /* what of it the latch worked out (sim_world_part bits) */
 	/* The truth of the outputs last read over the bus: a later access may latch a newer
 	 * sample before the caller asks, and the caller wants the truth of what it read. */
 	bool have_read;
 	struct sim_world_state truth_read;
+	unsigned truth_read_parts;
 	unsigned read_mask;           /* output bytes read since the latch (bit per byte) */
 };
 
@@ -168,10 +170,28 @@ static bool dev_data_ready(const struct sim_lsm303 *sim, const struct sim_dev *d
 	return (d->regs[SIM_REG_STATUS_REG_M] & 0x07) != 0;
 }
 
+/* Whether the chip's output registers encode the temperature (sim_lsm303_regs' encoders): the
+ * DLHC magnetometer with TEMP_EN (CRA_REG_M bit 7), the AGR accelerometer with TEMP_EN = 11
+ * (TEMP_CFG_REG_A), the AGR magnetometer's drift without COMP_TEMP_EN (CFG_REG_A_M bit 7). */
+static bool dev_encodes_temperature(const struct sim_lsm303 *sim, const struct sim_dev *d)
+{
+	if (!d->is_mag)
+		return part_of(sim) == SIM_PART_LSM303AGR && (d->regs[SIM_REG_TEMP_CFG_REG_A] & 0xC0) == 0xC0;
+	if (part_of(sim) == SIM_PART_LSM303DLHC)
+		return (d->regs[SIM_REG_CRA_REG_M] & 0x80) != 0;
+	return !(d->regs[SIM_REG_CFG_REG_A_M] & 0x80);
+}
+
 static void dev_latch(struct sim_lsm303 *sim, struct sim_dev *d, double t_sample_s, bool overrun)
 {
-	/* Only this chip's quantities: the other chip samples at its own instants. */
-	sim_world_model_parts_at(&sim->world, t_sample_s, d->is_mag ? SIM_WORLD_MAG : SIM_WORLD_ACCEL, &d->truth);
+	/* Only this chip's quantities: the other chip samples at its own instants. The truth
+	 * angles are the magnetometer's (the heading is scored against them at every read); the
+	 * accelerometer's, and a temperature the registers do not show, are worked out when the
+	 * truth is asked for (truth_complete). */
+	d->truth_parts = d->is_mag ? SIM_WORLD_MAG | SIM_WORLD_POSE : SIM_WORLD_ACCEL;
+	if (dev_encodes_temperature(sim, d))
+		d->truth_parts |= SIM_WORLD_TEMPERATURE;
+	sim_world_model_parts_at(&sim->world, t_sample_s, d->truth_parts, &d->truth);
 	d->have_sample = true;
 	d->read_mask = 0;
 	if (!d->is_mag)
@@ -259,6 +279,7 @@ static void dev_note_output_read(struct sim_lsm303 *sim, struct sim_dev *d, int 
 	 * since then takes it, the others would copy the same bytes again. */
 	if (d->have_sample && d->read_mask == 0) {
 		d->truth_read = d->truth;
+		d->truth_read_parts = d->truth_parts;
 		d->have_read = true;
 	}
 	d->read_mask |= 1u << idx;
@@ -450,12 +471,20 @@ double sim_lsm303_time(const struct sim_lsm303 *sim)
 	return now_s(sim);
 }
 
+/* A latched truth with what its latch left out (dev_latch) filled in */
+static void truth_complete(const struct sim_lsm303 *sim, const struct sim_world_state *truth, unsigned parts,
+			   struct sim_world_state *out)
+{
+	*out = *truth;
+	sim_world_model_complete(&sim->world, parts, out);
+}
+
 void sim_lsm303_truth_of(const struct sim_lsm303 *sim, uint8_t addr, struct sim_world_state *out)
 {
 	const struct sim_dev *d = addr == ADDR_ACCEL ? &sim->accel : addr == ADDR_MAG ? &sim->mag : NULL;
 
 	if (d && d->have_sample)
-		*out = d->truth;
+		truth_complete(sim, &d->truth, d->truth_parts, out);
 	else
 		sim_world_model_parts_at(&sim->world, now_s(sim), SIM_WORLD_ALL, out);
 }
@@ -465,7 +494,7 @@ void sim_lsm303_truth_read(const struct sim_lsm303 *sim, uint8_t addr, struct si
 	const struct sim_dev *d = addr == ADDR_ACCEL ? &sim->accel : addr == ADDR_MAG ? &sim->mag : NULL;
 
 	if (d && d->have_read)
-		*out = d->truth_read;
+		truth_complete(sim, &d->truth_read, d->truth_read_parts, out);
 	else
 		sim_lsm303_truth_of(sim, addr, out);
 }
@@ -512,6 +541,17 @@ void sim_lsm303_set_params(struct sim_lsm303 *sim, const struct sim_params *para
 	double t = now_s(sim);
 	enum sim_part part = sim->p.part;
 
+	/* the truths latched so far are of the old world: what they left out, from it too */
+	for (int i = 0; i < 2; i++) {
+		struct sim_dev *d = i ? &sim->mag : &sim->accel;
+
+		if (d->have_sample)
+			sim_world_model_complete(&sim->world, d->truth_parts, &d->truth);
+		if (d->have_read)
+			sim_world_model_complete(&sim->world, d->truth_read_parts, &d->truth_read);
+		d->truth_parts |= SIM_WORLD_POSE | SIM_WORLD_TEMPERATURE;
+		d->truth_read_parts |= SIM_WORLD_POSE | SIM_WORLD_TEMPERATURE;
+	}
 	sim->p = *params;
 	/* The register maps belong to the part that was created. */
 	sim->p.part = part;

@@ -91,11 +91,26 @@ static void pose_from_matrix(struct sim_pose *out)
 	out->heading_rad = atan2(r[1][0], r[0][0]);
 }
 
-static void pose_from_euler(double heading_rad, double pitch_rad, double roll_rad, struct sim_pose *out)
+/* The third row of mat3_from_euler_zyx(roll, pitch, any yaw): the same expressions, so the
+ * same bits, without the yaw's sine and cosine. */
+static void down_row_from_euler(double pitch_rad, double roll_rad, double row[3])
 {
-	mat3_from_euler_zyx(roll_rad, pitch_rad, heading_rad, out->r_ned_from_frd);
-	/* Re-derive the angles from the matrix so they are always in canonical ranges. */
-	pose_from_matrix(out);
+	double cr = cos(roll_rad), sr = sin(roll_rad);
+	double cp = cos(pitch_rad), sp = sin(pitch_rad);
+
+	row[0] = -sp;
+	row[1] = cp * sr;
+	row[2] = cp * cr;
+}
+
+/* DRIVE's tilts at t_s (sim_motion_rotation_at and sim_motion_down_row_at share them) */
+static void drive_tilts(const struct sim_trajectory *p, double t_s, double *pitch_rad, double *roll_rad)
+{
+	double tilt = p->drive_tilt_deg * RAD_PER_DEG;
+	double t = p->drive_time_scale * t_s;
+
+	*pitch_rad = tilt * harmonic_sum(drive_pitch, t);
+	*roll_rad = tilt * harmonic_sum(drive_roll, t);
 }
 
 double sim_motion_tumble_period_s(const struct sim_trajectory *p)
@@ -107,7 +122,7 @@ double sim_motion_tumble_period_s(const struct sim_trajectory *p)
 	return 360.0 / (TUMBLE_K_POLAR * w);
 }
 
-void sim_motion_pose_at(const struct sim_trajectory *p, double t_s, struct sim_pose *out)
+void sim_motion_rotation_at(const struct sim_trajectory *p, double t_s, double r_ned_from_frd[3][3])
 {
 	double h0 = p->heading_deg * RAD_PER_DEG;
 	double pitch0 = p->pitch_deg * RAD_PER_DEG;
@@ -115,7 +130,7 @@ void sim_motion_pose_at(const struct sim_trajectory *p, double t_s, struct sim_p
 
 	switch (p->motion) {
 	case SIM_MOTION_SPIN:
-		pose_from_euler(h0 + p->spin_rate_dps * RAD_PER_DEG * t_s, pitch0, roll0, out);
+		mat3_from_euler_zyx(roll0, pitch0, h0 + p->spin_rate_dps * RAD_PER_DEG * t_s, r_ned_from_frd);
 		break;
 	case SIM_MOTION_TUMBLE: {
 		double w = p->tumble_rate_dps * RAD_PER_DEG * t_s;
@@ -124,23 +139,46 @@ void sim_motion_pose_at(const struct sim_trajectory *p, double t_s, struct sim_p
 		rot_z(h0 + TUMBLE_K_YAW * w, a);
 		rot_y(TUMBLE_K_POLAR * w, b);
 		rot_z(w, c);
-		mat3_mul(a, b, out->r_ned_from_frd);
-		mat3_mul(out->r_ned_from_frd, c, out->r_ned_from_frd);
-		pose_from_matrix(out);
+		mat3_mul(a, b, r_ned_from_frd);
+		mat3_mul(r_ned_from_frd, c, r_ned_from_frd);
 		break;
 	}
 	case SIM_MOTION_DRIVE: {
-		double tilt = p->drive_tilt_deg * RAD_PER_DEG;
-		double t = p->drive_time_scale * t_s;
+		double t = p->drive_time_scale * t_s, pitch, roll;
 		double heading = h0 + harmonic_integral(drive_turn_dps, p->drive_turn_cos_phase, t) * RAD_PER_DEG;
 
-		pose_from_euler(heading, tilt * harmonic_sum(drive_pitch, t), tilt * harmonic_sum(drive_roll, t),
-				out);
+		drive_tilts(p, t_s, &pitch, &roll);
+		mat3_from_euler_zyx(roll, pitch, heading, r_ned_from_frd);
 		break;
 	}
 	case SIM_MOTION_STATIC:
 	default:
-		pose_from_euler(h0, pitch0, roll0, out);
+		mat3_from_euler_zyx(roll0, pitch0, h0, r_ned_from_frd);
 		break;
 	}
+}
+
+int sim_motion_down_row_at(const struct sim_trajectory *p, double t_s, double row[3])
+{
+	double pitch, roll;
+
+	switch (p->motion) {
+	case SIM_MOTION_SPIN:
+	case SIM_MOTION_STATIC:
+		down_row_from_euler(p->pitch_deg * RAD_PER_DEG, p->roll_deg * RAD_PER_DEG, row);
+		return 0;
+	case SIM_MOTION_DRIVE:
+		drive_tilts(p, t_s, &pitch, &roll);
+		down_row_from_euler(pitch, roll, row);
+		return 0;
+	default:
+		return -1;  /* TUMBLE: the row is the whole product's */
+	}
+}
+
+void sim_motion_pose_at(const struct sim_trajectory *p, double t_s, struct sim_pose *out)
+{
+	sim_motion_rotation_at(p, t_s, out->r_ned_from_frd);
+	/* The angles re-derived from the matrix, so that they are always in canonical ranges. */
+	pose_from_matrix(out);
 }

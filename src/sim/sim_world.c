@@ -101,24 +101,48 @@ static double accel_axis(double clean, double linear_amp, double linear_sin_arg,
 	return clean + linear_amp * sin(linear_sin_arg) + vib_amp * sin(vib_sin_arg);
 }
 
+/* Gravity in the body (FRD) from the rotation's third row alone: R^T (0, 0, -g) is
+ * 0 * R[0][i] + 0 * R[1][i] + R[2][i] * -g, which is the last term exactly unless that term is
+ * zero (then the zero products' signs decide the sign of the sum); false then, or for NaN. */
+static bool gravity_from_down_row(const double row[3], const double gravity_ned[3], double v[3])
+{
+	for (int i = 0; i < 3; i++) {
+		v[i] = row[i] * gravity_ned[2];
+		if (!(fabs(v[i]) > 0.0))
+			return false;
+	}
+	return true;
+}
+
 void sim_world_model_parts_at(const struct sim_world_model *m, double t_s, unsigned parts,
 			      struct sim_world_state *out)
 {
 	static const double gravity_ned[3] = { 0.0, 0.0, -STANDARD_GRAVITY_MPS2 };
 	const struct sim_params *p = m->p;
 	struct sim_pose pose;
-	double v[3], m_mis[3];
+	double v[3], m_mis[3], row[3], gravity_frd[3];
 	uint64_t tick = noise_tick(t_s);
+	/* the accelerometer alone needs only the rotation's third row (no heading) */
+	bool rotation = (parts & (SIM_WORLD_MAG | SIM_WORLD_POSE)) != 0, have_gravity = false;
 
 	memset(out, 0, sizeof(*out));
 	out->t_s = t_s;
-	sim_motion_pose_at(&m->trajectory, t_s, &pose);
+	if ((parts & SIM_WORLD_ACCEL) && !rotation)
+		have_gravity = sim_motion_down_row_at(&m->trajectory, t_s, row) == 0 &&
+			       gravity_from_down_row(row, gravity_ned, gravity_frd);
+	rotation = rotation || ((parts & SIM_WORLD_ACCEL) && !have_gravity);
+	if (parts & SIM_WORLD_POSE)
+		sim_motion_pose_at(&m->trajectory, t_s, &pose);
+	else if (rotation)
+		sim_motion_rotation_at(&m->trajectory, t_s, pose.r_ned_from_frd);
 
-	out->declination_deg = m->declination_deg;
-	out->geo_heading_deg = angle_wrap_360_deg(pose.heading_rad * DEG_PER_RAD);
-	out->heading_deg = angle_wrap_360_deg(out->geo_heading_deg - out->declination_deg);
-	out->pitch_deg = pose.pitch_rad * DEG_PER_RAD;
-	out->roll_deg = pose.roll_rad * DEG_PER_RAD;
+	if (parts & SIM_WORLD_POSE) {
+		out->declination_deg = m->declination_deg;
+		out->geo_heading_deg = angle_wrap_360_deg(pose.heading_rad * DEG_PER_RAD);
+		out->heading_deg = angle_wrap_360_deg(out->geo_heading_deg - out->declination_deg);
+		out->pitch_deg = pose.pitch_rad * DEG_PER_RAD;
+		out->roll_deg = pose.roll_rad * DEG_PER_RAD;
+	}
 
 	/* Accelerometer: specific force rotated into the body, then the manoeuvre (mostly
 	 * fore-aft), the vibration (mostly vertical) and white noise. */
@@ -126,7 +150,10 @@ void sim_world_model_parts_at(const struct sim_world_model *m, double t_s, unsig
 		double w_lin = 2.0 * M_PI * LINEAR_ACCEL_HZ * t_s;
 		double w_vib = 2.0 * M_PI * VIBRATION_HZ * t_s;
 
-		mat3_mul_vec_transposed(pose.r_ned_from_frd, gravity_ned, v);
+		if (have_gravity)
+			memcpy(v, gravity_frd, sizeof(v));
+		else
+			mat3_mul_vec_transposed(pose.r_ned_from_frd, gravity_ned, v);
 		frd_to_flu(v, out->accel_clean_mps2);
 		out->accel_mps2[0] = accel_axis(out->accel_clean_mps2[0], p->linear_accel_mps2, w_lin,
 						0.3 * p->vibration_mps2, w_vib);
@@ -159,7 +186,27 @@ void sim_world_model_parts_at(const struct sim_world_model *m, double t_s, unsig
 	}
 
 	/* Temperature: ambient plus a little sensor noise (0.05 C). */
-	out->temperature_c = p->temperature_c + 0.05 * sim_noise_gaussian(p->seed, tick, NOISE_TEMPERATURE);
+	if (parts & SIM_WORLD_TEMPERATURE)
+		out->temperature_c = p->temperature_c + 0.05 * sim_noise_gaussian(p->seed, tick, NOISE_TEMPERATURE);
+}
+
+void sim_world_model_complete(const struct sim_world_model *m, unsigned have_parts, struct sim_world_state *st)
+{
+	unsigned missing = (SIM_WORLD_POSE | SIM_WORLD_TEMPERATURE) & ~have_parts;
+	struct sim_world_state more;
+
+	if (!missing)
+		return;
+	sim_world_model_parts_at(m, st->t_s, missing, &more);
+	if (missing & SIM_WORLD_POSE) {
+		st->heading_deg = more.heading_deg;
+		st->pitch_deg = more.pitch_deg;
+		st->roll_deg = more.roll_deg;
+		st->geo_heading_deg = more.geo_heading_deg;
+		st->declination_deg = more.declination_deg;
+	}
+	if (missing & SIM_WORLD_TEMPERATURE)
+		st->temperature_c = more.temperature_c;
 }
 
 void sim_world_parts_at(const struct sim_params *p, double t_s, unsigned parts, struct sim_world_state *out)

@@ -375,60 +375,98 @@ static void test_fault_window(void)
 	CHECK_INT_EQ(sim_world_fault_at(&p, 2.5), SIM_FAULT_NONE);
 }
 
+static bool same_bits(const void *a, const void *b, size_t n)
+{
+	return memcmp(a, b, n) == 0;
+}
+
+/* The members of POSE and TEMPERATURE (sim_world_part) of w are all's, bit for bit */
+static bool shared_same(const struct sim_world_state *w, const struct sim_world_state *all)
+{
+	return same_bits(&w->t_s, &all->t_s, sizeof(double)) &&
+	       same_bits(&w->heading_deg, &all->heading_deg, sizeof(double)) &&
+	       same_bits(&w->pitch_deg, &all->pitch_deg, sizeof(double)) &&
+	       same_bits(&w->roll_deg, &all->roll_deg, sizeof(double)) &&
+	       same_bits(&w->geo_heading_deg, &all->geo_heading_deg, sizeof(double)) &&
+	       same_bits(&w->declination_deg, &all->declination_deg, sizeof(double)) &&
+	       same_bits(&w->temperature_c, &all->temperature_c, sizeof(double));
+}
+
 /* A chip's part of the world (what the simulator latches per chip) against the whole: over
- * 2000 instants of a drive with iron, misalignment, a disruptor, linear acceleration and
- * vibration, every member a part computes is bit for bit sim_world_at's, the others zero. */
+ * 2000 instants of each world (a drive with iron, misalignment, a disruptor, linear
+ * acceleration and vibration; the default drive; a noise-free level static pose, whose
+ * gravity has exact zeros, signed as the whole rotation signs them; a tilted spin; a tumble),
+ * every member a part computes is bit for bit sim_world_at's, the others zero; the
+ * accelerometer alone (its gravity from the rotation's third row only) too, and
+ * sim_world_model_complete fills in its angles and temperature bit for bit. */
 static void test_parts(void)
 {
-	struct sim_params p;
-	unsigned differ = 0, not_zero = 0;
+	static const double zero3[3] = { 0.0, 0.0, 0.0 };
+	unsigned differ = 0, not_zero = 0, incomplete = 0;
 
-	sim_params_defaults(&p);
-	p.motion = SIM_MOTION_DRIVE;
-	p.hard_iron_ut[0] = 12.0;
-	p.soft_iron[0][1] = p.soft_iron[1][0] = 0.05;
-	p.misalignment_deg[0] = 1.5;
-	p.misalignment_deg[2] = -2.0;
-	p.disruptor_period_s = 3.0;
-	p.disruptor_duty = 0.3;
-	p.disruptor_ut[1] = 8.0;
-	p.linear_accel_mps2 = 0.5;
-	p.vibration_mps2 = 0.2;
-	for (int i = 0; i < 2000; i++) {
-		double t = 0.0123 + i * 0.00731;
-		struct sim_world_state all, acc, mag;
-		static const double zero3[3] = { 0.0, 0.0, 0.0 };
-		bool shared_same;
+	for (int world = 0; world < 5; world++) {
+		struct sim_params p;
+		struct sim_world_model m;
 
-		sim_world_at(&p, t, &all);
-		sim_world_parts_at(&p, t, SIM_WORLD_ACCEL, &acc);
-		sim_world_parts_at(&p, t, SIM_WORLD_MAG, &mag);
-		for (int k = 0; k < 2; k++) {
-			const struct sim_world_state *w = k == 0 ? &acc : &mag;
-
-			shared_same = memcmp(&w->t_s, &all.t_s, sizeof(double)) == 0 &&
-				      memcmp(&w->heading_deg, &all.heading_deg, sizeof(double)) == 0 &&
-				      memcmp(&w->pitch_deg, &all.pitch_deg, sizeof(double)) == 0 &&
-				      memcmp(&w->roll_deg, &all.roll_deg, sizeof(double)) == 0 &&
-				      memcmp(&w->geo_heading_deg, &all.geo_heading_deg, sizeof(double)) == 0 &&
-				      memcmp(&w->declination_deg, &all.declination_deg, sizeof(double)) == 0 &&
-				      memcmp(&w->temperature_c, &all.temperature_c, sizeof(double)) == 0;
-			if (!shared_same)
-				differ++;
+		sim_params_defaults(&p);
+		if (world == 0) {
+			p.motion = SIM_MOTION_DRIVE;
+			p.hard_iron_ut[0] = 12.0;
+			p.soft_iron[0][1] = p.soft_iron[1][0] = 0.05;
+			p.misalignment_deg[0] = 1.5;
+			p.misalignment_deg[2] = -2.0;
+			p.disruptor_period_s = 3.0;
+			p.disruptor_duty = 0.3;
+			p.disruptor_ut[1] = 8.0;
+			p.linear_accel_mps2 = 0.5;
+			p.vibration_mps2 = 0.2;
+		} else if (world == 1) {
+			p.motion = SIM_MOTION_DRIVE;
+		} else if (world == 2) {
+			p.heading_deg = 30.0;
+			p.accel_noise_mps2 = 0.0;
+			p.mag_noise_ut = 0.0;
+		} else if (world == 3) {
+			p.motion = SIM_MOTION_SPIN;
+			p.pitch_deg = 3.0;
+			p.roll_deg = -2.0;
+		} else {
+			p.motion = SIM_MOTION_TUMBLE;
 		}
-		if (memcmp(acc.accel_mps2, all.accel_mps2, sizeof(all.accel_mps2)) != 0 ||
-		    memcmp(acc.accel_clean_mps2, all.accel_clean_mps2, sizeof(all.accel_clean_mps2)) != 0 ||
-		    memcmp(mag.mag_ut, all.mag_ut, sizeof(all.mag_ut)) != 0 ||
-		    memcmp(mag.mag_clean_ut, all.mag_clean_ut, sizeof(all.mag_clean_ut)) != 0 ||
-		    mag.disruptor_on != all.disruptor_on)
-			differ++;
-		if (memcmp(acc.mag_ut, zero3, sizeof(zero3)) != 0 || memcmp(acc.mag_clean_ut, zero3, sizeof(zero3)) != 0 ||
-		    acc.disruptor_on || memcmp(mag.accel_mps2, zero3, sizeof(zero3)) != 0 ||
-		    memcmp(mag.accel_clean_mps2, zero3, sizeof(zero3)) != 0)
-			not_zero++;
+		sim_world_model_init(&m, &p);
+		for (int i = 0; i < 2000; i++) {
+			double t = 0.0123 + i * 0.00731;
+			struct sim_world_state all, acc, mag, acc_only, mag_only;
+
+			sim_world_at(&p, t, &all);
+			sim_world_parts_at(&p, t, SIM_WORLD_ACCEL | SIM_WORLD_POSE | SIM_WORLD_TEMPERATURE, &acc);
+			sim_world_parts_at(&p, t, SIM_WORLD_MAG | SIM_WORLD_POSE | SIM_WORLD_TEMPERATURE, &mag);
+			sim_world_model_parts_at(&m, t, SIM_WORLD_ACCEL, &acc_only);
+			sim_world_model_parts_at(&m, t, SIM_WORLD_MAG, &mag_only);
+			if (!shared_same(&acc, &all) || !shared_same(&mag, &all))
+				differ++;
+			if (!same_bits(acc.accel_mps2, all.accel_mps2, sizeof(all.accel_mps2)) ||
+			    !same_bits(acc.accel_clean_mps2, all.accel_clean_mps2, sizeof(all.accel_clean_mps2)) ||
+			    !same_bits(acc_only.accel_mps2, all.accel_mps2, sizeof(all.accel_mps2)) ||
+			    !same_bits(acc_only.accel_clean_mps2, all.accel_clean_mps2, sizeof(all.accel_clean_mps2)) ||
+			    !same_bits(mag.mag_ut, all.mag_ut, sizeof(all.mag_ut)) ||
+			    !same_bits(mag.mag_clean_ut, all.mag_clean_ut, sizeof(all.mag_clean_ut)) ||
+			    !same_bits(mag_only.mag_ut, all.mag_ut, sizeof(all.mag_ut)) || mag.disruptor_on != all.disruptor_on)
+				differ++;
+			if (!same_bits(acc.mag_ut, zero3, sizeof(zero3)) || !same_bits(acc.mag_clean_ut, zero3, sizeof(zero3)) ||
+			    acc.disruptor_on || !same_bits(mag.accel_mps2, zero3, sizeof(zero3)) ||
+			    !same_bits(mag.accel_clean_mps2, zero3, sizeof(zero3)) || acc_only.heading_deg != 0.0 ||
+			    acc_only.pitch_deg != 0.0 || acc_only.temperature_c != 0.0 || mag_only.roll_deg != 0.0)
+				not_zero++;
+			sim_world_model_complete(&m, SIM_WORLD_ACCEL, &acc_only);
+			sim_world_model_complete(&m, SIM_WORLD_MAG, &mag_only);
+			if (!shared_same(&acc_only, &all) || !shared_same(&mag_only, &all))
+				incomplete++;
+		}
 	}
 	CHECK_INT_EQ(differ, 0);
 	CHECK_INT_EQ(not_zero, 0);
+	CHECK_INT_EQ(incomplete, 0);
 }
 
 int main(void)

@@ -165,7 +165,13 @@ static inline void mat3_from_euler_zyx(double roll_rad, double pitch_rad, double
 /* Wrap an angle in degrees into [0, 360). */
 static inline double angle_wrap_360_deg(double a_deg)
 {
-	double r = fmod(a_deg, 360.0);
+	double r;
+
+	/* fmod of an angle already in range is the angle itself (signed zeros too): the
+	 * per-sample headings mostly are, and fmod is a call of ~90 instructions */
+	if (a_deg >= 0.0 && a_deg < 360.0)
+		return a_deg;
+	r = fmod(a_deg, 360.0);
 
 	if (r < 0.0)
 		r += 360.0;
@@ -177,7 +183,9 @@ static inline double angle_wrap_360_deg(double a_deg)
 /* Signed smallest difference a - b in degrees, in (-180, 180]. */
 static inline double angle_diff_deg(double a_deg, double b_deg)
 {
-	double d = fmod(a_deg - b_deg, 360.0);
+	double x = a_deg - b_deg;
+	/* fmod(x, 360) is x itself below 360 in magnitude (NaN and infinities go to fmod) */
+	double d = fabs(x) < 360.0 ? x : fmod(x, 360.0);
 
 	if (d > 180.0)
 		d -= 360.0;

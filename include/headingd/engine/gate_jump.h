@@ -40,8 +40,10 @@ struct gate_jump {
 void gate_jump_reset(struct gate_jump *g);
 
 /* One sample at t_s: in (its heading, the last trusted one, the noise), rate_fired = the rate
- * gate fired on it, fresh = a new magnetometer reading. Returns HEADING_REJECT_RATE while it
- * holds, else 0. Off (0, and nothing held) with jump_hold_s <= 0 or the rate gate off. */
+ * gate fired on it, fresh = a new magnetometer reading; cfg: the tolerances in force for in
+ * (gate_config_for_noise's out: its rate allowance is the one the noise raised). Returns
+ * HEADING_REJECT_RATE while it holds, else 0. Off (0, and nothing held) with jump_hold_s <= 0
+ * or the rate gate off. */
 unsigned gate_jump_update(struct gate_jump *g, const struct gate_config *cfg, const struct gate_inputs *in,
 			  bool rate_fired, bool fresh, double t_s);
 

@@ -167,17 +167,23 @@ double gate_heading_effect_deg(double field_ut, double dip_deg, double ref_field
  * heading by up to 14 deg, and these were the only samples bench_gates' 5 uT pulses missed.
  * So until the local averages judge, the deviation from the site's field (WMM, or the
  * calibration's) is weighed by gate_heading_effect_deg against warmup_heading_tolerance_deg
- * (at gate_config_for_noise's tolerances). Returns HEADING_REJECT_FIELD or _DIP (the larger
+ * (at gate_config_for_noise's tolerances: effective, its out for cfg and in). Returns
+ * HEADING_REJECT_FIELD or _DIP (the larger
  * of the two parts of the deviation), or 0: off, no site field and dip, the local averages
  * judge, or local_enabled or the named gate off.
  * Not a gate for the hold-off or for learning: the caller withholds the sample from
  * publication and still lets it teach the local averages and the noise estimate, or a robot
  * started where the building's field is off the WMM would never learn its local field. */
-unsigned gate_warmup_evaluate(const struct gate_config *cfg, const struct gate_inputs *in);
+unsigned gate_warmup_evaluate(const struct gate_config *cfg, const struct gate_config *effective,
+			      const struct gate_inputs *in);
 
 /* All enabled gates (at gate_config_for_noise's tolerances); returns the HEADING_REJECT_*
  * bits that fired (0 = clean). */
 unsigned gate_evaluate_all(const struct gate_config *cfg, const struct gate_inputs *in);
+
+/* gate_evaluate_all at tolerances already raised: effective is gate_config_for_noise's out for
+ * in (the engine works it out once a sample for all the gates that use it). */
+unsigned gate_evaluate_effective(const struct gate_config *effective, const struct gate_inputs *in);
 
 /* Hold-off after a gate, in proportion to what fired: after a firing that began at t0 and
  * whose first clean sample came at t1, the magnetometer is trusted again after

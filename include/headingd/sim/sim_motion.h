@@ -52,6 +52,14 @@ void sim_motion_prepare(struct sim_trajectory *p);
 
 void sim_motion_pose_at(const struct sim_trajectory *p, double t_s, struct sim_pose *out);
 
+/* sim_motion_pose_at's matrix alone, without the angles (an asin and two atan2). */
+void sim_motion_rotation_at(const struct sim_trajectory *p, double t_s, double r_ned_from_frd[3][3]);
+
+/* The matrix's third row alone (the body axes' down components: what gravity in the body
+ * needs), bit for bit the matrix's, without the heading's trigonometry; 0, or -1 for TUMBLE,
+ * whose row needs the whole product (call sim_motion_rotation_at). */
+int sim_motion_down_row_at(const struct sim_trajectory *p, double t_s, double row[3]);
+
 /* Time in which TUMBLE visits the whole sphere of gravity directions (infinity when the
  * rate is 0). */
 double sim_motion_tumble_period_s(const struct sim_trajectory *p);

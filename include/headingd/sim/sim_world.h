@@ -139,16 +139,20 @@ void sim_world_at(const struct sim_params *p, double t_s, struct sim_world_state
 
 /* The quantities of one chip, for sim_world_parts_at. */
 enum sim_world_part {
-	SIM_WORLD_ACCEL = 1u,  /* accel_clean_mps2, accel_mps2 */
-	SIM_WORLD_MAG = 2u,    /* mag_clean_ut, mag_ut, disruptor_on */
-	SIM_WORLD_ALL = 3u,
+	SIM_WORLD_ACCEL = 1u,       /* accel_clean_mps2, accel_mps2 */
+	SIM_WORLD_MAG = 2u,         /* mag_clean_ut, mag_ut, disruptor_on */
+	SIM_WORLD_POSE = 4u,        /* heading_deg, pitch_deg, roll_deg, geo_heading_deg, declination_deg */
+	SIM_WORLD_TEMPERATURE = 8u, /* temperature_c */
+	SIM_WORLD_ALL = 15u,
 };
 
-/* sim_world_at for some parts only: t_s, the pose angles, declination and temperature
- * always, the members of the parts not asked for left zero. What it computes is bit for bit
- * what sim_world_at gives (sim_world_at is this with SIM_WORLD_ALL): the simulator latches
- * each chip with its own part, as the chips sample at their own instants, which halves the
- * noise draws and leaves out the other chip's trigonometry. */
+/* sim_world_at for some parts only: t_s always, the members of the parts not asked for left
+ * zero. What it computes is bit for bit what sim_world_at gives (sim_world_at is this with
+ * SIM_WORLD_ALL): the simulator latches each chip with its own part, as the chips sample at
+ * their own instants, which halves the noise draws and leaves out the other chip's
+ * trigonometry; the accelerometer alone (no MAG, no POSE) needs no heading, only the
+ * rotation's third row (sim_motion_down_row_at), and a chip's truth angles and temperature
+ * are worked out when something asks for them (sim_world_model_complete). */
 void sim_world_parts_at(const struct sim_params *p, double t_s, unsigned parts, struct sim_world_state *out);
 
 /* The params with what does not change over time worked out once: the trajectory, the
@@ -166,6 +170,10 @@ struct sim_world_model {
 void sim_world_model_init(struct sim_world_model *m, const struct sim_params *p);
 void sim_world_model_parts_at(const struct sim_world_model *m, double t_s, unsigned parts,
 			      struct sim_world_state *out);
+
+/* Fill in the POSE and TEMPERATURE members of st that have_parts (the parts st was evaluated
+ * with at st->t_s) left out: bit for bit what evaluating them with it would have given. */
+void sim_world_model_complete(const struct sim_world_model *m, unsigned have_parts, struct sim_world_state *st);
 
 /* Active bus fault at t (SIM_FAULT_NONE when outside the scheduled window). Times are
  * those of the schedule: fault_after_transfers is sim_lsm303's business and ignored here. */

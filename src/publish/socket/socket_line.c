@@ -31,10 +31,11 @@ static size_t line_base_capacity(void)
 
 static int line_reserve(struct socket_line *line)
 {
-	size_t cap = line_base_capacity();
+	size_t cap;
 
 	if (line->text)
-		return 0;
+		return 0;  /* not worked out again per sample: 12 names' strlen */
+	cap = line_base_capacity();
 	line->text = malloc(cap);
 	if (!line->text)
 		return -ENOMEM;
