@@ -50,7 +50,8 @@ void daemon_sample_process(struct daemon *d)
 		daemon_reference_update(&d->reference, &d->cfg.location, now);
 	lcm_publisher_tick(&d->lcm, now);
 	daemon_motion_tick(&d->motion, now);
-	rc = sensor_link_poll(&d->sensor, now, &s, &truth, &has_truth);
+	/* the simulator's truth only for a raw watcher (the RAW line's true_* members) */
+	rc = sensor_link_poll(&d->sensor, now, &s, socket_server_wants_raw(d->server) ? &truth : NULL, &has_truth);
 	if (rc == -EAGAIN) {
 		/* No new data yet; once it is overdue (a brown-out reset the part and the link has
 		 * not yet noticed), say so on the outputs rather than go silent. */

@@ -193,7 +193,7 @@ int sensor_link_poll(struct sensor_link *link, double now_s, struct sample *out,
 	 * preempted between the two configuration writes), and the truth of the mag outputs
 	 * last read is then that of a reading from before the brown-out (a RAW 15.7 deg off at
 	 * 30 deg/s in test_fault_injection's reset scenario under load). */
-	if (link->sim && link->dev.have[LSM303_SENSOR_MAG]) {
+	if (truth && link->sim && link->dev.have[LSM303_SENSOR_MAG]) {
 		struct sim_world_state state;
 
 		/* The heading is the magnetometer's: score it against the truth of the mag outputs

@@ -185,10 +185,10 @@ static bool dev_encodes_temperature(const struct sim_lsm303 *sim, const struct s
 static void dev_latch(struct sim_lsm303 *sim, struct sim_dev *d, double t_sample_s, bool overrun)
 {
 	/* Only this chip's quantities: the other chip samples at its own instants. The truth
-	 * angles are the magnetometer's (the heading is scored against them at every read); the
-	 * accelerometer's, and a temperature the registers do not show, are worked out when the
-	 * truth is asked for (truth_complete). */
-	d->truth_parts = d->is_mag ? SIM_WORLD_MAG | SIM_WORLD_POSE : SIM_WORLD_ACCEL;
+	 * angles (an asin and two atan2 more, and for the accelerometer the heading's
+	 * trigonometry) and a temperature the registers do not show are worked out when the truth
+	 * is asked for (truth_complete): the daemon asks only for a raw watcher. */
+	d->truth_parts = d->is_mag ? SIM_WORLD_MAG : SIM_WORLD_ACCEL;
 	if (dev_encodes_temperature(sim, d))
 		d->truth_parts |= SIM_WORLD_TEMPERATURE;
 	sim_world_model_parts_at(&sim->world, t_sample_s, d->truth_parts, &d->truth);

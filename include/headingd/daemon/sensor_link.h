@@ -49,7 +49,8 @@ int sensor_link_init(struct sensor_link *link, const struct config_sensor *cfg, 
 void sensor_link_close(struct sensor_link *link);
 
 /* Poll at monotonic now_s. 0: a new sample in *out (and, on the simulator, its ground truth
- * in *truth with *has_truth set); -EAGAIN: no new data yet; -ENODEV: the link is down and
+ * in *truth with *has_truth set; truth NULL: not asked for, the simulator then works out no
+ * truth angles); -EAGAIN: no new data yet; -ENODEV: the link is down and
  * retrying (last_error says why; a transition is also logged). */
 int sensor_link_poll(struct sensor_link *link, double now_s, struct sample *out, struct raw_truth *truth,
 		     bool *has_truth);
