@@ -78,6 +78,8 @@ static inline bool socket_server_state_latest_line(struct socket_server *srv)
 /* Forget the STATUS line: a new dispatch, a new sample or a command that changed state. */
 static inline void socket_server_state_status_line_forget(struct socket_server *srv)
 {
+	if (!srv->status_text)
+		return;  /* the usual case at every sample: no call into the allocator */
 	free(srv->status_text);
 	srv->status_text = NULL;
 }
