@@ -96,7 +96,7 @@ static void predict(const struct gate_step *g, double t_s, double out[3])
 		out[i] = g->level_ut[i] + g->trend_ut_per_s[i] * dt;
 }
 
-/* one clean reading c at t_s into the predictor; returns its residual's squared norm */
+/* one clean reading c at t_s into the predictor (and, teach_variance, into the scatter) */
 static void learn(struct gate_step *g, double t_s, const double c[3], bool teach_variance)
 {
 	double dt = t_s - g->last_t_s, pred[3], e[3], alpha, a1, a2, e2;
@@ -142,17 +142,33 @@ static double fit_ut(const double v[3], const double accel_mps2[3], double ref_f
 static unsigned step_bit(const struct gate_config *cfg, const double mag_ut[3], const double step_ut[3],
 			 const double accel_mps2[3]);
 
-/* whether the field as it is (mag) fits the reference clearly better (by GATE_STEP_FIT_SIGMAS)
- * than the field before the step (before): the step took a disturbance away */
+/* how much better the field as it is (mag) fits the reference than the field before the step
+ * (before), uT; NAN without a reference */
+static double fit_gain_ut(const double mag_ut[3], const double before_ut[3], const double accel_mps2[3],
+			  double ref_field_ut, double ref_dip_deg)
+{
+	if (!(ref_field_ut > 0.0) || !isfinite(ref_field_ut) || !isfinite(ref_dip_deg))
+		return NAN;
+	return fit_ut(before_ut, accel_mps2, ref_field_ut, ref_dip_deg) - fit_ut(mag_ut, accel_mps2, ref_field_ut, ref_dip_deg);
+}
+
+/* whether the field as it is fits the reference clearly better (by GATE_STEP_FIT_SIGMAS) than
+ * the field before the step: the step took a disturbance away */
 static bool after_fits_better(const struct gate_step *g, const double mag_ut[3], const double before_ut[3],
 			      const double accel_mps2[3], double ref_field_ut, double ref_dip_deg)
 {
-	double s;
+	return fit_gain_ut(mag_ut, before_ut, accel_mps2, ref_field_ut, ref_dip_deg) >
+	       GATE_STEP_FIT_SIGMAS * sqrt(variance(g));
+}
 
-	if (!(ref_field_ut > 0.0) || !isfinite(ref_field_ut) || !isfinite(ref_dip_deg))
-		return false;
-	s = fit_ut(before_ut, accel_mps2, ref_field_ut, ref_dip_deg) - fit_ut(mag_ut, accel_mps2, ref_field_ut, ref_dip_deg);
-	return s > GATE_STEP_FIT_SIGMAS * sqrt(variance(g));
+/* whether the clean prediction explains the reading (seen = mag - pred, the step it shows):
+ * within GATE_STEP_CLEAN_SIGMAS of it, or the field as it is fits the reference clearly better */
+static bool prediction_explains(const struct gate_step *g, const double mag_ut[3], const double pred[3],
+				const double accel_mps2[3], double ref_field_ut, double ref_dip_deg, double seen[3])
+{
+	vec3_sub(mag_ut, pred, seen);
+	return vec3_dot(seen, seen) <= GATE_STEP_CLEAN_SIGMAS * GATE_STEP_CLEAN_SIGMAS * variance(g) ||
+	       after_fits_better(g, mag_ut, pred, accel_mps2, ref_field_ut, ref_dip_deg);
 }
 
 /* the readings after an onset are in: what the step is, and whether it holds */
@@ -200,10 +216,8 @@ static bool fit_released(struct gate_step *g, const double mag_ut[3], const doub
 {
 	double c[3], sigma = sqrt(variance(g)), s, drift;
 
-	if (!(ref_field_ut > 0.0) || !isfinite(ref_field_ut) || !isfinite(ref_dip_deg))
-		return false;
 	vec3_sub(mag_ut, g->step_ut, c);
-	s = fit_ut(c, accel_mps2, ref_field_ut, ref_dip_deg) - fit_ut(mag_ut, accel_mps2, ref_field_ut, ref_dip_deg);
+	s = fit_gain_ut(mag_ut, c, accel_mps2, ref_field_ut, ref_dip_deg);
 	if (!isfinite(s))
 		return false;
 	drift = fmax(GATE_STEP_FIT_DRIFT_SIGMAS * sigma, GATE_STEP_FIT_STEP_SIGMAS * g->step_sigma_ut);
@@ -240,6 +254,7 @@ unsigned gate_step_update(struct gate_step *g, const struct gate_config *cfg, do
 			  bool fresh)
 {
 	double c[3], pred[3], r[3], seen[3], dt;
+	bool restart;
 
 	if (!(cfg->step_hold_s > 0.0) || !cfg->field_enabled) {
 		gate_step_reset(g);
@@ -251,8 +266,8 @@ unsigned gate_step_update(struct gate_step *g, const struct gate_config *cfg, do
 	if (!fresh)
 		return g->last_fired;
 	dt = t_s - g->last_t_s;
-	if (g->have && g->state == GATE_STEP_EPISODE &&
-	    (!(dt > 0.0) || dt > GATE_STEP_MAX_GAP_S || known_active != g->known_active)) {
+	restart = !g->have || !(dt > 0.0) || dt > GATE_STEP_MAX_GAP_S || known_active != g->known_active;
+	if (restart && g->have && g->state == GATE_STEP_EPISODE) {
 		/* The predictor's field is stale (a gap) or of the other state (a known disruptor
 		 * came or went), but the unknown step d is still what it was: starting afresh
 		 * would learn m, d included, as the clean field and publish it (7 deg off at
@@ -264,7 +279,7 @@ unsigned gate_step_update(struct gate_step *g, const struct gate_config *cfg, do
 		g->last_t_s = t_s;
 		return g->last_fired = g->bit;
 	}
-	if (!g->have || !(dt > 0.0) || dt > GATE_STEP_MAX_GAP_S || known_active != g->known_active) {
+	if (restart) {
 		/* a known disruptor switching is its own gate's, and its field (or the learnt model's
 		 * correction) came or went: what the predictor knew is of the other state */
 		gate_step_reset(g);
@@ -291,9 +306,7 @@ unsigned gate_step_update(struct gate_step *g, const struct gate_config *cfg, do
 		g->confirm_n++;
 		/* a reading the clean prediction explains is published meanwhile: the disturbance
 		 * went (a step of about -d), or the onset was a spike */
-		vec3_sub(mag_ut, pred, seen);
-		clean = vec3_dot(seen, seen) <= GATE_STEP_CLEAN_SIGMAS * GATE_STEP_CLEAN_SIGMAS * variance(g) ||
-			after_fits_better(g, mag_ut, pred, accel_mps2, ref_field_ut, ref_dip_deg);
+		clean = prediction_explains(g, mag_ut, pred, accel_mps2, ref_field_ut, ref_dip_deg, seen);
 		if (g->confirm_n >= GATE_STEP_CONFIRM_MIN && t_s - g->confirm_since_s + 1e-9 >= GATE_STEP_CONFIRM_S)
 			confirm(g, cfg, t_s, mag_ut, accel_mps2, ref_field_ut, ref_dip_deg);
 		if (!g->confirming)  /* decided: the episode holds, or the field is clean */
@@ -309,9 +322,7 @@ unsigned gate_step_update(struct gate_step *g, const struct gate_config *cfg, do
 			g->confirm_since_s = t_s;
 			g->confirm_n = 0;
 			memset(g->confirm_sum_ut, 0, sizeof(g->confirm_sum_ut));
-			vec3_sub(mag_ut, pred, seen);
-			if (vec3_dot(seen, seen) <= GATE_STEP_CLEAN_SIGMAS * GATE_STEP_CLEAN_SIGMAS * variance(g) ||
-			    after_fits_better(g, mag_ut, pred, accel_mps2, ref_field_ut, ref_dip_deg))
+			if (prediction_explains(g, mag_ut, pred, accel_mps2, ref_field_ut, ref_dip_deg, seen))
 				return g->last_fired = 0;  /* d went, or the field before was the disturbed one */
 			return g->last_fired = step_bit(cfg, mag_ut, seen, accel_mps2);
 		}
